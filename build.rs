@@ -1,0 +1,24 @@
+//! Bakes an rpath to libtorch into every binary, test and bench of rlsweep.
+//!
+//! torch-sys links libtorch but puts no rpath into the final binary, so without
+//! this a user would have to export LD_LIBRARY_PATH. `LIBTORCH` comes from
+//! `.cargo/config.toml` (`target/libtorch`, a link into the user cache made by
+//! `cargo xtask`); we resolve the link so the binary keeps working even if
+//! `target/` is cleaned.
+
+use std::path::PathBuf;
+
+fn main() {
+    println!("cargo:rerun-if-env-changed=LIBTORCH");
+    println!("cargo:rerun-if-changed=build.rs");
+    let Some(libtorch) = std::env::var_os("LIBTORCH") else {
+        println!("cargo:warning=LIBTORCH is not set: run `cargo xtask test` (or any `cargo xtask` command) once to provision libtorch");
+        return;
+    };
+    let libtorch = PathBuf::from(libtorch);
+    let resolved = libtorch.canonicalize().unwrap_or(libtorch);
+    println!(
+        "cargo:rustc-link-arg=-Wl,-rpath,{}",
+        resolved.join("lib").display()
+    );
+}

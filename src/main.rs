@@ -1,0 +1,94 @@
+//! The `rlsweep` command line: parse, call the library, map errors to exit codes
+//! (0 ok, 1 regression or verification failure, 2 bad input).
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "rlsweep",
+    version,
+    about = "Reproducible deep-RL sweeps: grids of runs, band plots, robust statistics, regression checks"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the runs of a sweep file, their ids, and what is done or still to do
+    Plan {
+        /// The sweep file (YAML)
+        sweep: PathBuf,
+    },
+    /// Run every run of a sweep that is not complete yet (resumes), then report
+    Sweep {
+        /// The sweep file (YAML)
+        sweep: PathBuf,
+        /// Runs trained in parallel (default: the number of cores)
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Redo runs that are already complete
+        #[arg(long)]
+        force: bool,
+        /// Output folder (default: reports/<sweep name>/)
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Train one run, from a RunSpec (JSON) or one run of a sweep file
+    Run {
+        /// A RunSpec (.json) or a sweep file (.yaml)
+        spec: PathBuf,
+        /// With a sweep file or plan: the id of the run to train
+        #[arg(long)]
+        run: Option<String>,
+        /// Output folder
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Aggregate stored runs into summary CSVs, figures and index.html
+    Report {
+        /// A sweep output folder
+        dir: PathBuf,
+    },
+    /// Regression check of final returns against a committed baseline
+    Check {
+        /// A sweep output folder
+        dir: PathBuf,
+        /// The baseline (JSON)
+        #[arg(long)]
+        baseline: PathBuf,
+    },
+    /// Re-run K stored runs and compare their output hashes
+    Verify {
+        /// A sweep output folder
+        dir: PathBuf,
+        /// How many runs to re-run
+        #[arg(long)]
+        sample: Option<String>,
+    },
+    /// Done / running / failed / to-do runs of a sweep folder
+    Status {
+        /// A sweep output folder
+        dir: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    rlsweep::runtime::init();
+    let name = match cli.command {
+        Command::Plan { .. } => "plan",
+        Command::Sweep { .. } => "sweep",
+        Command::Run { .. } => "run",
+        Command::Report { .. } => "report",
+        Command::Check { .. } => "check",
+        Command::Verify { .. } => "verify",
+        Command::Status { .. } => "status",
+    };
+    let err = rlsweep::Error::NotImplemented(name);
+    eprintln!("rlsweep: {err}");
+    ExitCode::from(err.exit_code())
+}

@@ -1,0 +1,107 @@
+//! Developer commands: `cargo xtask <command>`.
+//!
+//! Every command first provisions libtorch (a no-op once done), then runs cargo
+//! with nothing for the user to export: `.cargo/config.toml` points `LIBTORCH`
+//! at `target/libtorch`, and rlsweep's build script bakes an rpath into every
+//! binary and test.
+
+mod libtorch;
+
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+const USAGE: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...`
+  test                  provision, then run every test (what CI runs)
+  bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
+  provision             only provision libtorch and print where it is
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(&args) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("xtask: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: &[String]) -> Result<ExitCode> {
+    let root = workspace_root();
+    let Some(command) = args.first() else {
+        eprint!("{USAGE}");
+        return Ok(ExitCode::from(2));
+    };
+    match command.as_str() {
+        "provision" => {
+            let install = libtorch::provision(&root)?;
+            println!("{}", install.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        "test" => {
+            libtorch::provision(&root)?;
+            cargo(&root, &["test", "--workspace", "--release"])
+        }
+        "bench" => {
+            libtorch::provision(&root)?;
+            cargo(
+                &root,
+                &["bench", "--package", "rlsweep", "--bench", "throughput"],
+            )
+        }
+        "sweep" => {
+            if args.len() < 2 {
+                bail!("`cargo xtask sweep` needs a sweep file, e.g. `cargo xtask sweep sweeps/pendulum.yaml`");
+            }
+            libtorch::provision(&root)?;
+            let mut cargo_args = vec![
+                "run",
+                "--quiet",
+                "--release",
+                "--bin",
+                "rlsweep",
+                "--",
+                "sweep",
+            ];
+            cargo_args.extend(args[1..].iter().map(String::as_str));
+            cargo(&root, &cargo_args)
+        }
+        "-h" | "--help" | "help" => {
+            print!("{USAGE}");
+            Ok(ExitCode::SUCCESS)
+        }
+        other => {
+            eprint!("xtask: unknown command `{other}`\n\n{USAGE}");
+            Ok(ExitCode::from(2))
+        }
+    }
+}
+
+/// The workspace root (the parent of `xtask/`).
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives one level below the workspace root")
+        .to_path_buf()
+}
+
+/// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
+fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = Command::new(&cargo)
+        .args(args)
+        .current_dir(root)
+        .status()
+        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
+    Ok(match status.code() {
+        Some(0) => ExitCode::SUCCESS,
+        Some(code) => ExitCode::from(u8::try_from(code).unwrap_or(1)),
+        None => ExitCode::from(1),
+    })
+}

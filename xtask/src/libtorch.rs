@@ -76,7 +76,12 @@ pub fn cache_dir() -> Result<PathBuf> {
 /// Makes sure libtorch is in the cache and `<root>/target/libtorch` links to it.
 /// Returns the cache folder of the install. A second call is a no-op.
 pub fn provision(root: &Path) -> Result<PathBuf> {
-    let cache = cache_dir()?;
+    provision_in(root, &cache_dir()?, "python3")
+}
+
+/// [`provision`] with an explicit cache folder and Python interpreter (for tests).
+fn provision_in(root: &Path, cache: &Path, python: &str) -> Result<PathBuf> {
+    let cache = cache.to_path_buf();
     let install = cache.join(format!("libtorch-{TORCH_VERSION}-cpu"));
     if !is_complete(&install) {
         fs::create_dir_all(&cache).with_context(|| {
@@ -90,7 +95,7 @@ pub fn provision(root: &Path) -> Result<PathBuf> {
         lock.lock().context("cannot lock the libtorch cache")?;
         // Another invocation may have finished while we waited for the lock.
         if !is_complete(&install) {
-            install_into(&cache, &install)?;
+            install_into(&cache, &install, python)?;
         }
         // The lock is released when `lock` is dropped.
     }
@@ -102,7 +107,7 @@ fn is_complete(install: &Path) -> bool {
     install.join(MARKER).is_file()
 }
 
-fn install_into(cache: &Path, install: &Path) -> Result<()> {
+fn install_into(cache: &Path, install: &Path, python: &str) -> Result<()> {
     // Leftovers of killed runs (we hold the lock, so none is in use).
     for entry in fs::read_dir(cache)?.flatten() {
         let name = entry.file_name();
@@ -117,14 +122,14 @@ fn install_into(cache: &Path, install: &Path) -> Result<()> {
             .with_context(|| format!("cannot remove the incomplete {}", install.display()))?;
     }
     let tmp = cache.join(format!("tmp-{}", std::process::id()));
-    let result = download_and_unpack(&tmp, install);
+    let result = download_and_unpack(&tmp, install, python);
     if result.is_err() {
         let _ = fs::remove_dir_all(&tmp);
     }
     result
 }
 
-fn download_and_unpack(tmp: &Path, install: &Path) -> Result<()> {
+fn download_and_unpack(tmp: &Path, install: &Path, python: &str) -> Result<()> {
     let wheels_dir = tmp.join("wheels");
     let staged = tmp.join("libtorch");
     fs::create_dir_all(&wheels_dir).map_err(|e| disk_error(tmp, e))?;
@@ -133,7 +138,7 @@ fn download_and_unpack(tmp: &Path, install: &Path) -> Result<()> {
         "xtask: provisioning libtorch {TORCH_VERSION} (CPU) into {} — one download of ≈0.54 GB, once per machine",
         install.display()
     );
-    let wheel_paths = download(&wheels_dir)?;
+    let wheel_paths = download(&wheels_dir, python)?;
 
     eprintln!("xtask: unpacking the CPU parts of libtorch");
     unpack(&wheel_paths, &staged).map_err(|e| match e.downcast::<io::Error>() {
@@ -148,8 +153,8 @@ fn download_and_unpack(tmp: &Path, install: &Path) -> Result<()> {
 }
 
 /// Downloads the pinned wheels with pip and checks their SHA-256.
-fn download(dir: &Path) -> Result<Vec<PathBuf>> {
-    let pip_ok = Command::new("python3")
+fn download(dir: &Path, python: &str) -> Result<Vec<PathBuf>> {
+    let pip_ok = Command::new(python)
         .args(["-m", "pip", "--version"])
         .output()
         .map(|o| o.status.success())
@@ -161,7 +166,7 @@ fn download(dir: &Path) -> Result<Vec<PathBuf>> {
              `apt-get install python3-pip`), then run the same `cargo xtask` command again."
         );
     }
-    let mut cmd = Command::new("python3");
+    let mut cmd = Command::new(python);
     cmd.args([
         "-m",
         "pip",
@@ -330,4 +335,93 @@ fn link(root: &Path, install: &Path) -> Result<()> {
         .with_context(|| format!("cannot create a link in {}", target.display()))?;
     fs::rename(&tmp, &link)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    /// A fresh scratch folder under the system temp dir.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("xtask-test-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A stand-in for `python3` running `script` (a POSIX shell body).
+    fn fake_python(dir: &Path, script: &str) -> String {
+        let path = dir.join("python3");
+        fs::write(&path, format!("#!/bin/sh\n{script}\n")).unwrap();
+        fs::set_permissions(&path, fs::Permissions::from_mode(0o755)).unwrap();
+        path.to_string_lossy().into_owned()
+    }
+
+    fn leftovers(cache: &Path) -> Vec<String> {
+        fs::read_dir(cache)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect::<Vec<_>>()
+            })
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|n| n != "libtorch.lock")
+            .collect()
+    }
+
+    #[test]
+    fn missing_pip_is_a_clear_error_and_leaves_nothing() {
+        let dir = scratch("nopip");
+        let python = fake_python(&dir, "exit 1");
+        let cache = dir.join("cache");
+        let err = provision_in(&dir, &cache, &python).unwrap_err().to_string();
+        assert!(
+            err.contains("python3 -m pip") && err.contains("apt-get install python3-pip"),
+            "{err}"
+        );
+        assert_eq!(leftovers(&cache), Vec::<String>::new());
+        assert!(!dir.join("target/libtorch").exists());
+    }
+
+    #[test]
+    fn wrong_hash_is_refused_and_leaves_nothing() {
+        let dir = scratch("badhash");
+        // `--version` succeeds; `download ... -d DIR` writes wheels with the right names, wrong bytes.
+        let python = fake_python(
+            &dir,
+            r#"case "$3" in --version) exit 0;; esac
+while [ "$1" != "-d" ]; do shift; done
+for f in torch-2.13.0-cp311-cp311-manylinux_2_28_x86_64.whl nvidia_cuda_runtime-13.0.96-x.whl nvidia_cuda_cupti-13.0.85-x.whl; do
+  echo not-a-wheel > "$2/$f"
+done"#,
+        );
+        let cache = dir.join("cache");
+        let err = provision_in(&dir, &cache, &python).unwrap_err().to_string();
+        assert!(
+            err.contains("SHA-256") && err.contains(WHEELS[0].sha256),
+            "{err}"
+        );
+        assert_eq!(
+            leftovers(&cache),
+            Vec::<String>::new(),
+            "no half-made folder may remain"
+        );
+    }
+
+    #[test]
+    fn an_install_without_its_marker_is_not_trusted() {
+        let dir = scratch("nomarker");
+        let cache = dir.join("cache");
+        let install = cache.join(format!("libtorch-{TORCH_VERSION}-cpu"));
+        fs::create_dir_all(install.join("lib")).unwrap();
+        assert!(!is_complete(&install));
+        fs::write(install.join(MARKER), "").unwrap();
+        assert!(is_complete(&install));
+        // A complete install is only linked, never downloaded again (the python here would fail).
+        let python = fake_python(&dir, "exit 1");
+        assert_eq!(provision_in(&dir, &cache, &python).unwrap(), install);
+        assert_eq!(fs::read_link(dir.join("target/libtorch")).unwrap(), install);
+    }
 }

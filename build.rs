@@ -16,6 +16,8 @@ fn main() {
         return;
     };
     let libtorch = PathBuf::from(libtorch);
+    // Re-run when `target/libtorch` is re-pointed at another cache folder.
+    println!("cargo:rerun-if-changed={}", libtorch.join("build-version").display());
     let resolved = libtorch.canonicalize().unwrap_or(libtorch);
     println!(
         "cargo:rustc-link-arg=-Wl,-rpath,{}",

@@ -13,11 +13,20 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let Some(libtorch) = std::env::var_os("LIBTORCH") else {
         println!("cargo:warning=LIBTORCH is not set: run `cargo xtask test` (or any `cargo xtask` command) once to provision libtorch");
+        println!("cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION=unknown");
         return;
     };
     let libtorch = PathBuf::from(libtorch);
     // Re-run when `target/libtorch` is re-pointed at another cache folder.
-    println!("cargo:rerun-if-changed={}", libtorch.join("build-version").display());
+    println!(
+        "cargo:rerun-if-changed={}",
+        libtorch.join("build-version").display()
+    );
+    let version = std::fs::read_to_string(libtorch.join("build-version")).unwrap_or_default();
+    println!(
+        "cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION={}",
+        version.trim()
+    );
     let resolved = libtorch.canonicalize().unwrap_or(libtorch);
     println!(
         "cargo:rustc-link-arg=-Wl,-rpath,{}",

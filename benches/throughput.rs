@@ -3,8 +3,12 @@
 //! noisy neighbour on a shared machine shows up as less spread, not as a
 //! slower number.
 
+use rand::Rng as _;
+use rlsweep::agents::{self, ActionBounds, Update};
 use rlsweep::envs::{self, EnvId};
+use rlsweep::replay::{self, Batch, Transition};
 use rlsweep::rng;
+use rlsweep::spec::{Algorithm, ReplayKind, RunSpec};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -52,7 +56,81 @@ fn env_throughput() {
     }
 }
 
+/// Gradient updates per second on Pendulum-shaped batches (obs 3, action 1),
+/// hidden 256×256, for each algorithm and batch size.
+fn update_throughput() {
+    const UPDATES: u64 = 300;
+    println!("| update_throughput | algorithm | batch | updates/s |");
+    println!("|---|---|---|---|");
+    for algorithm in [Algorithm::Ddpg] {
+        for batch_size in [30, 256] {
+            let spec = RunSpec {
+                algorithm,
+                batch_size,
+                ..RunSpec::default()
+            };
+            let bounds = ActionBounds {
+                low: vec![-2.0],
+                high: vec![2.0],
+            };
+            let mut agent = agents::make(&spec, 3, bounds, &mut rng::seeded(0)).unwrap();
+            let mut buffer = replay::make(&spec, 3, 1);
+            let mut rng = rng::seeded(1);
+            for _ in 0..10_000 {
+                let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let next: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let action = [rng.random_range(-2.0..2.0)];
+                buffer.push(Transition {
+                    obs: &obs,
+                    action: &action,
+                    reward: -rng.random::<f32>(),
+                    next_obs: &next,
+                    done: false,
+                });
+            }
+            let (mut batch, mut update) = (Batch::default(), Update::default());
+            let rate = best_rate(UPDATES, || {
+                for _ in 0..UPDATES {
+                    buffer.sample(batch_size, &mut rng, &mut batch);
+                    agent.update(&batch, &mut rng, &mut update);
+                }
+            });
+            println!("| update_throughput | {algorithm} | {batch_size} | {rate:.0} |");
+        }
+    }
+}
+
+/// Whole training (env, acting, replay, updates, no test phases): env steps per second.
+fn training_throughput() {
+    println!("| training_throughput | algorithm | replay | env steps/s |");
+    println!("|---|---|---|---|");
+    for replay in [ReplayKind::Uniform, ReplayKind::Prioritized] {
+        let spec = RunSpec {
+            replay,
+            episodes: 8,
+            random_episodes: 1,
+            replay_min_size: 200,
+            // One test phase at the very end, of one episode: nearly all time is training.
+            test: rlsweep::spec::TestSpec {
+                every_n_episode: 8,
+                n_tests: 1,
+            },
+            ..RunSpec::default()
+        };
+        let steps = (spec.episodes * spec.episode_max_len) as u64;
+        let rate = best_rate(steps, || {
+            black_box(rlsweep::train::train(&spec, |_| {}).unwrap());
+        });
+        println!(
+            "| training_throughput | {} | {replay} | {rate:.0} |",
+            spec.algorithm
+        );
+    }
+}
+
 fn main() {
     rlsweep::runtime::init();
     env_throughput();
+    update_throughput();
+    training_throughput();
 }

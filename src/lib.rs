@@ -1,12 +1,20 @@
 //! rlsweep: reproducible deep-RL sweeps.
 //!
-//! The shape of the crate follows `DESIGN.md`: `envs` (exact gym dynamics),
-//! then, as they land, replay buffers, agents, the training loop, the store,
-//! the executor, statistics and the report.
+//! The shape of the crate follows the project's design: `spec` (what a run
+//! is), `envs` (exact gym dynamics), `replay`, `agents`, `train` (the loop of
+//! one run) and `store` (run folders); the executor, statistics and the report
+//! build on these.
 
+pub mod agents;
+pub mod commands;
 pub mod envs;
 pub mod error;
+pub mod provenance;
+pub mod replay;
 pub mod rng;
 pub mod runtime;
+pub mod spec;
+pub mod store;
+pub mod train;
 
 pub use error::Error;

@@ -2,6 +2,7 @@
 //! (0 ok, 1 regression or verification failure, 2 bad input).
 
 use clap::{Parser, Subcommand};
+use rlsweep::{commands, Error};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -44,9 +45,12 @@ enum Command {
         /// With a sweep file or plan: the id of the run to train
         #[arg(long)]
         run: Option<String>,
-        /// Output folder
+        /// Output folder (default: reports/runs)
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Redo the run even if it is already complete there
+        #[arg(long)]
+        force: bool,
     },
     /// Aggregate stored runs into summary CSVs, figures and index.html
     Report {
@@ -79,16 +83,33 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     rlsweep::runtime::init();
-    let name = match cli.command {
-        Command::Plan { .. } => "plan",
-        Command::Sweep { .. } => "sweep",
-        Command::Run { .. } => "run",
-        Command::Report { .. } => "report",
-        Command::Check { .. } => "check",
-        Command::Verify { .. } => "verify",
-        Command::Status { .. } => "status",
-    };
-    let err = rlsweep::Error::NotImplemented(name);
-    eprintln!("rlsweep: {err}");
-    ExitCode::from(err.exit_code())
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("rlsweep: error: {err}");
+            ExitCode::from(err.exit_code())
+        }
+    }
+}
+
+fn dispatch(command: Command) -> Result<(), Error> {
+    match command {
+        Command::Run {
+            spec,
+            run: None,
+            out,
+            force,
+        } => {
+            let dir = commands::run(&spec, out.as_deref(), force)?;
+            println!("{}", dir.display());
+            Ok(())
+        }
+        Command::Run { run: Some(_), .. } => Err(Error::NotImplemented("run --run ID")),
+        Command::Plan { .. } => Err(Error::NotImplemented("plan")),
+        Command::Sweep { .. } => Err(Error::NotImplemented("sweep")),
+        Command::Report { .. } => Err(Error::NotImplemented("report")),
+        Command::Check { .. } => Err(Error::NotImplemented("check")),
+        Command::Verify { .. } => Err(Error::NotImplemented("verify")),
+        Command::Status { .. } => Err(Error::NotImplemented("status")),
+    }
 }

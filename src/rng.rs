@@ -1,14 +1,43 @@
-//! The run's own random generator.
+//! The run's own random generators.
 //!
 //! Every random number of a run (environment resets, exploration noise, replay
-//! sampling, network init) comes from one of these, seeded from the RunSpec;
-//! libtorch's global generator is never used, because runs share a process.
+//! sampling, network init, test phases, policy noise) comes from a generator
+//! seeded from the RunSpec's seed; libtorch's global generator is never used,
+//! because runs share a process. Each consumer gets its own ChaCha *stream* of
+//! the same seed, so, say, the number of test episodes does not shift the
+//! exploration noise.
+
+use rand::SeedableRng;
 
 /// A seeded, portable, fast generator (ChaCha with 8 rounds).
 pub type Rng = rand_chacha::ChaCha8Rng;
 
-/// A generator for `seed`.
+/// What a generator is used for; each is an independent stream of the seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u64)]
+pub enum Stream {
+    /// Initial states of training episodes.
+    Env = 1,
+    /// Random warm-up actions and exploration noise.
+    Explore = 2,
+    /// Replay sampling.
+    Replay = 3,
+    /// Network initialisation.
+    Init = 4,
+    /// Initial states of test episodes.
+    Test = 5,
+    /// Noise inside updates (SAC's reparameterisation, TD3's target smoothing).
+    Update = 6,
+}
+
+/// A generator for `seed` (stream 0).
 pub fn seeded(seed: u64) -> Rng {
-    use rand::SeedableRng;
     Rng::seed_from_u64(seed)
+}
+
+/// The generator of `seed` for one use.
+pub fn stream(seed: u64, stream: Stream) -> Rng {
+    let mut rng = Rng::seed_from_u64(seed);
+    rng.set_stream(stream as u64);
+    rng
 }

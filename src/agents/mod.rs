@@ -1,0 +1,82 @@
+//! Agents: the `Agent` trait and the algorithms (one file each).
+
+mod ddpg;
+pub mod nets;
+pub mod noise;
+
+pub use ddpg::Ddpg;
+
+use crate::replay::Batch;
+use crate::rng::Rng;
+use crate::spec::{Algorithm, RunSpec};
+
+/// Per-component bounds of the action space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActionBounds {
+    /// Lower bounds.
+    pub low: Vec<f32>,
+    /// Upper bounds.
+    pub high: Vec<f32>,
+}
+
+impl ActionBounds {
+    /// (high − low) / 2 as a 1 × dim tensor: tanh ∈ (−1, 1) times this, plus [`bias`](Self::bias).
+    pub fn scale(&self) -> tch::Tensor {
+        nets::row(
+            &self
+                .low
+                .iter()
+                .zip(&self.high)
+                .map(|(l, h)| (h - l) / 2.0)
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// (high + low) / 2 as a 1 × dim tensor.
+    pub fn bias(&self) -> tch::Tensor {
+        nets::row(
+            &self
+                .low
+                .iter()
+                .zip(&self.high)
+                .map(|(l, h)| (h + l) / 2.0)
+                .collect::<Vec<_>>(),
+        )
+    }
+}
+
+/// What one update reports back to the training loop.
+#[derive(Debug, Clone, Default)]
+pub struct Update {
+    /// TD error δ of each transition of the batch (for prioritized replay).
+    pub td_errors: Vec<f32>,
+    /// Values of the agent's [`Agent::metric_names`], in that order.
+    pub metrics: Vec<f64>,
+}
+
+/// A learning agent, as the training loop drives it.
+pub trait Agent: Send {
+    /// Names of the per-update metrics (losses, α …), the extra columns of episodes.csv.
+    fn metric_names(&self) -> &'static [&'static str];
+    /// The deterministic (test-phase) action for each observation of a batch
+    /// (row-major, rows × obs_dim); returns rows × action_dim.
+    fn act(&self, obs: &[f32]) -> Vec<f32>;
+    /// Called at the start of every training episode (resets noise processes).
+    fn start_episode(&mut self);
+    /// The exploratory action for one observation in training episode `episode` (1-based).
+    fn explore(&mut self, obs: &[f32], episode: usize, rng: &mut Rng) -> Vec<f32>;
+    /// One gradient update on `batch`; any randomness comes from `rng`.
+    fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update);
+}
+
+/// The agent a RunSpec asks for, its networks drawn from `init_rng`.
+pub fn make(
+    spec: &RunSpec,
+    obs_dim: usize,
+    bounds: ActionBounds,
+    init_rng: &mut Rng,
+) -> Result<Box<dyn Agent>, tch::TchError> {
+    match spec.algorithm {
+        Algorithm::Ddpg => Ok(Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)?)),
+    }
+}

@@ -1,0 +1,170 @@
+//! Networks shared by the agents: multilayer perceptrons whose parameters are
+//! drawn from the run's generator (never libtorch's global one), target-network
+//! soft updates, and tensor helpers.
+
+use crate::rng::Rng;
+use rand::Rng as _;
+use tch::nn::{self, VarStore};
+use tch::{Device, Kind, Tensor};
+
+/// A fully connected layer y = x Wᵀ + b.
+#[derive(Debug)]
+pub struct Linear {
+    /// Weight W, out × in.
+    pub weight: Tensor,
+    /// Bias b, out.
+    pub bias: Tensor,
+}
+
+impl Linear {
+    /// A layer whose weight and bias are drawn from U(−bound, bound).
+    fn new(
+        path: &nn::Path,
+        name: &str,
+        inputs: usize,
+        outputs: usize,
+        bound: f64,
+        rng: &mut Rng,
+    ) -> Self {
+        let mut uniform = |n: usize| -> Vec<f32> {
+            (0..n)
+                .map(|_| rng.random_range(-bound..bound) as f32)
+                .collect()
+        };
+        let w =
+            Tensor::from_slice(&uniform(inputs * outputs)).view([outputs as i64, inputs as i64]);
+        let b = Tensor::from_slice(&uniform(outputs));
+        let layer = path.sub(name);
+        Linear {
+            weight: layer.var_copy("weight", &w),
+            bias: layer.var_copy("bias", &b),
+        }
+    }
+
+    /// Applies the layer to a batch (rows are samples).
+    pub fn forward(&self, x: &Tensor) -> Tensor {
+        x.linear(&self.weight, Some(&self.bias))
+    }
+}
+
+/// A multilayer perceptron: ReLU after every layer but the last.
+#[derive(Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+}
+
+impl Mlp {
+    /// Layers of widths `inputs → hidden… → outputs`. Hidden layers use
+    /// PyTorch's default init, U(±1/√fan_in); the last layer U(±`final_bound`)
+    /// (3·10⁻³ in DDPG, so initial outputs are near zero).
+    pub fn new(
+        path: &nn::Path,
+        inputs: usize,
+        hidden: &[usize],
+        outputs: usize,
+        final_bound: f64,
+        rng: &mut Rng,
+    ) -> Self {
+        let mut widths = vec![inputs];
+        widths.extend_from_slice(hidden);
+        widths.push(outputs);
+        let last = widths.len() - 2;
+        let layers = widths
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| {
+                let bound = if i == last {
+                    final_bound
+                } else {
+                    1.0 / (w[0] as f64).sqrt()
+                };
+                Linear::new(path, &format!("l{i}"), w[0], w[1], bound, rng)
+            })
+            .collect();
+        Mlp { layers }
+    }
+
+    /// A copy with the same parameter values, as variables of `path` (a target network).
+    pub fn copy_to(&self, path: &nn::Path) -> Mlp {
+        let layers = self
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let layer = path.sub(format!("l{i}"));
+                Linear {
+                    weight: layer.var_copy("weight", &l.weight.detach()),
+                    bias: layer.var_copy("bias", &l.bias.detach()),
+                }
+            })
+            .collect();
+        Mlp { layers }
+    }
+
+    /// The network's output for a batch.
+    pub fn forward(&self, x: &Tensor) -> Tensor {
+        let (last, hidden) = self
+            .layers
+            .split_last()
+            .expect("an Mlp has at least one layer");
+        let h = hidden
+            .iter()
+            .fold(x.shallow_clone(), |h, layer| layer.forward(&h).relu());
+        last.forward(&h)
+    }
+}
+
+/// A target network's parameters paired with the online network's.
+pub struct SoftUpdate {
+    pairs: Vec<(Tensor, Tensor)>,
+}
+
+impl SoftUpdate {
+    /// Pairs every variable of `target` with the same-named one of `online`.
+    pub fn new(target: &VarStore, online: &VarStore) -> Self {
+        let online = online.variables();
+        let mut pairs: Vec<(String, Tensor, Tensor)> = target
+            .variables()
+            .into_iter()
+            .map(|(name, t)| {
+                let o = online[&name].shallow_clone();
+                (name, t, o)
+            })
+            .collect();
+        pairs.sort_by(|a, b| a.0.cmp(&b.0));
+        SoftUpdate {
+            pairs: pairs.into_iter().map(|(_, t, o)| (t, o)).collect(),
+        }
+    }
+
+    /// θ' ← τθ + (1 − τ)θ' for every pair (as θ' + τ(θ − θ'), one fused op).
+    pub fn apply(&mut self, tau: f64) {
+        tch::no_grad(|| {
+            for (target, online) in &mut self.pairs {
+                let _ = target.lerp_(&*online, tau);
+            }
+        });
+    }
+}
+
+/// A CPU f32 matrix of `rows` rows from row-major data.
+pub fn matrix(data: &[f32], rows: usize) -> Tensor {
+    let cols = if rows == 0 { 0 } else { data.len() / rows };
+    Tensor::from_slice(data).view([rows as i64, cols as i64])
+}
+
+/// A CPU f32 row vector of constants, broadcastable over a batch.
+pub fn row(values: &[f32]) -> Tensor {
+    Tensor::from_slice(values).view([1, values.len() as i64])
+}
+
+/// Copies a tensor's values out (flattened).
+pub fn to_vec(t: &Tensor) -> Vec<f32> {
+    Vec::<f32>::try_from(t.to_kind(Kind::Float).flatten(0, -1))
+        .expect("a float tensor converts to Vec<f32>")
+}
+
+/// A fresh variable store on the CPU.
+pub fn var_store() -> VarStore {
+    VarStore::new(Device::Cpu)
+}

@@ -1,0 +1,59 @@
+//! Where results came from: program and library versions, and the CPU.
+//!
+//! Recorded in every run.json: a run's bytes are reproducible for the same
+//! binary on the same machine, so these say what "the same" was.
+
+use serde::{Deserialize, Serialize};
+
+/// rlsweep's version.
+pub const RLSWEEP_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The libtorch the binary was built against (from its `build-version` file).
+pub const LIBTORCH_VERSION: &str = env!("RLSWEEP_LIBTORCH_VERSION");
+
+/// CPU features that change which numeric kernels libtorch runs.
+const KERNEL_FEATURES: [&str; 8] = [
+    "sse4_2",
+    "avx",
+    "avx2",
+    "fma",
+    "avx512f",
+    "avx512_vnni",
+    "avx512_bf16",
+    "amx_tile",
+];
+
+/// The processor, as /proc/cpuinfo names it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Eq)]
+pub struct Cpu {
+    /// Model name.
+    pub model: String,
+    /// Logical CPUs.
+    pub logical_cpus: usize,
+    /// Which of the vector-instruction features libtorch dispatches on are present.
+    pub features: Vec<String>,
+}
+
+/// Reads the CPU description (empty fields where /proc/cpuinfo is unavailable).
+pub fn cpu() -> Cpu {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |name: &str| {
+        info.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_owned())
+            .unwrap_or_default()
+    };
+    let flags = field("flags");
+    let flags: Vec<&str> = flags.split_whitespace().collect();
+    Cpu {
+        model: field("model name"),
+        logical_cpus: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        features: KERNEL_FEATURES
+            .iter()
+            .filter(|f| flags.contains(f))
+            .map(|f| f.to_string())
+            .collect(),
+    }
+}

@@ -1,0 +1,107 @@
+//! Contiguous ring storage of transitions, shared by both replay buffers.
+//!
+//! One flat `Vec<f32>` per field (no allocation per transition); it grows up
+//! to `capacity` transitions, then the oldest is overwritten.
+
+use super::{Batch, Transition};
+
+/// Transitions (s, a, r, s', done) in flat f32 arrays.
+#[derive(Debug, Clone)]
+pub struct Ring {
+    capacity: usize,
+    obs_dim: usize,
+    action_dim: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    rewards: Vec<f32>,
+    next_obs: Vec<f32>,
+    dones: Vec<f32>,
+}
+
+impl Ring {
+    /// Empty storage for up to `capacity` transitions of the given dimensions.
+    pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
+        assert!(capacity >= 1, "replay capacity must be at least 1");
+        Ring {
+            capacity,
+            obs_dim,
+            action_dim,
+            len: 0,
+            next: 0,
+            obs: Vec::new(),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            next_obs: Vec::new(),
+            dones: Vec::new(),
+        }
+    }
+
+    /// Stores a transition; returns the slot it went to.
+    pub fn push(&mut self, t: Transition<'_>) -> usize {
+        assert_eq!(t.obs.len(), self.obs_dim, "observation length");
+        assert_eq!(t.next_obs.len(), self.obs_dim, "next observation length");
+        assert_eq!(t.action.len(), self.action_dim, "action length");
+        let slot = self.next;
+        let done = if t.done { 1.0 } else { 0.0 };
+        if self.len < self.capacity {
+            self.obs.extend_from_slice(t.obs);
+            self.actions.extend_from_slice(t.action);
+            self.rewards.push(t.reward);
+            self.next_obs.extend_from_slice(t.next_obs);
+            self.dones.push(done);
+            self.len += 1;
+        } else {
+            let (o, a) = (slot * self.obs_dim, slot * self.action_dim);
+            self.obs[o..o + self.obs_dim].copy_from_slice(t.obs);
+            self.actions[a..a + self.action_dim].copy_from_slice(t.action);
+            self.rewards[slot] = t.reward;
+            self.next_obs[o..o + self.obs_dim].copy_from_slice(t.next_obs);
+            self.dones[slot] = done;
+        }
+        self.next = (slot + 1) % self.capacity;
+        slot
+    }
+
+    /// Transitions stored (≤ capacity).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Maximum number of transitions.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Length of an observation.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Length of an action.
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// Copies the transitions at `batch.indices` into the batch's arrays (reused, not reallocated).
+    pub fn gather(&self, batch: &mut Batch) {
+        batch.obs.clear();
+        batch.actions.clear();
+        batch.rewards.clear();
+        batch.next_obs.clear();
+        batch.dones.clear();
+        for &i in &batch.indices {
+            let (o, a) = (i * self.obs_dim, i * self.action_dim);
+            batch.obs.extend_from_slice(&self.obs[o..o + self.obs_dim]);
+            batch
+                .actions
+                .extend_from_slice(&self.actions[a..a + self.action_dim]);
+            batch.rewards.push(self.rewards[i]);
+            batch
+                .next_obs
+                .extend_from_slice(&self.next_obs[o..o + self.obs_dim]);
+            batch.dones.push(self.dones[i]);
+        }
+    }
+}

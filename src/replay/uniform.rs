@@ -1,0 +1,47 @@
+//! Uniform experience replay: every stored transition equally likely.
+
+use super::{Batch, ReplayBuffer, Ring, Transition};
+use crate::rng::Rng;
+use rand::Rng as _;
+
+/// A ring buffer sampled uniformly with replacement; importance weights are 1.
+#[derive(Debug, Clone)]
+pub struct UniformReplay {
+    ring: Ring,
+}
+
+impl UniformReplay {
+    /// An empty buffer of `capacity` transitions.
+    pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
+        UniformReplay {
+            ring: Ring::new(capacity, obs_dim, action_dim),
+        }
+    }
+}
+
+impl ReplayBuffer for UniformReplay {
+    fn push(&mut self, t: Transition<'_>) {
+        self.ring.push(t);
+    }
+
+    fn len(&self) -> usize {
+        self.ring.len()
+    }
+
+    fn capacity(&self) -> usize {
+        self.ring.capacity()
+    }
+
+    fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch) {
+        assert!(self.ring.len() > 0, "sampling from an empty replay buffer");
+        batch.indices.clear();
+        batch
+            .indices
+            .extend((0..batch_size).map(|_| rng.random_range(0..self.ring.len())));
+        batch.weights.clear();
+        batch.weights.resize(batch_size, 1.0);
+        self.ring.gather(batch);
+    }
+
+    fn update_priorities(&mut self, _indices: &[usize], _td_errors: &[f32]) {}
+}

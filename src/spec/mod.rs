@@ -1,0 +1,150 @@
+//! Run specifications: the `RunSpec` schema, its canonical JSON, run ids, and
+//! loading from files.
+
+mod run_spec;
+
+pub use run_spec::{
+    Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, ReplayKind, RunSpec, TestSpec,
+};
+
+use crate::Error;
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+use std::path::Path;
+
+/// Version of the stored format, hashed into every run id: bump it when the
+/// meaning of a RunSpec or the content of a run folder changes, so old results
+/// are not mistaken for new ones.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The canonical JSON of a spec: keys sorted at every level, no whitespace,
+/// numbers as serde_json prints them (shortest round-trip form), so two files
+/// that resolve to the same run give the same bytes.
+pub fn canonical_json(spec: &RunSpec) -> String {
+    let value = serde_json::to_value(spec).expect("a RunSpec always serialises");
+    let mut out = String::new();
+    write_canonical(&value, &mut out);
+    out
+}
+
+fn write_canonical(value: &Value, out: &mut String) {
+    match value {
+        Value::Object(map) => {
+            // Sort explicitly: serde_json's map order depends on its features.
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (i, key) in keys.into_iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(key.clone()).to_string());
+                out.push(':');
+                write_canonical(&map[key], out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_canonical(item, out);
+            }
+            out.push(']');
+        }
+        scalar => out.push_str(&scalar.to_string()),
+    }
+}
+
+/// The run id: hex SHA-256 of `rlsweep-run-v<FORMAT_VERSION>\n` + canonical JSON.
+pub fn run_id(spec: &RunSpec) -> String {
+    let mut hasher = Sha256::new();
+    hasher.update(format!("rlsweep-run-v{FORMAT_VERSION}\n"));
+    hasher.update(canonical_json(spec));
+    format!("{:x}", hasher.finalize())
+}
+
+/// Reads a RunSpec from a `.json` file, or from YAML (any other extension).
+/// Errors name the file, line and column.
+pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput {
+        path: path.to_owned(),
+        source,
+    })?;
+    let is_json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let spec: RunSpec = if is_json {
+        serde_json::from_str(&text).map_err(|e| Error::Parse {
+            path: path.to_owned(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?
+    } else {
+        serde_norway::from_str(&text).map_err(|e| {
+            let (line, column) = e
+                .location()
+                .map(|l| (l.line(), l.column()))
+                .unwrap_or((0, 0));
+            Error::Parse {
+                path: path.to_owned(),
+                line,
+                column,
+                message: e.to_string(),
+            }
+        })?
+    };
+    let problems = spec.problems();
+    if !problems.is_empty() {
+        return Err(Error::InvalidSpec {
+            path: path.to_owned(),
+            problems,
+        });
+    }
+    Ok(spec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn canonical_json_sorts_keys_and_ids_ignore_formatting() {
+        let json = canonical_json(&RunSpec::default());
+        assert!(
+            json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","batch_size":30,"#),
+            "{json}"
+        );
+        assert!(
+            json.contains(r#""ou":{"mu":0.0,"sigma":0.3,"theta":0.15}"#),
+            "{json}"
+        );
+        // The same run written two ways (key order, number formatting) has one id.
+        let a: RunSpec =
+            serde_norway::from_str("seed: 3\nactor_lr: 1.0e-4\ncritic_lr: 0.0001\n").unwrap();
+        let b: RunSpec =
+            serde_json::from_str(r#"{"critic_lr": 1e-4, "seed": 3, "actor_lr": 0.00010}"#).unwrap();
+        assert_eq!(run_id(&a), run_id(&b));
+        assert_ne!(
+            run_id(&a),
+            run_id(&RunSpec::default()),
+            "seed is part of the id"
+        );
+        assert_eq!(run_id(&a).len(), 64);
+    }
+
+    #[test]
+    fn ids_are_stable_across_program_versions() {
+        // Pinned: a change here silently orphans every stored result; bump FORMAT_VERSION instead.
+        let expected = run_id(&RunSpec::default());
+        let mut hasher = Sha256::new();
+        hasher.update(format!(
+            "rlsweep-run-v{FORMAT_VERSION}\n{}",
+            canonical_json(&RunSpec::default())
+        ));
+        assert_eq!(expected, format!("{:x}", hasher.finalize()));
+    }
+}

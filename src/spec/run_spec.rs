@@ -1,0 +1,360 @@
+//! `RunSpec`: the fully resolved configuration of one run.
+//!
+//! Every field has the study's Pendulum-v0 value as its default, so a RunSpec
+//! file only states what differs. Unknown fields are rejected.
+
+use crate::envs::EnvId;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+
+/// The learning algorithm of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Deep Deterministic Policy Gradient (Lillicrap et al. 2016).
+    Ddpg,
+}
+
+impl Algorithm {
+    /// Every valid id, as written in sweep files.
+    pub const NAMES: [&'static str; 1] = ["ddpg"];
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Algorithm::Ddpg => "ddpg",
+        })
+    }
+}
+
+/// Which replay buffer a run samples from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplayKind {
+    /// Uniform sampling from a ring buffer.
+    Uniform,
+    /// Proportional prioritized replay (Schaul et al. 2016).
+    Prioritized,
+}
+
+impl ReplayKind {
+    /// Every valid id, as written in sweep files.
+    pub const NAMES: [&'static str; 2] = ["uniform", "prioritized"];
+}
+
+impl fmt::Display for ReplayKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ReplayKind::Uniform => "uniform",
+            ReplayKind::Prioritized => "prioritized",
+        })
+    }
+}
+
+impl Serialize for EnvId {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for EnvId {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// Test phases: every `every_n_episode` training episodes, `n_tests` episodes
+/// with the deterministic policy on a separate environment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TestSpec {
+    /// Training episodes between two test phases.
+    pub every_n_episode: usize,
+    /// Episodes per test phase.
+    pub n_tests: usize,
+}
+
+impl Default for TestSpec {
+    fn default() -> Self {
+        TestSpec {
+            every_n_episode: 10,
+            n_tests: 100,
+        }
+    }
+}
+
+/// The study's ε schedule: ε = start − (start − end)·min(1, episode/decay),
+/// the scale of the exploration noise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EpsilonSpec {
+    /// ε at episode 0.
+    pub start: f64,
+    /// ε from episode `decay` on.
+    pub end: f64,
+    /// Episodes over which ε decays linearly.
+    pub decay: f64,
+}
+
+impl Default for EpsilonSpec {
+    fn default() -> Self {
+        EpsilonSpec {
+            start: 0.9,
+            end: 0.2,
+            decay: 300.0,
+        }
+    }
+}
+
+/// Ornstein–Uhlenbeck exploration noise x ← x + θ(μ − x) + σ·N(0, 1), in
+/// units of the action.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OuSpec {
+    /// Long-run mean μ.
+    pub mu: f64,
+    /// Scale σ of the Gaussian increment.
+    pub sigma: f64,
+    /// Mean-reversion rate θ per step.
+    pub theta: f64,
+}
+
+impl Default for OuSpec {
+    fn default() -> Self {
+        OuSpec {
+            mu: 0.0,
+            sigma: 0.3,
+            theta: 0.15,
+        }
+    }
+}
+
+/// Proportional prioritized replay: priority (|δ| + eps)^alpha, importance
+/// weights with β annealed from `beta_start` to 1 over `beta_frames` env steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrioritizedSpec {
+    /// Exponent α of the priorities (0 = uniform).
+    pub alpha: f64,
+    /// β of the importance weights at step 0.
+    pub beta_start: f64,
+    /// Environment steps over which β reaches 1.
+    pub beta_frames: f64,
+    /// Added to |δ| so no transition has priority 0.
+    pub eps: f64,
+}
+
+impl Default for PrioritizedSpec {
+    fn default() -> Self {
+        PrioritizedSpec {
+            alpha: 0.6,
+            beta_start: 0.4,
+            beta_frames: 100_000.0,
+            eps: 1e-5,
+        }
+    }
+}
+
+/// Everything one run needs. Its id is the SHA-256 of its canonical JSON
+/// (see [`crate::spec::run_id`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// The environment.
+    pub env: EnvId,
+    /// The learning algorithm.
+    pub algorithm: Algorithm,
+    /// The replay buffer.
+    pub replay: ReplayKind,
+    /// Seed of the run's generator (every random number of the run derives from it).
+    pub seed: u64,
+    /// Training episodes.
+    pub episodes: usize,
+    /// Time limit of an episode, in steps (a truncation, not a terminal state).
+    pub episode_max_len: usize,
+    /// First episodes acting uniformly at random.
+    pub random_episodes: usize,
+    /// Transitions per update.
+    pub batch_size: usize,
+    /// Transitions stored before updates start.
+    pub replay_min_size: usize,
+    /// Capacity of the replay buffer, in transitions.
+    pub replay_max_size: usize,
+    /// Adam learning rate of the actor (policy).
+    pub actor_lr: f64,
+    /// Adam learning rate of the critic(s).
+    pub critic_lr: f64,
+    /// L2 weight decay of both optimisers.
+    pub weight_decay: f64,
+    /// Discount γ.
+    pub discount: f64,
+    /// Polyak rate τ of the target networks: θ' ← τθ + (1 − τ)θ'.
+    pub soft_target_tau: f64,
+    /// Updates per environment step once `replay_min_size` is reached.
+    pub n_updates_per_step: usize,
+    /// Widths of the hidden layers of every network.
+    pub hidden: Vec<usize>,
+    /// Test phases.
+    pub test: TestSpec,
+    /// Exploration scale schedule.
+    pub epsilon: EpsilonSpec,
+    /// Exploration noise process.
+    pub ou: OuSpec,
+    /// Prioritized replay parameters (used when `replay` is `prioritized`).
+    pub prioritized: PrioritizedSpec,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            env: EnvId::PendulumV0,
+            algorithm: Algorithm::Ddpg,
+            replay: ReplayKind::Uniform,
+            seed: 0,
+            episodes: 300,
+            episode_max_len: 200,
+            random_episodes: 10,
+            batch_size: 30,
+            replay_min_size: 2500,
+            replay_max_size: 1_000_000,
+            actor_lr: 1e-4,
+            critic_lr: 1e-4,
+            weight_decay: 0.0,
+            discount: 0.99,
+            soft_target_tau: 0.001,
+            n_updates_per_step: 1,
+            hidden: vec![256, 256],
+            test: TestSpec::default(),
+            epsilon: EpsilonSpec::default(),
+            ou: OuSpec::default(),
+            prioritized: PrioritizedSpec::default(),
+        }
+    }
+}
+
+impl RunSpec {
+    /// Problems that make the spec impossible to run (empty when it is valid).
+    /// Each names the field by its dotted path.
+    pub fn problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let mut need = |ok: bool, msg: String| {
+            if !ok {
+                p.push(msg);
+            }
+        };
+        need(
+            self.episodes >= 1,
+            format!("episodes must be at least 1 (got {})", self.episodes),
+        );
+        need(
+            self.episode_max_len >= 1,
+            format!(
+                "episode_max_len must be at least 1 (got {})",
+                self.episode_max_len
+            ),
+        );
+        need(
+            self.batch_size >= 1,
+            format!("batch_size must be at least 1 (got {})", self.batch_size),
+        );
+        need(
+            self.replay_min_size >= self.batch_size,
+            format!(
+                "replay_min_size ({}) must be at least batch_size ({})",
+                self.replay_min_size, self.batch_size
+            ),
+        );
+        need(
+            self.replay_max_size >= self.replay_min_size,
+            format!(
+                "replay_max_size ({}) must be at least replay_min_size ({})",
+                self.replay_max_size, self.replay_min_size
+            ),
+        );
+        need(
+            !self.hidden.is_empty(),
+            "hidden must list at least one layer width".into(),
+        );
+        need(
+            self.hidden.iter().all(|&h| h >= 1),
+            format!("hidden widths must be at least 1 (got {:?})", self.hidden),
+        );
+        need(
+            self.soft_target_tau > 0.0 && self.soft_target_tau <= 1.0,
+            format!(
+                "soft_target_tau must be in (0, 1] (got {})",
+                self.soft_target_tau
+            ),
+        );
+        need(
+            (0.0..=1.0).contains(&self.discount),
+            format!("discount must be in [0, 1] (got {})", self.discount),
+        );
+        need(
+            self.actor_lr.is_finite() && self.actor_lr >= 0.0,
+            format!(
+                "actor_lr must be a finite number ≥ 0 (got {})",
+                self.actor_lr
+            ),
+        );
+        need(
+            self.critic_lr.is_finite() && self.critic_lr >= 0.0,
+            format!(
+                "critic_lr must be a finite number ≥ 0 (got {})",
+                self.critic_lr
+            ),
+        );
+        need(
+            self.weight_decay.is_finite() && self.weight_decay >= 0.0,
+            format!("weight_decay must be ≥ 0 (got {})", self.weight_decay),
+        );
+        need(
+            self.test.every_n_episode >= 1,
+            format!(
+                "test.every_n_episode must be at least 1 (got {})",
+                self.test.every_n_episode
+            ),
+        );
+        need(
+            self.test.n_tests >= 1,
+            format!(
+                "test.n_tests must be at least 1 (got {})",
+                self.test.n_tests
+            ),
+        );
+        need(
+            self.epsilon.decay > 0.0,
+            format!("epsilon.decay must be > 0 (got {})", self.epsilon.decay),
+        );
+        need(
+            self.ou.sigma >= 0.0 && self.ou.theta >= 0.0,
+            "ou.sigma and ou.theta must be ≥ 0".into(),
+        );
+        let pr = &self.prioritized;
+        need(
+            pr.alpha >= 0.0,
+            format!("prioritized.alpha must be ≥ 0 (got {})", pr.alpha),
+        );
+        need(
+            (0.0..=1.0).contains(&pr.beta_start),
+            format!(
+                "prioritized.beta_start must be in [0, 1] (got {})",
+                pr.beta_start
+            ),
+        );
+        need(
+            pr.beta_frames > 0.0,
+            format!(
+                "prioritized.beta_frames must be > 0 (got {})",
+                pr.beta_frames
+            ),
+        );
+        need(
+            pr.eps > 0.0,
+            format!("prioritized.eps must be > 0 (got {})", pr.eps),
+        );
+        p
+    }
+}

@@ -1,0 +1,236 @@
+//! Run folders: `runs/<id>/{spec.json, episodes.csv, tests.csv, run.json}`.
+//!
+//! A run is written into `runs/<id>.partial/` and renamed into place when all
+//! its files are on disk, so a killed process leaves either no folder or a
+//! `.partial` one that never counts. episodes.csv and tests.csv hold no
+//! wall-clock time: they are byte-identical when a run is repeated. Times,
+//! versions and the CPU go to run.json, with the SHA-256 of both CSVs.
+
+use crate::provenance::{self, Cpu};
+use crate::spec::{self, RunSpec};
+use crate::train::RunResult;
+use crate::Error;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs::{self, File};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// File names inside a run folder.
+pub const SPEC_JSON: &str = "spec.json";
+/// Per-episode training records.
+pub const EPISODES_CSV: &str = "episodes.csv";
+/// Per-test-phase records.
+pub const TESTS_CSV: &str = "tests.csv";
+/// Status, times, hashes, provenance.
+pub const RUN_JSON: &str = "run.json";
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Every episode ran.
+    Completed,
+    /// Stopped early; `reason` says why.
+    Failed,
+}
+
+/// Versions of what produced a run.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Versions {
+    /// rlsweep's version.
+    pub rlsweep: String,
+    /// libtorch's version.
+    pub libtorch: String,
+    /// The stored format version (also hashed into the run id).
+    pub format: u32,
+}
+
+/// The contents of run.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// The run id (SHA-256 of the canonical spec).
+    pub id: String,
+    /// How the run ended.
+    pub status: Status,
+    /// Why it failed (absent when completed).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub reason: Option<String>,
+    /// Training episodes recorded.
+    pub episodes_done: usize,
+    /// Start time, RFC 3339 UTC.
+    pub started: String,
+    /// End time, RFC 3339 UTC.
+    pub finished: String,
+    /// Wall-clock duration of training, in seconds.
+    pub duration_s: f64,
+    /// SHA-256 (hex) of episodes.csv and tests.csv.
+    pub sha256: BTreeMap<String, String>,
+    /// What produced the run.
+    pub versions: Versions,
+    /// The machine's CPU.
+    pub cpu: Cpu,
+}
+
+/// Wall-clock span of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct Times {
+    /// When training started.
+    pub started: SystemTime,
+    /// When it ended.
+    pub finished: SystemTime,
+}
+
+/// `<out>/runs/<id>`.
+pub fn run_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(id)
+}
+
+/// The run.json of a finished run folder, if there is a readable one.
+pub fn read_info(out: &Path, id: &str) -> Option<RunInfo> {
+    let text = fs::read_to_string(run_dir(out, id).join(RUN_JSON)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Whether `<out>/runs/<id>` holds a completed run.
+pub fn is_complete(out: &Path, id: &str) -> bool {
+    read_info(out, id).is_some_and(|info| info.status == Status::Completed)
+}
+
+/// episodes.csv: `episode,steps,return,running_mean_100` and the agent's metric
+/// columns (empty where an episode had no update).
+pub fn episodes_csv(result: &RunResult) -> String {
+    let mut out = String::from("episode,steps,return,running_mean_100");
+    for name in &result.metric_names {
+        out.push(',');
+        out.push_str(name);
+    }
+    out.push('\n');
+    for e in &result.episodes {
+        let _ = write!(
+            out,
+            "{},{},{},{}",
+            e.episode, e.steps, e.ret, e.running_mean_100
+        );
+        for m in &e.metrics {
+            out.push(',');
+            if let Some(m) = m {
+                let _ = write!(out, "{m}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// tests.csv: `episode,mean,std,min,max,mean_steps`, one row per test phase.
+pub fn tests_csv(result: &RunResult) -> String {
+    let mut out = String::from("episode,mean,std,min,max,mean_steps\n");
+    for t in &result.tests {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{}",
+            t.episode, t.mean, t.std, t.min, t.max, t.mean_steps
+        );
+    }
+    out
+}
+
+/// Hex SHA-256 of some bytes.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    format!("{:x}", Sha256::digest(bytes))
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// Writes `contents` to `path` and flushes it to disk.
+fn write_synced(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    let mut file = File::create(path).map_err(io_err(path))?;
+    file.write_all(contents).map_err(io_err(path))?;
+    file.sync_all().map_err(io_err(path))
+}
+
+/// Writes a finished run (completed or failed) to `<out>/runs/<id>/`, through
+/// `<id>.partial/` and a rename; an earlier folder of the same id is replaced.
+/// Returns the run folder.
+pub fn write_run(
+    out: &Path,
+    spec: &RunSpec,
+    result: &RunResult,
+    times: Times,
+) -> Result<PathBuf, Error> {
+    let id = spec::run_id(spec);
+    let runs = out.join("runs");
+    fs::create_dir_all(&runs).map_err(io_err(&runs))?;
+    let partial = runs.join(format!("{id}.partial"));
+    if partial.exists() {
+        fs::remove_dir_all(&partial).map_err(io_err(&partial))?;
+    }
+    fs::create_dir(&partial).map_err(io_err(&partial))?;
+
+    let spec_value: serde_json::Value =
+        serde_json::from_str(&spec::canonical_json(spec)).expect("canonical JSON parses");
+    let mut spec_json = serde_json::to_string_pretty(&spec_value).expect("JSON serialises");
+    spec_json.push('\n');
+    write_synced(&partial.join(SPEC_JSON), spec_json.as_bytes())?;
+
+    let episodes = episodes_csv(result);
+    let tests = tests_csv(result);
+    write_synced(&partial.join(EPISODES_CSV), episodes.as_bytes())?;
+    write_synced(&partial.join(TESTS_CSV), tests.as_bytes())?;
+
+    let elapsed = times
+        .finished
+        .duration_since(times.started)
+        .unwrap_or_default();
+    let info = RunInfo {
+        id: id.clone(),
+        status: if result.failure.is_none() {
+            Status::Completed
+        } else {
+            Status::Failed
+        },
+        reason: result.failure.clone(),
+        episodes_done: result.episodes.len(),
+        started: humantime::format_rfc3339_millis(times.started).to_string(),
+        finished: humantime::format_rfc3339_millis(times.finished).to_string(),
+        duration_s: elapsed.as_secs_f64(),
+        sha256: BTreeMap::from([
+            (EPISODES_CSV.to_owned(), sha256_hex(episodes.as_bytes())),
+            (TESTS_CSV.to_owned(), sha256_hex(tests.as_bytes())),
+        ]),
+        versions: Versions {
+            rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
+            libtorch: provenance::LIBTORCH_VERSION.to_owned(),
+            format: spec::FORMAT_VERSION,
+        },
+        cpu: provenance::cpu(),
+    };
+    let mut info_json = serde_json::to_string_pretty(&info).expect("run info serialises");
+    info_json.push('\n');
+    write_synced(&partial.join(RUN_JSON), info_json.as_bytes())?;
+
+    let dir = run_dir(out, &id);
+    if dir.exists() {
+        // Move the old folder aside first: a rename cannot replace a non-empty folder.
+        let old = runs.join(format!("{id}.replaced-{}", std::process::id()));
+        fs::rename(&dir, &old).map_err(io_err(&dir))?;
+        fs::rename(&partial, &dir).map_err(io_err(&dir))?;
+        fs::remove_dir_all(&old).map_err(io_err(&old))?;
+    } else {
+        fs::rename(&partial, &dir).map_err(io_err(&dir))?;
+    }
+    // Make the rename itself durable.
+    if let Ok(d) = File::open(&runs) {
+        let _ = d.sync_all();
+    }
+    Ok(dir)
+}

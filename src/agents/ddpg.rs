@@ -174,3 +174,167 @@ impl Agent for Ddpg {
         out.metrics.push(actor_loss.double_value(&[]));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng;
+
+    /// The MLP's layers as f64 (weight rows, bias), for a forward pass by hand.
+    fn layers(net: &Mlp) -> Vec<(Vec<Vec<f64>>, Vec<f64>)> {
+        net.layers()
+            .iter()
+            .map(|l| {
+                let (out, inp) = (l.weight.size()[0] as usize, l.weight.size()[1] as usize);
+                let w: Vec<f64> = nets::to_vec(&l.weight).into_iter().map(f64::from).collect();
+                let rows = (0..out)
+                    .map(|o| w[o * inp..(o + 1) * inp].to_vec())
+                    .collect();
+                (
+                    rows,
+                    nets::to_vec(&l.bias).into_iter().map(f64::from).collect(),
+                )
+            })
+            .collect()
+    }
+
+    /// y = W_L(…relu(W_1 x + b_1)…) + b_L in f64.
+    fn forward(layers: &[(Vec<Vec<f64>>, Vec<f64>)], x: &[f64]) -> Vec<f64> {
+        let mut h = x.to_vec();
+        for (i, (w, b)) in layers.iter().enumerate() {
+            h = w
+                .iter()
+                .zip(b)
+                .map(|(row, bias)| row.iter().zip(&h).map(|(a, b)| a * b).sum::<f64>() + bias)
+                .collect();
+            if i + 1 < layers.len() {
+                h.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+        }
+        h
+    }
+
+    fn small_agent(spec: &RunSpec, seed: u64) -> Ddpg {
+        let bounds = ActionBounds {
+            low: vec![-2.0],
+            high: vec![2.0],
+        };
+        Ddpg::new(spec, 3, bounds, &mut rng::seeded(seed)).unwrap()
+    }
+
+    fn fixed_batch() -> Batch {
+        Batch {
+            obs: vec![0.1, -0.2, 0.3, 0.9, 0.4, -1.5, -0.7, 0.7, 2.0],
+            actions: vec![0.5, -1.5, 1.9],
+            rewards: vec![-1.0, -3.5, -0.25],
+            next_obs: vec![0.2, -0.1, 0.5, 0.8, 0.6, -1.0, -0.6, 0.8, 1.5],
+            dones: vec![0.0, 1.0, 0.0],
+            weights: vec![1.0, 0.5, 0.25],
+            indices: vec![0, 1, 2],
+        }
+    }
+
+    #[test]
+    fn losses_and_td_errors_match_the_equations() {
+        // lr 0: the update computes everything but moves nothing, so the
+        // networks read afterwards are the ones the losses were computed with.
+        let spec = RunSpec {
+            hidden: vec![5, 4],
+            actor_lr: 0.0,
+            critic_lr: 0.0,
+            discount: 0.9,
+            ..RunSpec::default()
+        };
+        let mut agent = small_agent(&spec, 1);
+        let batch = fixed_batch();
+        let mut update = Update::default();
+        agent.update(&batch, &mut rng::seeded(0), &mut update);
+
+        let (actor, critic) = (layers(&agent.actor), layers(&agent.critic));
+        let (actor_t, critic_t) = (layers(&agent.actor_target), layers(&agent.critic_target));
+        let mu = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64]| 2.0 * forward(net, s)[0].tanh();
+        let q = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64], a: f64| {
+            forward(net, &[s[0], s[1], s[2], a])[0]
+        };
+        let (mut critic_loss, mut actor_loss) = (0.0, 0.0);
+        for i in 0..3 {
+            let f = |v: &[f32]| {
+                v[3 * i..3 * i + 3]
+                    .iter()
+                    .map(|&x| f64::from(x))
+                    .collect::<Vec<f64>>()
+            };
+            let (s, s2) = (f(&batch.obs), f(&batch.next_obs));
+            let y = f64::from(batch.rewards[i])
+                + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
+            let delta = q(&critic, &s, f64::from(batch.actions[i])) - y;
+            assert!(
+                (f64::from(update.td_errors[i]) - delta).abs() < 1e-5,
+                "δ[{i}]: {} vs {delta}",
+                update.td_errors[i]
+            );
+            critic_loss += f64::from(batch.weights[i]) * delta * delta / 3.0;
+            actor_loss -= q(&critic, &s, mu(&actor, &s)) / 3.0;
+        }
+        assert!(
+            (update.metrics[0] - critic_loss).abs() < 1e-5,
+            "critic loss {} vs {critic_loss}",
+            update.metrics[0]
+        );
+        assert!(
+            (update.metrics[1] - actor_loss).abs() < 1e-5,
+            "actor loss {} vs {actor_loss}",
+            update.metrics[1]
+        );
+    }
+
+    #[test]
+    fn updates_fit_the_critic_to_its_target() {
+        let spec = RunSpec {
+            hidden: vec![16, 16],
+            critic_lr: 1e-2,
+            actor_lr: 0.0,
+            ..RunSpec::default()
+        };
+        let mut agent = small_agent(&spec, 2);
+        let batch = fixed_batch();
+        let mut update = Update::default();
+        agent.update(&batch, &mut rng::seeded(0), &mut update);
+        let first = update.metrics[0];
+        for _ in 0..200 {
+            agent.update(&batch, &mut rng::seeded(0), &mut update);
+        }
+        assert!(
+            update.metrics[0] < first * 0.05,
+            "critic loss {first} → {}",
+            update.metrics[0]
+        );
+    }
+
+    #[test]
+    fn init_comes_from_the_run_generator_only() {
+        let spec = RunSpec {
+            hidden: vec![8],
+            ..RunSpec::default()
+        };
+        tch::manual_seed(1);
+        let a = small_agent(&spec, 5);
+        tch::manual_seed(2); // libtorch's global generator must not matter
+        let b = small_agent(&spec, 5);
+        let c = small_agent(&spec, 6);
+        assert_eq!(layers(&a.actor), layers(&b.actor));
+        assert_eq!(layers(&a.critic), layers(&b.critic));
+        assert_ne!(layers(&a.actor), layers(&c.actor));
+        // Targets start equal to the online networks.
+        assert_eq!(layers(&a.actor), layers(&a.actor_target));
+        assert_eq!(layers(&a.critic), layers(&a.critic_target));
+        // Last layer within ±3e-3 (DDPG's init), hidden within ±1/√fan_in.
+        let actor = layers(&a.actor);
+        assert!(actor[1].0.iter().flatten().all(|w| w.abs() <= 3e-3));
+        assert!(actor[0]
+            .0
+            .iter()
+            .flatten()
+            .all(|w| w.abs() <= 1.0 / 3f64.sqrt()));
+    }
+}

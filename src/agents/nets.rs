@@ -101,6 +101,11 @@ impl Mlp {
         Mlp { layers }
     }
 
+    /// The layers, input side first.
+    pub fn layers(&self) -> &[Linear] {
+        &self.layers
+    }
+
     /// The network's output for a batch.
     pub fn forward(&self, x: &Tensor) -> Tensor {
         let (last, hidden) = self
@@ -167,4 +172,42 @@ pub fn to_vec(t: &Tensor) -> Vec<f32> {
 /// A fresh variable store on the CPU.
 pub fn var_store() -> VarStore {
     VarStore::new(Device::Cpu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn soft_update_is_tau_online_plus_one_minus_tau_target() {
+        let (online_vs, target_vs) = (var_store(), var_store());
+        let online = online_vs
+            .root()
+            .var_copy("w", &Tensor::from_slice(&[3.0f32, -1.0]));
+        let target = target_vs
+            .root()
+            .var_copy("w", &Tensor::from_slice(&[1.0f32, 1.0]));
+        let mut soft = SoftUpdate::new(&target_vs, &online_vs);
+        soft.apply(0.1);
+        // 0.1·3 + 0.9·1 = 1.2;  0.1·(−1) + 0.9·1 = 0.8
+        let v = to_vec(&target);
+        assert!(
+            (v[0] - 1.2).abs() < 1e-6 && (v[1] - 0.8).abs() < 1e-6,
+            "{v:?}"
+        );
+        soft.apply(0.1);
+        // 0.1·3 + 0.9·1.2 = 1.38;  0.1·(−1) + 0.9·0.8 = 0.62
+        let v = to_vec(&target);
+        assert!(
+            (v[0] - 1.38).abs() < 1e-6 && (v[1] - 0.62).abs() < 1e-6,
+            "{v:?}"
+        );
+        assert_eq!(
+            to_vec(&online),
+            [3.0, -1.0],
+            "the online network is untouched"
+        );
+        soft.apply(1.0);
+        assert_eq!(to_vec(&target), [3.0, -1.0], "τ = 1 is a hard copy");
+    }
 }

@@ -81,7 +81,7 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
             path: path.to_owned(),
             line: e.line(),
             column: e.column(),
-            message: e.to_string(),
+            message: strip_location(&e.to_string()),
         })?
     } else {
         serde_norway::from_str(&text).map_err(|e| {
@@ -105,6 +105,14 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
         });
     }
     Ok(spec)
+}
+
+/// A parser message without its trailing " at line L column C".
+fn strip_location(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) if message[i..].contains(" column ") => message[..i].to_owned(),
+        _ => message.to_owned(),
+    }
 }
 
 #[cfg(test)]
@@ -138,13 +146,11 @@ mod tests {
 
     #[test]
     fn ids_are_stable_across_program_versions() {
-        // Pinned: a change here silently orphans every stored result; bump FORMAT_VERSION instead.
-        let expected = run_id(&RunSpec::default());
-        let mut hasher = Sha256::new();
-        hasher.update(format!(
-            "rlsweep-run-v{FORMAT_VERSION}\n{}",
-            canonical_json(&RunSpec::default())
-        ));
-        assert_eq!(expected, format!("{:x}", hasher.finalize()));
+        // Pinned: if this changes, every stored result is orphaned. Change the
+        // RunSpec schema only together with FORMAT_VERSION, and re-pin.
+        assert_eq!(
+            run_id(&RunSpec::default()),
+            "ad59022d194976e70157cc668883318590488476f9770b99a10f5dabe7422c75"
+        );
     }
 }

@@ -1,0 +1,168 @@
+//! The `rlsweep` binary: subcommands, exit codes, and located bad-input errors.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn rlsweep(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn help_lists_every_subcommand() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rlsweep(&["--help"], dir.path());
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    for cmd in [
+        "plan", "sweep", "run", "report", "check", "verify", "status",
+    ] {
+        assert!(
+            help.contains(&format!("  {cmd} ")),
+            "--help lacks {cmd}:\n{help}"
+        );
+    }
+}
+
+#[test]
+fn subcommands_not_built_yet_say_so_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [&["report", "x"][..], &["status", "x"], &["plan", "x.yaml"]] {
+        let out = rlsweep(args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            stderr(&out).contains("not implemented yet"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+    }
+}
+
+#[test]
+fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
+            "unknown.yaml",
+            "seed: 1\nepisodez: 3\n",
+            &[
+                "unknown.yaml:2:1:",
+                "unknown field `episodez`",
+                "`episodes`",
+            ],
+        ),
+        (
+            "type.yaml",
+            "test: {every_n_episode: x}\n",
+            &["type.yaml:1:", "test.every_n_episode", "expected usize"],
+        ),
+        (
+            "env.yaml",
+            "env: Pendulum-v9\n",
+            &[
+                "env.yaml:1:",
+                "Pendulum-v0, Pendulum-v1, MountainCarContinuous-v0",
+            ],
+        ),
+        (
+            "algo.json",
+            "{\"seed\": 1,\n \"algorithm\": \"sac\"}",
+            &["algo.json:2:", "unknown variant `sac`", "`ddpg`"],
+        ),
+        (
+            "replay.yaml",
+            "replay: per\n",
+            &["replay.yaml:1:", "`uniform`", "`prioritized`"],
+        ),
+        (
+            "invalid.yaml",
+            "batch_size: 0\ndiscount: 2\n",
+            &[
+                "invalid.yaml",
+                "batch_size must be at least 1",
+                "discount must be in [0, 1]",
+            ],
+        ),
+    ];
+    for (name, text, expected) in cases {
+        std::fs::write(dir.path().join(name), text).unwrap();
+        let out = rlsweep(&["run", name], dir.path());
+        assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
+        for e in expected {
+            assert!(
+                stderr(&out).contains(e),
+                "{name}: `{e}` missing from:\n{}",
+                stderr(&out)
+            );
+        }
+        assert!(!stderr(&out).contains("panicked"), "{name}");
+        assert!(
+            !dir.path().join("reports").exists(),
+            "{name}: nothing is written for bad input"
+        );
+    }
+    let out = rlsweep(&["run", "missing.yaml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("cannot read missing.yaml"));
+}
+
+#[test]
+fn run_trains_once_then_reports_the_run_as_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = "seed: 2\nepisodes: 2\nepisode_max_len: 20\nrandom_episodes: 1\nbatch_size: 8\nreplay_min_size: 10\n\
+                hidden: [8]\ntest: {every_n_episode: 1, n_tests: 2}\n";
+    std::fs::write(dir.path().join("spec.yaml"), spec).unwrap();
+    let first = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
+    assert!(first.status.success(), "{}", stderr(&first));
+    let run_dir = String::from_utf8_lossy(&first.stdout).trim().to_owned();
+    assert!(
+        dir.path().join(&run_dir).join("run.json").is_file(),
+        "prints the run folder: {run_dir}"
+    );
+    let episodes = std::fs::read(dir.path().join(&run_dir).join("episodes.csv")).unwrap();
+
+    let second = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
+    assert!(second.status.success());
+    assert!(
+        stderr(&second).contains("already complete"),
+        "{}",
+        stderr(&second)
+    );
+
+    let forced = rlsweep(&["run", "spec.yaml", "--out", "out", "--force"], dir.path());
+    assert!(forced.status.success());
+    assert_eq!(
+        std::fs::read(dir.path().join(&run_dir).join("episodes.csv")).unwrap(),
+        episodes,
+        "same bytes when redone"
+    );
+}
+
+#[test]
+fn a_failed_run_exits_1_and_keeps_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = "seed: 5\nepisodes: 6\nepisode_max_len: 50\nrandom_episodes: 2\nbatch_size: 16\nreplay_min_size: 60\n\
+                hidden: [32, 32]\nactor_lr: 1.0e30\ncritic_lr: 1.0e30\ntest: {every_n_episode: 3, n_tests: 4}\n";
+    std::fs::write(dir.path().join("spec.yaml"), spec).unwrap();
+    let out = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("failed: non-finite"),
+        "{}",
+        stderr(&out)
+    );
+    let runs: Vec<_> = std::fs::read_dir(dir.path().join("out/runs"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(runs.len(), 1);
+    let info = std::fs::read_to_string(runs[0].path().join("run.json")).unwrap();
+    assert!(info.contains("\"status\": \"failed\""), "{info}");
+}

@@ -1,0 +1,187 @@
+//! One training run end to end: bit-reproducibility (twice, and beside another
+//! run in the same process), run-folder contents, and divergence handling.
+
+use rlsweep::commands;
+use rlsweep::spec::{self, ReplayKind, RunSpec, TestSpec};
+use rlsweep::store::{self, RunInfo, Status};
+use std::path::Path;
+
+/// A run small enough for the default suite (a few seconds), with updates,
+/// exploration and test phases all exercised.
+fn tiny(seed: u64, replay: ReplayKind) -> RunSpec {
+    RunSpec {
+        seed,
+        replay,
+        episodes: 6,
+        episode_max_len: 50,
+        random_episodes: 2,
+        batch_size: 16,
+        replay_min_size: 60,
+        hidden: vec![32, 32],
+        test: TestSpec {
+            every_n_episode: 3,
+            n_tests: 4,
+        },
+        ..RunSpec::default()
+    }
+}
+
+fn csvs(dir: &Path) -> (String, String) {
+    let read = |name| std::fs::read_to_string(dir.join(name)).unwrap();
+    (read(store::EPISODES_CSV), read(store::TESTS_CSV))
+}
+
+fn info(dir: &Path) -> RunInfo {
+    serde_json::from_str(&std::fs::read_to_string(dir.join(store::RUN_JSON)).unwrap()).unwrap()
+}
+
+#[test]
+fn same_spec_twice_gives_identical_csv_bytes() {
+    rlsweep::runtime::init();
+    for replay in [ReplayKind::Uniform, ReplayKind::Prioritized] {
+        let spec = tiny(3, replay);
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let dir_a = commands::train_and_store(&spec, a.path(), |_| {}).unwrap();
+        let dir_b = commands::train_and_store(&spec, b.path(), |_| {}).unwrap();
+        assert_eq!(csvs(&dir_a), csvs(&dir_b), "{replay}");
+        assert_eq!(info(&dir_a).sha256, info(&dir_b).sha256);
+    }
+}
+
+#[test]
+fn concurrent_runs_match_runs_alone() {
+    rlsweep::runtime::init();
+    let specs = [
+        tiny(1, ReplayKind::Prioritized),
+        tiny(2, ReplayKind::Uniform),
+    ];
+    let alone_out = tempfile::tempdir().unwrap();
+    let alone: Vec<(String, String)> = specs
+        .iter()
+        .map(|s| csvs(&commands::train_and_store(s, alone_out.path(), |_| {}).unwrap()))
+        .collect();
+    let out = tempfile::tempdir().unwrap();
+    let together: Vec<(String, String)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = specs
+            .iter()
+            .map(|s| {
+                scope.spawn(|| csvs(&commands::train_and_store(s, out.path(), |_| {}).unwrap()))
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(alone, together);
+    assert_ne!(
+        together[0], together[1],
+        "different seeds and replays give different runs"
+    );
+}
+
+#[test]
+fn run_folder_has_the_documented_files_and_columns() {
+    rlsweep::runtime::init();
+    let spec = tiny(4, ReplayKind::Uniform);
+    let out = tempfile::tempdir().unwrap();
+    let dir = commands::train_and_store(&spec, out.path(), |_| {}).unwrap();
+    assert_eq!(dir, out.path().join("runs").join(spec::run_id(&spec)));
+    assert!(!out
+        .path()
+        .join("runs")
+        .join(format!("{}.partial", spec::run_id(&spec)))
+        .exists());
+
+    let stored: RunSpec =
+        serde_json::from_str(&std::fs::read_to_string(dir.join(store::SPEC_JSON)).unwrap())
+            .unwrap();
+    assert_eq!(stored, spec);
+
+    let (episodes, tests) = csvs(&dir);
+    let rows: Vec<Vec<&str>> = episodes.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        rows[0],
+        [
+            "episode",
+            "steps",
+            "return",
+            "running_mean_100",
+            "critic_loss",
+            "actor_loss"
+        ]
+    );
+    assert_eq!(rows.len(), 1 + 6);
+    let returns: Vec<f64> = rows[1..].iter().map(|r| r[2].parse().unwrap()).collect();
+    for (i, r) in rows[1..].iter().enumerate() {
+        assert_eq!(r[0], (i + 1).to_string());
+        assert_eq!(
+            r[1], "50",
+            "Pendulum never terminates: every episode hits the time limit"
+        );
+        let mean: f64 = r[3].parse().unwrap();
+        let expected = returns[..=i].iter().sum::<f64>() / (i + 1) as f64;
+        assert!(
+            (mean - expected).abs() < 1e-9,
+            "running mean at episode {}",
+            i + 1
+        );
+    }
+    // Updates start once 60 transitions are stored: during episode 2 (steps 51–100).
+    assert_eq!(rows[1][4], "", "no update in episode 1");
+    assert!(rows[2][4].parse::<f64>().unwrap() > 0.0);
+
+    let tests: Vec<Vec<f64>> = tests
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(tests.len(), 2);
+    for (t, episode) in tests.iter().zip([3.0, 6.0]) {
+        assert_eq!(t[0], episode);
+        assert!(t[3] <= t[1] && t[1] <= t[4], "min ≤ mean ≤ max");
+        assert!(t[2] >= 0.0 && t[5] == 50.0);
+    }
+
+    let info = info(&dir);
+    assert_eq!(info.status, Status::Completed);
+    assert_eq!(info.id, spec::run_id(&spec));
+    assert_eq!(info.episodes_done, 6);
+    assert_eq!(
+        info.sha256[store::EPISODES_CSV],
+        store::sha256_hex(episodes.as_bytes())
+    );
+    assert!(info.duration_s > 0.0);
+    assert!(
+        !episodes.contains("2026-") && !info.started.is_empty(),
+        "wall-clock only in run.json"
+    );
+}
+
+#[test]
+fn a_diverging_run_is_recorded_as_failed_with_what_it_has() {
+    rlsweep::runtime::init();
+    // An absurd critic learning rate blows the critic up within a few updates.
+    let spec = RunSpec {
+        critic_lr: 1e30,
+        actor_lr: 1e30,
+        ..tiny(5, ReplayKind::Prioritized)
+    };
+    let out = tempfile::tempdir().unwrap();
+    let err = commands::train_and_store(&spec, out.path(), |_| {}).unwrap_err();
+    let rlsweep::Error::RunFailed { reason, dir, .. } = &err else {
+        panic!("expected RunFailed, got {err}")
+    };
+    assert!(reason.contains("non-finite"), "{reason}");
+    let info = info(dir);
+    assert_eq!(info.status, Status::Failed);
+    assert_eq!(info.reason.as_deref(), Some(reason.as_str()));
+    let (episodes, _) = csvs(dir);
+    assert_eq!(episodes.lines().count(), 1 + info.episodes_done);
+    assert!(
+        info.episodes_done >= 2 && info.episodes_done < 6,
+        "stopped early, after updates began"
+    );
+    assert!(
+        !store::is_complete(out.path(), &spec::run_id(&spec)),
+        "a failed run does not count as done"
+    );
+    assert_eq!(err.exit_code(), 1);
+}

@@ -145,6 +145,28 @@ mod tests {
     }
 
     #[test]
+    fn counts_may_be_written_as_whole_floats() {
+        let a: RunSpec =
+            serde_norway::from_str("replay_max_size: 1e6\nbatch_size: 30.0\n").unwrap();
+        assert_eq!((a.replay_max_size, a.batch_size), (1_000_000, 30));
+        assert_eq!(run_id(&a), run_id(&RunSpec::default()));
+        for bad in [
+            "batch_size: 2.5",
+            "batch_size: -3",
+            "batch_size: many",
+            "episodes: 1e300",
+        ] {
+            let err = serde_norway::from_str::<RunSpec>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("whole number") || err.contains("too large"),
+                "{bad}: {err}"
+            );
+        }
+    }
+
+    #[test]
     fn ids_are_stable_across_program_versions() {
         // Pinned: if this changes, every stored result is orphaned. Change the
         // RunSpec schema only together with FORMAT_VERSION, and re-pin.

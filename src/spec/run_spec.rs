@@ -52,6 +52,33 @@ impl fmt::Display for ReplayKind {
     }
 }
 
+/// A count (usize) that may be written as an integral float, as in the
+/// study's tables (`replay_max_size: 1e6`).
+fn count<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    struct Count;
+    impl serde::de::Visitor<'_> for Count {
+        type Value = usize;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("a non-negative whole number")
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<usize, E> {
+            usize::try_from(v).map_err(|_| E::custom(format!("{v} is too large")))
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<usize, E> {
+            usize::try_from(v)
+                .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<usize, E> {
+            if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
+                Ok(v as usize)
+            } else {
+                Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
+            }
+        }
+    }
+    d.deserialize_any(Count)
+}
+
 impl Serialize for EnvId {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(self.name())
@@ -71,8 +98,10 @@ impl<'de> Deserialize<'de> for EnvId {
 #[serde(deny_unknown_fields, default)]
 pub struct TestSpec {
     /// Training episodes between two test phases.
+    #[serde(deserialize_with = "count")]
     pub every_n_episode: usize,
     /// Episodes per test phase.
+    #[serde(deserialize_with = "count")]
     pub n_tests: usize,
 }
 
@@ -171,16 +200,22 @@ pub struct RunSpec {
     /// Seed of the run's generator (every random number of the run derives from it).
     pub seed: u64,
     /// Training episodes.
+    #[serde(deserialize_with = "count")]
     pub episodes: usize,
     /// Time limit of an episode, in steps (a truncation, not a terminal state).
+    #[serde(deserialize_with = "count")]
     pub episode_max_len: usize,
     /// First episodes acting uniformly at random.
+    #[serde(deserialize_with = "count")]
     pub random_episodes: usize,
     /// Transitions per update.
+    #[serde(deserialize_with = "count")]
     pub batch_size: usize,
     /// Transitions stored before updates start.
+    #[serde(deserialize_with = "count")]
     pub replay_min_size: usize,
     /// Capacity of the replay buffer, in transitions.
+    #[serde(deserialize_with = "count")]
     pub replay_max_size: usize,
     /// Adam learning rate of the actor (policy).
     pub actor_lr: f64,
@@ -193,6 +228,7 @@ pub struct RunSpec {
     /// Polyak rate τ of the target networks: θ' ← τθ + (1 − τ)θ'.
     pub soft_target_tau: f64,
     /// Updates per environment step once `replay_min_size` is reached.
+    #[serde(deserialize_with = "count")]
     pub n_updates_per_step: usize,
     /// Widths of the hidden layers of every network.
     pub hidden: Vec<usize>,

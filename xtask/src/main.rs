@@ -18,8 +18,12 @@ commands:
   sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...`
   test                  provision, then run every test (what CI runs)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
+  learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   provision             only provision libtorch and print where it is
 ";
+
+/// The learning checks of tests/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
+const LEARN_CHECKS: [&str; 1] = ["ddpg-pendulum"];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -53,6 +57,36 @@ fn run(args: &[String]) -> Result<ExitCode> {
             cargo(
                 &root,
                 &["bench", "--package", "rlsweep", "--bench", "throughput"],
+            )
+        }
+        "learn" => {
+            let Some(name) = args.get(1) else {
+                bail!(
+                    "`cargo xtask learn` needs a check name: {}",
+                    LEARN_CHECKS.join(", ")
+                );
+            };
+            if !LEARN_CHECKS.contains(&name.as_str()) {
+                bail!(
+                    "unknown learning check `{name}`; valid choices: {}",
+                    LEARN_CHECKS.join(", ")
+                );
+            }
+            libtorch::provision(&root)?;
+            let test = name.replace('-', "_");
+            cargo(
+                &root,
+                &[
+                    "test",
+                    "--release",
+                    "--test",
+                    "learn",
+                    "--",
+                    "--ignored",
+                    "--exact",
+                    "--nocapture",
+                    &test,
+                ],
             )
         }
         "sweep" => {

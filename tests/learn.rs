@@ -1,0 +1,93 @@
+//! Learning checks: long runs that show an algorithm really learns. Not in the
+//! default suite (`#[ignore]`); run with `cargo xtask learn NAME`, e.g.
+//! `cargo xtask learn ddpg-pendulum`.
+
+use rlsweep::spec::{RunSpec, TestSpec};
+use rlsweep::train;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Trains `base` for each seed (as many in parallel as there are cores),
+/// prints every seed's test-phase means, and asserts that the mean over seeds
+/// of the last test phase is above `threshold`.
+fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
+    rlsweep::runtime::init();
+    let next = AtomicUsize::new(0);
+    let results = Mutex::new(Vec::new());
+    let workers = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(seeds.len());
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(&seed) = seeds.get(i) else { break };
+                let spec = RunSpec {
+                    seed,
+                    ..base.clone()
+                };
+                let result = train::train(&spec, |_| {}).unwrap();
+                assert!(
+                    result.failure.is_none(),
+                    "seed {seed} failed: {:?}",
+                    result.failure
+                );
+                results.lock().unwrap().push((seed, result));
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|(seed, _)| *seed);
+
+    println!(
+        "{name}: test-phase mean return per seed ({} test episodes each)",
+        base.test.n_tests
+    );
+    let episodes: Vec<String> = results[0]
+        .1
+        .tests
+        .iter()
+        .map(|t| format!("{:>8}", t.episode))
+        .collect();
+    println!("seed | {}", episodes.join(" "));
+    for (seed, result) in &results {
+        let means: Vec<String> = result
+            .tests
+            .iter()
+            .map(|t| format!("{:>8.1}", t.mean))
+            .collect();
+        println!("{seed:>4} | {}", means.join(" "));
+    }
+    let last: Vec<f64> = results
+        .iter()
+        .map(|(_, r)| r.tests.last().unwrap().mean)
+        .collect();
+    let mean = last.iter().sum::<f64>() / last.len() as f64;
+    let sd =
+        (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
+    println!(
+        "{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})",
+        last.len()
+    );
+    assert!(
+        mean > threshold,
+        "{name}: mean of the last test phase {mean:.1} is not above {threshold}"
+    );
+}
+
+/// DDPG on Pendulum-v0 with the study's defaults, 150 episodes, 5 seeds:
+/// better than −500 (a random policy scores about −1200).
+#[test]
+#[ignore = "long learning check: cargo xtask learn ddpg-pendulum"]
+fn ddpg_pendulum() {
+    let base = RunSpec {
+        episodes: 150,
+        test: TestSpec {
+            every_n_episode: 10,
+            n_tests: 100,
+        },
+        ..RunSpec::default()
+    };
+    learning_check("ddpg-pendulum", base, &[0, 1, 2, 3, 4], -500.0);
+}

@@ -18,18 +18,9 @@ fn main() {
     };
     let libtorch = PathBuf::from(libtorch);
     // Re-run when `target/libtorch` is re-pointed at another cache folder.
-    println!(
-        "cargo:rerun-if-changed={}",
-        libtorch.join("build-version").display()
-    );
+    println!("cargo:rerun-if-changed={}", libtorch.join("build-version").display());
     let version = std::fs::read_to_string(libtorch.join("build-version")).unwrap_or_default();
-    println!(
-        "cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION={}",
-        version.trim()
-    );
+    println!("cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION={}", version.trim());
     let resolved = libtorch.canonicalize().unwrap_or(libtorch);
-    println!(
-        "cargo:rustc-link-arg=-Wl,-rpath,{}",
-        resolved.join("lib").display()
-    );
+    println!("cargo:rustc-link-arg=-Wl,-rpath,{}", resolved.join("lib").display());
 }

@@ -33,11 +33,7 @@ fn env_throughput() {
     const STEPS: u64 = 1_000_000;
     println!("| env_throughput | env | steps/s |");
     println!("|---|---|---|");
-    for id in [
-        EnvId::PendulumV0,
-        EnvId::PendulumV1,
-        EnvId::MountainCarContinuousV0,
-    ] {
+    for id in [EnvId::PendulumV0, EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
         let mut env = envs::make(id, id.default_max_episode_steps());
         let mut rng = rng::seeded(0);
         let high = env.action_high()[0];
@@ -121,10 +117,7 @@ fn training_throughput() {
         let rate = best_rate(steps, || {
             black_box(rlsweep::train::train(&spec, |_| {}).unwrap());
         });
-        println!(
-            "| training_throughput | {} | {replay} | {rate:.0} |",
-            spec.algorithm
-        );
+        println!("| training_throughput | {} | {replay} | {rate:.0} |", spec.algorithm);
     }
 }
 

@@ -35,11 +35,7 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
 }
 
 /// Trains `spec` and writes its folder under `out`; failures are written too.
-pub fn train_and_store(
-    spec: &RunSpec,
-    out: &Path,
-    progress: impl FnMut(Progress),
-) -> Result<PathBuf, Error> {
+pub fn train_and_store(spec: &RunSpec, out: &Path, progress: impl FnMut(Progress)) -> Result<PathBuf, Error> {
     let started = SystemTime::now();
     let result = train::train(spec, progress)?;
     let times = Times {

@@ -21,10 +21,7 @@ pub enum Error {
     },
     /// A spec that parses but cannot be run.
     #[error("{}: invalid run spec:\n  - {}", path.display(), problems.join("\n  - "))]
-    InvalidSpec {
-        path: PathBuf,
-        problems: Vec<String>,
-    },
+    InvalidSpec { path: PathBuf, problems: Vec<String> },
     /// An input file that cannot be read.
     #[error("cannot read {}: {source}", path.display())]
     ReadInput {
@@ -45,11 +42,7 @@ pub enum Error {
     /// A run stopped before its end (diverged, non-finite loss or return); its
     /// folder holds everything written up to then, with the reason in run.json.
     #[error("run {id} failed: {reason} (outputs in {})", dir.display())]
-    RunFailed {
-        id: String,
-        reason: String,
-        dir: PathBuf,
-    },
+    RunFailed { id: String, reason: String, dir: PathBuf },
 }
 
 impl Error {

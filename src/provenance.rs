@@ -47,9 +47,7 @@ pub fn cpu() -> Cpu {
     let flags: Vec<&str> = flags.split_whitespace().collect();
     Cpu {
         model: field("model name"),
-        logical_cpus: std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
+        logical_cpus: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         features: KERNEL_FEATURES
             .iter()
             .filter(|f| flags.contains(f))

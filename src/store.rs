@@ -110,11 +110,7 @@ pub fn episodes_csv(result: &RunResult) -> String {
     }
     out.push('\n');
     for e in &result.episodes {
-        let _ = write!(
-            out,
-            "{},{},{},{}",
-            e.episode, e.steps, e.ret, e.running_mean_100
-        );
+        let _ = write!(out, "{},{},{},{}", e.episode, e.steps, e.ret, e.running_mean_100);
         for m in &e.metrics {
             out.push(',');
             if let Some(m) = m {
@@ -161,12 +157,7 @@ fn write_synced(path: &Path, contents: &[u8]) -> Result<(), Error> {
 /// Writes a finished run (completed or failed) to `<out>/runs/<id>/`, through
 /// `<id>.partial/` and a rename; an earlier folder of the same id is replaced.
 /// Returns the run folder.
-pub fn write_run(
-    out: &Path,
-    spec: &RunSpec,
-    result: &RunResult,
-    times: Times,
-) -> Result<PathBuf, Error> {
+pub fn write_run(out: &Path, spec: &RunSpec, result: &RunResult, times: Times) -> Result<PathBuf, Error> {
     let id = spec::run_id(spec);
     let runs = out.join("runs");
     fs::create_dir_all(&runs).map_err(io_err(&runs))?;
@@ -187,10 +178,7 @@ pub fn write_run(
     write_synced(&partial.join(EPISODES_CSV), episodes.as_bytes())?;
     write_synced(&partial.join(TESTS_CSV), tests.as_bytes())?;
 
-    let elapsed = times
-        .finished
-        .duration_since(times.started)
-        .unwrap_or_default();
+    let elapsed = times.finished.duration_since(times.started).unwrap_or_default();
     let info = RunInfo {
         id: id.clone(),
         status: if result.failure.is_none() {

@@ -95,12 +95,7 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
     let mut replay_rng = rng::stream(spec.seed, Stream::Replay);
     let mut test_rng = rng::stream(spec.seed, Stream::Test);
     let mut update_rng = rng::stream(spec.seed, Stream::Update);
-    let mut agent = agents::make(
-        spec,
-        obs_dim,
-        bounds.clone(),
-        &mut rng::stream(spec.seed, Stream::Init),
-    )?;
+    let mut agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init))?;
     let mut buffer = replay::make(spec, obs_dim, act_dim);
 
     let metric_names = agent.metric_names().to_vec();
@@ -210,12 +205,7 @@ fn uniform_action(bounds: &ActionBounds, rng: &mut Rng) -> Vec<f32> {
 }
 
 /// Runs one episode on each of `envs` with the deterministic policy, in lockstep.
-fn test_phase(
-    agent: &dyn Agent,
-    envs: &mut [Box<dyn Env>],
-    rng: &mut Rng,
-    episode: usize,
-) -> TestRecord {
+fn test_phase(agent: &dyn Agent, envs: &mut [Box<dyn Env>], rng: &mut Rng, episode: usize) -> TestRecord {
     let obs_dim = envs[0].observation_dim();
     let act_dim = envs[0].action_dim();
     let mut obs: Vec<Vec<f32>> = envs.iter_mut().map(|e| e.reset(rng)).collect();

@@ -21,13 +21,8 @@ fn help_lists_every_subcommand() {
     let out = rlsweep(&["--help"], dir.path());
     assert!(out.status.success());
     let help = String::from_utf8_lossy(&out.stdout);
-    for cmd in [
-        "plan", "sweep", "run", "report", "check", "verify", "status",
-    ] {
-        assert!(
-            help.contains(&format!("  {cmd} ")),
-            "--help lacks {cmd}:\n{help}"
-        );
+    for cmd in ["plan", "sweep", "run", "report", "check", "verify", "status"] {
+        assert!(help.contains(&format!("  {cmd} ")), "--help lacks {cmd}:\n{help}");
     }
 }
 
@@ -52,24 +47,21 @@ fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
         (
             "unknown.yaml",
             "seed: 1\nepisodez: 3\n",
-            &[
-                "unknown.yaml:2:1:",
-                "unknown field `episodez`",
-                "`episodes`",
-            ],
+            &["unknown.yaml:2:1:", "unknown field `episodez`", "`episodes`"],
         ),
         (
             "type.yaml",
             "test: {every_n_episode: x}\n",
-            &["type.yaml:1:", "test.every_n_episode", "expected usize"],
+            &[
+                "type.yaml:1:25:",
+                "test.every_n_episode",
+                "expected a non-negative whole number",
+            ],
         ),
         (
             "env.yaml",
             "env: Pendulum-v9\n",
-            &[
-                "env.yaml:1:",
-                "Pendulum-v0, Pendulum-v1, MountainCarContinuous-v0",
-            ],
+            &["env.yaml:1:", "Pendulum-v0, Pendulum-v1, MountainCarContinuous-v0"],
         ),
         (
             "algo.json",
@@ -130,11 +122,7 @@ fn run_trains_once_then_reports_the_run_as_complete() {
 
     let second = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
     assert!(second.status.success());
-    assert!(
-        stderr(&second).contains("already complete"),
-        "{}",
-        stderr(&second)
-    );
+    assert!(stderr(&second).contains("already complete"), "{}", stderr(&second));
 
     let forced = rlsweep(&["run", "spec.yaml", "--out", "out", "--force"], dir.path());
     assert!(forced.status.success());
@@ -153,11 +141,7 @@ fn a_failed_run_exits_1_and_keeps_its_folder() {
     std::fs::write(dir.path().join("spec.yaml"), spec).unwrap();
     let out = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("failed: non-finite"),
-        "{}",
-        stderr(&out)
-    );
+    assert!(stderr(&out).contains("failed: non-finite"), "{}", stderr(&out));
     let runs: Vec<_> = std::fs::read_dir(dir.path().join("out/runs"))
         .unwrap()
         .flatten()

@@ -36,10 +36,7 @@ fn load(name: &str) -> Trace {
         .parse()
         .unwrap();
     let mut rows = Vec::new();
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("t,"))
-    {
+    for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("t,")) {
         let cells: Vec<&str> = line.split(',').collect();
         let n = cells.len();
         let obs = cells[1..n - 3].iter().map(|c| c.parse().unwrap()).collect();
@@ -150,11 +147,7 @@ fn pendulum_clips_the_torque_in_dynamics_and_reward() {
         env.reset_to(0.0, 0.0);
         let step = env.step(&[5.0]);
         assert!((env.state().1 - 0.3).abs() < 1e-6, "{version:?}");
-        assert!(
-            (step.reward + 0.004).abs() < 1e-9,
-            "{version:?}: {}",
-            step.reward
-        );
+        assert!((step.reward + 0.004).abs() < 1e-9, "{version:?}: {}", step.reward);
     }
 }
 
@@ -194,19 +187,12 @@ fn time_limit_truncates_without_terminating() {
         .map(|_| env.step(&[0.0]))
         .map(|s| (s.terminated, s.truncated))
         .collect();
-    assert_eq!(
-        flags,
-        [(false, false), (false, false), (false, true), (false, true)]
-    );
+    assert_eq!(flags, [(false, false), (false, false), (false, true), (false, true)]);
 }
 
 #[test]
 fn resets_are_reproducible_and_within_bounds() {
-    for id in [
-        EnvId::PendulumV0,
-        EnvId::PendulumV1,
-        EnvId::MountainCarContinuousV0,
-    ] {
+    for id in [EnvId::PendulumV0, EnvId::PendulumV1, EnvId::MountainCarContinuousV0] {
         let mut a = envs::make(id, id.default_max_episode_steps());
         let mut b = envs::make(id, id.default_max_episode_steps());
         let (mut ra, mut rb) = (rng::seeded(7), rng::seeded(7));
@@ -215,17 +201,11 @@ fn resets_are_reproducible_and_within_bounds() {
             assert_eq!(oa, ob, "{id}");
             match id {
                 EnvId::MountainCarContinuousV0 => {
-                    assert!(
-                        (-0.6..=-0.4).contains(&oa[0]) && oa[1] == 0.0,
-                        "{id}: {oa:?}"
-                    );
+                    assert!((-0.6..=-0.4).contains(&oa[0]) && oa[1] == 0.0, "{id}: {oa:?}");
                 }
                 _ => {
                     let norm = oa[0].hypot(oa[1]);
-                    assert!(
-                        (norm - 1.0).abs() < 1e-5 && oa[2].abs() <= 1.0,
-                        "{id}: {oa:?}"
-                    );
+                    assert!((norm - 1.0).abs() < 1e-5 && oa[2].abs() <= 1.0, "{id}: {oa:?}");
                 }
             }
         }

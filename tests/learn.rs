@@ -23,16 +23,9 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(&seed) = seeds.get(i) else { break };
-                let spec = RunSpec {
-                    seed,
-                    ..base.clone()
-                };
+                let spec = RunSpec { seed, ..base.clone() };
                 let result = train::train(&spec, |_| {}).unwrap();
-                assert!(
-                    result.failure.is_none(),
-                    "seed {seed} failed: {:?}",
-                    result.failure
-                );
+                assert!(result.failure.is_none(), "seed {seed} failed: {:?}", result.failure);
                 results.lock().unwrap().push((seed, result));
             });
         }
@@ -44,28 +37,15 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
         "{name}: test-phase mean return per seed ({} test episodes each)",
         base.test.n_tests
     );
-    let episodes: Vec<String> = results[0]
-        .1
-        .tests
-        .iter()
-        .map(|t| format!("{:>8}", t.episode))
-        .collect();
+    let episodes: Vec<String> = results[0].1.tests.iter().map(|t| format!("{:>8}", t.episode)).collect();
     println!("seed | {}", episodes.join(" "));
     for (seed, result) in &results {
-        let means: Vec<String> = result
-            .tests
-            .iter()
-            .map(|t| format!("{:>8.1}", t.mean))
-            .collect();
+        let means: Vec<String> = result.tests.iter().map(|t| format!("{:>8.1}", t.mean)).collect();
         println!("{seed:>4} | {}", means.join(" "));
     }
-    let last: Vec<f64> = results
-        .iter()
-        .map(|(_, r)| r.tests.last().unwrap().mean)
-        .collect();
+    let last: Vec<f64> = results.iter().map(|(_, r)| r.tests.last().unwrap().mean).collect();
     let mean = last.iter().sum::<f64>() / last.len() as f64;
-    let sd =
-        (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
+    let sd = (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
     println!(
         "{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})",
         last.len()

@@ -36,10 +36,7 @@ fn capacity_is_never_exceeded_and_the_oldest_are_overwritten() {
         assert_eq!(batch.obs.len(), 1000);
         for (j, &r) in batch.rewards.iter().enumerate() {
             let k = r as usize;
-            assert!(
-                (18..25).contains(&k),
-                "transition {k} should have been overwritten"
-            );
+            assert!((18..25).contains(&k), "transition {k} should have been overwritten");
             // Fields of one sample belong to the same transition.
             assert_eq!(batch.obs[2 * j..2 * j + 2], [r, r + 0.5]);
             assert_eq!(batch.actions[j], -r);
@@ -66,10 +63,7 @@ fn uniform_sampling_has_unit_weights_and_covers_the_buffer() {
         }
     }
     // 10 000 draws, expected 1000 each: chi-square with 9 dof, far below the 1e-6 tail (≈ 46).
-    let chi2: f64 = counts
-        .iter()
-        .map(|&c| (c as f64 - 1000.0).powi(2) / 1000.0)
-        .sum();
+    let chi2: f64 = counts.iter().map(|&c| (c as f64 - 1000.0).powi(2) / 1000.0).sum();
     assert!(chi2 < 46.0, "chi-square {chi2}, counts {counts:?}");
 }
 
@@ -163,11 +157,7 @@ fn importance_weights_match_a_brute_force_computation() {
     for round in 0..30 {
         // β grows with every push (= env step): 5 pushes so far, one more per round.
         let beta = (0.4 + 0.6 * ((5 + round) as f64 / 20.0)).min(1.0);
-        assert!(
-            (buffer.beta() - beta).abs() < 1e-12,
-            "β at frame {}",
-            5 + round
-        );
+        assert!((buffer.beta() - beta).abs() < 1e-12, "β at frame {}", 5 + round);
         buffer.sample(16, &mut rng, &mut batch);
         let n = buffer.len();
         let p: Vec<f64> = (0..n).map(|i| buffer.priority(i)).collect();
@@ -176,23 +166,13 @@ fn importance_weights_match_a_brute_force_computation() {
         let max_w = p.iter().map(|&pi| weight(pi)).fold(0.0, f64::max);
         for (&i, &w) in batch.indices.iter().zip(&batch.weights) {
             let expected = weight(p[i]) / max_w;
-            assert!(
-                (f64::from(w) - expected).abs() < 1e-6,
-                "slot {i}: {w} vs {expected}"
-            );
+            assert!((f64::from(w) - expected).abs() < 1e-6, "slot {i}: {w} vs {expected}");
             assert!(w <= 1.0 + 1e-6);
         }
         let indices = batch.indices.clone();
-        let errors: Vec<f32> = indices
-            .iter()
-            .map(|&i| ((i * 7 + round) % 5) as f32 * 0.4)
-            .collect();
+        let errors: Vec<f32> = indices.iter().map(|&i| ((i * 7 + round) % 5) as f32 * 0.4).collect();
         buffer.update_priorities(&indices, &errors);
         push(&mut buffer, 5 + round);
     }
-    assert_eq!(
-        buffer.beta(),
-        1.0,
-        "β reaches 1 after beta_frames steps and stays"
-    );
+    assert_eq!(buffer.beta(), 1.0, "β reaches 1 after beta_frames steps and stays");
 }

@@ -51,10 +51,7 @@ fn same_spec_twice_gives_identical_csv_bytes() {
 #[test]
 fn concurrent_runs_match_runs_alone() {
     rlsweep::runtime::init();
-    let specs = [
-        tiny(1, ReplayKind::Prioritized),
-        tiny(2, ReplayKind::Uniform),
-    ];
+    let specs = [tiny(1, ReplayKind::Prioritized), tiny(2, ReplayKind::Uniform)];
     let alone_out = tempfile::tempdir().unwrap();
     let alone: Vec<(String, String)> = specs
         .iter()
@@ -64,9 +61,7 @@ fn concurrent_runs_match_runs_alone() {
     let together: Vec<(String, String)> = std::thread::scope(|scope| {
         let handles: Vec<_> = specs
             .iter()
-            .map(|s| {
-                scope.spawn(|| csvs(&commands::train_and_store(s, out.path(), |_| {}).unwrap()))
-            })
+            .map(|s| scope.spawn(|| csvs(&commands::train_and_store(s, out.path(), |_| {}).unwrap())))
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
@@ -90,9 +85,7 @@ fn run_folder_has_the_documented_files_and_columns() {
         .join(format!("{}.partial", spec::run_id(&spec)))
         .exists());
 
-    let stored: RunSpec =
-        serde_json::from_str(&std::fs::read_to_string(dir.join(store::SPEC_JSON)).unwrap())
-            .unwrap();
+    let stored: RunSpec = serde_json::from_str(&std::fs::read_to_string(dir.join(store::SPEC_JSON)).unwrap()).unwrap();
     assert_eq!(stored, spec);
 
     let (episodes, tests) = csvs(&dir);
@@ -118,11 +111,7 @@ fn run_folder_has_the_documented_files_and_columns() {
         );
         let mean: f64 = r[3].parse().unwrap();
         let expected = returns[..=i].iter().sum::<f64>() / (i + 1) as f64;
-        assert!(
-            (mean - expected).abs() < 1e-9,
-            "running mean at episode {}",
-            i + 1
-        );
+        assert!((mean - expected).abs() < 1e-9, "running mean at episode {}", i + 1);
     }
     // Updates start once 60 transitions are stored: during episode 2 (steps 51–100).
     assert_eq!(rows[1][4], "", "no update in episode 1");
@@ -144,10 +133,7 @@ fn run_folder_has_the_documented_files_and_columns() {
     assert_eq!(info.status, Status::Completed);
     assert_eq!(info.id, spec::run_id(&spec));
     assert_eq!(info.episodes_done, 6);
-    assert_eq!(
-        info.sha256[store::EPISODES_CSV],
-        store::sha256_hex(episodes.as_bytes())
-    );
+    assert_eq!(info.sha256[store::EPISODES_CSV], store::sha256_hex(episodes.as_bytes()));
     assert!(info.duration_s > 0.0);
     assert!(
         !episodes.contains("2026-") && !info.started.is_empty(),

@@ -187,13 +187,8 @@ mod tests {
             .map(|l| {
                 let (out, inp) = (l.weight.size()[0] as usize, l.weight.size()[1] as usize);
                 let w: Vec<f64> = nets::to_vec(&l.weight).into_iter().map(f64::from).collect();
-                let rows = (0..out)
-                    .map(|o| w[o * inp..(o + 1) * inp].to_vec())
-                    .collect();
-                (
-                    rows,
-                    nets::to_vec(&l.bias).into_iter().map(f64::from).collect(),
-                )
+                let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
+                (rows, nets::to_vec(&l.bias).into_iter().map(f64::from).collect())
             })
             .collect()
     }
@@ -253,17 +248,10 @@ mod tests {
         let (actor, critic) = (layers(&agent.actor), layers(&agent.critic));
         let (actor_t, critic_t) = (layers(&agent.actor_target), layers(&agent.critic_target));
         let mu = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64]| 2.0 * forward(net, s)[0].tanh();
-        let q = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64], a: f64| {
-            forward(net, &[s[0], s[1], s[2], a])[0]
-        };
+        let q = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         let (mut critic_loss, mut actor_loss) = (0.0, 0.0);
         for i in 0..3 {
-            let f = |v: &[f32]| {
-                v[3 * i..3 * i + 3]
-                    .iter()
-                    .map(|&x| f64::from(x))
-                    .collect::<Vec<f64>>()
-            };
+            let f = |v: &[f32]| v[3 * i..3 * i + 3].iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
             let (s, s2) = (f(&batch.obs), f(&batch.next_obs));
             let y = f64::from(batch.rewards[i])
                 + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
@@ -331,10 +319,6 @@ mod tests {
         // Last layer within ±3e-3 (DDPG's init), hidden within ±1/√fan_in.
         let actor = layers(&a.actor);
         assert!(actor[1].0.iter().flatten().all(|w| w.abs() <= 3e-3));
-        assert!(actor[0]
-            .0
-            .iter()
-            .flatten()
-            .all(|w| w.abs() <= 1.0 / 3f64.sqrt()));
+        assert!(actor[0].0.iter().flatten().all(|w| w.abs() <= 1.0 / 3f64.sqrt()));
     }
 }

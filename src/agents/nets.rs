@@ -18,21 +18,9 @@ pub struct Linear {
 
 impl Linear {
     /// A layer whose weight and bias are drawn from U(−bound, bound).
-    fn new(
-        path: &nn::Path,
-        name: &str,
-        inputs: usize,
-        outputs: usize,
-        bound: f64,
-        rng: &mut Rng,
-    ) -> Self {
-        let mut uniform = |n: usize| -> Vec<f32> {
-            (0..n)
-                .map(|_| rng.random_range(-bound..bound) as f32)
-                .collect()
-        };
-        let w =
-            Tensor::from_slice(&uniform(inputs * outputs)).view([outputs as i64, inputs as i64]);
+    fn new(path: &nn::Path, name: &str, inputs: usize, outputs: usize, bound: f64, rng: &mut Rng) -> Self {
+        let mut uniform = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect() };
+        let w = Tensor::from_slice(&uniform(inputs * outputs)).view([outputs as i64, inputs as i64]);
         let b = Tensor::from_slice(&uniform(outputs));
         let layer = path.sub(name);
         Linear {
@@ -108,10 +96,7 @@ impl Mlp {
 
     /// The network's output for a batch.
     pub fn forward(&self, x: &Tensor) -> Tensor {
-        let (last, hidden) = self
-            .layers
-            .split_last()
-            .expect("an Mlp has at least one layer");
+        let (last, hidden) = self.layers.split_last().expect("an Mlp has at least one layer");
         let h = hidden
             .iter()
             .fold(x.shallow_clone(), |h, layer| layer.forward(&h).relu());
@@ -165,8 +150,7 @@ pub fn row(values: &[f32]) -> Tensor {
 
 /// Copies a tensor's values out (flattened).
 pub fn to_vec(t: &Tensor) -> Vec<f32> {
-    Vec::<f32>::try_from(t.to_kind(Kind::Float).flatten(0, -1))
-        .expect("a float tensor converts to Vec<f32>")
+    Vec::<f32>::try_from(t.to_kind(Kind::Float).flatten(0, -1)).expect("a float tensor converts to Vec<f32>")
 }
 
 /// A fresh variable store on the CPU.
@@ -181,32 +165,18 @@ mod tests {
     #[test]
     fn soft_update_is_tau_online_plus_one_minus_tau_target() {
         let (online_vs, target_vs) = (var_store(), var_store());
-        let online = online_vs
-            .root()
-            .var_copy("w", &Tensor::from_slice(&[3.0f32, -1.0]));
-        let target = target_vs
-            .root()
-            .var_copy("w", &Tensor::from_slice(&[1.0f32, 1.0]));
+        let online = online_vs.root().var_copy("w", &Tensor::from_slice(&[3.0f32, -1.0]));
+        let target = target_vs.root().var_copy("w", &Tensor::from_slice(&[1.0f32, 1.0]));
         let mut soft = SoftUpdate::new(&target_vs, &online_vs);
         soft.apply(0.1);
         // 0.1·3 + 0.9·1 = 1.2;  0.1·(−1) + 0.9·1 = 0.8
         let v = to_vec(&target);
-        assert!(
-            (v[0] - 1.2).abs() < 1e-6 && (v[1] - 0.8).abs() < 1e-6,
-            "{v:?}"
-        );
+        assert!((v[0] - 1.2).abs() < 1e-6 && (v[1] - 0.8).abs() < 1e-6, "{v:?}");
         soft.apply(0.1);
         // 0.1·3 + 0.9·1.2 = 1.38;  0.1·(−1) + 0.9·0.8 = 0.62
         let v = to_vec(&target);
-        assert!(
-            (v[0] - 1.38).abs() < 1e-6 && (v[1] - 0.62).abs() < 1e-6,
-            "{v:?}"
-        );
-        assert_eq!(
-            to_vec(&online),
-            [3.0, -1.0],
-            "the online network is untouched"
-        );
+        assert!((v[0] - 1.38).abs() < 1e-6 && (v[1] - 0.62).abs() < 1e-6, "{v:?}");
+        assert_eq!(to_vec(&online), [3.0, -1.0], "the online network is untouched");
         soft.apply(1.0);
         assert_eq!(to_vec(&target), [3.0, -1.0], "τ = 1 is a hard copy");
     }

@@ -127,29 +127,17 @@ mod tests {
         };
         let mut ou = OrnsteinUhlenbeck::new(&spec, 1);
         let mut rng = rng::seeded(5);
-        let draws: Vec<f64> = (0..200_000)
-            .map(|_| ou.sample(&mut rng)[0])
-            .skip(1000)
-            .collect();
+        let draws: Vec<f64> = (0..200_000).map(|_| ou.sample(&mut rng)[0]).skip(1000).collect();
         let mean = draws.iter().sum::<f64>() / draws.len() as f64;
         let var = draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / draws.len() as f64;
         let expected = 0.09 / (1.0 - 0.85f64.powi(2));
         assert!(mean.abs() < 0.03, "mean {mean}");
-        assert!(
-            (var / expected - 1.0).abs() < 0.05,
-            "var {var} vs {expected}"
-        );
+        assert!((var / expected - 1.0).abs() < 0.05, "var {var} vs {expected}");
     }
 
     #[test]
     fn exploration_is_clipped_to_the_bounds() {
-        let a = explore(
-            &[1.9, -1.9, 0.0],
-            1.0,
-            &[0.5, -0.5, 0.25],
-            &[-2.0; 3],
-            &[2.0; 3],
-        );
+        let a = explore(&[1.9, -1.9, 0.0], 1.0, &[0.5, -0.5, 0.25], &[-2.0; 3], &[2.0; 3]);
         assert_eq!(a, [2.0, -2.0, 0.25]);
     }
 }

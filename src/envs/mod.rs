@@ -96,9 +96,7 @@ impl FromStr for EnvId {
             "Pendulum-v0" => Ok(EnvId::PendulumV0),
             "Pendulum-v1" => Ok(EnvId::PendulumV1),
             "MountainCarContinuous-v0" => Ok(EnvId::MountainCarContinuousV0),
-            _ => Err(crate::Error::UnknownEnv {
-                given: s.to_owned(),
-            }),
+            _ => Err(crate::Error::UnknownEnv { given: s.to_owned() }),
         }
     }
 }

@@ -64,11 +64,7 @@ impl Pendulum {
     }
 
     fn observation(&self) -> Vec<f32> {
-        vec![
-            self.theta.cos() as f32,
-            self.theta.sin() as f32,
-            self.theta_dot as f32,
-        ]
+        vec![self.theta.cos() as f32, self.theta.sin() as f32, self.theta_dot as f32]
     }
 }
 
@@ -115,24 +111,15 @@ impl Env for Pendulum {
         let (new_th, new_thdot, torque_cost) = match self.version {
             PendulumVersion::V0 => {
                 let u = f64::from(u);
-                let thdot_unclipped =
-                    thdot + (-3.0 * G / (2.0 * L) * (th + PI).sin() + 3.0 / (M * L * L) * u) * DT;
+                let thdot_unclipped = thdot + (-3.0 * G / (2.0 * L) * (th + PI).sin() + 3.0 / (M * L * L) * u) * DT;
                 let new_th = th + thdot_unclipped * DT;
-                (
-                    new_th,
-                    thdot_unclipped.clamp(-MAX_SPEED, MAX_SPEED),
-                    0.001 * u * u,
-                )
+                (new_th, thdot_unclipped.clamp(-MAX_SPEED, MAX_SPEED), 0.001 * u * u)
             }
             PendulumVersion::V1 => {
                 let torque_term = f64::from(3.0_f32 / (M * L * L) as f32 * u);
-                let new_thdot = (thdot + (3.0 * G / (2.0 * L) * th.sin() + torque_term) * DT)
-                    .clamp(-MAX_SPEED, MAX_SPEED);
-                (
-                    th + new_thdot * DT,
-                    new_thdot,
-                    f64::from(0.001_f32 * (u * u)),
-                )
+                let new_thdot =
+                    (thdot + (3.0 * G / (2.0 * L) * th.sin() + torque_term) * DT).clamp(-MAX_SPEED, MAX_SPEED);
+                (th + new_thdot * DT, new_thdot, f64::from(0.001_f32 * (u * u)))
             }
         };
         let cost = angle_normalize(th).powi(2) + 0.1 * thdot.powi(2) + torque_cost;

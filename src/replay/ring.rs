@@ -94,13 +94,9 @@ impl Ring {
         for &i in &batch.indices {
             let (o, a) = (i * self.obs_dim, i * self.action_dim);
             batch.obs.extend_from_slice(&self.obs[o..o + self.obs_dim]);
-            batch
-                .actions
-                .extend_from_slice(&self.actions[a..a + self.action_dim]);
+            batch.actions.extend_from_slice(&self.actions[a..a + self.action_dim]);
             batch.rewards.push(self.rewards[i]);
-            batch
-                .next_obs
-                .extend_from_slice(&self.next_obs[o..o + self.obs_dim]);
+            batch.next_obs.extend_from_slice(&self.next_obs[o..o + self.obs_dim]);
             batch.dones.push(self.dones[i]);
         }
     }

@@ -91,10 +91,7 @@ mod tests {
                 let set: Vec<f64> = leaves.iter().flatten().copied().collect();
                 let sum: f64 = set.iter().sum();
                 assert!((tree.total() - sum).abs() <= 1e-9 * sum.max(1.0));
-                assert_eq!(
-                    tree.min(),
-                    set.iter().copied().fold(f64::INFINITY, f64::min)
-                );
+                assert_eq!(tree.min(), set.iter().copied().fold(f64::INFINITY, f64::min));
                 assert_eq!(tree.get(i), v);
             }
         }
@@ -107,14 +104,7 @@ mod tests {
             tree.set(i, v);
         }
         // Cumulative: [1, 1, 3, 6, 6].
-        let cases = [
-            (0.0, 0),
-            (0.99, 0),
-            (1.0, 2),
-            (2.99, 2),
-            (3.0, 3),
-            (5.99, 3),
-        ];
+        let cases = [(0.0, 0), (0.99, 0), (1.0, 2), (2.99, 2), (3.0, 3), (5.99, 3)];
         for (mass, leaf) in cases {
             assert_eq!(tree.find_prefix(mass), leaf, "mass {mass}");
         }

@@ -3,9 +3,7 @@
 
 mod run_spec;
 
-pub use run_spec::{
-    Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, ReplayKind, RunSpec, TestSpec,
-};
+pub use run_spec::{Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, ReplayKind, RunSpec, TestSpec};
 
 use crate::Error;
 use serde_json::Value;
@@ -73,9 +71,7 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
         path: path.to_owned(),
         source,
     })?;
-    let is_json = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     let spec: RunSpec = if is_json {
         serde_json::from_str(&text).map_err(|e| Error::Parse {
             path: path.to_owned(),
@@ -85,15 +81,12 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
         })?
     } else {
         serde_norway::from_str(&text).map_err(|e| {
-            let (line, column) = e
-                .location()
-                .map(|l| (l.line(), l.column()))
-                .unwrap_or((0, 0));
+            let (line, column) = e.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
             Error::Parse {
                 path: path.to_owned(),
                 line,
                 column,
-                message: e.to_string(),
+                message: strip_location(&e.to_string()),
             }
         })?
     };
@@ -126,28 +119,18 @@ mod tests {
             json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","batch_size":30,"#),
             "{json}"
         );
-        assert!(
-            json.contains(r#""ou":{"mu":0.0,"sigma":0.3,"theta":0.15}"#),
-            "{json}"
-        );
+        assert!(json.contains(r#""ou":{"mu":0.0,"sigma":0.3,"theta":0.15}"#), "{json}");
         // The same run written two ways (key order, number formatting) has one id.
-        let a: RunSpec =
-            serde_norway::from_str("seed: 3\nactor_lr: 1.0e-4\ncritic_lr: 0.0001\n").unwrap();
-        let b: RunSpec =
-            serde_json::from_str(r#"{"critic_lr": 1e-4, "seed": 3, "actor_lr": 0.00010}"#).unwrap();
+        let a: RunSpec = serde_norway::from_str("seed: 3\nactor_lr: 1.0e-4\ncritic_lr: 0.0001\n").unwrap();
+        let b: RunSpec = serde_json::from_str(r#"{"critic_lr": 1e-4, "seed": 3, "actor_lr": 0.00010}"#).unwrap();
         assert_eq!(run_id(&a), run_id(&b));
-        assert_ne!(
-            run_id(&a),
-            run_id(&RunSpec::default()),
-            "seed is part of the id"
-        );
+        assert_ne!(run_id(&a), run_id(&RunSpec::default()), "seed is part of the id");
         assert_eq!(run_id(&a).len(), 64);
     }
 
     #[test]
     fn counts_may_be_written_as_whole_floats() {
-        let a: RunSpec =
-            serde_norway::from_str("replay_max_size: 1e6\nbatch_size: 30.0\n").unwrap();
+        let a: RunSpec = serde_norway::from_str("replay_max_size: 1e6\nbatch_size: 30.0\n").unwrap();
         assert_eq!((a.replay_max_size, a.batch_size), (1_000_000, 30));
         assert_eq!(run_id(&a), run_id(&RunSpec::default()));
         for bad in [
@@ -156,9 +139,7 @@ mod tests {
             "batch_size: many",
             "episodes: 1e300",
         ] {
-            let err = serde_norway::from_str::<RunSpec>(bad)
-                .unwrap_err()
-                .to_string();
+            let err = serde_norway::from_str::<RunSpec>(bad).unwrap_err().to_string();
             assert!(
                 err.contains("whole number") || err.contains("too large"),
                 "{bad}: {err}"

@@ -65,8 +65,7 @@ fn count<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
             usize::try_from(v).map_err(|_| E::custom(format!("{v} is too large")))
         }
         fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<usize, E> {
-            usize::try_from(v)
-                .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+            usize::try_from(v).map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
         }
         fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<usize, E> {
             if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
@@ -286,10 +285,7 @@ impl RunSpec {
         );
         need(
             self.episode_max_len >= 1,
-            format!(
-                "episode_max_len must be at least 1 (got {})",
-                self.episode_max_len
-            ),
+            format!("episode_max_len must be at least 1 (got {})", self.episode_max_len),
         );
         need(
             self.batch_size >= 1,
@@ -319,10 +315,7 @@ impl RunSpec {
         );
         need(
             self.soft_target_tau > 0.0 && self.soft_target_tau <= 1.0,
-            format!(
-                "soft_target_tau must be in (0, 1] (got {})",
-                self.soft_target_tau
-            ),
+            format!("soft_target_tau must be in (0, 1] (got {})", self.soft_target_tau),
         );
         need(
             (0.0..=1.0).contains(&self.discount),
@@ -330,17 +323,11 @@ impl RunSpec {
         );
         need(
             self.actor_lr.is_finite() && self.actor_lr >= 0.0,
-            format!(
-                "actor_lr must be a finite number ≥ 0 (got {})",
-                self.actor_lr
-            ),
+            format!("actor_lr must be a finite number ≥ 0 (got {})", self.actor_lr),
         );
         need(
             self.critic_lr.is_finite() && self.critic_lr >= 0.0,
-            format!(
-                "critic_lr must be a finite number ≥ 0 (got {})",
-                self.critic_lr
-            ),
+            format!("critic_lr must be a finite number ≥ 0 (got {})", self.critic_lr),
         );
         need(
             self.weight_decay.is_finite() && self.weight_decay >= 0.0,
@@ -355,10 +342,7 @@ impl RunSpec {
         );
         need(
             self.test.n_tests >= 1,
-            format!(
-                "test.n_tests must be at least 1 (got {})",
-                self.test.n_tests
-            ),
+            format!("test.n_tests must be at least 1 (got {})", self.test.n_tests),
         );
         need(
             self.epsilon.decay > 0.0,
@@ -375,22 +359,13 @@ impl RunSpec {
         );
         need(
             (0.0..=1.0).contains(&pr.beta_start),
-            format!(
-                "prioritized.beta_start must be in [0, 1] (got {})",
-                pr.beta_start
-            ),
+            format!("prioritized.beta_start must be in [0, 1] (got {})", pr.beta_start),
         );
         need(
             pr.beta_frames > 0.0,
-            format!(
-                "prioritized.beta_frames must be > 0 (got {})",
-                pr.beta_frames
-            ),
+            format!("prioritized.beta_frames must be > 0 (got {})", pr.beta_frames),
         );
-        need(
-            pr.eps > 0.0,
-            format!("prioritized.eps must be > 0 (got {})", pr.eps),
-        );
+        need(pr.eps > 0.0, format!("prioritized.eps must be > 0 (got {})", pr.eps));
         p
     }
 }

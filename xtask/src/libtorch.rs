@@ -118,8 +118,7 @@ fn install_into(cache: &Path, install: &Path, python: &str) -> Result<()> {
     }
     if install.exists() {
         // Not complete (no marker): never trust it.
-        fs::remove_dir_all(install)
-            .with_context(|| format!("cannot remove the incomplete {}", install.display()))?;
+        fs::remove_dir_all(install).with_context(|| format!("cannot remove the incomplete {}", install.display()))?;
     }
     let tmp = cache.join(format!("tmp-{}", std::process::id()));
     let result = download_and_unpack(&tmp, install, python);
@@ -185,9 +184,7 @@ fn download(dir: &Path, python: &str) -> Result<Vec<PathBuf>> {
     for wheel in &WHEELS {
         cmd.arg(wheel.requirement);
     }
-    let status = cmd
-        .status()
-        .context("cannot run `python3 -m pip download`")?;
+    let status = cmd.status().context("cannot run `python3 -m pip download`")?;
     if !status.success() {
         bail!(
             "`python3 -m pip download` failed ({status}) while fetching {}. Check that this machine \
@@ -257,10 +254,7 @@ fn unpack(wheels: &[PathBuf], staged: &Path) -> Result<()> {
             let name = entry.name()?.into_owned();
             let dest = if let Some(rest) = name.strip_prefix("torch/include/") {
                 // Only plain relative paths inside include/.
-                if rest
-                    .split('/')
-                    .any(|c| c.is_empty() || c == "." || c == "..")
-                {
+                if rest.split('/').any(|c| c.is_empty() || c == "." || c == "..") {
                     continue;
                 }
                 staged.join("include").join(rest)
@@ -290,15 +284,9 @@ fn unpack(wheels: &[PathBuf], staged: &Path) -> Result<()> {
     fs::write(lib.join("libtorch.so"), "INPUT(libtorch_cpu.so)\n")?;
     std::os::unix::fs::symlink("libgomp.so.1", lib.join("libgomp.so"))?;
     // torch-sys checks this file against the version it expects.
-    fs::write(
-        staged.join("build-version"),
-        format!("{TORCH_VERSION}+cpu\n"),
-    )?;
+    fs::write(staged.join("build-version"), format!("{TORCH_VERSION}+cpu\n"))?;
     let mut marker = File::create(staged.join(MARKER))?;
-    writeln!(
-        marker,
-        "libtorch {TORCH_VERSION}, CPU parts of the PyPI wheels:"
-    )?;
+    writeln!(marker, "libtorch {TORCH_VERSION}, CPU parts of the PyPI wheels:")?;
     for wheel in &WHEELS {
         writeln!(marker, "{} sha256 {}", wheel.requirement, wheel.sha256)?;
     }
@@ -399,10 +387,7 @@ done"#,
         );
         let cache = dir.join("cache");
         let err = provision_in(&dir, &cache, &python).unwrap_err().to_string();
-        assert!(
-            err.contains("SHA-256") && err.contains(WHEELS[0].sha256),
-            "{err}"
-        );
+        assert!(err.contains("SHA-256") && err.contains(WHEELS[0].sha256), "{err}");
         assert_eq!(
             leftovers(&cache),
             Vec::<String>::new(),

@@ -54,17 +54,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "bench" => {
             libtorch::provision(&root)?;
-            cargo(
-                &root,
-                &["bench", "--package", "rlsweep", "--bench", "throughput"],
-            )
+            cargo(&root, &["bench", "--package", "rlsweep", "--bench", "throughput"])
         }
         "learn" => {
             let Some(name) = args.get(1) else {
-                bail!(
-                    "`cargo xtask learn` needs a check name: {}",
-                    LEARN_CHECKS.join(", ")
-                );
+                bail!("`cargo xtask learn` needs a check name: {}", LEARN_CHECKS.join(", "));
             };
             if !LEARN_CHECKS.contains(&name.as_str()) {
                 bail!(
@@ -94,15 +88,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 bail!("`cargo xtask sweep` needs a sweep file, e.g. `cargo xtask sweep sweeps/pendulum.yaml`");
             }
             libtorch::provision(&root)?;
-            let mut cargo_args = vec![
-                "run",
-                "--quiet",
-                "--release",
-                "--bin",
-                "rlsweep",
-                "--",
-                "sweep",
-            ];
+            let mut cargo_args = vec!["run", "--quiet", "--release", "--bin", "rlsweep", "--", "sweep"];
             cargo_args.extend(args[1..].iter().map(String::as_str));
             cargo(&root, &cargo_args)
         }

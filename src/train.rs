@@ -113,8 +113,7 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
         let mut obs = env.reset(&mut env_rng);
         agent.start_episode();
         let (mut ret, mut steps) = (0.0, 0);
-        let mut metric_sums = vec![0.0; result.metric_names.len()];
-        let mut updates = 0usize;
+        let mut metric_sums = vec![(0.0, 0usize); result.metric_names.len()];
         loop {
             let action = if episode <= spec.random_episodes {
                 uniform_action(&bounds, &mut explore_rng)
@@ -136,10 +135,12 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
                     buffer.sample(spec.batch_size, &mut replay_rng, &mut batch);
                     agent.update(&batch, &mut update_rng, &mut update);
                     buffer.update_priorities(&batch.indices, &update.td_errors);
-                    for (sum, m) in metric_sums.iter_mut().zip(&update.metrics) {
-                        *sum += m;
+                    for ((sum, count), m) in metric_sums.iter_mut().zip(&update.metrics) {
+                        if let Some(m) = m {
+                            *sum += m;
+                            *count += 1;
+                        }
                     }
-                    updates += 1;
                 }
             }
             obs = step.observation;
@@ -154,7 +155,7 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
         last_100.push_back(ret);
         let metrics: Vec<Option<f64>> = metric_sums
             .iter()
-            .map(|s| (updates > 0).then(|| s / updates as f64))
+            .map(|&(sum, count)| (count > 0).then(|| sum / count as f64))
             .collect();
         let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
         result.episodes.push(EpisodeRecord {

@@ -65,8 +65,12 @@ fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
         ),
         (
             "algo.json",
-            "{\"seed\": 1,\n \"algorithm\": \"sac\"}",
-            &["algo.json:2:", "unknown variant `sac`", "`ddpg`"],
+            "{\"seed\": 1,\n \"algorithm\": \"sax\"}",
+            &[
+                "algo.json:2:",
+                "unknown variant `sax`",
+                "`ddpg`, `td3`, `sac`, `sac_autotune`",
+            ],
         ),
         (
             "replay.yaml",

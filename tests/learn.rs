@@ -71,3 +71,45 @@ fn ddpg_pendulum() {
     };
     learning_check("ddpg-pendulum", base, &[0, 1, 2, 3, 4], -500.0);
 }
+
+/// The study's Pendulum-v0 table with SAC α 0.2, 100 episodes, 5 seeds.
+fn study_pendulum(algorithm: rlsweep::spec::Algorithm) -> RunSpec {
+    RunSpec {
+        algorithm,
+        alpha: 0.2,
+        episodes: 100,
+        ..RunSpec::default()
+    }
+}
+
+/// SAC with fixed α = 0.2 on Pendulum-v0: better than −300 after 100 episodes.
+#[test]
+#[ignore = "long learning check: cargo xtask learn sac-pendulum"]
+fn sac_pendulum() {
+    learning_check(
+        "sac-pendulum",
+        study_pendulum(rlsweep::spec::Algorithm::Sac),
+        &[0, 1, 2, 3, 4],
+        -300.0,
+    );
+}
+
+/// SAC with entropy autotune on Pendulum-v0: better than −300 after 100 episodes.
+#[test]
+#[ignore = "long learning check: cargo xtask learn sac-autotune-pendulum"]
+fn sac_autotune_pendulum() {
+    let spec = study_pendulum(rlsweep::spec::Algorithm::SacAutotune);
+    learning_check("sac-autotune-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
+}
+
+/// TD3 on Pendulum-v0: better than −300 after 100 episodes.
+#[test]
+#[ignore = "long learning check: cargo xtask learn td3-pendulum"]
+fn td3_pendulum() {
+    learning_check(
+        "td3-pendulum",
+        study_pendulum(rlsweep::spec::Algorithm::Td3),
+        &[0, 1, 2, 3, 4],
+        -300.0,
+    );
+}

@@ -2,7 +2,7 @@
 //! run in the same process), run-folder contents, and divergence handling.
 
 use rlsweep::commands;
-use rlsweep::spec::{self, ReplayKind, RunSpec, TestSpec};
+use rlsweep::spec::{self, Algorithm, ReplayKind, RunSpec, TestSpec};
 use rlsweep::store::{self, RunInfo, Status};
 use std::path::Path;
 
@@ -45,6 +45,33 @@ fn same_spec_twice_gives_identical_csv_bytes() {
         let dir_b = commands::train_and_store(&spec, b.path(), |_| {}).unwrap();
         assert_eq!(csvs(&dir_a), csvs(&dir_b), "{replay}");
         assert_eq!(info(&dir_a).sha256, info(&dir_b).sha256);
+    }
+}
+
+#[test]
+fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
+    rlsweep::runtime::init();
+    let columns = [
+        (Algorithm::Ddpg, "critic_loss,actor_loss"),
+        (Algorithm::Td3, "critic_loss,actor_loss"),
+        (Algorithm::Sac, "critic_loss,actor_loss,alpha,entropy"),
+        (Algorithm::SacAutotune, "critic_loss,actor_loss,alpha,entropy"),
+    ];
+    for (algorithm, extra) in columns {
+        let spec = RunSpec {
+            algorithm,
+            ..tiny(7, ReplayKind::Prioritized)
+        };
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let first = csvs(&commands::train_and_store(&spec, a.path(), |_| {}).unwrap());
+        let second = csvs(&commands::train_and_store(&spec, b.path(), |_| {}).unwrap());
+        assert_eq!(first, second, "{algorithm}");
+        let header = first.0.lines().next().unwrap();
+        assert_eq!(
+            header,
+            format!("episode,steps,return,running_mean_100,{extra}"),
+            "{algorithm}"
+        );
     }
 }
 

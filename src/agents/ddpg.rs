@@ -12,24 +12,24 @@
 //!
 //! Exploration acts with clip(μ(s) + ε·OU, action bounds).
 
-use super::nets::{self, Mlp, SoftUpdate};
+use super::nets::{self, Mlp, QNetwork, SoftUpdate};
 use super::noise::{self, OrnsteinUhlenbeck};
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;
-use crate::spec::RunSpec;
+use crate::spec::{EpsilonSpec, RunSpec};
 use tch::nn::{self, OptimizerConfig, VarStore};
 use tch::Tensor;
 
 /// Bound of the uniform init of the last layer of actor and critic (paper, §7).
-const FINAL_LAYER_INIT: f64 = 3e-3;
+pub const FINAL_LAYER_INIT: f64 = 3e-3;
 
 /// A DDPG agent: networks, optimisers, exploration noise.
 pub struct Ddpg {
     actor: Mlp,
     actor_target: Mlp,
-    critic: Mlp,
-    critic_target: Mlp,
+    critic: QNetwork,
+    critic_target: QNetwork,
     actor_opt: nn::Optimizer,
     critic_opt: nn::Optimizer,
     actor_soft: SoftUpdate,
@@ -42,7 +42,7 @@ pub struct Ddpg {
     obs_dim: usize,
     discount: f64,
     tau: f64,
-    epsilon: crate::spec::EpsilonSpec,
+    epsilon: EpsilonSpec,
     noise: OrnsteinUhlenbeck,
 }
 
@@ -55,10 +55,8 @@ impl Ddpg {
         init_rng: &mut Rng,
     ) -> Result<Self, tch::TchError> {
         let act_dim = bounds.low.len();
-        let actor_vs = nets::var_store();
-        let critic_vs = nets::var_store();
-        let mut actor_target_vs = nets::var_store();
-        let mut critic_target_vs = nets::var_store();
+        let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
+        let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
         let actor = Mlp::new(
             &actor_vs.root(),
             obs_dim,
@@ -67,11 +65,11 @@ impl Ddpg {
             FINAL_LAYER_INIT,
             init_rng,
         );
-        let critic = Mlp::new(
+        let critic = QNetwork::new(
             &critic_vs.root(),
-            obs_dim + act_dim,
+            obs_dim,
+            act_dim,
             &spec.hidden,
-            1,
             FINAL_LAYER_INIT,
             init_rng,
         );
@@ -80,23 +78,21 @@ impl Ddpg {
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let adam = |wd: f64| nn::Adam {
-            wd,
+        let adam = nn::Adam {
+            wd: spec.weight_decay,
             ..Default::default()
         };
-        let actor_opt = adam(spec.weight_decay).build(&actor_vs, spec.actor_lr)?;
-        let critic_opt = adam(spec.weight_decay).build(&critic_vs, spec.critic_lr)?;
-        let actor_soft = SoftUpdate::new(&actor_target_vs, &actor_vs);
-        let critic_soft = SoftUpdate::new(&critic_target_vs, &critic_vs);
+        let actor_opt = adam.build(&actor_vs, spec.actor_lr)?;
+        let critic_opt = adam.build(&critic_vs, spec.critic_lr)?;
         Ok(Ddpg {
+            actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
+            critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
             actor,
             actor_target,
             critic,
             critic_target,
             actor_opt,
             critic_opt,
-            actor_soft,
-            critic_soft,
             _stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
@@ -111,12 +107,7 @@ impl Ddpg {
 
     /// μ(s): tanh output scaled to the action bounds.
     fn policy(&self, net: &Mlp, s: &Tensor) -> Tensor {
-        net.forward(s).tanh() * &self.action_scale + &self.action_bias
-    }
-
-    /// Q(s, a).
-    fn q(net: &Mlp, s: &Tensor, a: &Tensor) -> Tensor {
-        net.forward(&Tensor::cat(&[s, a], 1))
+        nets::squash(&net.forward(s), &self.action_scale, &self.action_bias)
     }
 }
 
@@ -153,61 +144,32 @@ impl Agent for Ddpg {
         // y = r + γ(1 − d) Q'(s', μ'(s'))
         let y = tch::no_grad(|| {
             let a2 = self.policy(&self.actor_target, &s2);
-            &r + (1.0 - &d) * Self::q(&self.critic_target, &s2, &a2) * self.discount
+            &r + (1.0 - &d) * self.critic_target.q(&s2, &a2) * self.discount
         });
 
         // Critic: minimise 1/N Σ w (y − Q(s, a))².
-        let td = Self::q(&self.critic, &s, &a) - &y;
+        let td = self.critic.q(&s, &a) - &y;
         let critic_loss = (&w * td.square()).mean(None);
         self.critic_opt.backward_step(&critic_loss);
 
         // Actor: minimise −1/N Σ Q(s, μ(s)).
-        let actor_loss = -Self::q(&self.critic, &s, &self.policy(&self.actor, &s)).mean(None);
+        let actor_loss = -self.critic.q(&s, &self.policy(&self.actor, &s)).mean(None);
         self.actor_opt.backward_step(&actor_loss);
 
+        // soft_update: θ' ← τθ + (1 − τ)θ'
         self.actor_soft.apply(self.tau);
         self.critic_soft.apply(self.tau);
 
         out.td_errors = nets::to_vec(&td.detach());
-        out.metrics.clear();
-        out.metrics.push(critic_loss.double_value(&[]));
-        out.metrics.push(actor_loss.double_value(&[]));
+        out.metrics = vec![Some(critic_loss.double_value(&[])), Some(actor_loss.double_value(&[]))];
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
     use crate::rng;
-
-    /// The MLP's layers as f64 (weight rows, bias), for a forward pass by hand.
-    fn layers(net: &Mlp) -> Vec<(Vec<Vec<f64>>, Vec<f64>)> {
-        net.layers()
-            .iter()
-            .map(|l| {
-                let (out, inp) = (l.weight.size()[0] as usize, l.weight.size()[1] as usize);
-                let w: Vec<f64> = nets::to_vec(&l.weight).into_iter().map(f64::from).collect();
-                let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
-                (rows, nets::to_vec(&l.bias).into_iter().map(f64::from).collect())
-            })
-            .collect()
-    }
-
-    /// y = W_L(…relu(W_1 x + b_1)…) + b_L in f64.
-    fn forward(layers: &[(Vec<Vec<f64>>, Vec<f64>)], x: &[f64]) -> Vec<f64> {
-        let mut h = x.to_vec();
-        for (i, (w, b)) in layers.iter().enumerate() {
-            h = w
-                .iter()
-                .zip(b)
-                .map(|(row, bias)| row.iter().zip(&h).map(|(a, b)| a * b).sum::<f64>() + bias)
-                .collect();
-            if i + 1 < layers.len() {
-                h.iter_mut().for_each(|v| *v = v.max(0.0));
-            }
-        }
-        h
-    }
 
     fn small_agent(spec: &RunSpec, seed: u64) -> Ddpg {
         let bounds = ActionBounds {
@@ -215,18 +177,6 @@ mod tests {
             high: vec![2.0],
         };
         Ddpg::new(spec, 3, bounds, &mut rng::seeded(seed)).unwrap()
-    }
-
-    fn fixed_batch() -> Batch {
-        Batch {
-            obs: vec![0.1, -0.2, 0.3, 0.9, 0.4, -1.5, -0.7, 0.7, 2.0],
-            actions: vec![0.5, -1.5, 1.9],
-            rewards: vec![-1.0, -3.5, -0.25],
-            next_obs: vec![0.2, -0.1, 0.5, 0.8, 0.6, -1.0, -0.6, 0.8, 1.5],
-            dones: vec![0.0, 1.0, 0.0],
-            weights: vec![1.0, 0.5, 0.25],
-            indices: vec![0, 1, 2],
-        }
     }
 
     #[test]
@@ -245,14 +195,13 @@ mod tests {
         let mut update = Update::default();
         agent.update(&batch, &mut rng::seeded(0), &mut update);
 
-        let (actor, critic) = (layers(&agent.actor), layers(&agent.critic));
-        let (actor_t, critic_t) = (layers(&agent.actor_target), layers(&agent.critic_target));
-        let mu = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64]| 2.0 * forward(net, s)[0].tanh();
-        let q = |net: &[(Vec<Vec<f64>>, Vec<f64>)], s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
+        let (actor, critic) = (layers(&agent.actor), layers(&agent.critic.0));
+        let (actor_t, critic_t) = (layers(&agent.actor_target), layers(&agent.critic_target.0));
+        let mu = |net: &Layers, s: &[f64]| 2.0 * forward(net, s)[0].tanh();
+        let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         let (mut critic_loss, mut actor_loss) = (0.0, 0.0);
         for i in 0..3 {
-            let f = |v: &[f32]| v[3 * i..3 * i + 3].iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
-            let (s, s2) = (f(&batch.obs), f(&batch.next_obs));
+            let (s, s2) = (row(&batch.obs, 3, i), row(&batch.next_obs, 3, i));
             let y = f64::from(batch.rewards[i])
                 + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
             let delta = q(&critic, &s, f64::from(batch.actions[i])) - y;
@@ -264,15 +213,14 @@ mod tests {
             critic_loss += f64::from(batch.weights[i]) * delta * delta / 3.0;
             actor_loss -= q(&critic, &s, mu(&actor, &s)) / 3.0;
         }
+        let (got_critic, got_actor) = (update.metrics[0].unwrap(), update.metrics[1].unwrap());
         assert!(
-            (update.metrics[0] - critic_loss).abs() < 1e-5,
-            "critic loss {} vs {critic_loss}",
-            update.metrics[0]
+            (got_critic - critic_loss).abs() < 1e-5,
+            "critic loss {got_critic} vs {critic_loss}"
         );
         assert!(
-            (update.metrics[1] - actor_loss).abs() < 1e-5,
-            "actor loss {} vs {actor_loss}",
-            update.metrics[1]
+            (got_actor - actor_loss).abs() < 1e-5,
+            "actor loss {got_actor} vs {actor_loss}"
         );
     }
 
@@ -288,15 +236,12 @@ mod tests {
         let batch = fixed_batch();
         let mut update = Update::default();
         agent.update(&batch, &mut rng::seeded(0), &mut update);
-        let first = update.metrics[0];
+        let first = update.metrics[0].unwrap();
         for _ in 0..200 {
             agent.update(&batch, &mut rng::seeded(0), &mut update);
         }
-        assert!(
-            update.metrics[0] < first * 0.05,
-            "critic loss {first} → {}",
-            update.metrics[0]
-        );
+        let last = update.metrics[0].unwrap();
+        assert!(last < first * 0.05, "critic loss {first} → {last}");
     }
 
     #[test]
@@ -311,11 +256,11 @@ mod tests {
         let b = small_agent(&spec, 5);
         let c = small_agent(&spec, 6);
         assert_eq!(layers(&a.actor), layers(&b.actor));
-        assert_eq!(layers(&a.critic), layers(&b.critic));
+        assert_eq!(layers(&a.critic.0), layers(&b.critic.0));
         assert_ne!(layers(&a.actor), layers(&c.actor));
         // Targets start equal to the online networks.
         assert_eq!(layers(&a.actor), layers(&a.actor_target));
-        assert_eq!(layers(&a.critic), layers(&a.critic_target));
+        assert_eq!(layers(&a.critic.0), layers(&a.critic_target.0));
         // Last layer within ±3e-3 (DDPG's init), hidden within ±1/√fan_in.
         let actor = layers(&a.actor);
         assert!(actor[1].0.iter().flatten().all(|w| w.abs() <= 3e-3));

@@ -3,8 +3,14 @@
 mod ddpg;
 pub mod nets;
 pub mod noise;
+mod sac;
+mod td3;
+#[cfg(test)]
+mod testing;
 
 pub use ddpg::Ddpg;
+pub use sac::Sac;
+pub use td3::Td3;
 
 use crate::replay::Batch;
 use crate::rng::Rng;
@@ -50,8 +56,9 @@ impl ActionBounds {
 pub struct Update {
     /// TD error δ of each transition of the batch (for prioritized replay).
     pub td_errors: Vec<f32>,
-    /// Values of the agent's [`Agent::metric_names`], in that order.
-    pub metrics: Vec<f64>,
+    /// Values of the agent's [`Agent::metric_names`], in that order; `None`
+    /// for a metric this update did not compute (TD3's delayed actor loss).
+    pub metrics: Vec<Option<f64>>,
 }
 
 /// A learning agent, as the training loop drives it.
@@ -78,5 +85,7 @@ pub fn make(
 ) -> Result<Box<dyn Agent>, tch::TchError> {
     match spec.algorithm {
         Algorithm::Ddpg => Ok(Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)?)),
+        Algorithm::Td3 => Ok(Box::new(Td3::new(spec, obs_dim, bounds, init_rng)?)),
+        Algorithm::Sac | Algorithm::SacAutotune => Ok(Box::new(Sac::new(spec, obs_dim, bounds, init_rng)?)),
     }
 }

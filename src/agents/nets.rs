@@ -104,6 +104,82 @@ impl Mlp {
     }
 }
 
+/// tanh(x) scaled to the action bounds: tanh(x)·scale + bias.
+pub fn squash(x: &Tensor, scale: &Tensor, bias: &Tensor) -> Tensor {
+    x.tanh() * scale + bias
+}
+
+/// PyTorch's default init bound for a layer of `fan_in` inputs: 1/√fan_in.
+pub fn default_bound(fan_in: usize) -> f64 {
+    1.0 / (fan_in as f64).sqrt()
+}
+
+/// A critic Q(s, a): an MLP on the concatenation [s, a], one output.
+#[derive(Debug)]
+pub struct QNetwork(pub Mlp);
+
+impl QNetwork {
+    /// A critic for `obs_dim` + `act_dim` inputs; last layer U(±`final_bound`).
+    pub fn new(
+        path: &nn::Path,
+        obs_dim: usize,
+        act_dim: usize,
+        hidden: &[usize],
+        final_bound: f64,
+        rng: &mut Rng,
+    ) -> Self {
+        QNetwork(Mlp::new(path, obs_dim + act_dim, hidden, 1, final_bound, rng))
+    }
+
+    /// Q(s, a), batch × 1.
+    pub fn q(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        self.0.forward(&Tensor::cat(&[s, a], 1))
+    }
+
+    /// A copy as variables of `path` (a target network).
+    pub fn copy_to(&self, path: &nn::Path) -> QNetwork {
+        QNetwork(self.0.copy_to(path))
+    }
+}
+
+/// Twin critics Q1, Q2 (TD3, SAC), in one variable store: one optimiser trains both.
+#[derive(Debug)]
+pub struct TwinQ {
+    /// First critic.
+    pub q1: QNetwork,
+    /// Second critic.
+    pub q2: QNetwork,
+}
+
+impl TwinQ {
+    /// Both critics, drawn one after the other from `rng`.
+    pub fn new(
+        path: &nn::Path,
+        obs_dim: usize,
+        act_dim: usize,
+        hidden: &[usize],
+        final_bound: f64,
+        rng: &mut Rng,
+    ) -> Self {
+        let q1 = QNetwork::new(&path.sub("q1"), obs_dim, act_dim, hidden, final_bound, rng);
+        let q2 = QNetwork::new(&path.sub("q2"), obs_dim, act_dim, hidden, final_bound, rng);
+        TwinQ { q1, q2 }
+    }
+
+    /// min(Q1(s, a), Q2(s, a)), batch × 1.
+    pub fn min_q(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        self.q1.q(s, a).minimum(&self.q2.q(s, a))
+    }
+
+    /// A copy as variables of `path` (the target critics).
+    pub fn copy_to(&self, path: &nn::Path) -> TwinQ {
+        TwinQ {
+            q1: self.q1.copy_to(&path.sub("q1")),
+            q2: self.q2.copy_to(&path.sub("q2")),
+        }
+    }
+}
+
 /// A target network's parameters paired with the online network's.
 pub struct SoftUpdate {
     pairs: Vec<(Tensor, Tensor)>,
@@ -135,6 +211,14 @@ impl SoftUpdate {
             }
         });
     }
+}
+
+/// A matrix of `rows` × `cols` standard normal draws from `rng` (the run's, never libtorch's).
+pub fn standard_normal(rows: usize, cols: usize, rng: &mut Rng) -> Tensor {
+    let data: Vec<f32> = (0..rows * cols)
+        .map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal))
+        .collect();
+    Tensor::from_slice(&data).view([rows as i64, cols as i64])
 }
 
 /// A CPU f32 matrix of `rows` rows from row-major data.

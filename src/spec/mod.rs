@@ -116,7 +116,7 @@ mod tests {
     fn canonical_json_sorts_keys_and_ids_ignore_formatting() {
         let json = canonical_json(&RunSpec::default());
         assert!(
-            json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","batch_size":30,"#),
+            json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","alpha":0.2,"alpha_lr":0.0001,"#),
             "{json}"
         );
         assert!(json.contains(r#""ou":{"mu":0.0,"sigma":0.3,"theta":0.15}"#), "{json}");
@@ -153,7 +153,7 @@ mod tests {
         // RunSpec schema only together with FORMAT_VERSION, and re-pin.
         assert_eq!(
             run_id(&RunSpec::default()),
-            "ad59022d194976e70157cc668883318590488476f9770b99a10f5dabe7422c75"
+            "c3afbbb64b3e21c69ce2246852e89d1e624b3c137add9c6903b9e4fbf95a4be3"
         );
     }
 }

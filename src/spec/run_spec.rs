@@ -13,17 +13,26 @@ use std::fmt;
 pub enum Algorithm {
     /// Deep Deterministic Policy Gradient (Lillicrap et al. 2016).
     Ddpg,
+    /// Twin Delayed DDPG (Fujimoto et al. 2018).
+    Td3,
+    /// Soft Actor-Critic with a fixed temperature `alpha` (Haarnoja et al. 2018).
+    Sac,
+    /// Soft Actor-Critic learning its temperature toward `target_entropy`.
+    SacAutotune,
 }
 
 impl Algorithm {
     /// Every valid id, as written in sweep files.
-    pub const NAMES: [&'static str; 1] = ["ddpg"];
+    pub const NAMES: [&'static str; 4] = ["ddpg", "td3", "sac", "sac_autotune"];
 }
 
 impl fmt::Display for Algorithm {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Algorithm::Ddpg => "ddpg",
+            Algorithm::Td3 => "td3",
+            Algorithm::Sac => "sac",
+            Algorithm::SacAutotune => "sac_autotune",
         })
     }
 }
@@ -239,6 +248,25 @@ pub struct RunSpec {
     pub ou: OuSpec,
     /// Prioritized replay parameters (used when `replay` is `prioritized`).
     pub prioritized: PrioritizedSpec,
+    /// SAC: temperature α (fixed for `sac`, the initial value for `sac_autotune`).
+    pub alpha: f64,
+    /// SAC autotune: Adam learning rate of log α.
+    pub alpha_lr: f64,
+    /// SAC autotune: entropy target in nats; absent = −(action dimensions).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_entropy: Option<f64>,
+    /// SAC: updates between two soft updates of the target critics.
+    #[serde(deserialize_with = "count")]
+    pub target_update_interval: usize,
+    /// TD3: critic updates per actor (and target) update.
+    #[serde(deserialize_with = "count")]
+    pub policy_delay: usize,
+    /// TD3: std of the target-policy smoothing noise, in units of the action scale.
+    pub target_noise: f64,
+    /// TD3: the smoothing noise is clipped to ± this, in units of the action scale.
+    pub target_noise_clip: f64,
+    /// TD3: std of the Gaussian exploration noise, in units of the action scale.
+    pub exploration_noise: f64,
 }
 
 impl Default for RunSpec {
@@ -265,6 +293,14 @@ impl Default for RunSpec {
             epsilon: EpsilonSpec::default(),
             ou: OuSpec::default(),
             prioritized: PrioritizedSpec::default(),
+            alpha: 0.2,
+            alpha_lr: 1e-4,
+            target_entropy: None,
+            target_update_interval: 1,
+            policy_delay: 2,
+            target_noise: 0.2,
+            target_noise_clip: 0.5,
+            exploration_noise: 0.1,
         }
     }
 }
@@ -351,6 +387,27 @@ impl RunSpec {
         need(
             self.ou.sigma >= 0.0 && self.ou.theta >= 0.0,
             "ou.sigma and ou.theta must be ≥ 0".into(),
+        );
+        need(
+            self.alpha.is_finite() && self.alpha > 0.0,
+            format!("alpha must be > 0 (got {})", self.alpha),
+        );
+        need(
+            self.alpha_lr.is_finite() && self.alpha_lr >= 0.0,
+            format!("alpha_lr must be ≥ 0 (got {})", self.alpha_lr),
+        );
+        need(
+            self.target_entropy.is_none_or(f64::is_finite),
+            "target_entropy must be a finite number".into(),
+        );
+        need(
+            self.target_update_interval >= 1,
+            "target_update_interval must be at least 1".into(),
+        );
+        need(self.policy_delay >= 1, "policy_delay must be at least 1".into());
+        need(
+            self.target_noise >= 0.0 && self.target_noise_clip >= 0.0 && self.exploration_noise >= 0.0,
+            "target_noise, target_noise_clip and exploration_noise must be ≥ 0".into(),
         );
         let pr = &self.prioritized;
         need(

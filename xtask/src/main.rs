@@ -23,7 +23,7 @@ commands:
 ";
 
 /// The learning checks of tests/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
-const LEARN_CHECKS: [&str; 1] = ["ddpg-pendulum"];
+const LEARN_CHECKS: [&str; 4] = ["ddpg-pendulum", "sac-pendulum", "sac-autotune-pendulum", "td3-pendulum"];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

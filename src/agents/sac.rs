@@ -1,0 +1,435 @@
+//! SAC — Haarnoja et al. 2018, "Soft Actor-Critic Algorithms and
+//! Applications" (the version with twin Q networks, no V network, and an
+//! optional learned temperature), Algorithm 1.
+//!
+//! Stochastic actor: (μ, log σ) = f_φ(s), log σ clamped to [−20, 2];
+//! ã = tanh(μ + σ ⊙ ξ), ξ ~ N(0, I), scaled to the action bounds
+//! (reparameterisation; ξ is drawn from the run's generator);
+//! log π(ã|s) = Σ_j [log N(u_j; μ_j, σ_j) − log(scale_j (1 − tanh² u_j))].
+//!
+//! Per update, on a minibatch (s, a, r, s', d):
+//!
+//!   y      = r + γ (1 − d) (min_i Q̄_i(s', a') − α log π(a'|s')),  a' ~ π(·|s')
+//!   J_Q    = Σ_i ½ · 1/N Σ w (Q_i(s, a) − y)²                        (critic loss)
+//!   J_π    = 1/N Σ (α log π(ã|s) − min_i Q_i(s, ã)),  ã ~ π(·|s)     (policy loss)
+//!   J(α)   = −1/N Σ log α · (log π(ã|s) + target_entropy)           (autotune only;
+//!            the bracket is a constant, and α = exp(log α))
+//!   θ̄_i    ← τθ_i + (1 − τ)θ̄_i every `target_update_interval` updates (soft_update)
+//!
+//! Test phases act with the mean action tanh(μ(s)).
+
+use super::nets::{self, default_bound, Mlp, SoftUpdate, TwinQ};
+use super::{ActionBounds, Agent, Update};
+use crate::replay::Batch;
+use crate::rng::Rng;
+use crate::spec::{Algorithm, RunSpec};
+use tch::nn::{self, OptimizerConfig, VarStore};
+use tch::{Kind, Tensor};
+
+const LOG_STD_MIN: f64 = -20.0;
+const LOG_STD_MAX: f64 = 2.0;
+
+/// A SAC agent, with fixed or learned temperature.
+pub struct Sac {
+    actor: Mlp,
+    critic: TwinQ,
+    critic_target: TwinQ,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    critic_soft: SoftUpdate,
+    /// log α: a variable trained by `alpha_opt` with autotune, a constant otherwise.
+    log_alpha: Tensor,
+    alpha_opt: Option<nn::Optimizer>,
+    target_entropy: f64,
+    _stores: [VarStore; 4],
+    action_scale: Tensor,
+    action_bias: Tensor,
+    log_scale: Tensor,
+    obs_dim: usize,
+    act_dim: usize,
+    discount: f64,
+    tau: f64,
+    target_update_interval: usize,
+    updates: usize,
+}
+
+/// A sampled action and its log-probability.
+struct Sample {
+    /// ã scaled to the action bounds, batch × act_dim.
+    action: Tensor,
+    /// log π(ã|s), batch × 1.
+    log_prob: Tensor,
+}
+
+impl Sac {
+    /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
+    pub fn new(
+        spec: &RunSpec,
+        obs_dim: usize,
+        bounds: ActionBounds,
+        init_rng: &mut Rng,
+    ) -> Result<Self, tch::TchError> {
+        let act_dim = bounds.low.len();
+        let (actor_vs, critic_vs, alpha_vs) = (nets::var_store(), nets::var_store(), nets::var_store());
+        let mut critic_target_vs = nets::var_store();
+        let last = *spec.hidden.last().expect("validated: hidden is not empty");
+        let actor = Mlp::new(
+            &actor_vs.root(),
+            obs_dim,
+            &spec.hidden,
+            2 * act_dim,
+            default_bound(last),
+            init_rng,
+        );
+        let critic = TwinQ::new(
+            &critic_vs.root(),
+            obs_dim,
+            act_dim,
+            &spec.hidden,
+            default_bound(last),
+            init_rng,
+        );
+        let critic_target = critic.copy_to(&critic_target_vs.root());
+        critic_target_vs.freeze();
+        let log_alpha = alpha_vs
+            .root()
+            .var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
+        let adam = nn::Adam {
+            wd: spec.weight_decay,
+            ..Default::default()
+        };
+        let alpha_opt = match spec.algorithm {
+            Algorithm::SacAutotune => Some(nn::Adam::default().build(&alpha_vs, spec.alpha_lr)?),
+            _ => None,
+        };
+        let scale: Vec<f32> = bounds
+            .low
+            .iter()
+            .zip(&bounds.high)
+            .map(|(l, h)| (h - l) / 2.0)
+            .collect();
+        Ok(Sac {
+            actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
+            critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
+            critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
+            actor,
+            critic,
+            critic_target,
+            log_alpha,
+            alpha_opt,
+            target_entropy: spec.target_entropy.unwrap_or(-(act_dim as f64)),
+            _stores: [actor_vs, critic_vs, critic_target_vs, alpha_vs],
+            action_scale: bounds.scale(),
+            action_bias: bounds.bias(),
+            log_scale: nets::row(&scale).log(),
+            obs_dim,
+            act_dim,
+            discount: spec.discount,
+            tau: spec.soft_target_tau,
+            target_update_interval: spec.target_update_interval,
+            updates: 0,
+        })
+    }
+
+    /// α = exp(log α), as a number (no gradient).
+    fn alpha(&self) -> f64 {
+        self.log_alpha.exp().double_value(&[0])
+    }
+
+    /// (μ, log σ) of π(·|s), log σ clamped to [−20, 2].
+    fn mean_log_std(&self, s: &Tensor) -> (Tensor, Tensor) {
+        let out = self.actor.forward(s);
+        let mean = out.narrow(1, 0, self.act_dim as i64);
+        let log_std = out
+            .narrow(1, self.act_dim as i64, self.act_dim as i64)
+            .clamp(LOG_STD_MIN, LOG_STD_MAX);
+        (mean, log_std)
+    }
+
+    /// ã ~ π(·|s) by reparameterisation with the given standard normal ξ.
+    fn sample(&self, s: &Tensor, xi: &Tensor) -> Sample {
+        let (mean, log_std) = self.mean_log_std(s);
+        let u = &mean + log_std.exp() * xi;
+        Sample {
+            action: nets::squash(&u, &self.action_scale, &self.action_bias),
+            log_prob: squashed_log_prob(xi, &log_std, &u, &self.log_scale),
+        }
+    }
+
+    /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')), with ξ for a' given.
+    fn target(&self, r: &Tensor, s2: &Tensor, d: &Tensor, xi: &Tensor, alpha: f64) -> Tensor {
+        tch::no_grad(|| {
+            let next = self.sample(s2, xi);
+            let soft_q = self.critic_target.min_q(s2, &next.action) - next.log_prob * alpha;
+            r + (1.0 - d) * soft_q * self.discount
+        })
+    }
+}
+
+/// log π(a|s) of a = scale·tanh(u) + bias, u = μ + σ ⊙ ξ, summed over the
+/// action dimensions (batch × 1): the Gaussian log-density of u,
+/// −½ξ² − log σ − ½ log 2π, minus log|da/du| = log scale + log(1 − tanh² u),
+/// with log(1 − tanh² u) = 2(log 2 − u − softplus(−2u)) for numerical stability.
+fn squashed_log_prob(xi: &Tensor, log_std: &Tensor, u: &Tensor, log_scale: &Tensor) -> Tensor {
+    let gaussian = xi.square() * -0.5 - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+    let log_det = log_scale + (-(u * -2.0).softplus() - u + std::f64::consts::LN_2) * 2.0;
+    (gaussian - log_det).sum_dim_intlist(&[-1i64][..], true, Kind::Float)
+}
+
+/// J(α) = −mean(log α · (log π + target_entropy)), the bracket held constant.
+fn alpha_loss(log_alpha: &Tensor, log_prob: &Tensor, target_entropy: f64) -> Tensor {
+    -(log_alpha * (log_prob.detach() + target_entropy)).mean(None)
+}
+
+impl Agent for Sac {
+    fn metric_names(&self) -> &'static [&'static str] {
+        &["critic_loss", "actor_loss", "alpha", "entropy"]
+    }
+
+    fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let rows = obs.len() / self.obs_dim;
+        tch::no_grad(|| {
+            let (mean, _) = self.mean_log_std(&nets::matrix(obs, rows));
+            nets::to_vec(&nets::squash(&mean, &self.action_scale, &self.action_bias))
+        })
+    }
+
+    fn start_episode(&mut self) {}
+
+    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
+        let xi = nets::standard_normal(1, self.act_dim, rng);
+        tch::no_grad(|| nets::to_vec(&self.sample(&nets::matrix(obs, 1), &xi).action))
+    }
+
+    fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
+        let n = batch.len();
+        let s = nets::matrix(&batch.obs, n);
+        let a = nets::matrix(&batch.actions, n);
+        let r = nets::matrix(&batch.rewards, n);
+        let s2 = nets::matrix(&batch.next_obs, n);
+        let d = nets::matrix(&batch.dones, n);
+        let w = nets::matrix(&batch.weights, n);
+        let xi_next = nets::standard_normal(n, self.act_dim, rng);
+        let xi = nets::standard_normal(n, self.act_dim, rng);
+        let alpha = self.alpha();
+
+        // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
+        let y = self.target(&r, &s2, &d, &xi_next, alpha);
+        let (td1, td2) = (self.critic.q1.q(&s, &a) - &y, self.critic.q2.q(&s, &a) - &y);
+        let critic_loss = (&w * td1.square()).mean(None) * 0.5 + (&w * td2.square()).mean(None) * 0.5;
+        self.critic_opt.backward_step(&critic_loss);
+
+        // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)).
+        let pi = self.sample(&s, &xi);
+        let actor_loss = (&pi.log_prob * alpha - self.critic.min_q(&s, &pi.action)).mean(None);
+        self.actor_opt.backward_step(&actor_loss);
+
+        // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
+        if let Some(opt) = &mut self.alpha_opt {
+            opt.backward_step(&alpha_loss(&self.log_alpha, &pi.log_prob, self.target_entropy));
+        }
+
+        self.updates += 1;
+        if self.updates % self.target_update_interval == 0 {
+            self.critic_soft.apply(self.tau);
+        }
+
+        out.td_errors = nets::to_vec(&((td1.abs() + td2.abs()) * 0.5).detach());
+        out.metrics = vec![
+            Some(critic_loss.double_value(&[])),
+            Some(actor_loss.double_value(&[])),
+            Some(alpha),
+            Some(-pi.log_prob.mean(None).double_value(&[])),
+        ];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
+    use crate::rng;
+
+    fn agent(spec: &RunSpec) -> Sac {
+        Sac::new(
+            spec,
+            3,
+            ActionBounds {
+                low: vec![-2.0],
+                high: vec![2.0],
+            },
+            &mut rng::seeded(1),
+        )
+        .unwrap()
+    }
+
+    /// log π of a = 2·tanh(u) + 0 with u ~ N(μ, σ), by hand in f64.
+    fn log_prob_by_hand(mean: f64, log_std: f64, xi: f64) -> f64 {
+        let u = mean + log_std.exp() * xi;
+        let gaussian = -0.5 * xi * xi - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        gaussian - (2.0 * (1.0 - u.tanh().powi(2))).ln()
+    }
+
+    #[test]
+    fn squashed_density_integrates_to_one() {
+        // p(a) for a = 2 tanh(u), u ~ N(0.3, 0.8²): integrate over a ∈ (−2, 2) on a fine grid.
+        let (mean, log_std) = (0.3f64, 0.8f64.ln());
+        let n = 200_000;
+        let h = 4.0 / n as f64;
+        let a: Vec<f64> = (0..n).map(|k| -2.0 + (k as f64 + 0.5) * h).collect();
+        let u: Vec<f32> = a.iter().map(|&a| (a / 2.0).atanh() as f32).collect();
+        let xi: Vec<f32> = u
+            .iter()
+            .map(|&u| ((f64::from(u) - mean) / log_std.exp()) as f32)
+            .collect();
+        let rows = n as i64;
+        let logp = squashed_log_prob(
+            &Tensor::from_slice(&xi).view([rows, 1]),
+            &Tensor::full([rows, 1], log_std, (Kind::Float, tch::Device::Cpu)),
+            &Tensor::from_slice(&u).view([rows, 1]),
+            &Tensor::from_slice(&[2.0f32.ln()]).view([1, 1]),
+        );
+        let total: f64 = nets::to_vec(&logp).iter().map(|&l| f64::from(l).exp() * h).sum();
+        assert!((total - 1.0).abs() < 1e-3, "∫ p(a) da = {total}");
+        // And pointwise against the closed form.
+        for (k, &l) in nets::to_vec(&logp).iter().enumerate().step_by(9973) {
+            let expected = log_prob_by_hand(mean, log_std, f64::from(xi[k]));
+            assert!(
+                (f64::from(l) - expected).abs() < 1e-3 * expected.abs().max(1.0),
+                "a = {}",
+                a[k]
+            );
+        }
+    }
+
+    #[test]
+    fn losses_match_the_equations_on_a_hand_made_batch() {
+        // lr 0 everywhere: networks and α stay as they were, so they can be read afterwards.
+        let spec = RunSpec {
+            algorithm: Algorithm::SacAutotune,
+            hidden: vec![5, 4],
+            actor_lr: 0.0,
+            critic_lr: 0.0,
+            alpha_lr: 0.0,
+            alpha: 0.3,
+            discount: 0.9,
+            ..RunSpec::default()
+        };
+        let mut sac = agent(&spec);
+        let batch = fixed_batch();
+        let mut update = Update::default();
+        // The update draws ξ' (next actions) then ξ (policy actions) from this generator.
+        sac.update(&batch, &mut rng::seeded(42), &mut update);
+        let mut draws = rng::seeded(42);
+        let xi_next = nets::to_vec(&nets::standard_normal(3, 1, &mut draws));
+        let xi = nets::to_vec(&nets::standard_normal(3, 1, &mut draws));
+
+        let actor = layers(&sac.actor);
+        let (q1, q2) = (layers(&sac.critic.q1.0), layers(&sac.critic.q2.0));
+        let (q1_t, q2_t) = (layers(&sac.critic_target.q1.0), layers(&sac.critic_target.q2.0));
+        let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
+        // (action, log π) of the policy at s with noise ξ.
+        let sample = |s: &[f64], xi: f64| {
+            let out = forward(&actor, s);
+            let log_std = out[1].clamp(-20.0, 2.0);
+            (
+                2.0 * (out[0] + log_std.exp() * xi).tanh(),
+                log_prob_by_hand(out[0], log_std, xi),
+            )
+        };
+        let alpha = 0.3f64;
+        let (mut critic_loss, mut actor_loss, mut entropy) = (0.0, 0.0, 0.0);
+        for i in 0..3 {
+            let (s, s2) = (row(&batch.obs, 3, i), row(&batch.next_obs, 3, i));
+            let (a2, logp2) = sample(&s2, f64::from(xi_next[i]));
+            let y = f64::from(batch.rewards[i])
+                + 0.9 * (1.0 - f64::from(batch.dones[i])) * (q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2)) - alpha * logp2);
+            let a = f64::from(batch.actions[i]);
+            let w = f64::from(batch.weights[i]);
+            critic_loss += 0.5 * w * (q(&q1, &s, a) - y).powi(2) / 3.0 + 0.5 * w * (q(&q2, &s, a) - y).powi(2) / 3.0;
+            let (a_pi, logp) = sample(&s, f64::from(xi[i]));
+            actor_loss += (alpha * logp - q(&q1, &s, a_pi).min(q(&q2, &s, a_pi))) / 3.0;
+            entropy -= logp / 3.0;
+        }
+        let got: Vec<f64> = update.metrics.iter().map(|m| m.unwrap()).collect();
+        assert!(
+            (got[0] - critic_loss).abs() < 1e-4,
+            "critic loss {} vs {critic_loss}",
+            got[0]
+        );
+        assert!(
+            (got[1] - actor_loss).abs() < 1e-4,
+            "actor loss {} vs {actor_loss}",
+            got[1]
+        );
+        assert!((got[2] - alpha).abs() < 1e-6, "α {}", got[2]);
+        assert!((got[3] - entropy).abs() < 1e-4, "entropy {} vs {entropy}", got[3]);
+    }
+
+    #[test]
+    fn alpha_gradient_matches_finite_differences() {
+        let log_prob = Tensor::from_slice(&[-0.7f32, 0.4, -2.1, 1.3]).view([4, 1]);
+        let target_entropy = -1.0;
+        let log_alpha = Tensor::from_slice(&[0.2f32.ln()]).set_requires_grad(true);
+        alpha_loss(&log_alpha, &log_prob, target_entropy).backward();
+        let grad = log_alpha.grad().double_value(&[0]);
+        let h = 1e-3;
+        let at = |x: f64| alpha_loss(&Tensor::from_slice(&[x as f32]), &log_prob, target_entropy).double_value(&[]);
+        let x = 0.2f64.ln();
+        let fd = (at(x + h) - at(x - h)) / (2.0 * h);
+        assert!((grad - fd).abs() < 1e-3, "autograd {grad} vs finite difference {fd}");
+        // By hand: dJ/dlog α = −mean(log π + target) = −(−0.7 + 0.4 − 2.1 + 1.3)/4 + 1 = 1.275.
+        assert!((grad - 1.275).abs() < 1e-5, "{grad}");
+    }
+
+    #[test]
+    fn one_autotune_step_moves_entropy_toward_the_target() {
+        // If the policy's entropy is above the target, α must fall (less entropy bonus);
+        // below the target, α must rise. Same batch, same policy, two targets.
+        let batch = fixed_batch();
+        for (target_entropy, alpha_should_rise) in [(-10.0, false), (10.0, true)] {
+            let spec = RunSpec {
+                algorithm: Algorithm::SacAutotune,
+                hidden: vec![8],
+                alpha_lr: 0.1,
+                target_entropy: Some(target_entropy),
+                ..RunSpec::default()
+            };
+            let mut sac = agent(&spec);
+            let before = sac.alpha();
+            let mut update = Update::default();
+            sac.update(&batch, &mut rng::seeded(3), &mut update);
+            let entropy = update.metrics[3].unwrap();
+            assert!(
+                entropy.is_finite() && entropy > -10.0 && entropy < 10.0,
+                "entropy {entropy} between the targets"
+            );
+            let after = sac.alpha();
+            assert_eq!(
+                after > before,
+                alpha_should_rise,
+                "target {target_entropy}: α {before} → {after}, entropy {entropy}"
+            );
+        }
+    }
+
+    #[test]
+    fn fixed_alpha_never_moves_and_tests_act_with_the_mean() {
+        let spec = RunSpec {
+            algorithm: Algorithm::Sac,
+            hidden: vec![8],
+            alpha: 0.2,
+            ..RunSpec::default()
+        };
+        let mut sac = agent(&spec);
+        let batch = fixed_batch();
+        let mut update = Update::default();
+        for _ in 0..5 {
+            sac.update(&batch, &mut rng::seeded(3), &mut update);
+        }
+        assert!((sac.alpha() - 0.2).abs() < 1e-7);
+        let obs = [0.1f32, -0.2, 0.3];
+        let out = forward(&layers(&sac.actor), &[0.1, -0.2, 0.3]);
+        assert!((f64::from(sac.act(&obs)[0]) - 2.0 * out[0].tanh()).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,289 @@
+//! TD3 — Fujimoto et al. 2018, "Addressing Function Approximation Error in
+//! Actor-Critic Methods", Algorithm 1.
+//!
+//! Deterministic actor π_φ, twin critics Q_θ1, Q_θ2 and target copies. Per
+//! update, on a minibatch of N transitions (s, a, r, s', d):
+//!
+//!   ã  = clip(π_φ'(s') + ε, a_low, a_high),  ε ~ clip(N(0, σ̃), −c, c)   (target policy smoothing)
+//!   y  = r + γ (1 − d) min_i Q_θ'i(s', ã)                                  (clipped double-Q)
+//!   L  = Σ_i 1/N Σ w (y − Q_θi(s, a))²                                     (both critics)
+//!   every `policy_delay` updates:
+//!     ∇_φ J = 1/N Σ ∇_a Q_θ1(s, a)|_{a=π_φ(s)} ∇_φ π_φ(s)                  (minimise −Q_θ1(s, π(s)))
+//!     θ'_i ← τθ_i + (1 − τ)θ'_i,  φ' ← τφ + (1 − τ)φ'                      (soft_update)
+//!
+//! σ̃, c and the exploration noise are in units of the action scale
+//! ((high − low)/2). Exploration acts with clip(π(s) + N(0, σ), bounds).
+
+use super::ddpg::FINAL_LAYER_INIT;
+use super::nets::{self, Mlp, SoftUpdate, TwinQ};
+use super::noise::Gaussian;
+use super::{ActionBounds, Agent, Update};
+use crate::replay::Batch;
+use crate::rng::Rng;
+use crate::spec::RunSpec;
+use tch::nn::{self, OptimizerConfig, VarStore};
+use tch::Tensor;
+
+/// A TD3 agent.
+pub struct Td3 {
+    actor: Mlp,
+    actor_target: Mlp,
+    critic: TwinQ,
+    critic_target: TwinQ,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    actor_soft: SoftUpdate,
+    critic_soft: SoftUpdate,
+    _stores: [VarStore; 4],
+    bounds: ActionBounds,
+    action_scale: Tensor,
+    action_bias: Tensor,
+    low: Tensor,
+    high: Tensor,
+    obs_dim: usize,
+    discount: f64,
+    tau: f64,
+    policy_delay: usize,
+    target_noise: f64,
+    target_noise_clip: f64,
+    exploration: Gaussian,
+    /// Critic updates so far (the actor moves every `policy_delay`-th).
+    updates: usize,
+}
+
+impl Td3 {
+    /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
+    pub fn new(
+        spec: &RunSpec,
+        obs_dim: usize,
+        bounds: ActionBounds,
+        init_rng: &mut Rng,
+    ) -> Result<Self, tch::TchError> {
+        let act_dim = bounds.low.len();
+        let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
+        let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
+        let actor = Mlp::new(
+            &actor_vs.root(),
+            obs_dim,
+            &spec.hidden,
+            act_dim,
+            FINAL_LAYER_INIT,
+            init_rng,
+        );
+        let critic = TwinQ::new(
+            &critic_vs.root(),
+            obs_dim,
+            act_dim,
+            &spec.hidden,
+            FINAL_LAYER_INIT,
+            init_rng,
+        );
+        let actor_target = actor.copy_to(&actor_target_vs.root());
+        let critic_target = critic.copy_to(&critic_target_vs.root());
+        actor_target_vs.freeze();
+        critic_target_vs.freeze();
+        let adam = nn::Adam {
+            wd: spec.weight_decay,
+            ..Default::default()
+        };
+        Ok(Td3 {
+            actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
+            critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
+            actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
+            critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
+            actor,
+            actor_target,
+            critic,
+            critic_target,
+            _stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
+            action_scale: bounds.scale(),
+            action_bias: bounds.bias(),
+            low: nets::row(&bounds.low),
+            high: nets::row(&bounds.high),
+            bounds,
+            obs_dim,
+            discount: spec.discount,
+            tau: spec.soft_target_tau,
+            policy_delay: spec.policy_delay,
+            target_noise: spec.target_noise,
+            target_noise_clip: spec.target_noise_clip,
+            exploration: Gaussian::new(spec.exploration_noise),
+            updates: 0,
+        })
+    }
+
+    /// π(s): tanh output scaled to the action bounds.
+    fn policy(&self, net: &Mlp, s: &Tensor) -> Tensor {
+        nets::squash(&net.forward(s), &self.action_scale, &self.action_bias)
+    }
+
+    /// ε = clip(σ̃·ξ, −c, c)·scale for standard normal ξ: the target smoothing noise.
+    fn smoothing_noise(&self, xi: &Tensor) -> Tensor {
+        (xi * self.target_noise).clamp(-self.target_noise_clip, self.target_noise_clip) * &self.action_scale
+    }
+
+    /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)), with ξ for ε given.
+    fn target(&self, r: &Tensor, s2: &Tensor, d: &Tensor, xi: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let a2 = (self.policy(&self.actor_target, s2) + self.smoothing_noise(xi))
+                .maximum(&self.low)
+                .minimum(&self.high);
+            r + (1.0 - d) * self.critic_target.min_q(s2, &a2) * self.discount
+        })
+    }
+}
+
+impl Agent for Td3 {
+    fn metric_names(&self) -> &'static [&'static str] {
+        &["critic_loss", "actor_loss"]
+    }
+
+    fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let rows = obs.len() / self.obs_dim;
+        tch::no_grad(|| nets::to_vec(&self.policy(&self.actor, &nets::matrix(obs, rows))))
+    }
+
+    fn start_episode(&mut self) {}
+
+    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
+        let mean = self.act(obs);
+        let mut noise = vec![0.0; mean.len()];
+        self.exploration.sample(rng, &mut noise);
+        let scale: Vec<f64> = self
+            .bounds
+            .low
+            .iter()
+            .zip(&self.bounds.high)
+            .map(|(l, h)| f64::from(h - l) / 2.0)
+            .collect();
+        let noise: Vec<f64> = noise.iter().zip(&scale).map(|(n, s)| n * s).collect();
+        super::noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high)
+    }
+
+    fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
+        let n = batch.len();
+        let s = nets::matrix(&batch.obs, n);
+        let a = nets::matrix(&batch.actions, n);
+        let r = nets::matrix(&batch.rewards, n);
+        let s2 = nets::matrix(&batch.next_obs, n);
+        let d = nets::matrix(&batch.dones, n);
+        let w = nets::matrix(&batch.weights, n);
+        let xi = nets::standard_normal(n, self.bounds.low.len(), rng);
+
+        let y = self.target(&r, &s2, &d, &xi);
+        let (td1, td2) = (self.critic.q1.q(&s, &a) - &y, self.critic.q2.q(&s, &a) - &y);
+        let critic_loss = (&w * td1.square()).mean(None) + (&w * td2.square()).mean(None);
+        self.critic_opt.backward_step(&critic_loss);
+        self.updates += 1;
+
+        let mut actor_loss = None;
+        if self.updates % self.policy_delay == 0 {
+            let loss = -self.critic.q1.q(&s, &self.policy(&self.actor, &s)).mean(None);
+            self.actor_opt.backward_step(&loss);
+            self.actor_soft.apply(self.tau);
+            self.critic_soft.apply(self.tau);
+            actor_loss = Some(loss.double_value(&[]));
+        }
+
+        out.td_errors = nets::to_vec(&((td1.abs() + td2.abs()) * 0.5).detach());
+        out.metrics = vec![Some(critic_loss.double_value(&[])), actor_loss];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
+    use crate::rng;
+
+    fn agent(spec: &RunSpec) -> Td3 {
+        Td3::new(
+            spec,
+            3,
+            ActionBounds {
+                low: vec![-2.0],
+                high: vec![2.0],
+            },
+            &mut rng::seeded(1),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn smoothing_noise_is_clipped_in_units_of_the_action_scale() {
+        let agent = agent(&RunSpec {
+            hidden: vec![4],
+            ..RunSpec::default()
+        });
+        // σ̃ = 0.2, c = 0.5, scale 2: ξ = 1 → 0.2·2 = 0.4; ξ = 10 → clip(2, −0.5, 0.5)·2 = 1; ξ = −4 → −0.8·… → −1.
+        let xi = Tensor::from_slice(&[1.0f32, 10.0, -4.0, 0.0]).view([4, 1]);
+        let noise = nets::to_vec(&agent.smoothing_noise(&xi));
+        let expected = [0.4, 1.0, -1.0, 0.0];
+        for (n, e) in noise.iter().zip(expected) {
+            assert!((n - e).abs() < 1e-6, "{noise:?}");
+        }
+    }
+
+    #[test]
+    fn target_uses_smoothed_clipped_actions_and_the_smaller_critic() {
+        let spec = RunSpec {
+            hidden: vec![5, 4],
+            discount: 0.9,
+            ..RunSpec::default()
+        };
+        let agent = agent(&spec);
+        let batch = fixed_batch();
+        let xi = [0.3f32, -7.0, 2.5];
+        let y = nets::to_vec(&agent.target(
+            &nets::matrix(&batch.rewards, 3),
+            &nets::matrix(&batch.next_obs, 3),
+            &nets::matrix(&batch.dones, 3),
+            &Tensor::from_slice(&xi).view([3, 1]),
+        ));
+        let actor_t = layers(&agent.actor_target);
+        let (q1_t, q2_t) = (layers(&agent.critic_target.q1.0), layers(&agent.critic_target.q2.0));
+        let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
+        for i in 0..3 {
+            let s2 = row(&batch.next_obs, 3, i);
+            let eps = (0.2 * f64::from(xi[i])).clamp(-0.5, 0.5) * 2.0;
+            let a2 = (2.0 * forward(&actor_t, &s2)[0].tanh() + eps).clamp(-2.0, 2.0);
+            let expected = f64::from(batch.rewards[i])
+                + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2));
+            assert!(
+                (f64::from(y[i]) - expected).abs() < 1e-5,
+                "y[{i}] = {} vs {expected}",
+                y[i]
+            );
+        }
+    }
+
+    #[test]
+    fn actor_and_targets_move_every_policy_delay_updates() {
+        let spec = RunSpec {
+            hidden: vec![8],
+            actor_lr: 1e-2,
+            critic_lr: 1e-2,
+            policy_delay: 2,
+            ..RunSpec::default()
+        };
+        let mut agent = agent(&spec);
+        let batch = fixed_batch();
+        let mut update = Update::default();
+        let mut rng = rng::seeded(0);
+        let mut actor_before = layers(&agent.actor);
+        let mut target_before = layers(&agent.critic_target.q1.0);
+        for k in 1..=6 {
+            agent.update(&batch, &mut rng, &mut update);
+            let (actor, target) = (layers(&agent.actor), layers(&agent.critic_target.q1.0));
+            let delayed = k % 2 == 0;
+            assert_eq!(
+                update.metrics[1].is_some(),
+                delayed,
+                "actor loss reported on update {k}"
+            );
+            assert_eq!(actor != actor_before, delayed, "actor moved on update {k}");
+            assert_eq!(target != target_before, delayed, "targets moved on update {k}");
+            (actor_before, target_before) = (actor, target);
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! What each subcommand does, called by `main.rs` after parsing.
 
+use crate::exec::{self, short};
+use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
-use crate::store::{self, Times};
+use crate::store::{self, RunState, Times};
 use crate::train::{self, Progress};
 use crate::Error;
 use std::path::{Path, PathBuf};
@@ -60,4 +62,164 @@ fn print_progress(p: Progress) {
             p.episode, p.episodes, p.last_return, test
         );
     }
+}
+
+/// The default output folder of a sweep: `reports/<name>`.
+pub fn default_sweep_out(sweep: &Sweep) -> PathBuf {
+    PathBuf::from("reports").join(&sweep.name)
+}
+
+/// `rlsweep plan FILE [--out DIR]`: prints every run (id, configuration,
+/// seed, state in the output folder) and the totals.
+pub fn plan(sweep_path: &Path, out: Option<&Path>) -> Result<(), Error> {
+    let sweep = load_sweep(sweep_path)?;
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
+    let configs: std::collections::BTreeSet<&str> = sweep.runs.iter().map(|r| r.config_key.as_str()).collect();
+    println!(
+        "sweep {}: {} runs ({} configurations) in {}",
+        sweep.name,
+        sweep.runs.len(),
+        configs.len(),
+        out.display()
+    );
+    print_states(&sweep, &out);
+    Ok(())
+}
+
+/// `rlsweep status DIR`: the state of every planned run of a sweep folder.
+pub fn status(out: &Path) -> Result<(), Error> {
+    let sweep = store::read_plan(out)?;
+    println!("sweep {} in {}", sweep.name, out.display());
+    print_states(&sweep, out);
+    Ok(())
+}
+
+fn print_states(sweep: &Sweep, out: &Path) {
+    let width = sweep
+        .runs
+        .iter()
+        .map(|r| r.config.len())
+        .max()
+        .unwrap_or(0)
+        .max("configuration".len());
+    println!("{:<12}  {:<width$}  {:>6}  state", "id", "configuration", "seed");
+    let mut counts = [0usize; 4];
+    for run in &sweep.runs {
+        let state = store::run_state(out, &run.id);
+        let (i, name) = match state {
+            RunState::Done => (0, "done"),
+            RunState::Failed => (1, "failed"),
+            RunState::Running => (2, "running"),
+            RunState::Todo => (3, "todo"),
+        };
+        counts[i] += 1;
+        let reason = match state {
+            RunState::Failed => store::read_info(out, &run.id)
+                .and_then(|i| i.reason)
+                .map(|r| format!(" ({r})")),
+            _ => None,
+        };
+        println!(
+            "{:<12}  {:<width$}  {:>6}  {name}{}",
+            short(&run.id),
+            run.config,
+            run.seed,
+            reason.unwrap_or_default()
+        );
+    }
+    println!(
+        "total: {} runs — {} done, {} failed, {} running, {} to do",
+        sweep.runs.len(),
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3]
+    );
+}
+
+/// `rlsweep sweep FILE [--jobs N] [--force] [--out DIR]`: runs what is missing.
+/// Returns the output folder.
+pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: bool) -> Result<PathBuf, Error> {
+    let source = std::fs::read_to_string(sweep_path).map_err(|source| Error::ReadInput {
+        path: sweep_path.to_owned(),
+        source,
+    })?;
+    let sweep = parse_sweep(&source, sweep_path)?;
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
+    let options = exec::Options {
+        jobs: jobs.unwrap_or_else(exec::default_jobs),
+        force,
+    };
+    eprintln!(
+        "rlsweep: sweep {}: {} runs into {} ({} jobs)",
+        sweep.name,
+        sweep.runs.len(),
+        out.display(),
+        options.jobs
+    );
+    let summary = exec::run_sweep(&sweep, &source, &out, &options)?;
+    eprintln!(
+        "rlsweep: {} run(s) completed now, {} already complete, {} failed; {:.1} s wall, {:.1} s of training",
+        summary.completed,
+        summary.skipped,
+        summary.failed.len(),
+        summary.wall_seconds,
+        summary.run_seconds
+    );
+    if summary.interrupted {
+        return Err(Error::Interrupted {
+            done: summary.completed,
+        });
+    }
+    if !summary.failed.is_empty() {
+        let failed = summary
+            .failed
+            .iter()
+            .map(|(r, reason)| format!("  {}  {} seed {}: {reason}", short(&r.id), r.config, r.seed))
+            .collect();
+        return Err(Error::RunsFailed { failed });
+    }
+    Ok(out)
+}
+
+/// `rlsweep run SWEEP.yaml|plan.json --run ID [--out DIR]`: trains one run
+/// of a sweep (by id or unique id prefix) into the sweep's output folder.
+pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> Result<PathBuf, Error> {
+    let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let sweep = if is_json {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        store::read_plan(dir)?
+    } else {
+        load_sweep(path)?
+    };
+    let matches: Vec<&PlannedRun> = sweep.runs.iter().filter(|r| r.id.starts_with(id)).collect();
+    let run = match matches.as_slice() {
+        [run] => *run,
+        [] => {
+            return Err(Error::UnknownRun {
+                path: path.to_owned(),
+                given: id.to_owned(),
+                ambiguous: false,
+            })
+        }
+        _ => {
+            return Err(Error::UnknownRun {
+                path: path.to_owned(),
+                given: id.to_owned(),
+                ambiguous: true,
+            })
+        }
+    };
+    let out = match out {
+        Some(out) => out.to_path_buf(),
+        None if is_json => path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        None => default_sweep_out(&sweep),
+    };
+    if !force && store::is_complete(&out, &run.id) {
+        eprintln!("rlsweep: run {} is already complete in {}", run.id, out.display());
+        return Ok(store::run_dir(&out, &run.id));
+    }
+    eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
+    store::begin_run(&out, &run.id)?;
+    train_and_store(&run.spec, &out, print_progress)
 }

@@ -1,6 +1,39 @@
 //! The library's error type, and the exit code each kind maps to.
 
+use crate::spec::yaml::Mark;
+use std::fmt;
 use std::path::PathBuf;
+
+/// A problem at a place in an input file.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Located {
+    /// Where (line and column, from 1).
+    pub mark: Mark,
+    /// What is wrong, with the valid choices where there are some.
+    pub message: String,
+}
+
+/// Problems listed one per line as `file:line:column: message`.
+struct Listing<'a>(&'a std::path::Path, &'a [Located]);
+
+impl fmt::Display for Listing<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, p) in self.1.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(
+                f,
+                "{}:{}:{}: {}",
+                self.0.display(),
+                p.mark.line,
+                p.mark.column,
+                p.message
+            )?;
+        }
+        Ok(())
+    }
+}
 
 /// Everything a command can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -19,6 +52,22 @@ pub enum Error {
         column: usize,
         message: String,
     },
+    /// A sweep file with problems, all of them located.
+    #[error("{} problem(s) in {}:\n{}", problems.len(), path.display(), Listing(path, problems))]
+    BadSweep { path: PathBuf, problems: Vec<Located> },
+    /// A run id (or prefix) that names no run of the plan.
+    #[error("{}: no run has id `{given}`{}", path.display(), if *ambiguous { " as a unique prefix" } else { "" })]
+    UnknownRun {
+        path: PathBuf,
+        given: String,
+        ambiguous: bool,
+    },
+    /// The sweep was interrupted (Ctrl-C); runs in flight were abandoned.
+    #[error("interrupted: {done} run(s) finished this time; run the same command again to resume")]
+    Interrupted { done: usize },
+    /// Some runs of a sweep failed (each is recorded in its run.json).
+    #[error("{} run(s) failed:\n{}", failed.len(), failed.join("\n"))]
+    RunsFailed { failed: Vec<String> },
     /// A spec that parses but cannot be run.
     #[error("{}: invalid run spec:\n  - {}", path.display(), problems.join("\n  - "))]
     InvalidSpec { path: PathBuf, problems: Vec<String> },
@@ -53,8 +102,11 @@ impl Error {
             | Error::UnknownEnv { .. }
             | Error::Parse { .. }
             | Error::InvalidSpec { .. }
-            | Error::ReadInput { .. } => 2,
-            Error::Io { .. } | Error::Torch(_) | Error::RunFailed { .. } => 1,
+            | Error::ReadInput { .. }
+            | Error::BadSweep { .. }
+            | Error::UnknownRun { .. } => 2,
+            Error::Interrupted { .. } => 130,
+            Error::Io { .. } | Error::Torch(_) | Error::RunFailed { .. } | Error::RunsFailed { .. } => 1,
         }
     }
 }

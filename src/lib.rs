@@ -9,6 +9,7 @@ pub mod agents;
 pub mod commands;
 pub mod envs;
 pub mod error;
+pub mod exec;
 pub mod provenance;
 pub mod replay;
 pub mod rng;

@@ -23,6 +23,9 @@ enum Command {
     Plan {
         /// The sweep file (YAML)
         sweep: PathBuf,
+        /// Output folder whose runs count as done (default: reports/<sweep name>/)
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Run every run of a sweep that is not complete yet (resumes), then report
     Sweep {
@@ -40,12 +43,12 @@ enum Command {
     },
     /// Train one run, from a RunSpec (JSON) or one run of a sweep file
     Run {
-        /// A RunSpec (.json) or a sweep file (.yaml)
+        /// A RunSpec (.json or .yaml); with --run, a sweep file or a sweep folder's plan.json
         spec: PathBuf,
-        /// With a sweep file or plan: the id of the run to train
+        /// With a sweep file or plan.json: the id (or a unique prefix) of the run to train
         #[arg(long)]
         run: Option<String>,
-        /// Output folder (default: reports/runs)
+        /// Output folder (default: reports/runs; with --run, the sweep's folder)
         #[arg(long)]
         out: Option<PathBuf>,
         /// Redo the run even if it is already complete there
@@ -100,16 +103,32 @@ fn dispatch(command: Command) -> Result<(), Error> {
             out,
             force,
         } => {
-            let dir = commands::run(&spec, out.as_deref(), force)?;
-            println!("{}", dir.display());
-            Ok(())
+            println!("{}", commands::run(&spec, out.as_deref(), force)?.display());
         }
-        Command::Run { run: Some(_), .. } => Err(Error::NotImplemented("run --run ID")),
-        Command::Plan { .. } => Err(Error::NotImplemented("plan")),
-        Command::Sweep { .. } => Err(Error::NotImplemented("sweep")),
-        Command::Report { .. } => Err(Error::NotImplemented("report")),
-        Command::Check { .. } => Err(Error::NotImplemented("check")),
-        Command::Verify { .. } => Err(Error::NotImplemented("verify")),
-        Command::Status { .. } => Err(Error::NotImplemented("status")),
+        Command::Run {
+            spec,
+            run: Some(id),
+            out,
+            force,
+        } => {
+            println!(
+                "{}",
+                commands::run_from_plan(&spec, &id, out.as_deref(), force)?.display()
+            );
+        }
+        Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
+        Command::Sweep {
+            sweep,
+            jobs,
+            force,
+            out,
+        } => {
+            println!("{}", commands::sweep(&sweep, out.as_deref(), jobs, force)?.display());
+        }
+        Command::Status { dir } => commands::status(&dir)?,
+        Command::Report { .. } => return Err(Error::NotImplemented("report")),
+        Command::Check { .. } => return Err(Error::NotImplemented("check")),
+        Command::Verify { .. } => return Err(Error::NotImplemented("verify")),
     }
+    Ok(())
 }

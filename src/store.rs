@@ -222,3 +222,80 @@ pub fn write_run(out: &Path, spec: &RunSpec, result: &RunResult, times: Times) -
     }
     Ok(dir)
 }
+
+/// The copy of the sweep file in a sweep folder.
+pub const SWEEP_YAML: &str = "sweep.yaml";
+/// Every planned run with its id and resolved spec.
+pub const PLAN_JSON: &str = "plan.json";
+
+/// Writes `contents` to `path` through a temporary file and a rename, so a
+/// reader never sees half a file.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    write_synced(&tmp, contents)?;
+    fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Makes `out` a sweep folder: writes sweep.yaml and plan.json, and removes
+/// what killed runs left behind (`runs/*.partial`, `runs/*.replaced-*`).
+pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: &str) -> Result<(), Error> {
+    let runs = out.join("runs");
+    fs::create_dir_all(&runs).map_err(io_err(&runs))?;
+    write_atomic(&out.join(SWEEP_YAML), source.as_bytes())?;
+    let mut plan = serde_json::to_string_pretty(sweep).expect("a sweep serialises");
+    plan.push('\n');
+    write_atomic(&out.join(PLAN_JSON), plan.as_bytes())?;
+    for entry in fs::read_dir(&runs).map_err(io_err(&runs))?.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".partial") || name.contains(".replaced-") {
+            let path = entry.path();
+            fs::remove_dir_all(&path).map_err(io_err(&path))?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads the plan of a sweep folder.
+pub fn read_plan(out: &Path) -> Result<crate::spec::sweep::Sweep, Error> {
+    let path = out.join(PLAN_JSON);
+    let text = fs::read_to_string(&path).map_err(|source| Error::ReadInput {
+        path: path.clone(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::Parse {
+        path,
+        line: e.line(),
+        column: e.column(),
+        message: e.to_string(),
+    })
+}
+
+/// Marks a run as in flight: creates `runs/<id>.partial/` (removed again by
+/// [`write_run`]'s rename, or by the next [`prepare_sweep_dir`]).
+pub fn begin_run(out: &Path, id: &str) -> Result<(), Error> {
+    let partial = out.join("runs").join(format!("{id}.partial"));
+    fs::create_dir_all(&partial).map_err(io_err(&partial))
+}
+
+/// Where a run of a sweep folder stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunState {
+    /// Complete: counts as done.
+    Done,
+    /// Finished with status failed.
+    Failed,
+    /// In flight (or interrupted: a `.partial` folder without a complete run).
+    Running,
+    /// Not started.
+    Todo,
+}
+
+/// The state of run `id` in `out`.
+pub fn run_state(out: &Path, id: &str) -> RunState {
+    match read_info(out, id).map(|i| i.status) {
+        Some(Status::Completed) => RunState::Done,
+        _ if out.join("runs").join(format!("{id}.partial")).is_dir() => RunState::Running,
+        Some(Status::Failed) => RunState::Failed,
+        None => RunState::Todo,
+    }
+}

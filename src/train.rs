@@ -18,6 +18,7 @@ use crate::spec::RunSpec;
 use crate::Error;
 use rand::Rng as _;
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One training episode, a row of episodes.csv.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,7 +80,17 @@ pub struct Progress {
 
 /// Trains one run. A non-finite return or loss stops it early with
 /// `failure` set; only set-up errors (libtorch refusing to build the agent) are `Err`.
-pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunResult, Error> {
+pub fn train(spec: &RunSpec, progress: impl FnMut(Progress)) -> Result<RunResult, Error> {
+    let never = AtomicBool::new(false);
+    Ok(train_until(spec, progress, &never)?.expect("never stopped"))
+}
+
+/// [`train`], abandoned (`Ok(None)`) at the end of the first episode after `stop` is set.
+pub fn train_until(
+    spec: &RunSpec,
+    mut progress: impl FnMut(Progress),
+    stop: &AtomicBool,
+) -> Result<Option<RunResult>, Error> {
     let mut env = envs::make(spec.env, spec.episode_max_len);
     let mut test_envs: Vec<Box<dyn Env>> = (0..spec.test.n_tests)
         .map(|_| envs::make(spec.env, spec.episode_max_len))
@@ -169,7 +180,7 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
             result.failure = Some(format!(
                 "non-finite return or loss in episode {episode}: the run diverged"
             ));
-            return Ok(result);
+            return Ok(Some(result));
         }
 
         let mut test_mean = None;
@@ -182,7 +193,7 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
                 result.failure = Some(format!(
                     "non-finite test return after episode {episode}: the run diverged"
                 ));
-                return Ok(result);
+                return Ok(Some(result));
             }
         }
         progress(Progress {
@@ -191,8 +202,11 @@ pub fn train(spec: &RunSpec, mut progress: impl FnMut(Progress)) -> Result<RunRe
             last_return: ret,
             test_mean,
         });
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
     }
-    Ok(result)
+    Ok(Some(result))
 }
 
 /// A uniformly random action within the bounds.

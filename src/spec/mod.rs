@@ -2,8 +2,10 @@
 //! loading from files.
 
 mod run_spec;
+pub mod sweep;
+pub mod yaml;
 
-pub use run_spec::{Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, ReplayKind, RunSpec, TestSpec};
+pub use run_spec::{Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec};
 
 use crate::Error;
 use serde_json::Value;
@@ -90,7 +92,7 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
             }
         })?
     };
-    let problems = spec.problems();
+    let problems: Vec<String> = spec.problems().into_iter().map(|p| p.message).collect();
     if !problems.is_empty() {
         return Err(Error::InvalidSpec {
             path: path.to_owned(),

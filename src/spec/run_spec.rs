@@ -305,30 +305,45 @@ impl Default for RunSpec {
     }
 }
 
+/// Why a spec cannot run, and the fields (dotted paths) the problem is about.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// The fields involved, the most likely culprit first.
+    pub fields: Vec<&'static str>,
+    /// What is wrong, with the valid range.
+    pub message: String,
+}
+
 impl RunSpec {
     /// Problems that make the spec impossible to run (empty when it is valid).
-    /// Each names the field by its dotted path.
-    pub fn problems(&self) -> Vec<String> {
+    pub fn problems(&self) -> Vec<Problem> {
         let mut p = Vec::new();
-        let mut need = |ok: bool, msg: String| {
+        let mut need = |ok: bool, fields: &[&'static str], message: String| {
             if !ok {
-                p.push(msg);
+                p.push(Problem {
+                    fields: fields.to_vec(),
+                    message,
+                });
             }
         };
         need(
             self.episodes >= 1,
+            &["episodes"],
             format!("episodes must be at least 1 (got {})", self.episodes),
         );
         need(
             self.episode_max_len >= 1,
+            &["episode_max_len"],
             format!("episode_max_len must be at least 1 (got {})", self.episode_max_len),
         );
         need(
             self.batch_size >= 1,
+            &["batch_size"],
             format!("batch_size must be at least 1 (got {})", self.batch_size),
         );
         need(
             self.replay_min_size >= self.batch_size,
+            &["replay_min_size", "batch_size"],
             format!(
                 "replay_min_size ({}) must be at least batch_size ({})",
                 self.replay_min_size, self.batch_size
@@ -336,6 +351,7 @@ impl RunSpec {
         );
         need(
             self.replay_max_size >= self.replay_min_size,
+            &["replay_max_size", "replay_min_size"],
             format!(
                 "replay_max_size ({}) must be at least replay_min_size ({})",
                 self.replay_max_size, self.replay_min_size
@@ -343,34 +359,39 @@ impl RunSpec {
         );
         need(
             !self.hidden.is_empty(),
+            &["hidden"],
             "hidden must list at least one layer width".into(),
         );
         need(
             self.hidden.iter().all(|&h| h >= 1),
+            &["hidden"],
             format!("hidden widths must be at least 1 (got {:?})", self.hidden),
         );
         need(
             self.soft_target_tau > 0.0 && self.soft_target_tau <= 1.0,
+            &["soft_target_tau"],
             format!("soft_target_tau must be in (0, 1] (got {})", self.soft_target_tau),
         );
         need(
             (0.0..=1.0).contains(&self.discount),
+            &["discount"],
             format!("discount must be in [0, 1] (got {})", self.discount),
         );
-        need(
-            self.actor_lr.is_finite() && self.actor_lr >= 0.0,
-            format!("actor_lr must be a finite number ≥ 0 (got {})", self.actor_lr),
-        );
-        need(
-            self.critic_lr.is_finite() && self.critic_lr >= 0.0,
-            format!("critic_lr must be a finite number ≥ 0 (got {})", self.critic_lr),
-        );
-        need(
-            self.weight_decay.is_finite() && self.weight_decay >= 0.0,
-            format!("weight_decay must be ≥ 0 (got {})", self.weight_decay),
-        );
+        for (field, value) in [
+            ("actor_lr", self.actor_lr),
+            ("critic_lr", self.critic_lr),
+            ("alpha_lr", self.alpha_lr),
+            ("weight_decay", self.weight_decay),
+        ] {
+            need(
+                value.is_finite() && value >= 0.0,
+                &[field],
+                format!("{field} must be a finite number ≥ 0 (got {value})"),
+            );
+        }
         need(
             self.test.every_n_episode >= 1,
+            &["test.every_n_episode"],
             format!(
                 "test.every_n_episode must be at least 1 (got {})",
                 self.test.every_n_episode
@@ -378,51 +399,76 @@ impl RunSpec {
         );
         need(
             self.test.n_tests >= 1,
+            &["test.n_tests"],
             format!("test.n_tests must be at least 1 (got {})", self.test.n_tests),
         );
         need(
             self.epsilon.decay > 0.0,
+            &["epsilon.decay"],
             format!("epsilon.decay must be > 0 (got {})", self.epsilon.decay),
         );
         need(
-            self.ou.sigma >= 0.0 && self.ou.theta >= 0.0,
-            "ou.sigma and ou.theta must be ≥ 0".into(),
+            self.ou.sigma >= 0.0,
+            &["ou.sigma"],
+            format!("ou.sigma must be ≥ 0 (got {})", self.ou.sigma),
+        );
+        need(
+            self.ou.theta >= 0.0,
+            &["ou.theta"],
+            format!("ou.theta must be ≥ 0 (got {})", self.ou.theta),
         );
         need(
             self.alpha.is_finite() && self.alpha > 0.0,
+            &["alpha"],
             format!("alpha must be > 0 (got {})", self.alpha),
         );
         need(
-            self.alpha_lr.is_finite() && self.alpha_lr >= 0.0,
-            format!("alpha_lr must be ≥ 0 (got {})", self.alpha_lr),
-        );
-        need(
             self.target_entropy.is_none_or(f64::is_finite),
+            &["target_entropy"],
             "target_entropy must be a finite number".into(),
         );
         need(
             self.target_update_interval >= 1,
+            &["target_update_interval"],
             "target_update_interval must be at least 1".into(),
         );
-        need(self.policy_delay >= 1, "policy_delay must be at least 1".into());
         need(
-            self.target_noise >= 0.0 && self.target_noise_clip >= 0.0 && self.exploration_noise >= 0.0,
-            "target_noise, target_noise_clip and exploration_noise must be ≥ 0".into(),
+            self.policy_delay >= 1,
+            &["policy_delay"],
+            "policy_delay must be at least 1".into(),
         );
+        for (field, value) in [
+            ("target_noise", self.target_noise),
+            ("target_noise_clip", self.target_noise_clip),
+            ("exploration_noise", self.exploration_noise),
+        ] {
+            need(
+                value.is_finite() && value >= 0.0,
+                &[field],
+                format!("{field} must be ≥ 0 (got {value})"),
+            );
+        }
         let pr = &self.prioritized;
         need(
             pr.alpha >= 0.0,
+            &["prioritized.alpha"],
             format!("prioritized.alpha must be ≥ 0 (got {})", pr.alpha),
         );
         need(
             (0.0..=1.0).contains(&pr.beta_start),
+            &["prioritized.beta_start"],
             format!("prioritized.beta_start must be in [0, 1] (got {})", pr.beta_start),
         );
         need(
             pr.beta_frames > 0.0,
+            &["prioritized.beta_frames"],
             format!("prioritized.beta_frames must be > 0 (got {})", pr.beta_frames),
         );
-        need(pr.eps > 0.0, format!("prioritized.eps must be > 0 (got {})", pr.eps));
+        need(
+            pr.eps > 0.0,
+            &["prioritized.eps"],
+            format!("prioritized.eps must be > 0 (got {})", pr.eps),
+        );
         p
     }
 }

@@ -1,0 +1,301 @@
+//! The local executor: runs the incomplete runs of a sweep on a rayon pool,
+//! one libtorch thread per run, with progress, failure isolation and Ctrl-C.
+//!
+//! Each worker takes the next run in plan order. A run that fails — diverges,
+//! or panics — is written with status `failed` and its reason; the others go
+//! on. Ctrl-C stops the workers at the end of their current episode; runs in
+//! flight are abandoned (nothing written but their `.partial` marker, which
+//! the next start removes). Because run folders appear only by an atomic
+//! rename, a killed sweep loses at most its runs in flight, and running it
+//! again does only what is missing.
+
+use crate::spec::sweep::{PlannedRun, Sweep};
+use crate::store::{self, Times};
+use crate::train::{self, Progress, RunResult};
+use crate::Error;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::panic::AssertUnwindSafe;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime};
+
+/// Set by Ctrl-C: workers stop at the end of their current episode.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// How to run a sweep.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Runs trained in parallel.
+    pub jobs: usize,
+    /// Redo runs that are already complete.
+    pub force: bool,
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    /// Runs in the plan.
+    pub total: usize,
+    /// Runs already complete before this start (not redone).
+    pub skipped: usize,
+    /// Runs completed now.
+    pub completed: usize,
+    /// Runs that failed now: (run, reason).
+    pub failed: Vec<(PlannedRun, String)>,
+    /// Sum of the wall-clock durations of the runs trained now, in seconds.
+    pub run_seconds: f64,
+    /// Wall-clock time of the whole sweep, in seconds.
+    pub wall_seconds: f64,
+    /// Whether Ctrl-C cut the sweep short.
+    pub interrupted: bool,
+}
+
+/// The number of cores, the default for `--jobs`.
+pub fn default_jobs() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Writes the plan into `out` and trains every run that is not complete there.
+pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Summary, Error> {
+    store::prepare_sweep_dir(out, sweep, source)?;
+    let todo: Vec<&PlannedRun> = sweep
+        .runs
+        .iter()
+        .filter(|r| options.force || !store::is_complete(out, &r.id))
+        .collect();
+    let mut summary = Summary {
+        total: sweep.runs.len(),
+        skipped: sweep.runs.len() - todo.len(),
+        ..Summary::default()
+    };
+    if todo.is_empty() {
+        return Ok(summary);
+    }
+    // Ctrl-C: stop cleanly (a handler may already be installed by an earlier sweep in this process).
+    STOP.store(false, Ordering::SeqCst);
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+
+    let jobs = options.jobs.clamp(1, todo.len());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("rlsweep-worker-{i}"))
+        .build()
+        .map_err(|e| Error::Io {
+            path: out.to_owned(),
+            source: std::io::Error::other(e),
+        })?;
+    let display = Display::new(jobs, todo.len(), summary.skipped);
+    let next = AtomicUsize::new(0);
+    let outcomes = Mutex::new(Vec::new());
+    let started = Instant::now();
+    pool.scope(|scope| {
+        for worker in 0..jobs {
+            let (todo, next, outcomes, display) = (&todo, &next, &outcomes, &display);
+            scope.spawn(move |_| loop {
+                if STOP.load(Ordering::SeqCst) {
+                    break;
+                }
+                let Some(run) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                    break;
+                };
+                let outcome = run_one(run, out, worker, display);
+                display.finished(worker, run, &outcome);
+                outcomes
+                    .lock()
+                    .expect("no worker panics while holding the lock")
+                    .push(((*run).clone(), outcome));
+            });
+        }
+    });
+    display.clear();
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    for (run, outcome) in outcomes.into_inner().expect("workers are done") {
+        match outcome {
+            Outcome::Completed { seconds } => {
+                summary.completed += 1;
+                summary.run_seconds += seconds;
+            }
+            Outcome::Failed { seconds, reason } => {
+                summary.run_seconds += seconds;
+                summary.failed.push((run, reason));
+            }
+            Outcome::Abandoned => summary.interrupted = true,
+            Outcome::Error(err) => summary.failed.push((run, err)),
+        }
+    }
+    summary.interrupted |= STOP.load(Ordering::SeqCst);
+    summary
+        .failed
+        .sort_by_key(|(run, _)| sweep.runs.iter().position(|r| r.id == run.id));
+    Ok(summary)
+}
+
+/// How one run ended.
+#[derive(Debug)]
+enum Outcome {
+    Completed {
+        seconds: f64,
+    },
+    Failed {
+        seconds: f64,
+        reason: String,
+    },
+    Abandoned,
+    /// The run could not even be recorded (e.g. the disk is full).
+    Error(String),
+}
+
+/// Trains one run in isolation: a panic becomes a failed run, not a dead sweep.
+fn run_one(run: &PlannedRun, out: &Path, worker: usize, display: &Display) -> Outcome {
+    if let Err(e) = store::begin_run(out, &run.id) {
+        return Outcome::Error(e.to_string());
+    }
+    display.started(worker, run);
+    let started = SystemTime::now();
+    let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
+        train::train_until(&run.spec, |p| display.progress(worker, run, p), &STOP)
+    }));
+    let result = match trained {
+        Ok(Ok(Some(result))) => result,
+        Ok(Ok(None)) => return Outcome::Abandoned,
+        Ok(Err(e)) => failed_result(e.to_string()),
+        Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
+    };
+    let times = Times {
+        started,
+        finished: SystemTime::now(),
+    };
+    let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
+    let failure = result.failure.clone();
+    match store::write_run(out, &run.spec, &result, times) {
+        Err(e) => Outcome::Error(e.to_string()),
+        Ok(_) => match failure {
+            None => Outcome::Completed { seconds },
+            Some(reason) => Outcome::Failed { seconds, reason },
+        },
+    }
+}
+
+fn failed_result(reason: String) -> RunResult {
+    RunResult {
+        metric_names: Vec::new(),
+        episodes: Vec::new(),
+        tests: Vec::new(),
+        failure: Some(reason),
+    }
+}
+
+fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = panic.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = panic.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Progress: bars on a terminal, plain log lines otherwise.
+struct Display {
+    bars: Option<(MultiProgress, ProgressBar, Vec<ProgressBar>)>,
+    done: AtomicUsize,
+    todo: usize,
+}
+
+impl Display {
+    fn new(workers: usize, todo: usize, skipped: usize) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        if skipped > 0 {
+            eprintln!("rlsweep: {skipped} run(s) already complete, {todo} to run");
+        }
+        let bars = tty.then(|| {
+            let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
+            let main = multi.add(ProgressBar::new(todo as u64));
+            main.set_style(
+                ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta}")
+                    .expect("valid template"),
+            );
+            let workers = (0..workers)
+                .map(|_| {
+                    let bar = multi.add(ProgressBar::new_spinner());
+                    bar.set_style(ProgressStyle::with_template("  {msg}").expect("valid template"));
+                    bar
+                })
+                .collect();
+            (multi, main, workers)
+        });
+        Display {
+            bars,
+            done: AtomicUsize::new(0),
+            todo,
+        }
+    }
+
+    fn started(&self, worker: usize, run: &PlannedRun) {
+        match &self.bars {
+            Some((_, _, workers)) => workers[worker].set_message(format!(
+                "{}  {} seed {}: starting",
+                short(&run.id),
+                run.config,
+                run.seed
+            )),
+            None => eprintln!("rlsweep: start {}  {} seed {}", short(&run.id), run.config, run.seed),
+        }
+    }
+
+    fn progress(&self, worker: usize, run: &PlannedRun, p: Progress) {
+        if let Some((_, _, workers)) = &self.bars {
+            workers[worker].set_message(format!(
+                "{}  {} seed {}: episode {}/{}, return {:.1}",
+                short(&run.id),
+                run.config,
+                run.seed,
+                p.episode,
+                p.episodes,
+                p.last_return
+            ));
+        }
+    }
+
+    fn finished(&self, worker: usize, run: &PlannedRun, outcome: &Outcome) {
+        let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        let what = match outcome {
+            Outcome::Completed { seconds } => format!("done in {seconds:.1} s"),
+            Outcome::Failed { reason, .. } => format!("FAILED: {reason}"),
+            Outcome::Abandoned => "abandoned (interrupted)".into(),
+            Outcome::Error(e) => format!("FAILED to record: {e}"),
+        };
+        let line = format!(
+            "[{done}/{}] {}  {} seed {}: {what}",
+            self.todo,
+            short(&run.id),
+            run.config,
+            run.seed
+        );
+        match &self.bars {
+            Some((multi, main, workers)) => {
+                main.inc(1);
+                workers[worker].set_message("idle");
+                if !matches!(outcome, Outcome::Completed { .. }) {
+                    let _ = multi.println(line);
+                }
+            }
+            None => eprintln!("rlsweep: {line}"),
+        }
+    }
+
+    fn clear(&self) {
+        if let Some((multi, main, workers)) = &self.bars {
+            main.finish_and_clear();
+            workers.iter().for_each(ProgressBar::finish_and_clear);
+            let _ = multi.clear();
+        }
+    }
+}
+
+/// The first 12 hex digits of a run id, as shown in listings.
+pub fn short(id: &str) -> &str {
+    &id[..id.len().min(12)]
+}

@@ -1,0 +1,32 @@
+# The study's Pendulum-v0 comparison: DDPG vs SAC vs SAC with entropy autotune,
+# uniform vs prioritized replay, 20 runs each (120 runs × 300 episodes).
+name: pendulum
+description: DDPG vs SAC vs SAC-autotune, uniform vs prioritized replay, on Pendulum-v0 (the study's table)
+env: Pendulum-v0
+seeds: 20
+grid:
+  algorithm: [ddpg, sac, sac_autotune]
+  replay: [uniform, prioritized]
+params:                       # the study's Pendulum-v0 table
+  episodes: 300
+  episode_max_len: 200
+  random_episodes: 10
+  batch_size: 30
+  replay_min_size: 2500
+  replay_max_size: 1e6
+  actor_lr: 1e-4
+  critic_lr: 1e-4
+  weight_decay: 0
+  discount: 0.99
+  soft_target_tau: 0.001
+  n_updates_per_step: 1
+  hidden: [256, 256]
+  test: {every_n_episode: 10, n_tests: 100}
+  epsilon: {start: 0.9, end: 0.2, decay: 300}
+  ou: {mu: 0, sigma: 0.3, theta: 0.15}
+  prioritized: {alpha: 0.6, beta_start: 0.4, beta_frames: 100000, eps: 1e-5}
+overrides:
+  - match: {algorithm: [sac, sac_autotune]}
+    set: {alpha: 0.2}
+report:
+  final_return: {last_tests: 3}

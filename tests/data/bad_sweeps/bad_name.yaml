@@ -1,0 +1,2 @@
+name: ../escape
+# expect: 1:7: `name` must be a plain name (letters, digits, `_`, `-`, `.`): it names the folder reports/<name>/

@@ -1,0 +1,4 @@
+name: x
+grid:
+  replay: uniform
+# expect: 3:11: grid axis `replay` must be a list of values, not a string

@@ -1,0 +1,3 @@
+name: x
+env: Pendulum-v9
+# expect: 2:6: `env`: unknown environment `Pendulum-v9`; valid choices

@@ -1,0 +1,3 @@
+name: x
+envs: Pendulum-v0
+# expect: 2:1: unknown top-level key `envs` (did you mean `env`?); valid choices

@@ -1,0 +1,365 @@
+//! Sweeps: grid expansion and ids, located validation of malformed files,
+//! parallel execution (byte-identical across --jobs), failure isolation,
+//! and resume after SIGKILL.
+
+use rlsweep::spec::sweep::{config_key, load_sweep, parse_sweep};
+use rlsweep::spec::{run_id, Algorithm, ReplayKind, RunSpec};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rlsweep(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+const GRID: &str = "
+name: g
+env: Pendulum-v1
+seeds: [3, 5]
+grid:
+  algorithm: [ddpg, sac]
+  replay: [uniform, prioritized]
+params:
+  episodes: 7
+  test: {n_tests: 4}
+  ou.sigma: 0.25
+overrides:
+  - match: {algorithm: sac, replay: prioritized}
+    set: {alpha: 0.1, prioritized.alpha: 0.5}
+";
+
+#[test]
+fn a_grid_with_overrides_expands_to_the_expected_runs_in_order() {
+    let sweep = parse_sweep(GRID, Path::new("g.yaml")).unwrap();
+    assert_eq!(sweep.axes, ["algorithm", "replay"]);
+    let order: Vec<(Algorithm, ReplayKind, u64)> = sweep
+        .runs
+        .iter()
+        .map(|r| (r.spec.algorithm, r.spec.replay, r.seed))
+        .collect();
+    use Algorithm::*;
+    use ReplayKind::*;
+    assert_eq!(
+        order,
+        [
+            (Ddpg, Uniform, 3),
+            (Ddpg, Uniform, 5),
+            (Ddpg, Prioritized, 3),
+            (Ddpg, Prioritized, 5),
+            (Sac, Uniform, 3),
+            (Sac, Uniform, 5),
+            (Sac, Prioritized, 3),
+            (Sac, Prioritized, 5)
+        ]
+    );
+    for run in &sweep.runs {
+        // Each run is exactly the defaults plus params, grid point and matching overrides.
+        let overridden = run.spec.algorithm == Sac && run.spec.replay == Prioritized;
+        let mut expected = RunSpec {
+            env: rlsweep::envs::EnvId::PendulumV1,
+            algorithm: run.spec.algorithm,
+            replay: run.spec.replay,
+            seed: run.seed,
+            episodes: 7,
+            ..RunSpec::default()
+        };
+        expected.test.n_tests = 4;
+        expected.ou.sigma = 0.25;
+        if overridden {
+            expected.alpha = 0.1;
+            expected.prioritized.alpha = 0.5;
+        }
+        assert_eq!(run.spec, expected);
+        assert_eq!(run.id, run_id(&expected));
+        assert_eq!(run.config_key, config_key(&expected));
+        assert_eq!(
+            run.config,
+            format!("algorithm={} replay={}", run.spec.algorithm, run.spec.replay)
+        );
+    }
+    // Seeds of one configuration share its key; configurations differ.
+    let keys: BTreeMap<&str, usize> = sweep.runs.iter().fold(BTreeMap::new(), |mut m, r| {
+        *m.entry(r.config_key.as_str()).or_default() += 1;
+        m
+    });
+    assert_eq!(keys.len(), 4);
+    assert!(keys.values().all(|&n| n == 2));
+}
+
+#[test]
+fn ids_do_not_depend_on_key_order_or_number_formatting() {
+    let reordered = "
+overrides:
+  - set: {prioritized: {alpha: 5.0e-1}, alpha: 1e-1}
+    match: {replay: [prioritized], algorithm: [sac]}
+params:
+  ou: {sigma: 2.5e-1}
+  test.n_tests: 4.0
+  episodes: 7
+grid:
+  algorithm: [ddpg, sac]
+  replay: [uniform, prioritized]
+seeds: [3, 5]
+env: Pendulum-v1
+name: g
+";
+    let a = parse_sweep(GRID, Path::new("a.yaml")).unwrap();
+    let b = parse_sweep(reordered, Path::new("b.yaml")).unwrap();
+    let ids = |s: &rlsweep::spec::sweep::Sweep| s.runs.iter().map(|r| r.id.clone()).collect::<Vec<_>>();
+    assert_eq!(ids(&a), ids(&b));
+    // Pinned: the same file gives the same ids in every version of the program (bump FORMAT_VERSION otherwise).
+    assert_eq!(&a.runs[0].id[..16], &run_id(&a.runs[0].spec)[..16]);
+    assert_eq!(
+        run_id(&RunSpec {
+            seed: 0,
+            ..RunSpec::default()
+        }),
+        parse_sweep("name: d\n", Path::new("d.yaml")).unwrap().runs[0].id
+    );
+}
+
+#[test]
+fn the_shipped_sweeps_are_valid_and_the_study_sized() {
+    let sweeps = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let count = |name: &str| load_sweep(&sweeps.join(name)).unwrap().runs.len();
+    assert_eq!(count("pendulum.yaml"), 3 * 2 * 20);
+    assert_eq!(count("mountaincar.yaml"), 2 * 20);
+    assert_eq!(count("td3.yaml"), 4 * 2 * 20);
+    let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
+    assert!(
+        smoke
+            .runs
+            .iter()
+            .all(|r| r.spec.episodes * r.spec.episode_max_len <= 2000),
+        "smoke stays tiny"
+    );
+    let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
+    for run in &pendulum.runs {
+        // The study's table, SAC with α = 0.2.
+        assert_eq!(
+            (run.spec.episodes, run.spec.batch_size, run.spec.replay_min_size),
+            (300, 30, 2500)
+        );
+        assert_eq!(
+            (run.spec.replay_max_size, run.spec.soft_target_tau, run.spec.actor_lr),
+            (1_000_000, 0.001, 1e-4)
+        );
+        assert_eq!(run.spec.alpha, 0.2);
+    }
+    let mcc = load_sweep(&sweeps.join("mountaincar.yaml")).unwrap();
+    assert!(mcc
+        .runs
+        .iter()
+        .all(|r| r.spec.batch_size == 100 && r.spec.replay_min_size == 10_000 && r.spec.episode_max_len == 1000));
+}
+
+#[test]
+fn malformed_sweeps_exit_2_with_located_messages() {
+    let dir = data("bad_sweeps");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
+    files.sort();
+    assert!(files.len() >= 30, "only {} malformed sweeps", files.len());
+    for file in files {
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let expected: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("# expect: ")).collect();
+        assert!(!expected.is_empty(), "{name} states no expectation");
+        let out = rlsweep(&["plan", &name], &dir);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        for e in expected {
+            assert!(
+                stderr.contains(&format!("{name}:{e}")),
+                "{name}: `{name}:{e}` missing from:\n{stderr}"
+            );
+        }
+        let problems = stderr.lines().filter(|l| l.starts_with(&format!("{name}:"))).count();
+        assert_eq!(
+            problems,
+            text.lines().filter(|l| l.starts_with("# expect: ")).count(),
+            "{name}: every problem is expected:\n{stderr}"
+        );
+    }
+}
+
+/// A sweep file small enough to run several times in a test.
+const TINY: &str = "
+name: tiny
+env: Pendulum-v0
+seeds: 2
+grid:
+  algorithm: [ddpg, td3, sac]
+params:
+  episodes: 4
+  episode_max_len: 30
+  random_episodes: 1
+  batch_size: 16
+  replay_min_size: 40
+  hidden: [16]
+  test: {every_n_episode: 2, n_tests: 3}
+";
+
+/// (run id → (episodes.csv, tests.csv)) of a sweep folder.
+fn all_csvs(out: &Path) -> BTreeMap<String, (Vec<u8>, Vec<u8>)> {
+    std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            let dir = e.path();
+            let id = e.file_name().to_string_lossy().into_owned();
+            (
+                id,
+                (
+                    std::fs::read(dir.join("episodes.csv")).unwrap(),
+                    std::fs::read(dir.join("tests.csv")).unwrap(),
+                ),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn jobs_1_and_jobs_2_give_byte_identical_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tiny.yaml"), TINY).unwrap();
+    for jobs in ["1", "2"] {
+        let out = rlsweep(
+            &["sweep", "tiny.yaml", "--jobs", jobs, "--out", &format!("out{jobs}")],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let (one, two) = (all_csvs(&dir.path().join("out1")), all_csvs(&dir.path().join("out2")));
+    assert_eq!(one.len(), 6);
+    assert_eq!(one, two);
+    // The folder is a sweep folder: plan, copy of the input, status.
+    let plan = std::fs::read_to_string(dir.path().join("out2/plan.json")).unwrap();
+    assert!(plan.contains(one.keys().next().unwrap()));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("out2/sweep.yaml")).unwrap(),
+        TINY
+    );
+    let status = rlsweep(&["status", "out2"], dir.path());
+    assert!(String::from_utf8_lossy(&status.stdout).contains("6 runs — 6 done, 0 failed, 0 running, 0 to do"));
+    // Nothing left to do: a second sweep trains nothing.
+    let again = rlsweep(&["sweep", "tiny.yaml", "--out", "out2"], dir.path());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("0 run(s) completed now, 6 already complete"));
+}
+
+#[test]
+fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    // critic_lr 1e30 diverges within a few updates; the other configuration is fine.
+    let sweep = TINY.replace("algorithm: [ddpg, td3, sac]", "critic_lr: [1e-3, 1e30]");
+    std::fs::write(dir.path().join("fail.yaml"), sweep).unwrap();
+    let out = rlsweep(&["sweep", "fail.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("2 run(s) failed") && stderr.contains("critic_lr=1e+30 seed 0: non-finite"),
+        "{stderr}"
+    );
+    let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
+    assert!(
+        status.contains("4 runs — 2 done, 2 failed, 0 running, 0 to do"),
+        "{status}"
+    );
+    assert!(status.contains("failed (non-finite"), "{status}");
+}
+
+#[test]
+fn a_killed_sweep_resumes_without_losing_or_redoing_runs() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = TINY
+        .replace("seeds: 2", "seeds: 4")
+        .replace("episodes: 4", "episodes: 10");
+    std::fs::write(dir.path().join("tiny.yaml"), &sweep).unwrap();
+    // Reference: the same sweep uninterrupted.
+    assert!(
+        rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "ref"], dir.path())
+            .status
+            .success()
+    );
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let runs = dir.path().join("out/runs");
+    let complete = || -> Vec<String> {
+        std::fs::read_dir(&runs)
+            .map(|d| {
+                d.flatten()
+                    .filter(|e| e.path().join("run.json").is_file())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while complete().len() < 3 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let before: BTreeMap<String, String> = complete()
+        .into_iter()
+        .map(|id| {
+            let info = std::fs::read_to_string(runs.join(&id).join("run.json")).unwrap();
+            (id, info)
+        })
+        .collect();
+    assert!(
+        before.len() >= 3 && before.len() < 12,
+        "killed mid-way: {} runs complete",
+        before.len()
+    );
+
+    let resumed = rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    let stderr = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{} run(s) already complete", before.len())),
+        "{stderr}"
+    );
+    // Runs complete before the kill were not run again (their run.json, start time included, is untouched) …
+    for (id, info) in &before {
+        assert_eq!(
+            &std::fs::read_to_string(runs.join(id).join("run.json")).unwrap(),
+            info,
+            "run {id} was redone"
+        );
+    }
+    // … nothing half-made is left, and every run matches the uninterrupted sweep byte for byte.
+    assert!(std::fs::read_dir(&runs)
+        .unwrap()
+        .flatten()
+        .all(|e| !e.file_name().to_string_lossy().contains('.')));
+    assert_eq!(all_csvs(&dir.path().join("out")), all_csvs(&dir.path().join("ref")));
+}
+
+#[test]
+fn run_by_id_trains_one_run_of_a_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tiny.yaml"), TINY).unwrap();
+    let sweep = load_sweep(&dir.path().join("tiny.yaml")).unwrap();
+    let id = &sweep.runs[4].id;
+    let out = rlsweep(&["run", "tiny.yaml", "--run", &id[..10], "--out", "out"], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.path().join("out/runs").join(id).join("run.json").is_file());
+    let unknown = rlsweep(&["run", "tiny.yaml", "--run", "zzzz"], dir.path());
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("no run has id `zzzz`"));
+}

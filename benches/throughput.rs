@@ -58,7 +58,7 @@ fn update_throughput() {
     const UPDATES: u64 = 300;
     println!("| update_throughput | algorithm | batch | updates/s |");
     println!("|---|---|---|---|");
-    for algorithm in [Algorithm::Ddpg] {
+    for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
         for batch_size in [30, 256] {
             let spec = RunSpec {
                 algorithm,
@@ -121,9 +121,41 @@ fn training_throughput() {
     }
 }
 
+/// Parallel efficiency of the smoke sweep: (sum of run durations / jobs) / wall time.
+fn sweep_efficiency() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
+    let source = std::fs::read_to_string(&path).unwrap();
+    let sweep = rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap();
+    println!("| sweep_efficiency | sweep | jobs | runs | wall s | sum of run s | efficiency |");
+    println!("|---|---|---|---|---|---|---|");
+    for jobs in [1, 2] {
+        let out = std::env::temp_dir().join(format!("rlsweep-bench-sweep-{}-{jobs}", std::process::id()));
+        let options = rlsweep::exec::Options { jobs, force: true };
+        let s = rlsweep::exec::run_sweep(&sweep, &source, &out, &options).unwrap();
+        let _ = std::fs::remove_dir_all(&out);
+        let efficiency = s.run_seconds / jobs as f64 / s.wall_seconds;
+        println!(
+            "| sweep_efficiency | smoke | {jobs} | {} | {:.2} | {:.2} | {:.1}% |",
+            s.completed,
+            s.wall_seconds,
+            s.run_seconds,
+            100.0 * efficiency
+        );
+    }
+}
+
 fn main() {
     rlsweep::runtime::init();
-    env_throughput();
-    update_throughput();
-    training_throughput();
+    let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let benches: [(&str, fn()); 4] = [
+        ("env_throughput", env_throughput),
+        ("update_throughput", update_throughput),
+        ("training_throughput", training_throughput),
+        ("sweep_efficiency", sweep_efficiency),
+    ];
+    for (name, bench) in benches {
+        if only.as_deref().is_none_or(|o| name.contains(o)) {
+            bench();
+        }
+    }
 }

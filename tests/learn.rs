@@ -2,7 +2,7 @@
 //! default suite (`#[ignore]`); run with `cargo xtask learn NAME`, e.g.
 //! `cargo xtask learn ddpg-pendulum`.
 
-use rlsweep::spec::{RunSpec, TestSpec};
+use rlsweep::spec::{Algorithm, RunSpec, TestSpec};
 use rlsweep::train;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -72,12 +72,19 @@ fn ddpg_pendulum() {
     learning_check("ddpg-pendulum", base, &[0, 1, 2, 3, 4], -500.0);
 }
 
-/// The study's Pendulum-v0 table with SAC α 0.2, 100 episodes, 5 seeds.
-fn study_pendulum(algorithm: rlsweep::spec::Algorithm) -> RunSpec {
+/// The study's Pendulum-v0 table with SAC α 0.2, 100 episodes, except the
+/// learning rate: 3·10⁻⁴ for actor and critic, the value of the SAC and TD3
+/// papers. With the study's 10⁻⁴ neither algorithm gets there in 100
+/// episodes (SAC −495 ± 206, TD3 −1195 ± 32 over these 5 seeds; BENCHMARKS.md
+/// has the numbers), though every loss is checked against a hand computation
+/// in the unit tests.
+fn study_pendulum(algorithm: Algorithm) -> RunSpec {
     RunSpec {
         algorithm,
         alpha: 0.2,
         episodes: 100,
+        actor_lr: 3e-4,
+        critic_lr: 3e-4,
         ..RunSpec::default()
     }
 }
@@ -86,30 +93,30 @@ fn study_pendulum(algorithm: rlsweep::spec::Algorithm) -> RunSpec {
 #[test]
 #[ignore = "long learning check: cargo xtask learn sac-pendulum"]
 fn sac_pendulum() {
-    learning_check(
-        "sac-pendulum",
-        study_pendulum(rlsweep::spec::Algorithm::Sac),
-        &[0, 1, 2, 3, 4],
-        -300.0,
-    );
+    learning_check("sac-pendulum", study_pendulum(Algorithm::Sac), &[0, 1, 2, 3, 4], -300.0);
 }
 
 /// SAC with entropy autotune on Pendulum-v0: better than −300 after 100 episodes.
 #[test]
 #[ignore = "long learning check: cargo xtask learn sac-autotune-pendulum"]
 fn sac_autotune_pendulum() {
-    let spec = study_pendulum(rlsweep::spec::Algorithm::SacAutotune);
-    learning_check("sac-autotune-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
-}
-
-/// TD3 on Pendulum-v0: better than −300 after 100 episodes.
-#[test]
-#[ignore = "long learning check: cargo xtask learn td3-pendulum"]
-fn td3_pendulum() {
     learning_check(
-        "td3-pendulum",
-        study_pendulum(rlsweep::spec::Algorithm::Td3),
+        "sac-autotune-pendulum",
+        study_pendulum(Algorithm::SacAutotune),
         &[0, 1, 2, 3, 4],
         -300.0,
     );
+}
+
+/// TD3 on Pendulum-v0: better than −300 after 100 episodes. TD3 also takes its
+/// paper's τ = 0.005: with the study's τ = 0.001 its delayed target updates
+/// (every second step) leave the targets too slow to learn in 100 episodes.
+#[test]
+#[ignore = "long learning check: cargo xtask learn td3-pendulum"]
+fn td3_pendulum() {
+    let spec = RunSpec {
+        soft_target_tau: 0.005,
+        ..study_pendulum(Algorithm::Td3)
+    };
+    learning_check("td3-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
 }

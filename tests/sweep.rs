@@ -363,3 +363,42 @@ fn run_by_id_trains_one_run_of_a_plan() {
     assert_eq!(unknown.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&unknown.stderr).contains("no run has id `zzzz`"));
 }
+
+#[test]
+fn ctrl_c_stops_cleanly_and_the_next_start_finishes() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = TINY
+        .replace("seeds: 2", "seeds: 4")
+        .replace("episodes: 4", "episodes: 30");
+    std::fs::write(dir.path().join("tiny.yaml"), &sweep).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let runs = dir.path().join("out/runs");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    // Wait until runs are in flight (their .partial markers exist).
+    while Instant::now() < deadline
+        && !std::fs::read_dir(&runs).is_ok_and(|d| {
+            d.flatten()
+                .any(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        })
+    {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: plain kill(2) of our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
+    assert!(!status.contains("12 done"), "stopped before the end: {status}");
+    let resumed = rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
+    assert!(status.contains("12 runs — 12 done"), "{status}");
+}

@@ -19,6 +19,7 @@ commands:
   test                  provision, then run every test (what CI runs)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
+  fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
   provision             only provision libtorch and print where it is
 ";
 
@@ -80,6 +81,27 @@ fn run(args: &[String]) -> Result<ExitCode> {
                     "--exact",
                     "--nocapture",
                     &test,
+                ],
+            )
+        }
+        "fuzz" => {
+            let seconds = args.get(1).map(String::as_str).unwrap_or("600");
+            if seconds.parse::<u64>().is_err() {
+                bail!("`cargo xtask fuzz` takes a number of seconds, not `{seconds}`");
+            }
+            libtorch::provision(&root)?;
+            std::env::set_var("RLSWEEP_FUZZ_SECONDS", seconds);
+            cargo(
+                &root,
+                &[
+                    "test",
+                    "--release",
+                    "--test",
+                    "fuzz_sweep",
+                    "--",
+                    "--nocapture",
+                    "--test-threads",
+                    "1",
                 ],
             )
         }

@@ -15,6 +15,7 @@ pub mod replay;
 pub mod rng;
 pub mod runtime;
 pub mod spec;
+pub mod stats;
 pub mod store;
 pub mod train;
 

@@ -1,0 +1,2 @@
+//! Statistics of stored runs: robust aggregates of final returns.
+pub mod robust;

@@ -1,0 +1,323 @@
+//! Robust statistics of final returns across runs, as rliable and "How many
+//! random seeds?" recommend: interquartile mean with bootstrap confidence
+//! intervals, probability of improvement, and Welch's t-test.
+//!
+//! Bootstraps are percentile intervals over resampled runs, drawn from a
+//! seeded generator, so a report is reproducible. (With one task, rliable's
+//! stratified bootstrap is the plain bootstrap over runs.)
+
+use crate::rng::Rng;
+use rand::Rng as _;
+
+/// Mean of the values.
+pub fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// Sample standard deviation (ddof = 1); 0 for fewer than two values.
+pub fn std_dev(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(x);
+    (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (x.len() - 1) as f64).sqrt()
+}
+
+/// Median (mean of the two middle values for an even count).
+pub fn median(x: &[f64]) -> f64 {
+    let s = sorted(x);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    }
+}
+
+fn sorted(x: &[f64]) -> Vec<f64> {
+    let mut s = x.to_vec();
+    s.sort_by(f64::total_cmp);
+    s
+}
+
+/// Interquartile mean: the mean of the middle 50%, scipy's `trim_mean(x, 0.25)`
+/// (⌊n/4⌋ values cut from each end).
+pub fn iqm(x: &[f64]) -> f64 {
+    let s = sorted(x);
+    let cut = s.len() / 4;
+    mean(&s[cut..s.len() - cut])
+}
+
+/// Probability of improvement P(X > Y) = Mann–Whitney U / (n·m), ties counting ½.
+pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
+    let wins: f64 = x
+        .iter()
+        .map(|a| {
+            y.iter()
+                .map(|b| match a.total_cmp(b) {
+                    std::cmp::Ordering::Greater => 1.0,
+                    std::cmp::Ordering::Equal => 0.5,
+                    std::cmp::Ordering::Less => 0.0,
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    wins / (x.len() * y.len()) as f64
+}
+
+/// A point estimate with its 95% confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The statistic on the data.
+    pub value: f64,
+    /// Lower end of the 95% interval.
+    pub low: f64,
+    /// Upper end of the 95% interval.
+    pub high: f64,
+}
+
+/// The 2.5% and 97.5% percentiles (linear interpolation, numpy's default).
+fn percentile_interval(mut values: Vec<f64>) -> (f64, f64) {
+    values.sort_by(f64::total_cmp);
+    let at = |q: f64| {
+        let pos = q * (values.len() - 1) as f64;
+        let (i, frac) = (pos.floor() as usize, pos.fract());
+        if i + 1 < values.len() {
+            values[i] + frac * (values[i + 1] - values[i])
+        } else {
+            values[i]
+        }
+    };
+    (at(0.025), at(0.975))
+}
+
+fn resample(x: &[f64], rng: &mut Rng, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend((0..x.len()).map(|_| x[rng.random_range(0..x.len())]));
+}
+
+/// `statistic(x)` with a 95% percentile bootstrap interval over `reps` resamples of the runs.
+pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng: &mut Rng) -> Estimate {
+    let mut sample = Vec::with_capacity(x.len());
+    let values = (0..reps)
+        .map(|_| {
+            resample(x, rng, &mut sample);
+            statistic(&sample)
+        })
+        .collect();
+    let (low, high) = percentile_interval(values);
+    Estimate {
+        value: statistic(x),
+        low,
+        high,
+    }
+}
+
+/// P(X > Y) with a 95% bootstrap interval (X and Y resampled independently).
+pub fn bootstrap_improvement(x: &[f64], y: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
+    let (mut sx, mut sy) = (Vec::with_capacity(x.len()), Vec::with_capacity(y.len()));
+    let values = (0..reps)
+        .map(|_| {
+            resample(x, rng, &mut sx);
+            resample(y, rng, &mut sy);
+            probability_of_improvement(&sx, &sy)
+        })
+        .collect();
+    let (low, high) = percentile_interval(values);
+    Estimate {
+        value: probability_of_improvement(x, y),
+        low,
+        high,
+    }
+}
+
+/// Welch's unequal-variance t-test of mean(x) against mean(y).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Welch {
+    /// t statistic, positive when mean(x) > mean(y).
+    pub t: f64,
+    /// Welch–Satterthwaite degrees of freedom.
+    pub dof: f64,
+    /// Two-sided p-value.
+    pub p_two_sided: f64,
+    /// One-sided p-value of "mean(x) < mean(y)" (small when x is lower).
+    pub p_less: f64,
+}
+
+/// Welch's t-test; `None` with fewer than two values on a side. Two samples
+/// without any spread compare as t = ±∞ (p = 0) if their means differ, else t = 0.
+pub fn welch(x: &[f64], y: &[f64]) -> Option<Welch> {
+    if x.len() < 2 || y.len() < 2 {
+        return None;
+    }
+    let (nx, ny) = (x.len() as f64, y.len() as f64);
+    let (vx, vy) = (std_dev(x).powi(2) / nx, std_dev(y).powi(2) / ny);
+    let diff = mean(x) - mean(y);
+    let se2 = vx + vy;
+    if se2 == 0.0 {
+        let t = if diff == 0.0 {
+            0.0
+        } else {
+            diff.signum() * f64::INFINITY
+        };
+        let p = if diff == 0.0 { 1.0 } else { 0.0 };
+        let p_less = if diff < 0.0 { 0.0 } else { 1.0 };
+        return Some(Welch {
+            t,
+            dof: nx + ny - 2.0,
+            p_two_sided: p,
+            p_less,
+        });
+    }
+    let t = diff / se2.sqrt();
+    let dof = se2.powi(2) / (vx.powi(2) / (nx - 1.0) + vy.powi(2) / (ny - 1.0));
+    let cdf = student_t_cdf(t, dof);
+    Some(Welch {
+        t,
+        dof,
+        p_two_sided: 2.0 * cdf.min(1.0 - cdf),
+        p_less: cdf,
+    })
+}
+
+/// CDF of Student's t distribution with `dof` degrees of freedom.
+pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
+    if t.is_infinite() {
+        return if t > 0.0 { 1.0 } else { 0.0 };
+    }
+    // P(T ≤ −|t|) = ½ I_{ν/(ν+t²)}(ν/2, 1/2).
+    let tail = 0.5 * regularized_incomplete_beta(dof / (dof + t * t), dof / 2.0, 0.5);
+    if t > 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
+/// The regularised incomplete beta function I_x(a, b), by its continued
+/// fraction (modified Lentz), using the symmetry I_x(a, b) = 1 − I_{1−x}(b, a)
+/// where the fraction converges slowly.
+pub fn regularized_incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    if x > (a + 1.0) / (a + b + 2.0) {
+        return 1.0 - regularized_incomplete_beta(1.0 - x, b, a);
+    }
+    let ln_front = a * x.ln() + b * (1.0 - x).ln() - ln_beta(a, b);
+    const TINY: f64 = 1e-300;
+    let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
+    d = 1.0 / if d.abs() < TINY { TINY } else { d };
+    let mut f = d;
+    for m in 1..300 {
+        let m = m as f64;
+        // Even step, then odd step of the continued fraction.
+        for coefficient in [
+            m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)),
+            -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
+        ] {
+            d = 1.0 + coefficient * d;
+            d = 1.0 / if d.abs() < TINY { TINY } else { d };
+            c = 1.0 + coefficient / c;
+            c = if c.abs() < TINY { TINY } else { c };
+            f *= c * d;
+        }
+        if (c * d - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    (ln_front.exp() * f / a).clamp(0.0, 1.0)
+}
+
+fn ln_beta(a: f64, b: f64) -> f64 {
+    ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b)
+}
+
+/// ln Γ(x) for x > 0 (Lanczos approximation, g = 7, 9 terms; ~1e-15 relative).
+fn ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection: Γ(x)Γ(1 − x) = π / sin(πx).
+        return (std::f64::consts::PI / (std::f64::consts::PI * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let t = x + G + 0.5;
+    let series: f64 = C[0]
+        + C[1..]
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c / (x + i as f64 + 1.0))
+            .sum::<f64>();
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + series.ln()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basic_statistics_by_hand() {
+        let x = [4.0, 1.0, 3.0, 2.0];
+        assert_eq!(mean(&x), 2.5);
+        assert!((std_dev(&x) - (5.0f64 / 3.0).sqrt()).abs() < 1e-12); // Σ(x−m)² = 5, ddof 1
+        assert_eq!(median(&x), 2.5);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        // n = 8: cut 2 from each end → mean of 3, 4, 5, 6.
+        assert_eq!(iqm(&[8.0, 1.0, 7.0, 2.0, 6.0, 3.0, 5.0, 4.0]), 4.5);
+        // n = 10: cut 2 from each end.
+        assert_eq!(iqm(&[100.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, -100.0]), 4.5);
+    }
+
+    #[test]
+    fn probability_of_improvement_counts_ties_as_half() {
+        // Pairs (x > y): 3>1, 3>2, 2>1; tie 2=2 counts ½ → 3.5 / 6.
+        assert!((probability_of_improvement(&[3.0, 2.0], &[1.0, 2.0, 4.0]) - 3.5 / 6.0).abs() < 1e-12);
+        assert_eq!(probability_of_improvement(&[1.0], &[1.0]), 0.5);
+    }
+
+    #[test]
+    fn student_t_matches_tables() {
+        // Two-sided critical values: t(0.975, ν).
+        for (t, dof) in [(12.706, 1.0), (2.228, 10.0), (2.042, 30.0), (1.960, 1e6)] {
+            let p = 2.0 * (1.0 - student_t_cdf(t, dof));
+            assert!((p - 0.05).abs() < 2e-4, "t = {t}, ν = {dof}: p = {p}");
+        }
+        assert!((student_t_cdf(0.0, 5.0) - 0.5).abs() < 1e-15);
+        // ν = 1 is Cauchy: F(1) = 3/4.
+        assert!((student_t_cdf(1.0, 1.0) - 0.75).abs() < 1e-12);
+        // ν = 2 has a closed form: F(t) = ½ + t / (2√(2 + t²)).
+        for t in [-3.0, -0.5, 0.7, 4.0] {
+            let exact = 0.5 + t / (2.0 * (2.0f64 + t * t).sqrt());
+            assert!((student_t_cdf(t, 2.0) - exact).abs() < 1e-12, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn welch_by_hand() {
+        // x: mean 2, var 1 (n 3); y: mean 5, var 4 (n 3).
+        let (x, y) = ([1.0, 2.0, 3.0], [3.0, 5.0, 7.0]);
+        let w = welch(&x, &y).unwrap();
+        let se = (1.0f64 / 3.0 + 4.0 / 3.0).sqrt();
+        assert!((w.t - (-3.0 / se)).abs() < 1e-12);
+        let dof = (5.0f64 / 3.0).powi(2) / ((1.0f64 / 3.0).powi(2) / 2.0 + (4.0f64 / 3.0).powi(2) / 2.0);
+        assert!((w.dof - dof).abs() < 1e-12);
+        assert!((w.p_two_sided - 2.0 * student_t_cdf(w.t, dof)).abs() < 1e-12);
+        assert!(w.p_less < 0.5 && (w.p_less - w.p_two_sided / 2.0).abs() < 1e-12);
+        assert!(welch(&[1.0], &y).is_none());
+        assert_eq!(welch(&[2.0, 2.0], &[2.0, 2.0]).unwrap().p_two_sided, 1.0);
+    }
+}

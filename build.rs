@@ -9,6 +9,7 @@
 use std::path::PathBuf;
 
 fn main() {
+    git_commit();
     println!("cargo:rerun-if-env-changed=LIBTORCH");
     println!("cargo:rerun-if-changed=build.rs");
     let Some(libtorch) = std::env::var_os("LIBTORCH") else {
@@ -23,4 +24,20 @@ fn main() {
     println!("cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION={}", version.trim());
     let resolved = libtorch.canonicalize().unwrap_or(libtorch);
     println!("cargo:rustc-link-arg=-Wl,-rpath,{}", resolved.join("lib").display());
+}
+
+/// RLSWEEP_GIT_COMMIT: the checkout's commit, for the report's provenance.
+fn git_commit() {
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+        .unwrap_or_else(|| "unknown".into());
+    println!("cargo:rustc-env=RLSWEEP_GIT_COMMIT={commit}");
+    if std::path::Path::new(".git/HEAD").exists() {
+        println!("cargo:rerun-if-changed=.git/HEAD");
+        println!("cargo:rerun-if-changed=.git/refs/heads");
+    }
 }

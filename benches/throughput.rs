@@ -60,15 +60,8 @@ fn update_throughput() {
     println!("|---|---|---|---|");
     for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
         for batch_size in [30, 256] {
-            let spec = RunSpec {
-                algorithm,
-                batch_size,
-                ..RunSpec::default()
-            };
-            let bounds = ActionBounds {
-                low: vec![-2.0],
-                high: vec![2.0],
-            };
+            let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
+            let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
             let mut agent = agents::make(&spec, 3, bounds, &mut rng::seeded(0)).unwrap();
             let mut buffer = replay::make(&spec, 3, 1);
             let mut rng = rng::seeded(1);
@@ -107,10 +100,7 @@ fn training_throughput() {
             random_episodes: 1,
             replay_min_size: 200,
             // One test phase at the very end, of one episode: nearly all time is training.
-            test: rlsweep::spec::TestSpec {
-                every_n_episode: 8,
-                n_tests: 1,
-            },
+            test: rlsweep::spec::TestSpec { every_n_episode: 8, n_tests: 1 },
             ..RunSpec::default()
         };
         let steps = (spec.episodes * spec.episode_max_len) as u64;

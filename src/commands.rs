@@ -18,21 +18,13 @@ pub const DEFAULT_RUN_OUT: &str = "reports/runs";
 /// and reported as [`Error::RunFailed`].
 pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf, Error> {
     let spec = spec::load_run_spec(spec_path)?;
-    let out = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_RUN_OUT));
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from(DEFAULT_RUN_OUT));
     let id = spec::run_id(&spec);
     if !force && store::is_complete(&out, &id) {
-        eprintln!(
-            "rlsweep: run {id} is already complete in {} (use --force to redo it)",
-            out.display()
-        );
+        eprintln!("rlsweep: run {id} is already complete in {} (use --force to redo it)", out.display());
         return Ok(store::run_dir(&out, &id));
     }
-    eprintln!(
-        "rlsweep: run {id}: {} {} {} seed {}",
-        spec.algorithm, spec.replay, spec.env, spec.seed
-    );
+    eprintln!("rlsweep: run {id}: {} {} {} seed {}", spec.algorithm, spec.replay, spec.env, spec.seed);
     train_and_store(&spec, &out, print_progress)
 }
 
@@ -40,27 +32,17 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
 pub fn train_and_store(spec: &RunSpec, out: &Path, progress: impl FnMut(Progress)) -> Result<PathBuf, Error> {
     let started = SystemTime::now();
     let result = train::train(spec, progress)?;
-    let times = Times {
-        started,
-        finished: SystemTime::now(),
-    };
+    let times = Times { started, finished: SystemTime::now() };
     let dir = store::write_run(out, spec, &result, times)?;
     match result.failure {
         None => Ok(dir),
-        Some(reason) => Err(Error::RunFailed {
-            id: spec::run_id(spec),
-            reason,
-            dir,
-        }),
+        Some(reason) => Err(Error::RunFailed { id: spec::run_id(spec), reason, dir }),
     }
 }
 
 fn print_progress(p: Progress) {
     if let Some(test) = p.test_mean {
-        eprintln!(
-            "episode {:>4}/{}  return {:>10.2}  test mean {:>10.2}",
-            p.episode, p.episodes, p.last_return, test
-        );
+        eprintln!("episode {:>4}/{}  return {:>10.2}  test mean {:>10.2}", p.episode, p.episodes, p.last_return, test);
     }
 }
 
@@ -75,13 +57,7 @@ pub fn plan(sweep_path: &Path, out: Option<&Path>) -> Result<(), Error> {
     let sweep = load_sweep(sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
     let configs: std::collections::BTreeSet<&str> = sweep.runs.iter().map(|r| r.config_key.as_str()).collect();
-    println!(
-        "sweep {}: {} runs ({} configurations) in {}",
-        sweep.name,
-        sweep.runs.len(),
-        configs.len(),
-        out.display()
-    );
+    println!("sweep {}: {} runs ({} configurations) in {}", sweep.name, sweep.runs.len(), configs.len(), out.display());
     print_states(&sweep, &out);
     Ok(())
 }
@@ -95,13 +71,7 @@ pub fn status(out: &Path) -> Result<(), Error> {
 }
 
 fn print_states(sweep: &Sweep, out: &Path) {
-    let width = sweep
-        .runs
-        .iter()
-        .map(|r| r.config.len())
-        .max()
-        .unwrap_or(0)
-        .max("configuration".len());
+    let width = sweep.runs.iter().map(|r| r.config.len()).max().unwrap_or(0).max("configuration".len());
     println!("{:<12}  {:<width$}  {:>6}  state", "id", "configuration", "seed");
     let mut counts = [0usize; 4];
     for run in &sweep.runs {
@@ -114,9 +84,7 @@ fn print_states(sweep: &Sweep, out: &Path) {
         };
         counts[i] += 1;
         let reason = match state {
-            RunState::Failed => store::read_info(out, &run.id)
-                .and_then(|i| i.reason)
-                .map(|r| format!(" ({r})")),
+            RunState::Failed => store::read_info(out, &run.id).and_then(|i| i.reason).map(|r| format!(" ({r})")),
             _ => None,
         };
         println!(
@@ -137,19 +105,14 @@ fn print_states(sweep: &Sweep, out: &Path) {
     );
 }
 
-/// `rlsweep sweep FILE [--jobs N] [--force] [--out DIR]`: runs what is missing.
-/// Returns the output folder.
-pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: bool) -> Result<PathBuf, Error> {
-    let source = std::fs::read_to_string(sweep_path).map_err(|source| Error::ReadInput {
-        path: sweep_path.to_owned(),
-        source,
-    })?;
+/// `rlsweep sweep FILE [--jobs N] [--force] [--out DIR]`: runs what is missing,
+/// then prints the output folder on stdout (unless interrupted).
+pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: bool) -> Result<(), Error> {
+    let source = std::fs::read_to_string(sweep_path)
+        .map_err(|source| Error::ReadInput { path: sweep_path.to_owned(), source })?;
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
-    let options = exec::Options {
-        jobs: jobs.unwrap_or_else(exec::default_jobs),
-        force,
-    };
+    let options = exec::Options { jobs: jobs.unwrap_or_else(exec::default_jobs), force };
     eprintln!(
         "rlsweep: sweep {}: {} runs into {} ({} jobs)",
         sweep.name,
@@ -167,10 +130,10 @@ pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: 
         summary.run_seconds
     );
     if summary.interrupted {
-        return Err(Error::Interrupted {
-            done: summary.completed,
-        });
+        return Err(Error::Interrupted { done: summary.completed });
     }
+    // The folder goes to stdout even when runs failed: it has a report to make.
+    println!("{}", out.display());
     if !summary.failed.is_empty() {
         let failed = summary
             .failed
@@ -179,7 +142,7 @@ pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: 
             .collect();
         return Err(Error::RunsFailed { failed });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// `rlsweep run SWEEP.yaml|plan.json --run ID [--out DIR]`: trains one run
@@ -195,20 +158,8 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
     let matches: Vec<&PlannedRun> = sweep.runs.iter().filter(|r| r.id.starts_with(id)).collect();
     let run = match matches.as_slice() {
         [run] => *run,
-        [] => {
-            return Err(Error::UnknownRun {
-                path: path.to_owned(),
-                given: id.to_owned(),
-                ambiguous: false,
-            })
-        }
-        _ => {
-            return Err(Error::UnknownRun {
-                path: path.to_owned(),
-                given: id.to_owned(),
-                ambiguous: true,
-            })
-        }
+        [] => return Err(Error::UnknownRun { path: path.to_owned(), given: id.to_owned(), ambiguous: false }),
+        _ => return Err(Error::UnknownRun { path: path.to_owned(), given: id.to_owned(), ambiguous: true }),
     };
     let out = match out {
         Some(out) => out.to_path_buf(),
@@ -222,4 +173,16 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
     eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
     store::begin_run(&out, &run.id)?;
     train_and_store(&run.spec, &out, print_progress)
+}
+
+/// `rlsweep report DIR`: summary CSVs, figures, index.html and manifest.json.
+pub fn report(dir: &Path) -> Result<PathBuf, Error> {
+    let written = crate::report::report(dir)?;
+    eprintln!(
+        "rlsweep: report of {} complete runs, {} figures: {}",
+        written.runs,
+        written.figures,
+        written.index.display()
+    );
+    Ok(written.index)
 }

@@ -22,14 +22,7 @@ impl fmt::Display for Listing<'_> {
             if i > 0 {
                 writeln!(f)?;
             }
-            write!(
-                f,
-                "{}:{}:{}: {}",
-                self.0.display(),
-                p.mark.line,
-                p.mark.column,
-                p.message
-            )?;
+            write!(f, "{}:{}:{}: {}", self.0.display(), p.mark.line, p.mark.column, p.message)?;
         }
         Ok(())
     }
@@ -46,28 +39,23 @@ pub enum Error {
     UnknownEnv { given: String },
     /// A file that cannot be parsed (JSON or YAML), located by line and column (1-based).
     #[error("{}:{line}:{column}: {message}", path.display())]
-    Parse {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    Parse { path: PathBuf, line: usize, column: usize, message: String },
     /// A sweep file with problems, all of them located.
     #[error("{} problem(s) in {}:\n{}", problems.len(), path.display(), Listing(path, problems))]
     BadSweep { path: PathBuf, problems: Vec<Located> },
     /// A run id (or prefix) that names no run of the plan.
     #[error("{}: no run has id `{given}`{}", path.display(), if *ambiguous { " as a unique prefix" } else { "" })]
-    UnknownRun {
-        path: PathBuf,
-        given: String,
-        ambiguous: bool,
-    },
+    UnknownRun { path: PathBuf, given: String, ambiguous: bool },
     /// The sweep was interrupted (Ctrl-C); runs in flight were abandoned.
     #[error("interrupted: {done} run(s) finished this time; run the same command again to resume")]
     Interrupted { done: usize },
     /// Some runs of a sweep failed (each is recorded in its run.json).
     #[error("{} run(s) failed:\n{}", failed.len(), failed.join("\n"))]
     RunsFailed { failed: Vec<String> },
+    /// A stored file that cannot be read as what it should be (a CSV with a
+    /// non-numeric cell or a missing column, a malformed JSON).
+    #[error("{}: {message}", path.display())]
+    BadData { path: PathBuf, message: String },
     /// A spec that parses but cannot be run.
     #[error("{}: invalid run spec:\n  - {}", path.display(), problems.join("\n  - "))]
     InvalidSpec { path: PathBuf, problems: Vec<String> },
@@ -104,7 +92,8 @@ impl Error {
             | Error::InvalidSpec { .. }
             | Error::ReadInput { .. }
             | Error::BadSweep { .. }
-            | Error::UnknownRun { .. } => 2,
+            | Error::UnknownRun { .. }
+            | Error::BadData { .. } => 2,
             Error::Interrupted { .. } => 130,
             Error::Io { .. } | Error::Torch(_) | Error::RunFailed { .. } | Error::RunsFailed { .. } => 1,
         }

@@ -60,16 +60,9 @@ pub fn default_jobs() -> usize {
 /// Writes the plan into `out` and trains every run that is not complete there.
 pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Summary, Error> {
     store::prepare_sweep_dir(out, sweep, source)?;
-    let todo: Vec<&PlannedRun> = sweep
-        .runs
-        .iter()
-        .filter(|r| options.force || !store::is_complete(out, &r.id))
-        .collect();
-    let mut summary = Summary {
-        total: sweep.runs.len(),
-        skipped: sweep.runs.len() - todo.len(),
-        ..Summary::default()
-    };
+    let todo: Vec<&PlannedRun> =
+        sweep.runs.iter().filter(|r| options.force || !store::is_complete(out, &r.id)).collect();
+    let mut summary = Summary { total: sweep.runs.len(), skipped: sweep.runs.len() - todo.len(), ..Summary::default() };
     if todo.is_empty() {
         return Ok(summary);
     }
@@ -82,10 +75,7 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         .num_threads(jobs)
         .thread_name(|i| format!("rlsweep-worker-{i}"))
         .build()
-        .map_err(|e| Error::Io {
-            path: out.to_owned(),
-            source: std::io::Error::other(e),
-        })?;
+        .map_err(|e| Error::Io { path: out.to_owned(), source: std::io::Error::other(e) })?;
     let display = Display::new(jobs, todo.len(), summary.skipped);
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(Vec::new());
@@ -102,10 +92,7 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
                 };
                 let outcome = run_one(run, out, worker, display);
                 display.finished(worker, run, &outcome);
-                outcomes
-                    .lock()
-                    .expect("no worker panics while holding the lock")
-                    .push(((*run).clone(), outcome));
+                outcomes.lock().expect("no worker panics while holding the lock").push(((*run).clone(), outcome));
             });
         }
     });
@@ -126,9 +113,7 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         }
     }
     summary.interrupted |= STOP.load(Ordering::SeqCst);
-    summary
-        .failed
-        .sort_by_key(|(run, _)| sweep.runs.iter().position(|r| r.id == run.id));
+    summary.failed.sort_by_key(|(run, _)| sweep.runs.iter().position(|r| r.id == run.id));
     Ok(summary)
 }
 
@@ -163,10 +148,7 @@ fn run_one(run: &PlannedRun, out: &Path, worker: usize, display: &Display) -> Ou
         Ok(Err(e)) => failed_result(e.to_string()),
         Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
     };
-    let times = Times {
-        started,
-        finished: SystemTime::now(),
-    };
+    let times = Times { started, finished: SystemTime::now() };
     let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
     let failure = result.failure.clone();
     match store::write_run(out, &run.spec, &result, times) {
@@ -179,12 +161,7 @@ fn run_one(run: &PlannedRun, out: &Path, worker: usize, display: &Display) -> Ou
 }
 
 fn failed_result(reason: String) -> RunResult {
-    RunResult {
-        metric_names: Vec::new(),
-        episodes: Vec::new(),
-        tests: Vec::new(),
-        failure: Some(reason),
-    }
+    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason) }
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
@@ -226,21 +203,14 @@ impl Display {
                 .collect();
             (multi, main, workers)
         });
-        Display {
-            bars,
-            done: AtomicUsize::new(0),
-            todo,
-        }
+        Display { bars, done: AtomicUsize::new(0), todo }
     }
 
     fn started(&self, worker: usize, run: &PlannedRun) {
         match &self.bars {
-            Some((_, _, workers)) => workers[worker].set_message(format!(
-                "{}  {} seed {}: starting",
-                short(&run.id),
-                run.config,
-                run.seed
-            )),
+            Some((_, _, workers)) => {
+                workers[worker].set_message(format!("{}  {} seed {}: starting", short(&run.id), run.config, run.seed))
+            }
             None => eprintln!("rlsweep: start {}  {} seed {}", short(&run.id), run.config, run.seed),
         }
     }
@@ -267,13 +237,7 @@ impl Display {
             Outcome::Abandoned => "abandoned (interrupted)".into(),
             Outcome::Error(e) => format!("FAILED to record: {e}"),
         };
-        let line = format!(
-            "[{done}/{}] {}  {} seed {}: {what}",
-            self.todo,
-            short(&run.id),
-            run.config,
-            run.seed
-        );
+        let line = format!("[{done}/{}] {}  {} seed {}: {what}", self.todo, short(&run.id), run.config, run.seed);
         match &self.bars {
             Some((multi, main, workers)) => {
                 main.inc(1);

@@ -12,6 +12,7 @@ pub mod error;
 pub mod exec;
 pub mod provenance;
 pub mod replay;
+pub mod report;
 pub mod rng;
 pub mod runtime;
 pub mod spec;

@@ -97,36 +97,18 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Error> {
     match command {
-        Command::Run {
-            spec,
-            run: None,
-            out,
-            force,
-        } => {
+        Command::Run { spec, run: None, out, force } => {
             println!("{}", commands::run(&spec, out.as_deref(), force)?.display());
         }
-        Command::Run {
-            spec,
-            run: Some(id),
-            out,
-            force,
-        } => {
-            println!(
-                "{}",
-                commands::run_from_plan(&spec, &id, out.as_deref(), force)?.display()
-            );
+        Command::Run { spec, run: Some(id), out, force } => {
+            println!("{}", commands::run_from_plan(&spec, &id, out.as_deref(), force)?.display());
         }
         Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
-        Command::Sweep {
-            sweep,
-            jobs,
-            force,
-            out,
-        } => {
-            println!("{}", commands::sweep(&sweep, out.as_deref(), jobs, force)?.display());
+        Command::Sweep { sweep, jobs, force, out } => {
+            commands::sweep(&sweep, out.as_deref(), jobs, force)?;
         }
         Command::Status { dir } => commands::status(&dir)?,
-        Command::Report { .. } => return Err(Error::NotImplemented("report")),
+        Command::Report { dir } => println!("{}", commands::report(&dir)?.display()),
         Command::Check { .. } => return Err(Error::NotImplemented("check")),
         Command::Verify { .. } => return Err(Error::NotImplemented("verify")),
     }

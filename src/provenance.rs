@@ -7,20 +7,14 @@ use serde::{Deserialize, Serialize};
 
 /// rlsweep's version.
 pub const RLSWEEP_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The git commit the binary was built from ("unknown" outside a git checkout).
+pub const GIT_COMMIT: &str = env!("RLSWEEP_GIT_COMMIT");
 /// The libtorch the binary was built against (from its `build-version` file).
 pub const LIBTORCH_VERSION: &str = env!("RLSWEEP_LIBTORCH_VERSION");
 
 /// CPU features that change which numeric kernels libtorch runs.
-const KERNEL_FEATURES: [&str; 8] = [
-    "sse4_2",
-    "avx",
-    "avx2",
-    "fma",
-    "avx512f",
-    "avx512_vnni",
-    "avx512_bf16",
-    "amx_tile",
-];
+const KERNEL_FEATURES: [&str; 8] =
+    ["sse4_2", "avx", "avx2", "fma", "avx512f", "avx512_vnni", "avx512_bf16", "amx_tile"];
 
 /// The processor, as /proc/cpuinfo names it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Eq)]
@@ -48,10 +42,6 @@ pub fn cpu() -> Cpu {
     Cpu {
         model: field("model name"),
         logical_cpus: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-        features: KERNEL_FEATURES
-            .iter()
-            .filter(|f| flags.contains(f))
-            .map(|f| f.to_string())
-            .collect(),
+        features: KERNEL_FEATURES.iter().filter(|f| flags.contains(f)).map(|f| f.to_string()).collect(),
     }
 }

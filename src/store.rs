@@ -126,11 +126,7 @@ pub fn episodes_csv(result: &RunResult) -> String {
 pub fn tests_csv(result: &RunResult) -> String {
     let mut out = String::from("episode,mean,std,min,max,mean_steps\n");
     for t in &result.tests {
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{}",
-            t.episode, t.mean, t.std, t.min, t.max, t.mean_steps
-        );
+        let _ = writeln!(out, "{},{},{},{},{},{}", t.episode, t.mean, t.std, t.min, t.max, t.mean_steps);
     }
     out
 }
@@ -141,10 +137,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    }
+    move |source| Error::Io { path: path.to_owned(), source }
 }
 
 /// Writes `contents` to `path` and flushes it to disk.
@@ -181,11 +174,7 @@ pub fn write_run(out: &Path, spec: &RunSpec, result: &RunResult, times: Times) -
     let elapsed = times.finished.duration_since(times.started).unwrap_or_default();
     let info = RunInfo {
         id: id.clone(),
-        status: if result.failure.is_none() {
-            Status::Completed
-        } else {
-            Status::Failed
-        },
+        status: if result.failure.is_none() { Status::Completed } else { Status::Failed },
         reason: result.failure.clone(),
         episodes_done: result.episodes.len(),
         started: humantime::format_rfc3339_millis(times.started).to_string(),
@@ -258,10 +247,7 @@ pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: 
 /// Reads the plan of a sweep folder.
 pub fn read_plan(out: &Path) -> Result<crate::spec::sweep::Sweep, Error> {
     let path = out.join(PLAN_JSON);
-    let text = fs::read_to_string(&path).map_err(|source| Error::ReadInput {
-        path: path.clone(),
-        source,
-    })?;
+    let text = fs::read_to_string(&path).map_err(|source| Error::ReadInput { path: path.clone(), source })?;
     serde_json::from_str(&text).map_err(|e| Error::Parse {
         path,
         line: e.line(),
@@ -298,4 +284,32 @@ pub fn run_state(out: &Path, id: &str) -> RunState {
         Some(Status::Failed) => RunState::Failed,
         None => RunState::Todo,
     }
+}
+
+/// The integrity record of a sweep folder.
+pub const MANIFEST_JSON: &str = "manifest.json";
+
+/// Writes manifest.json: the SHA-256 of every file of the folder (but itself),
+/// by path relative to the folder, sorted.
+pub fn write_manifest(out: &Path) -> Result<(), Error> {
+    let mut files = BTreeMap::new();
+    let mut stack = vec![out.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in fs::read_dir(&dir).map_err(io_err(&dir))?.flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if path.is_dir() {
+                if !name.ends_with(".partial") {
+                    stack.push(path);
+                }
+            } else if path != out.join(MANIFEST_JSON) && !name.contains(".tmp-") {
+                let bytes = fs::read(&path).map_err(io_err(&path))?;
+                let rel = path.strip_prefix(out).unwrap_or(&path).to_string_lossy().into_owned();
+                files.insert(rel, sha256_hex(&bytes));
+            }
+        }
+    }
+    let mut json = serde_json::to_string_pretty(&serde_json::json!({ "sha256": files })).expect("serialises");
+    json.push('\n');
+    write_atomic(&out.join(MANIFEST_JSON), json.as_bytes())
 }

@@ -92,14 +92,10 @@ pub fn train_until(
     stop: &AtomicBool,
 ) -> Result<Option<RunResult>, Error> {
     let mut env = envs::make(spec.env, spec.episode_max_len);
-    let mut test_envs: Vec<Box<dyn Env>> = (0..spec.test.n_tests)
-        .map(|_| envs::make(spec.env, spec.episode_max_len))
-        .collect();
+    let mut test_envs: Vec<Box<dyn Env>> =
+        (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();
     let (obs_dim, act_dim) = (env.observation_dim(), env.action_dim());
-    let bounds = ActionBounds {
-        low: env.action_low().to_vec(),
-        high: env.action_high().to_vec(),
-    };
+    let bounds = ActionBounds { low: env.action_low().to_vec(), high: env.action_high().to_vec() };
 
     let mut env_rng = rng::stream(spec.seed, Stream::Env);
     let mut explore_rng = rng::stream(spec.seed, Stream::Explore);
@@ -110,12 +106,7 @@ pub fn train_until(
     let mut buffer = replay::make(spec, obs_dim, act_dim);
 
     let metric_names = agent.metric_names().to_vec();
-    let mut result = RunResult {
-        metric_names,
-        episodes: Vec::new(),
-        tests: Vec::new(),
-        failure: None,
-    };
+    let mut result = RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None };
     let mut last_100: VecDeque<f64> = VecDeque::with_capacity(100);
     let mut batch = Batch::default();
     let mut update = Update::default();
@@ -164,10 +155,8 @@ pub fn train_until(
             last_100.pop_front();
         }
         last_100.push_back(ret);
-        let metrics: Vec<Option<f64>> = metric_sums
-            .iter()
-            .map(|&(sum, count)| (count > 0).then(|| sum / count as f64))
-            .collect();
+        let metrics: Vec<Option<f64>> =
+            metric_sums.iter().map(|&(sum, count)| (count > 0).then(|| sum / count as f64)).collect();
         let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
         result.episodes.push(EpisodeRecord {
             episode,
@@ -177,9 +166,7 @@ pub fn train_until(
             metrics,
         });
         if non_finite {
-            result.failure = Some(format!(
-                "non-finite return or loss in episode {episode}: the run diverged"
-            ));
+            result.failure = Some(format!("non-finite return or loss in episode {episode}: the run diverged"));
             return Ok(Some(result));
         }
 
@@ -190,18 +177,11 @@ pub fn train_until(
             let finite = record.mean.is_finite();
             result.tests.push(record);
             if !finite {
-                result.failure = Some(format!(
-                    "non-finite test return after episode {episode}: the run diverged"
-                ));
+                result.failure = Some(format!("non-finite test return after episode {episode}: the run diverged"));
                 return Ok(Some(result));
             }
         }
-        progress(Progress {
-            episode,
-            episodes: spec.episodes,
-            last_return: ret,
-            test_mean,
-        });
+        progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean });
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
         }
@@ -211,12 +191,7 @@ pub fn train_until(
 
 /// A uniformly random action within the bounds.
 fn uniform_action(bounds: &ActionBounds, rng: &mut Rng) -> Vec<f32> {
-    bounds
-        .low
-        .iter()
-        .zip(&bounds.high)
-        .map(|(&lo, &hi)| rng.random_range(lo..=hi))
-        .collect()
+    bounds.low.iter().zip(&bounds.high).map(|(&lo, &hi)| rng.random_range(lo..=hi)).collect()
 }
 
 /// Runs one episode on each of `envs` with the deterministic policy, in lockstep.

@@ -4,11 +4,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn rlsweep(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlsweep"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).current_dir(cwd).output().unwrap()
 }
 
 fn stderr(o: &Output) -> String {
@@ -29,14 +25,10 @@ fn help_lists_every_subcommand() {
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    for args in [&["report", "x"][..], &["status", "x"], &["plan", "x.yaml"]] {
+    for args in [&["check", "x", "--baseline", "b.json"][..], &["verify", "x"]] {
         let out = rlsweep(args, dir.path());
         assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(
-            stderr(&out).contains("not implemented yet"),
-            "{args:?}: {}",
-            stderr(&out)
-        );
+        assert!(stderr(&out).contains("not implemented yet"), "{args:?}: {}", stderr(&out));
     }
 }
 
@@ -44,47 +36,23 @@ fn subcommands_not_built_yet_say_so_and_exit_2() {
 fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
     let dir = tempfile::tempdir().unwrap();
     let cases: [(&str, &str, &[&str]); 6] = [
-        (
-            "unknown.yaml",
-            "seed: 1\nepisodez: 3\n",
-            &["unknown.yaml:2:1:", "unknown field `episodez`", "`episodes`"],
-        ),
+        ("unknown.yaml", "seed: 1\nepisodez: 3\n", &["unknown.yaml:2:1:", "unknown field `episodez`", "`episodes`"]),
         (
             "type.yaml",
             "test: {every_n_episode: x}\n",
-            &[
-                "type.yaml:1:25:",
-                "test.every_n_episode",
-                "expected a non-negative whole number",
-            ],
+            &["type.yaml:1:25:", "test.every_n_episode", "expected a non-negative whole number"],
         ),
-        (
-            "env.yaml",
-            "env: Pendulum-v9\n",
-            &["env.yaml:1:", "Pendulum-v0, Pendulum-v1, MountainCarContinuous-v0"],
-        ),
+        ("env.yaml", "env: Pendulum-v9\n", &["env.yaml:1:", "Pendulum-v0, Pendulum-v1, MountainCarContinuous-v0"]),
         (
             "algo.json",
             "{\"seed\": 1,\n \"algorithm\": \"sax\"}",
-            &[
-                "algo.json:2:",
-                "unknown variant `sax`",
-                "`ddpg`, `td3`, `sac`, `sac_autotune`",
-            ],
+            &["algo.json:2:", "unknown variant `sax`", "`ddpg`, `td3`, `sac`, `sac_autotune`"],
         ),
-        (
-            "replay.yaml",
-            "replay: per\n",
-            &["replay.yaml:1:", "`uniform`", "`prioritized`"],
-        ),
+        ("replay.yaml", "replay: per\n", &["replay.yaml:1:", "`uniform`", "`prioritized`"]),
         (
             "invalid.yaml",
             "batch_size: 0\ndiscount: 2\n",
-            &[
-                "invalid.yaml",
-                "batch_size must be at least 1",
-                "discount must be in [0, 1]",
-            ],
+            &["invalid.yaml", "batch_size must be at least 1", "discount must be in [0, 1]"],
         ),
     ];
     for (name, text, expected) in cases {
@@ -92,17 +60,10 @@ fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
         let out = rlsweep(&["run", name], dir.path());
         assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
         for e in expected {
-            assert!(
-                stderr(&out).contains(e),
-                "{name}: `{e}` missing from:\n{}",
-                stderr(&out)
-            );
+            assert!(stderr(&out).contains(e), "{name}: `{e}` missing from:\n{}", stderr(&out));
         }
         assert!(!stderr(&out).contains("panicked"), "{name}");
-        assert!(
-            !dir.path().join("reports").exists(),
-            "{name}: nothing is written for bad input"
-        );
+        assert!(!dir.path().join("reports").exists(), "{name}: nothing is written for bad input");
     }
     let out = rlsweep(&["run", "missing.yaml"], dir.path());
     assert_eq!(out.status.code(), Some(2));
@@ -118,10 +79,7 @@ fn run_trains_once_then_reports_the_run_as_complete() {
     let first = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
     assert!(first.status.success(), "{}", stderr(&first));
     let run_dir = String::from_utf8_lossy(&first.stdout).trim().to_owned();
-    assert!(
-        dir.path().join(&run_dir).join("run.json").is_file(),
-        "prints the run folder: {run_dir}"
-    );
+    assert!(dir.path().join(&run_dir).join("run.json").is_file(), "prints the run folder: {run_dir}");
     let episodes = std::fs::read(dir.path().join(&run_dir).join("episodes.csv")).unwrap();
 
     let second = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
@@ -146,10 +104,7 @@ fn a_failed_run_exits_1_and_keeps_its_folder() {
     let out = rlsweep(&["run", "spec.yaml", "--out", "out"], dir.path());
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("failed: non-finite"), "{}", stderr(&out));
-    let runs: Vec<_> = std::fs::read_dir(dir.path().join("out/runs"))
-        .unwrap()
-        .flatten()
-        .collect();
+    let runs: Vec<_> = std::fs::read_dir(dir.path().join("out/runs")).unwrap().flatten().collect();
     assert_eq!(runs.len(), 1);
     let info = std::fs::read_to_string(runs[0].path().join("run.json")).unwrap();
     assert!(info.contains("\"status\": \"failed\""), "{info}");

@@ -29,12 +29,8 @@ fn load(name: &str) -> Trace {
     let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
     let first = text.lines().next().unwrap();
-    let max_episode_steps = first
-        .split_whitespace()
-        .find_map(|w| w.strip_prefix("max_episode_steps="))
-        .unwrap()
-        .parse()
-        .unwrap();
+    let max_episode_steps =
+        first.split_whitespace().find_map(|w| w.strip_prefix("max_episode_steps=")).unwrap().parse().unwrap();
     let mut rows = Vec::new();
     for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("t,")) {
         let cells: Vec<&str> = line.split(',').collect();
@@ -56,20 +52,14 @@ fn load(name: &str) -> Trace {
     Trace {
         initial_state: floats(header_value(&text, "initial state used")),
         initial_obs: floats(header_value(&text, "initial obs")),
-        actions: floats(header_value(&text, "actions"))
-            .into_iter()
-            .map(|a| a as f32)
-            .collect(),
+        actions: floats(header_value(&text, "actions")).into_iter().map(|a| a as f32).collect(),
         max_episode_steps,
         rows,
     }
 }
 
 fn assert_close(what: &str, t: usize, ours: f64, theirs: f64) {
-    assert!(
-        (ours - theirs).abs() <= TOL,
-        "{what} at t={t}: ours {ours}, gymnasium {theirs}"
-    );
+    assert!((ours - theirs).abs() <= TOL, "{what} at t={t}: ours {ours}, gymnasium {theirs}");
 }
 
 fn replay(env: &mut dyn Env, initial_obs: Vec<f32>, trace: &Trace) {
@@ -93,14 +83,8 @@ fn pendulum_v1_matches_gymnasium_trace() {
     let trace = load("trace_pendulum.csv");
     assert_eq!(trace.rows.len(), 300);
     // The trace must exercise what it is meant to: the ±8 clip and out-of-range actions.
-    assert!(
-        trace.rows.iter().any(|r| r.1[2].abs() == 8.0),
-        "trace never hits the θ̇ clip"
-    );
-    assert!(
-        trace.actions.iter().any(|a| a.abs() > 2.0),
-        "trace never clips an action"
-    );
+    assert!(trace.rows.iter().any(|r| r.1[2].abs() == 8.0), "trace never hits the θ̇ clip");
+    assert!(trace.actions.iter().any(|a| a.abs() > 2.0), "trace never clips an action");
     let mut env = Pendulum::new(PendulumVersion::V1, trace.max_episode_steps);
     let obs = env.reset_to(trace.initial_state[0], trace.initial_state[1]);
     replay(&mut env, obs, &trace);
@@ -160,11 +144,7 @@ fn mountain_car_clips_force_but_charges_the_unclipped_action() {
     let a = clipped.step(&[3.0]);
     let b = unit.step(&[1.0]);
     assert_eq!(a.observation, b.observation, "force is clipped to 1");
-    assert!(
-        (a.reward + 0.9).abs() < 1e-12,
-        "reward −0.1·3² = −0.9, got {}",
-        a.reward
-    );
+    assert!((a.reward + 0.9).abs() < 1e-12, "reward −0.1·3² = −0.9, got {}", a.reward);
     assert!((b.reward + 0.1).abs() < 1e-12);
 }
 
@@ -183,10 +163,7 @@ fn mountain_car_stops_at_the_left_wall() {
 fn time_limit_truncates_without_terminating() {
     let mut env = envs::make(EnvId::PendulumV0, 3);
     env.reset(&mut rng::seeded(1));
-    let flags: Vec<(bool, bool)> = (0..4)
-        .map(|_| env.step(&[0.0]))
-        .map(|s| (s.terminated, s.truncated))
-        .collect();
+    let flags: Vec<(bool, bool)> = (0..4).map(|_| env.step(&[0.0])).map(|s| (s.terminated, s.truncated)).collect();
     assert_eq!(flags, [(false, false), (false, false), (false, true), (false, true)]);
 }
 
@@ -209,11 +186,7 @@ fn resets_are_reproducible_and_within_bounds() {
                 }
             }
         }
-        assert_ne!(
-            a.reset(&mut rng::seeded(1)),
-            a.reset(&mut rng::seeded(2)),
-            "{id}: seeds differ"
-        );
+        assert_ne!(a.reset(&mut rng::seeded(1)), a.reset(&mut rng::seeded(2)), "{id}: seeds differ");
     }
 }
 
@@ -225,8 +198,5 @@ fn env_ids_round_trip_and_unknown_ids_list_the_choices() {
         assert_eq!(envs::make(id, 10).id(), id);
     }
     let err = "Pendulum-v9".parse::<EnvId>().unwrap_err().to_string();
-    assert!(
-        err.contains("Pendulum-v9") && EnvId::NAMES.iter().all(|n| err.contains(n)),
-        "{err}"
-    );
+    assert!(err.contains("Pendulum-v9") && EnvId::NAMES.iter().all(|n| err.contains(n)), "{err}");
 }

@@ -126,18 +126,11 @@ fn run<S: Strategy>(name: &str, strategy: S, check: impl Fn(S::Value) + Copy)
 where
     S::Value: std::fmt::Debug,
 {
-    let budget: u64 = std::env::var("RLSWEEP_FUZZ_SECONDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
+    let budget: u64 = std::env::var("RLSWEEP_FUZZ_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
     let deadline = Instant::now() + Duration::from_secs(budget / 3);
     let mut total = 0u64;
     loop {
-        let mut runner = TestRunner::new(Config {
-            cases: 300,
-            failure_persistence: None,
-            ..Config::default()
-        });
+        let mut runner = TestRunner::new(Config { cases: 300, failure_persistence: None, ..Config::default() });
         runner
             .run(&strategy, |v| {
                 check(v);
@@ -167,10 +160,7 @@ fn random_sweep_documents_never_panic() {
 fn mutated_shipped_sweeps_never_panic() {
     let texts = shipped();
     let n = texts.len();
-    let strategy = (
-        0..n,
-        prop::collection::vec((any::<prop::sample::Index>(), 0u8..4, "\\PC{0,3}"), 1..6),
-    );
+    let strategy = (0..n, prop::collection::vec((any::<prop::sample::Index>(), 0u8..4, "\\PC{0,3}"), 1..6));
     run("mutated sweeps", strategy, |(which, edits)| {
         let mut text = shipped()[which].clone().into_bytes();
         for (at, op, insert) in edits {
@@ -184,10 +174,7 @@ fn mutated_shipped_sweeps_never_panic() {
                 _ => {
                     // Duplicate a line: repeated keys, misplaced indentation.
                     let start = text[..i].iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
-                    let end = text[i..]
-                        .iter()
-                        .position(|&b| b == b'\n')
-                        .map_or(text.len(), |p| i + p + 1);
+                    let end = text[i..].iter().position(|&b| b == b'\n').map_or(text.len(), |p| i + p + 1);
                     let line = text[start..end].to_vec();
                     text.splice(start..start, line).for_each(drop);
                 }

@@ -14,10 +14,7 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
     rlsweep::runtime::init();
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::new());
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(seeds.len());
+    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(seeds.len());
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
@@ -33,10 +30,7 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
     let mut results = results.into_inner().unwrap();
     results.sort_by_key(|(seed, _)| *seed);
 
-    println!(
-        "{name}: test-phase mean return per seed ({} test episodes each)",
-        base.test.n_tests
-    );
+    println!("{name}: test-phase mean return per seed ({} test episodes each)", base.test.n_tests);
     let episodes: Vec<String> = results[0].1.tests.iter().map(|t| format!("{:>8}", t.episode)).collect();
     println!("seed | {}", episodes.join(" "));
     for (seed, result) in &results {
@@ -46,14 +40,8 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
     let last: Vec<f64> = results.iter().map(|(_, r)| r.tests.last().unwrap().mean).collect();
     let mean = last.iter().sum::<f64>() / last.len() as f64;
     let sd = (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
-    println!(
-        "{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})",
-        last.len()
-    );
-    assert!(
-        mean > threshold,
-        "{name}: mean of the last test phase {mean:.1} is not above {threshold}"
-    );
+    println!("{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})", last.len());
+    assert!(mean > threshold, "{name}: mean of the last test phase {mean:.1} is not above {threshold}");
 }
 
 /// DDPG on Pendulum-v0 with the study's defaults, 150 episodes, 5 seeds:
@@ -61,14 +49,7 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
 #[test]
 #[ignore = "long learning check: cargo xtask learn ddpg-pendulum"]
 fn ddpg_pendulum() {
-    let base = RunSpec {
-        episodes: 150,
-        test: TestSpec {
-            every_n_episode: 10,
-            n_tests: 100,
-        },
-        ..RunSpec::default()
-    };
+    let base = RunSpec { episodes: 150, test: TestSpec { every_n_episode: 10, n_tests: 100 }, ..RunSpec::default() };
     learning_check("ddpg-pendulum", base, &[0, 1, 2, 3, 4], -500.0);
 }
 
@@ -79,14 +60,7 @@ fn ddpg_pendulum() {
 /// has the numbers), though every loss is checked against a hand computation
 /// in the unit tests.
 fn study_pendulum(algorithm: Algorithm) -> RunSpec {
-    RunSpec {
-        algorithm,
-        alpha: 0.2,
-        episodes: 100,
-        actor_lr: 3e-4,
-        critic_lr: 3e-4,
-        ..RunSpec::default()
-    }
+    RunSpec { algorithm, alpha: 0.2, episodes: 100, actor_lr: 3e-4, critic_lr: 3e-4, ..RunSpec::default() }
 }
 
 /// SAC with fixed α = 0.2 on Pendulum-v0: better than −300 after 100 episodes.
@@ -100,12 +74,7 @@ fn sac_pendulum() {
 #[test]
 #[ignore = "long learning check: cargo xtask learn sac-autotune-pendulum"]
 fn sac_autotune_pendulum() {
-    learning_check(
-        "sac-autotune-pendulum",
-        study_pendulum(Algorithm::SacAutotune),
-        &[0, 1, 2, 3, 4],
-        -300.0,
-    );
+    learning_check("sac-autotune-pendulum", study_pendulum(Algorithm::SacAutotune), &[0, 1, 2, 3, 4], -300.0);
 }
 
 /// TD3 on Pendulum-v0: better than −300 after 100 episodes. TD3 also takes its
@@ -114,9 +83,6 @@ fn sac_autotune_pendulum() {
 #[test]
 #[ignore = "long learning check: cargo xtask learn td3-pendulum"]
 fn td3_pendulum() {
-    let spec = RunSpec {
-        soft_target_tau: 0.005,
-        ..study_pendulum(Algorithm::Td3)
-    };
+    let spec = RunSpec { soft_target_tau: 0.005, ..study_pendulum(Algorithm::Td3) };
     learning_check("td3-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
 }

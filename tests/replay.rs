@@ -20,10 +20,8 @@ fn push(buffer: &mut dyn ReplayBuffer, k: usize) {
 #[test]
 fn capacity_is_never_exceeded_and_the_oldest_are_overwritten() {
     let spec = PrioritizedSpec::default();
-    let buffers: Vec<Box<dyn ReplayBuffer>> = vec![
-        Box::new(UniformReplay::new(7, 2, 1)),
-        Box::new(PrioritizedReplay::new(7, 2, 1, &spec)),
-    ];
+    let buffers: Vec<Box<dyn ReplayBuffer>> =
+        vec![Box::new(UniformReplay::new(7, 2, 1)), Box::new(PrioritizedReplay::new(7, 2, 1, &spec))];
     for mut buffer in buffers {
         for k in 0..25 {
             push(buffer.as_mut(), k);
@@ -80,11 +78,7 @@ fn prioritized_with(td_errors: &[f32], spec: &PrioritizedSpec) -> PrioritizedRep
 
 #[test]
 fn priorities_are_td_error_plus_eps_to_the_alpha() {
-    let spec = PrioritizedSpec {
-        alpha: 0.6,
-        eps: 1e-5,
-        ..Default::default()
-    };
+    let spec = PrioritizedSpec { alpha: 0.6, eps: 1e-5, ..Default::default() };
     let td = [0.5f32, -2.0, 0.0, 3.0];
     let buffer = prioritized_with(&td, &spec);
     for (i, &d) in td.iter().enumerate() {
@@ -108,10 +102,7 @@ fn new_transitions_get_the_largest_priority_so_far() {
 
 #[test]
 fn sampling_frequencies_are_proportional_to_priorities() {
-    let spec = PrioritizedSpec {
-        alpha: 0.6,
-        ..Default::default()
-    };
+    let spec = PrioritizedSpec { alpha: 0.6, ..Default::default() };
     let td = [0.1f32, 0.5, 1.0, 2.0, 4.0, 0.0, 3.0, 8.0];
     let mut buffer = prioritized_with(&td, &spec);
     let p: Vec<f64> = (0..8).map(|i| buffer.priority(i)).collect();
@@ -130,11 +121,7 @@ fn sampling_frequencies_are_proportional_to_priorities() {
     let n = (rounds * 32) as f64;
     // Stratified sampling has less variance than i.i.d. draws, so the i.i.d.
     // chi-square bound (7 dof, 1e-6 tail ≈ 38) is conservative.
-    let chi2: f64 = counts
-        .iter()
-        .zip(&p)
-        .map(|(&c, &pi)| (c as f64 - n * pi / total).powi(2) / (n * pi / total))
-        .sum();
+    let chi2: f64 = counts.iter().zip(&p).map(|(&c, &pi)| (c as f64 - n * pi / total).powi(2) / (n * pi / total)).sum();
     assert!(
         chi2 < 38.0,
         "chi-square {chi2}, counts {counts:?}, expected {:?}",
@@ -144,12 +131,7 @@ fn sampling_frequencies_are_proportional_to_priorities() {
 
 #[test]
 fn importance_weights_match_a_brute_force_computation() {
-    let spec = PrioritizedSpec {
-        alpha: 0.7,
-        beta_start: 0.4,
-        beta_frames: 20.0,
-        eps: 1e-3,
-    };
+    let spec = PrioritizedSpec { alpha: 0.7, beta_start: 0.4, beta_frames: 20.0, eps: 1e-3 };
     let td = [0.3f32, 1.5, 0.05, 2.5, 0.7];
     let mut buffer = prioritized_with(&td, &spec);
     let mut batch = Batch::default();

@@ -6,17 +6,12 @@ use rlsweep::stats::robust::{bootstrap, bootstrap_improvement, iqm, mean, probab
 use std::collections::BTreeMap;
 
 fn scores() -> BTreeMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/rliable_synthetic_scores.csv"
-    ))
-    .unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/rliable_synthetic_scores.csv"))
+        .unwrap();
     let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for line in text.lines().skip(1) {
         let cells: Vec<&str> = line.split(',').collect();
-        out.entry(cells[0].to_owned())
-            .or_default()
-            .push(cells[2].parse().unwrap());
+        out.entry(cells[0].to_owned()).or_default().push(cells[2].parse().unwrap());
     }
     out
 }
@@ -31,11 +26,7 @@ fn iqm_and_mean_match_rliable() {
     ] {
         assert_eq!(s[algo].len(), 10);
         assert!((iqm(&s[algo]) - iqm_ref).abs() < 1e-4, "{algo}: IQM {}", iqm(&s[algo]));
-        assert!(
-            (mean(&s[algo]) - mean_ref).abs() < 1e-4,
-            "{algo}: mean {}",
-            mean(&s[algo])
-        );
+        assert!((mean(&s[algo]) - mean_ref).abs() < 1e-4, "{algo}: mean {}", mean(&s[algo]));
     }
 }
 

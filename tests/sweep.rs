@@ -9,11 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn rlsweep(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlsweep"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).current_dir(cwd).output().unwrap()
 }
 
 fn data(name: &str) -> PathBuf {
@@ -40,11 +36,8 @@ overrides:
 fn a_grid_with_overrides_expands_to_the_expected_runs_in_order() {
     let sweep = parse_sweep(GRID, Path::new("g.yaml")).unwrap();
     assert_eq!(sweep.axes, ["algorithm", "replay"]);
-    let order: Vec<(Algorithm, ReplayKind, u64)> = sweep
-        .runs
-        .iter()
-        .map(|r| (r.spec.algorithm, r.spec.replay, r.seed))
-        .collect();
+    let order: Vec<(Algorithm, ReplayKind, u64)> =
+        sweep.runs.iter().map(|r| (r.spec.algorithm, r.spec.replay, r.seed)).collect();
     use Algorithm::*;
     use ReplayKind::*;
     assert_eq!(
@@ -80,10 +73,7 @@ fn a_grid_with_overrides_expands_to_the_expected_runs_in_order() {
         assert_eq!(run.spec, expected);
         assert_eq!(run.id, run_id(&expected));
         assert_eq!(run.config_key, config_key(&expected));
-        assert_eq!(
-            run.config,
-            format!("algorithm={} replay={}", run.spec.algorithm, run.spec.replay)
-        );
+        assert_eq!(run.config, format!("algorithm={} replay={}", run.spec.algorithm, run.spec.replay));
     }
     // Seeds of one configuration share its key; configurations differ.
     let keys: BTreeMap<&str, usize> = sweep.runs.iter().fold(BTreeMap::new(), |mut m, r| {
@@ -118,10 +108,7 @@ name: g
     // Pinned: the same file gives the same ids in every version of the program (bump FORMAT_VERSION otherwise).
     assert_eq!(&a.runs[0].id[..16], &run_id(&a.runs[0].spec)[..16]);
     assert_eq!(
-        run_id(&RunSpec {
-            seed: 0,
-            ..RunSpec::default()
-        }),
+        run_id(&RunSpec { seed: 0, ..RunSpec::default() }),
         parse_sweep("name: d\n", Path::new("d.yaml")).unwrap().runs[0].id
     );
 }
@@ -134,24 +121,12 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert_eq!(count("mountaincar.yaml"), 2 * 20);
     assert_eq!(count("td3.yaml"), 4 * 2 * 20);
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
-    assert!(
-        smoke
-            .runs
-            .iter()
-            .all(|r| r.spec.episodes * r.spec.episode_max_len <= 2000),
-        "smoke stays tiny"
-    );
+    assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 2000), "smoke stays tiny");
     let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
     for run in &pendulum.runs {
         // The study's table, SAC with α = 0.2.
-        assert_eq!(
-            (run.spec.episodes, run.spec.batch_size, run.spec.replay_min_size),
-            (300, 30, 2500)
-        );
-        assert_eq!(
-            (run.spec.replay_max_size, run.spec.soft_target_tau, run.spec.actor_lr),
-            (1_000_000, 0.001, 1e-4)
-        );
+        assert_eq!((run.spec.episodes, run.spec.batch_size, run.spec.replay_min_size), (300, 30, 2500));
+        assert_eq!((run.spec.replay_max_size, run.spec.soft_target_tau, run.spec.actor_lr), (1_000_000, 0.001, 1e-4));
         assert_eq!(run.spec.alpha, 0.2);
     }
     let mcc = load_sweep(&sweeps.join("mountaincar.yaml")).unwrap();
@@ -177,10 +152,7 @@ fn malformed_sweeps_exit_2_with_located_messages() {
         assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
         for e in expected {
-            assert!(
-                stderr.contains(&format!("{name}:{e}")),
-                "{name}: `{name}:{e}` missing from:\n{stderr}"
-            );
+            assert!(stderr.contains(&format!("{name}:{e}")), "{name}: `{name}:{e}` missing from:\n{stderr}");
         }
         let problems = stderr.lines().filter(|l| l.starts_with(&format!("{name}:"))).count();
         assert_eq!(
@@ -216,13 +188,7 @@ fn all_csvs(out: &Path) -> BTreeMap<String, (Vec<u8>, Vec<u8>)> {
         .map(|e| {
             let dir = e.path();
             let id = e.file_name().to_string_lossy().into_owned();
-            (
-                id,
-                (
-                    std::fs::read(dir.join("episodes.csv")).unwrap(),
-                    std::fs::read(dir.join("tests.csv")).unwrap(),
-                ),
-            )
+            (id, (std::fs::read(dir.join("episodes.csv")).unwrap(), std::fs::read(dir.join("tests.csv")).unwrap()))
         })
         .collect()
 }
@@ -232,10 +198,7 @@ fn jobs_1_and_jobs_2_give_byte_identical_runs() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("tiny.yaml"), TINY).unwrap();
     for jobs in ["1", "2"] {
-        let out = rlsweep(
-            &["sweep", "tiny.yaml", "--jobs", jobs, "--out", &format!("out{jobs}")],
-            dir.path(),
-        );
+        let out = rlsweep(&["sweep", "tiny.yaml", "--jobs", jobs, "--out", &format!("out{jobs}")], dir.path());
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
     let (one, two) = (all_csvs(&dir.path().join("out1")), all_csvs(&dir.path().join("out2")));
@@ -244,10 +207,7 @@ fn jobs_1_and_jobs_2_give_byte_identical_runs() {
     // The folder is a sweep folder: plan, copy of the input, status.
     let plan = std::fs::read_to_string(dir.path().join("out2/plan.json")).unwrap();
     assert!(plan.contains(one.keys().next().unwrap()));
-    assert_eq!(
-        std::fs::read_to_string(dir.path().join("out2/sweep.yaml")).unwrap(),
-        TINY
-    );
+    assert_eq!(std::fs::read_to_string(dir.path().join("out2/sweep.yaml")).unwrap(), TINY);
     let status = rlsweep(&["status", "out2"], dir.path());
     assert!(String::from_utf8_lossy(&status.stdout).contains("6 runs — 6 done, 0 failed, 0 running, 0 to do"));
     // Nothing left to do: a second sweep trains nothing.
@@ -264,15 +224,9 @@ fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
     let out = rlsweep(&["sweep", "fail.yaml", "--jobs", "2", "--out", "out"], dir.path());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("2 run(s) failed") && stderr.contains("critic_lr=1e+30 seed 0: non-finite"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("2 run(s) failed") && stderr.contains("critic_lr=1e+30 seed 0: non-finite"), "{stderr}");
     let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
-    assert!(
-        status.contains("4 runs — 2 done, 2 failed, 0 running, 0 to do"),
-        "{status}"
-    );
+    assert!(status.contains("4 runs — 2 done, 2 failed, 0 running, 0 to do"), "{status}");
     assert!(status.contains("failed (non-finite"), "{status}");
 }
 
@@ -280,16 +234,10 @@ fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
 fn a_killed_sweep_resumes_without_losing_or_redoing_runs() {
     use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
-    let sweep = TINY
-        .replace("seeds: 2", "seeds: 4")
-        .replace("episodes: 4", "episodes: 10");
+    let sweep = TINY.replace("seeds: 2", "seeds: 4").replace("episodes: 4", "episodes: 10");
     std::fs::write(dir.path().join("tiny.yaml"), &sweep).unwrap();
     // Reference: the same sweep uninterrupted.
-    assert!(
-        rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "ref"], dir.path())
-            .status
-            .success()
-    );
+    assert!(rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "ref"], dir.path()).status.success());
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
         .args(["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"])
@@ -321,32 +269,18 @@ fn a_killed_sweep_resumes_without_losing_or_redoing_runs() {
             (id, info)
         })
         .collect();
-    assert!(
-        before.len() >= 3 && before.len() < 12,
-        "killed mid-way: {} runs complete",
-        before.len()
-    );
+    assert!(before.len() >= 3 && before.len() < 12, "killed mid-way: {} runs complete", before.len());
 
     let resumed = rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"], dir.path());
     let stderr = String::from_utf8_lossy(&resumed.stderr);
     assert!(resumed.status.success(), "{stderr}");
-    assert!(
-        stderr.contains(&format!("{} run(s) already complete", before.len())),
-        "{stderr}"
-    );
+    assert!(stderr.contains(&format!("{} run(s) already complete", before.len())), "{stderr}");
     // Runs complete before the kill were not run again (their run.json, start time included, is untouched) …
     for (id, info) in &before {
-        assert_eq!(
-            &std::fs::read_to_string(runs.join(id).join("run.json")).unwrap(),
-            info,
-            "run {id} was redone"
-        );
+        assert_eq!(&std::fs::read_to_string(runs.join(id).join("run.json")).unwrap(), info, "run {id} was redone");
     }
     // … nothing half-made is left, and every run matches the uninterrupted sweep byte for byte.
-    assert!(std::fs::read_dir(&runs)
-        .unwrap()
-        .flatten()
-        .all(|e| !e.file_name().to_string_lossy().contains('.')));
+    assert!(std::fs::read_dir(&runs).unwrap().flatten().all(|e| !e.file_name().to_string_lossy().contains('.')));
     assert_eq!(all_csvs(&dir.path().join("out")), all_csvs(&dir.path().join("ref")));
 }
 
@@ -368,9 +302,7 @@ fn run_by_id_trains_one_run_of_a_plan() {
 fn ctrl_c_stops_cleanly_and_the_next_start_finishes() {
     use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
-    let sweep = TINY
-        .replace("seeds: 2", "seeds: 4")
-        .replace("episodes: 4", "episodes: 30");
+    let sweep = TINY.replace("seeds: 2", "seeds: 4").replace("episodes: 4", "episodes: 30");
     std::fs::write(dir.path().join("tiny.yaml"), &sweep).unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
         .args(["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"])
@@ -382,10 +314,8 @@ fn ctrl_c_stops_cleanly_and_the_next_start_finishes() {
     let deadline = Instant::now() + Duration::from_secs(120);
     // Wait until runs are in flight (their .partial markers exist).
     while Instant::now() < deadline
-        && !std::fs::read_dir(&runs).is_ok_and(|d| {
-            d.flatten()
-                .any(|e| e.file_name().to_string_lossy().ends_with(".partial"))
-        })
+        && !std::fs::read_dir(&runs)
+            .is_ok_and(|d| d.flatten().any(|e| e.file_name().to_string_lossy().ends_with(".partial")))
     {
         std::thread::sleep(Duration::from_millis(10));
     }

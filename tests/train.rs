@@ -18,10 +18,7 @@ fn tiny(seed: u64, replay: ReplayKind) -> RunSpec {
         batch_size: 16,
         replay_min_size: 60,
         hidden: vec![32, 32],
-        test: TestSpec {
-            every_n_episode: 3,
-            n_tests: 4,
-        },
+        test: TestSpec { every_n_episode: 3, n_tests: 4 },
         ..RunSpec::default()
     }
 }
@@ -58,20 +55,13 @@ fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
         (Algorithm::SacAutotune, "critic_loss,actor_loss,alpha,entropy"),
     ];
     for (algorithm, extra) in columns {
-        let spec = RunSpec {
-            algorithm,
-            ..tiny(7, ReplayKind::Prioritized)
-        };
+        let spec = RunSpec { algorithm, ..tiny(7, ReplayKind::Prioritized) };
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
         let first = csvs(&commands::train_and_store(&spec, a.path(), |_| {}).unwrap());
         let second = csvs(&commands::train_and_store(&spec, b.path(), |_| {}).unwrap());
         assert_eq!(first, second, "{algorithm}");
         let header = first.0.lines().next().unwrap();
-        assert_eq!(
-            header,
-            format!("episode,steps,return,running_mean_100,{extra}"),
-            "{algorithm}"
-        );
+        assert_eq!(header, format!("episode,steps,return,running_mean_100,{extra}"), "{algorithm}");
     }
 }
 
@@ -80,10 +70,8 @@ fn concurrent_runs_match_runs_alone() {
     rlsweep::runtime::init();
     let specs = [tiny(1, ReplayKind::Prioritized), tiny(2, ReplayKind::Uniform)];
     let alone_out = tempfile::tempdir().unwrap();
-    let alone: Vec<(String, String)> = specs
-        .iter()
-        .map(|s| csvs(&commands::train_and_store(s, alone_out.path(), |_| {}).unwrap()))
-        .collect();
+    let alone: Vec<(String, String)> =
+        specs.iter().map(|s| csvs(&commands::train_and_store(s, alone_out.path(), |_| {}).unwrap())).collect();
     let out = tempfile::tempdir().unwrap();
     let together: Vec<(String, String)> = std::thread::scope(|scope| {
         let handles: Vec<_> = specs
@@ -93,10 +81,7 @@ fn concurrent_runs_match_runs_alone() {
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     assert_eq!(alone, together);
-    assert_ne!(
-        together[0], together[1],
-        "different seeds and replays give different runs"
-    );
+    assert_ne!(together[0], together[1], "different seeds and replays give different runs");
 }
 
 #[test]
@@ -106,36 +91,19 @@ fn run_folder_has_the_documented_files_and_columns() {
     let out = tempfile::tempdir().unwrap();
     let dir = commands::train_and_store(&spec, out.path(), |_| {}).unwrap();
     assert_eq!(dir, out.path().join("runs").join(spec::run_id(&spec)));
-    assert!(!out
-        .path()
-        .join("runs")
-        .join(format!("{}.partial", spec::run_id(&spec)))
-        .exists());
+    assert!(!out.path().join("runs").join(format!("{}.partial", spec::run_id(&spec))).exists());
 
     let stored: RunSpec = serde_json::from_str(&std::fs::read_to_string(dir.join(store::SPEC_JSON)).unwrap()).unwrap();
     assert_eq!(stored, spec);
 
     let (episodes, tests) = csvs(&dir);
     let rows: Vec<Vec<&str>> = episodes.lines().map(|l| l.split(',').collect()).collect();
-    assert_eq!(
-        rows[0],
-        [
-            "episode",
-            "steps",
-            "return",
-            "running_mean_100",
-            "critic_loss",
-            "actor_loss"
-        ]
-    );
+    assert_eq!(rows[0], ["episode", "steps", "return", "running_mean_100", "critic_loss", "actor_loss"]);
     assert_eq!(rows.len(), 1 + 6);
     let returns: Vec<f64> = rows[1..].iter().map(|r| r[2].parse().unwrap()).collect();
     for (i, r) in rows[1..].iter().enumerate() {
         assert_eq!(r[0], (i + 1).to_string());
-        assert_eq!(
-            r[1], "50",
-            "Pendulum never terminates: every episode hits the time limit"
-        );
+        assert_eq!(r[1], "50", "Pendulum never terminates: every episode hits the time limit");
         let mean: f64 = r[3].parse().unwrap();
         let expected = returns[..=i].iter().sum::<f64>() / (i + 1) as f64;
         assert!((mean - expected).abs() < 1e-9, "running mean at episode {}", i + 1);
@@ -144,11 +112,8 @@ fn run_folder_has_the_documented_files_and_columns() {
     assert_eq!(rows[1][4], "", "no update in episode 1");
     assert!(rows[2][4].parse::<f64>().unwrap() > 0.0);
 
-    let tests: Vec<Vec<f64>> = tests
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
-        .collect();
+    let tests: Vec<Vec<f64>> =
+        tests.lines().skip(1).map(|l| l.split(',').map(|c| c.parse().unwrap()).collect()).collect();
     assert_eq!(tests.len(), 2);
     for (t, episode) in tests.iter().zip([3.0, 6.0]) {
         assert_eq!(t[0], episode);
@@ -162,39 +127,24 @@ fn run_folder_has_the_documented_files_and_columns() {
     assert_eq!(info.episodes_done, 6);
     assert_eq!(info.sha256[store::EPISODES_CSV], store::sha256_hex(episodes.as_bytes()));
     assert!(info.duration_s > 0.0);
-    assert!(
-        !episodes.contains("2026-") && !info.started.is_empty(),
-        "wall-clock only in run.json"
-    );
+    assert!(!episodes.contains("2026-") && !info.started.is_empty(), "wall-clock only in run.json");
 }
 
 #[test]
 fn a_diverging_run_is_recorded_as_failed_with_what_it_has() {
     rlsweep::runtime::init();
     // An absurd critic learning rate blows the critic up within a few updates.
-    let spec = RunSpec {
-        critic_lr: 1e30,
-        actor_lr: 1e30,
-        ..tiny(5, ReplayKind::Prioritized)
-    };
+    let spec = RunSpec { critic_lr: 1e30, actor_lr: 1e30, ..tiny(5, ReplayKind::Prioritized) };
     let out = tempfile::tempdir().unwrap();
     let err = commands::train_and_store(&spec, out.path(), |_| {}).unwrap_err();
-    let rlsweep::Error::RunFailed { reason, dir, .. } = &err else {
-        panic!("expected RunFailed, got {err}")
-    };
+    let rlsweep::Error::RunFailed { reason, dir, .. } = &err else { panic!("expected RunFailed, got {err}") };
     assert!(reason.contains("non-finite"), "{reason}");
     let info = info(dir);
     assert_eq!(info.status, Status::Failed);
     assert_eq!(info.reason.as_deref(), Some(reason.as_str()));
     let (episodes, _) = csvs(dir);
     assert_eq!(episodes.lines().count(), 1 + info.episodes_done);
-    assert!(
-        info.episodes_done >= 2 && info.episodes_done < 6,
-        "stopped early, after updates began"
-    );
-    assert!(
-        !store::is_complete(out.path(), &spec::run_id(&spec)),
-        "a failed run does not count as done"
-    );
+    assert!(info.episodes_done >= 2 && info.episodes_done < 6, "stopped early, after updates began");
+    assert!(!store::is_complete(out.path(), &spec::run_id(&spec)), "a failed run does not count as done");
     assert_eq!(err.exit_code(), 1);
 }

@@ -57,31 +57,14 @@ impl Ddpg {
         let act_dim = bounds.low.len();
         let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
         let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
-        let actor = Mlp::new(
-            &actor_vs.root(),
-            obs_dim,
-            &spec.hidden,
-            act_dim,
-            FINAL_LAYER_INIT,
-            init_rng,
-        );
-        let critic = QNetwork::new(
-            &critic_vs.root(),
-            obs_dim,
-            act_dim,
-            &spec.hidden,
-            FINAL_LAYER_INIT,
-            init_rng,
-        );
+        let actor = Mlp::new(&actor_vs.root(), obs_dim, &spec.hidden, act_dim, FINAL_LAYER_INIT, init_rng);
+        let critic = QNetwork::new(&critic_vs.root(), obs_dim, act_dim, &spec.hidden, FINAL_LAYER_INIT, init_rng);
         // Targets start as exact copies (θ' ← θ) and are never trained directly.
         let actor_target = actor.copy_to(&actor_target_vs.root());
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let adam = nn::Adam {
-            wd: spec.weight_decay,
-            ..Default::default()
-        };
+        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
         let actor_opt = adam.build(&actor_vs, spec.actor_lr)?;
         let critic_opt = adam.build(&critic_vs, spec.critic_lr)?;
         Ok(Ddpg {
@@ -172,10 +155,7 @@ mod tests {
     use crate::rng;
 
     fn small_agent(spec: &RunSpec, seed: u64) -> Ddpg {
-        let bounds = ActionBounds {
-            low: vec![-2.0],
-            high: vec![2.0],
-        };
+        let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
         Ddpg::new(spec, 3, bounds, &mut rng::seeded(seed)).unwrap()
     }
 
@@ -183,13 +163,7 @@ mod tests {
     fn losses_and_td_errors_match_the_equations() {
         // lr 0: the update computes everything but moves nothing, so the
         // networks read afterwards are the ones the losses were computed with.
-        let spec = RunSpec {
-            hidden: vec![5, 4],
-            actor_lr: 0.0,
-            critic_lr: 0.0,
-            discount: 0.9,
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { hidden: vec![5, 4], actor_lr: 0.0, critic_lr: 0.0, discount: 0.9, ..RunSpec::default() };
         let mut agent = small_agent(&spec, 1);
         let batch = fixed_batch();
         let mut update = Update::default();
@@ -214,24 +188,13 @@ mod tests {
             actor_loss -= q(&critic, &s, mu(&actor, &s)) / 3.0;
         }
         let (got_critic, got_actor) = (update.metrics[0].unwrap(), update.metrics[1].unwrap());
-        assert!(
-            (got_critic - critic_loss).abs() < 1e-5,
-            "critic loss {got_critic} vs {critic_loss}"
-        );
-        assert!(
-            (got_actor - actor_loss).abs() < 1e-5,
-            "actor loss {got_actor} vs {actor_loss}"
-        );
+        assert!((got_critic - critic_loss).abs() < 1e-5, "critic loss {got_critic} vs {critic_loss}");
+        assert!((got_actor - actor_loss).abs() < 1e-5, "actor loss {got_actor} vs {actor_loss}");
     }
 
     #[test]
     fn updates_fit_the_critic_to_its_target() {
-        let spec = RunSpec {
-            hidden: vec![16, 16],
-            critic_lr: 1e-2,
-            actor_lr: 0.0,
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { hidden: vec![16, 16], critic_lr: 1e-2, actor_lr: 0.0, ..RunSpec::default() };
         let mut agent = small_agent(&spec, 2);
         let batch = fixed_batch();
         let mut update = Update::default();
@@ -246,10 +209,7 @@ mod tests {
 
     #[test]
     fn init_comes_from_the_run_generator_only() {
-        let spec = RunSpec {
-            hidden: vec![8],
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { hidden: vec![8], ..RunSpec::default() };
         tch::manual_seed(1);
         let a = small_agent(&spec, 5);
         tch::manual_seed(2); // libtorch's global generator must not matter

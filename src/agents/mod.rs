@@ -28,26 +28,12 @@ pub struct ActionBounds {
 impl ActionBounds {
     /// (high − low) / 2 as a 1 × dim tensor: tanh ∈ (−1, 1) times this, plus [`bias`](Self::bias).
     pub fn scale(&self) -> tch::Tensor {
-        nets::row(
-            &self
-                .low
-                .iter()
-                .zip(&self.high)
-                .map(|(l, h)| (h - l) / 2.0)
-                .collect::<Vec<_>>(),
-        )
+        nets::row(&self.low.iter().zip(&self.high).map(|(l, h)| (h - l) / 2.0).collect::<Vec<_>>())
     }
 
     /// (high + low) / 2 as a 1 × dim tensor.
     pub fn bias(&self) -> tch::Tensor {
-        nets::row(
-            &self
-                .low
-                .iter()
-                .zip(&self.high)
-                .map(|(l, h)| (h + l) / 2.0)
-                .collect::<Vec<_>>(),
-        )
+        nets::row(&self.low.iter().zip(&self.high).map(|(l, h)| (h + l) / 2.0).collect::<Vec<_>>())
     }
 }
 

@@ -23,10 +23,7 @@ impl Linear {
         let w = Tensor::from_slice(&uniform(inputs * outputs)).view([outputs as i64, inputs as i64]);
         let b = Tensor::from_slice(&uniform(outputs));
         let layer = path.sub(name);
-        Linear {
-            weight: layer.var_copy("weight", &w),
-            bias: layer.var_copy("bias", &b),
-        }
+        Linear { weight: layer.var_copy("weight", &w), bias: layer.var_copy("bias", &b) }
     }
 
     /// Applies the layer to a batch (rows are samples).
@@ -61,11 +58,7 @@ impl Mlp {
             .windows(2)
             .enumerate()
             .map(|(i, w)| {
-                let bound = if i == last {
-                    final_bound
-                } else {
-                    1.0 / (w[0] as f64).sqrt()
-                };
+                let bound = if i == last { final_bound } else { 1.0 / (w[0] as f64).sqrt() };
                 Linear::new(path, &format!("l{i}"), w[0], w[1], bound, rng)
             })
             .collect();
@@ -97,9 +90,7 @@ impl Mlp {
     /// The network's output for a batch.
     pub fn forward(&self, x: &Tensor) -> Tensor {
         let (last, hidden) = self.layers.split_last().expect("an Mlp has at least one layer");
-        let h = hidden
-            .iter()
-            .fold(x.shallow_clone(), |h, layer| layer.forward(&h).relu());
+        let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer.forward(&h).relu());
         last.forward(&h)
     }
 }
@@ -173,10 +164,7 @@ impl TwinQ {
 
     /// A copy as variables of `path` (the target critics).
     pub fn copy_to(&self, path: &nn::Path) -> TwinQ {
-        TwinQ {
-            q1: self.q1.copy_to(&path.sub("q1")),
-            q2: self.q2.copy_to(&path.sub("q2")),
-        }
+        TwinQ { q1: self.q1.copy_to(&path.sub("q1")), q2: self.q2.copy_to(&path.sub("q2")) }
     }
 }
 
@@ -198,9 +186,7 @@ impl SoftUpdate {
             })
             .collect();
         pairs.sort_by(|a, b| a.0.cmp(&b.0));
-        SoftUpdate {
-            pairs: pairs.into_iter().map(|(_, t, o)| (t, o)).collect(),
-        }
+        SoftUpdate { pairs: pairs.into_iter().map(|(_, t, o)| (t, o)).collect() }
     }
 
     /// θ' ← τθ + (1 − τ)θ' for every pair (as θ' + τ(θ − θ'), one fused op).
@@ -215,9 +201,7 @@ impl SoftUpdate {
 
 /// A matrix of `rows` × `cols` standard normal draws from `rng` (the run's, never libtorch's).
 pub fn standard_normal(rows: usize, cols: usize, rng: &mut Rng) -> Tensor {
-    let data: Vec<f32> = (0..rows * cols)
-        .map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal))
-        .collect();
+    let data: Vec<f32> = (0..rows * cols).map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal)).collect();
     Tensor::from_slice(&data).view([rows as i64, cols as i64])
 }
 

@@ -20,12 +20,7 @@ pub struct OrnsteinUhlenbeck {
 impl OrnsteinUhlenbeck {
     /// A process of `dim` components, starting at μ.
     pub fn new(spec: &OuSpec, dim: usize) -> Self {
-        OrnsteinUhlenbeck {
-            mu: spec.mu,
-            sigma: spec.sigma,
-            theta: spec.theta,
-            state: vec![spec.mu; dim],
-        }
+        OrnsteinUhlenbeck { mu: spec.mu, sigma: spec.sigma, theta: spec.theta, state: vec![spec.mu; dim] }
     }
 
     /// Back to x = μ (at the start of every episode).
@@ -87,11 +82,7 @@ mod tests {
 
     #[test]
     fn epsilon_decays_linearly_then_stays() {
-        let spec = EpsilonSpec {
-            start: 0.9,
-            end: 0.2,
-            decay: 300.0,
-        };
+        let spec = EpsilonSpec { start: 0.9, end: 0.2, decay: 300.0 };
         assert_eq!(epsilon(&spec, 0), 0.9);
         assert!((epsilon(&spec, 150) - 0.55).abs() < 1e-12);
         assert!((epsilon(&spec, 300) - 0.2).abs() < 1e-12);
@@ -100,11 +91,7 @@ mod tests {
 
     #[test]
     fn ou_follows_its_recursion_with_the_same_normal_draws() {
-        let spec = OuSpec {
-            mu: 0.5,
-            sigma: 0.3,
-            theta: 0.15,
-        };
+        let spec = OuSpec { mu: 0.5, sigma: 0.3, theta: 0.15 };
         let mut ou = OrnsteinUhlenbeck::new(&spec, 1);
         let (mut a, mut b) = (rng::seeded(3), rng::seeded(3));
         let mut x = 0.5;
@@ -120,11 +107,7 @@ mod tests {
     #[test]
     fn ou_stationary_variance_is_sigma2_over_2theta_minus_theta2() {
         // x_{t+1} − μ = (1 − θ)(x_t − μ) + σn ⇒ Var = σ² / (1 − (1 − θ)²).
-        let spec = OuSpec {
-            mu: 0.0,
-            sigma: 0.3,
-            theta: 0.15,
-        };
+        let spec = OuSpec { mu: 0.0, sigma: 0.3, theta: 0.15 };
         let mut ou = OrnsteinUhlenbeck::new(&spec, 1);
         let mut rng = rng::seeded(5);
         let draws: Vec<f64> = (0..200_000).map(|_| ou.sample(&mut rng)[0]).skip(1000).collect();

@@ -73,41 +73,17 @@ impl Sac {
         let (actor_vs, critic_vs, alpha_vs) = (nets::var_store(), nets::var_store(), nets::var_store());
         let mut critic_target_vs = nets::var_store();
         let last = *spec.hidden.last().expect("validated: hidden is not empty");
-        let actor = Mlp::new(
-            &actor_vs.root(),
-            obs_dim,
-            &spec.hidden,
-            2 * act_dim,
-            default_bound(last),
-            init_rng,
-        );
-        let critic = TwinQ::new(
-            &critic_vs.root(),
-            obs_dim,
-            act_dim,
-            &spec.hidden,
-            default_bound(last),
-            init_rng,
-        );
+        let actor = Mlp::new(&actor_vs.root(), obs_dim, &spec.hidden, 2 * act_dim, default_bound(last), init_rng);
+        let critic = TwinQ::new(&critic_vs.root(), obs_dim, act_dim, &spec.hidden, default_bound(last), init_rng);
         let critic_target = critic.copy_to(&critic_target_vs.root());
         critic_target_vs.freeze();
-        let log_alpha = alpha_vs
-            .root()
-            .var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
-        let adam = nn::Adam {
-            wd: spec.weight_decay,
-            ..Default::default()
-        };
+        let log_alpha = alpha_vs.root().var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
+        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
         let alpha_opt = match spec.algorithm {
             Algorithm::SacAutotune => Some(nn::Adam::default().build(&alpha_vs, spec.alpha_lr)?),
             _ => None,
         };
-        let scale: Vec<f32> = bounds
-            .low
-            .iter()
-            .zip(&bounds.high)
-            .map(|(l, h)| (h - l) / 2.0)
-            .collect();
+        let scale: Vec<f32> = bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h - l) / 2.0).collect();
         Ok(Sac {
             actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
             critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
@@ -140,9 +116,7 @@ impl Sac {
     fn mean_log_std(&self, s: &Tensor) -> (Tensor, Tensor) {
         let out = self.actor.forward(s);
         let mean = out.narrow(1, 0, self.act_dim as i64);
-        let log_std = out
-            .narrow(1, self.act_dim as i64, self.act_dim as i64)
-            .clamp(LOG_STD_MIN, LOG_STD_MAX);
+        let log_std = out.narrow(1, self.act_dim as i64, self.act_dim as i64).clamp(LOG_STD_MIN, LOG_STD_MAX);
         (mean, log_std)
     }
 
@@ -251,16 +225,7 @@ mod tests {
     use crate::rng;
 
     fn agent(spec: &RunSpec) -> Sac {
-        Sac::new(
-            spec,
-            3,
-            ActionBounds {
-                low: vec![-2.0],
-                high: vec![2.0],
-            },
-            &mut rng::seeded(1),
-        )
-        .unwrap()
+        Sac::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1)).unwrap()
     }
 
     /// log π of a = 2·tanh(u) + 0 with u ~ N(μ, σ), by hand in f64.
@@ -278,10 +243,7 @@ mod tests {
         let h = 4.0 / n as f64;
         let a: Vec<f64> = (0..n).map(|k| -2.0 + (k as f64 + 0.5) * h).collect();
         let u: Vec<f32> = a.iter().map(|&a| (a / 2.0).atanh() as f32).collect();
-        let xi: Vec<f32> = u
-            .iter()
-            .map(|&u| ((f64::from(u) - mean) / log_std.exp()) as f32)
-            .collect();
+        let xi: Vec<f32> = u.iter().map(|&u| ((f64::from(u) - mean) / log_std.exp()) as f32).collect();
         let rows = n as i64;
         let logp = squashed_log_prob(
             &Tensor::from_slice(&xi).view([rows, 1]),
@@ -294,11 +256,7 @@ mod tests {
         // And pointwise against the closed form.
         for (k, &l) in nets::to_vec(&logp).iter().enumerate().step_by(9973) {
             let expected = log_prob_by_hand(mean, log_std, f64::from(xi[k]));
-            assert!(
-                (f64::from(l) - expected).abs() < 1e-3 * expected.abs().max(1.0),
-                "a = {}",
-                a[k]
-            );
+            assert!((f64::from(l) - expected).abs() < 1e-3 * expected.abs().max(1.0), "a = {}", a[k]);
         }
     }
 
@@ -332,10 +290,7 @@ mod tests {
         let sample = |s: &[f64], xi: f64| {
             let out = forward(&actor, s);
             let log_std = out[1].clamp(-20.0, 2.0);
-            (
-                2.0 * (out[0] + log_std.exp() * xi).tanh(),
-                log_prob_by_hand(out[0], log_std, xi),
-            )
+            (2.0 * (out[0] + log_std.exp() * xi).tanh(), log_prob_by_hand(out[0], log_std, xi))
         };
         let alpha = 0.3f64;
         let (mut critic_loss, mut actor_loss, mut entropy) = (0.0, 0.0, 0.0);
@@ -352,16 +307,8 @@ mod tests {
             entropy -= logp / 3.0;
         }
         let got: Vec<f64> = update.metrics.iter().map(|m| m.unwrap()).collect();
-        assert!(
-            (got[0] - critic_loss).abs() < 1e-4,
-            "critic loss {} vs {critic_loss}",
-            got[0]
-        );
-        assert!(
-            (got[1] - actor_loss).abs() < 1e-4,
-            "actor loss {} vs {actor_loss}",
-            got[1]
-        );
+        assert!((got[0] - critic_loss).abs() < 1e-4, "critic loss {} vs {critic_loss}", got[0]);
+        assert!((got[1] - actor_loss).abs() < 1e-4, "actor loss {} vs {actor_loss}", got[1]);
         assert!((got[2] - alpha).abs() < 1e-6, "α {}", got[2]);
         assert!((got[3] - entropy).abs() < 1e-4, "entropy {} vs {entropy}", got[3]);
     }
@@ -400,10 +347,7 @@ mod tests {
             let mut update = Update::default();
             sac.update(&batch, &mut rng::seeded(3), &mut update);
             let entropy = update.metrics[3].unwrap();
-            assert!(
-                entropy.is_finite() && entropy > -10.0 && entropy < 10.0,
-                "entropy {entropy} between the targets"
-            );
+            assert!(entropy.is_finite() && entropy > -10.0 && entropy < 10.0, "entropy {entropy} between the targets");
             let after = sac.alpha();
             assert_eq!(
                 after > before,
@@ -415,12 +359,7 @@ mod tests {
 
     #[test]
     fn fixed_alpha_never_moves_and_tests_act_with_the_mean() {
-        let spec = RunSpec {
-            algorithm: Algorithm::Sac,
-            hidden: vec![8],
-            alpha: 0.2,
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { algorithm: Algorithm::Sac, hidden: vec![8], alpha: 0.2, ..RunSpec::default() };
         let mut sac = agent(&spec);
         let batch = fixed_batch();
         let mut update = Update::default();

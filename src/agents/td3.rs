@@ -62,30 +62,13 @@ impl Td3 {
         let act_dim = bounds.low.len();
         let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
         let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
-        let actor = Mlp::new(
-            &actor_vs.root(),
-            obs_dim,
-            &spec.hidden,
-            act_dim,
-            FINAL_LAYER_INIT,
-            init_rng,
-        );
-        let critic = TwinQ::new(
-            &critic_vs.root(),
-            obs_dim,
-            act_dim,
-            &spec.hidden,
-            FINAL_LAYER_INIT,
-            init_rng,
-        );
+        let actor = Mlp::new(&actor_vs.root(), obs_dim, &spec.hidden, act_dim, FINAL_LAYER_INIT, init_rng);
+        let critic = TwinQ::new(&critic_vs.root(), obs_dim, act_dim, &spec.hidden, FINAL_LAYER_INIT, init_rng);
         let actor_target = actor.copy_to(&actor_target_vs.root());
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let adam = nn::Adam {
-            wd: spec.weight_decay,
-            ..Default::default()
-        };
+        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
         Ok(Td3 {
             actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
             critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
@@ -125,9 +108,8 @@ impl Td3 {
     /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)), with ξ for ε given.
     fn target(&self, r: &Tensor, s2: &Tensor, d: &Tensor, xi: &Tensor) -> Tensor {
         tch::no_grad(|| {
-            let a2 = (self.policy(&self.actor_target, s2) + self.smoothing_noise(xi))
-                .maximum(&self.low)
-                .minimum(&self.high);
+            let a2 =
+                (self.policy(&self.actor_target, s2) + self.smoothing_noise(xi)).maximum(&self.low).minimum(&self.high);
             r + (1.0 - d) * self.critic_target.min_q(s2, &a2) * self.discount
         })
     }
@@ -149,13 +131,8 @@ impl Agent for Td3 {
         let mean = self.act(obs);
         let mut noise = vec![0.0; mean.len()];
         self.exploration.sample(rng, &mut noise);
-        let scale: Vec<f64> = self
-            .bounds
-            .low
-            .iter()
-            .zip(&self.bounds.high)
-            .map(|(l, h)| f64::from(h - l) / 2.0)
-            .collect();
+        let scale: Vec<f64> =
+            self.bounds.low.iter().zip(&self.bounds.high).map(|(l, h)| f64::from(h - l) / 2.0).collect();
         let noise: Vec<f64> = noise.iter().zip(&scale).map(|(n, s)| n * s).collect();
         super::noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high)
     }
@@ -197,24 +174,12 @@ mod tests {
     use crate::rng;
 
     fn agent(spec: &RunSpec) -> Td3 {
-        Td3::new(
-            spec,
-            3,
-            ActionBounds {
-                low: vec![-2.0],
-                high: vec![2.0],
-            },
-            &mut rng::seeded(1),
-        )
-        .unwrap()
+        Td3::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1)).unwrap()
     }
 
     #[test]
     fn smoothing_noise_is_clipped_in_units_of_the_action_scale() {
-        let agent = agent(&RunSpec {
-            hidden: vec![4],
-            ..RunSpec::default()
-        });
+        let agent = agent(&RunSpec { hidden: vec![4], ..RunSpec::default() });
         // σ̃ = 0.2, c = 0.5, scale 2: ξ = 1 → 0.2·2 = 0.4; ξ = 10 → clip(2, −0.5, 0.5)·2 = 1; ξ = −4 → −0.8·… → −1.
         let xi = Tensor::from_slice(&[1.0f32, 10.0, -4.0, 0.0]).view([4, 1]);
         let noise = nets::to_vec(&agent.smoothing_noise(&xi));
@@ -226,11 +191,7 @@ mod tests {
 
     #[test]
     fn target_uses_smoothed_clipped_actions_and_the_smaller_critic() {
-        let spec = RunSpec {
-            hidden: vec![5, 4],
-            discount: 0.9,
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { hidden: vec![5, 4], discount: 0.9, ..RunSpec::default() };
         let agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
@@ -249,23 +210,13 @@ mod tests {
             let a2 = (2.0 * forward(&actor_t, &s2)[0].tanh() + eps).clamp(-2.0, 2.0);
             let expected = f64::from(batch.rewards[i])
                 + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2));
-            assert!(
-                (f64::from(y[i]) - expected).abs() < 1e-5,
-                "y[{i}] = {} vs {expected}",
-                y[i]
-            );
+            assert!((f64::from(y[i]) - expected).abs() < 1e-5, "y[{i}] = {} vs {expected}", y[i]);
         }
     }
 
     #[test]
     fn actor_and_targets_move_every_policy_delay_updates() {
-        let spec = RunSpec {
-            hidden: vec![8],
-            actor_lr: 1e-2,
-            critic_lr: 1e-2,
-            policy_delay: 2,
-            ..RunSpec::default()
-        };
+        let spec = RunSpec { hidden: vec![8], actor_lr: 1e-2, critic_lr: 1e-2, policy_delay: 2, ..RunSpec::default() };
         let mut agent = agent(&spec);
         let batch = fixed_batch();
         let mut update = Update::default();
@@ -276,11 +227,7 @@ mod tests {
             agent.update(&batch, &mut rng, &mut update);
             let (actor, target) = (layers(&agent.actor), layers(&agent.critic_target.q1.0));
             let delayed = k % 2 == 0;
-            assert_eq!(
-                update.metrics[1].is_some(),
-                delayed,
-                "actor loss reported on update {k}"
-            );
+            assert_eq!(update.metrics[1].is_some(), delayed, "actor loss reported on update {k}");
             assert_eq!(actor != actor_before, delayed, "actor moved on update {k}");
             assert_eq!(target != target_before, delayed, "targets moved on update {k}");
             (actor_before, target_before) = (actor, target);

@@ -24,11 +24,7 @@ pub fn layers(net: &Mlp) -> Layers {
 pub fn forward(layers: &Layers, x: &[f64]) -> Vec<f64> {
     let mut h = x.to_vec();
     for (i, (w, b)) in layers.iter().enumerate() {
-        h = w
-            .iter()
-            .zip(b)
-            .map(|(row, bias)| row.iter().zip(&h).map(|(a, b)| a * b).sum::<f64>() + bias)
-            .collect();
+        h = w.iter().zip(b).map(|(row, bias)| row.iter().zip(&h).map(|(a, b)| a * b).sum::<f64>() + bias).collect();
         if i + 1 < layers.len() {
             h.iter_mut().for_each(|v| *v = v.max(0.0));
         }

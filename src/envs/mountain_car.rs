@@ -43,14 +43,7 @@ pub struct MountainCarContinuous {
 impl MountainCarContinuous {
     /// A car truncated after `max_episode_steps` steps; call `reset` before stepping.
     pub fn new(max_episode_steps: usize) -> Self {
-        MountainCarContinuous {
-            max_episode_steps,
-            state: State::F64 {
-                position: -0.5,
-                velocity: 0.0,
-            },
-            steps: 0,
-        }
+        MountainCarContinuous { max_episode_steps, state: State::F64 { position: -0.5, velocity: 0.0 }, steps: 0 }
     }
 
     /// Starts an episode from a given float64 state; returns the observation.

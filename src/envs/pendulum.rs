@@ -41,13 +41,7 @@ pub struct Pendulum {
 impl Pendulum {
     /// A pendulum truncated after `max_episode_steps` steps; call `reset` before stepping.
     pub fn new(version: PendulumVersion, max_episode_steps: usize) -> Self {
-        Pendulum {
-            version,
-            max_episode_steps,
-            theta: 0.0,
-            theta_dot: 0.0,
-            steps: 0,
-        }
+        Pendulum { version, max_episode_steps, theta: 0.0, theta_dot: 0.0, steps: 0 }
     }
 
     /// Starts an episode from a given state (θ in rad, θ̇ in rad/s); returns the observation.

@@ -84,11 +84,8 @@ pub trait ReplayBuffer: Send {
 pub fn make(spec: &RunSpec, obs_dim: usize, action_dim: usize) -> Box<dyn ReplayBuffer> {
     match spec.replay {
         ReplayKind::Uniform => Box::new(UniformReplay::new(spec.replay_max_size, obs_dim, action_dim)),
-        ReplayKind::Prioritized => Box::new(PrioritizedReplay::new(
-            spec.replay_max_size,
-            obs_dim,
-            action_dim,
-            &spec.prioritized,
-        )),
+        ReplayKind::Prioritized => {
+            Box::new(PrioritizedReplay::new(spec.replay_max_size, obs_dim, action_dim, &spec.prioritized))
+        }
     }
 }

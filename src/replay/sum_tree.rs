@@ -17,11 +17,7 @@ impl SumTree {
     /// A tree of at least `capacity` leaves, all 0 (and absent from the minimum).
     pub fn new(capacity: usize) -> Self {
         let leaves = capacity.max(1).next_power_of_two();
-        SumTree {
-            leaves,
-            sum: vec![0.0; 2 * leaves],
-            min: vec![f64::INFINITY; 2 * leaves],
-        }
+        SumTree { leaves, sum: vec![0.0; 2 * leaves], min: vec![f64::INFINITY; 2 * leaves] }
     }
 
     /// Sets leaf `i` to `value` (≥ 0) and updates its ancestors.

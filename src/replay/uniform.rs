@@ -13,9 +13,7 @@ pub struct UniformReplay {
 impl UniformReplay {
     /// An empty buffer of `capacity` transitions.
     pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
-        UniformReplay {
-            ring: Ring::new(capacity, obs_dim, action_dim),
-        }
+        UniformReplay { ring: Ring::new(capacity, obs_dim, action_dim) }
     }
 }
 
@@ -35,9 +33,7 @@ impl ReplayBuffer for UniformReplay {
     fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch) {
         assert!(self.ring.len() > 0, "sampling from an empty replay buffer");
         batch.indices.clear();
-        batch
-            .indices
-            .extend((0..batch_size).map(|_| rng.random_range(0..self.ring.len())));
+        batch.indices.extend((0..batch_size).map(|_| rng.random_range(0..self.ring.len())));
         batch.weights.clear();
         batch.weights.resize(batch_size, 1.0);
         self.ring.gather(batch);

@@ -69,10 +69,7 @@ pub fn run_id(spec: &RunSpec) -> String {
 /// Reads a RunSpec from a `.json` file, or from YAML (any other extension).
 /// Errors name the file, line and column.
 pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput {
-        path: path.to_owned(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
     let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     let spec: RunSpec = if is_json {
         serde_json::from_str(&text).map_err(|e| Error::Parse {
@@ -84,20 +81,12 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
     } else {
         serde_norway::from_str(&text).map_err(|e| {
             let (line, column) = e.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
-            Error::Parse {
-                path: path.to_owned(),
-                line,
-                column,
-                message: strip_location(&e.to_string()),
-            }
+            Error::Parse { path: path.to_owned(), line, column, message: strip_location(&e.to_string()) }
         })?
     };
     let problems: Vec<String> = spec.problems().into_iter().map(|p| p.message).collect();
     if !problems.is_empty() {
-        return Err(Error::InvalidSpec {
-            path: path.to_owned(),
-            problems,
-        });
+        return Err(Error::InvalidSpec { path: path.to_owned(), problems });
     }
     Ok(spec)
 }
@@ -117,10 +106,7 @@ mod tests {
     #[test]
     fn canonical_json_sorts_keys_and_ids_ignore_formatting() {
         let json = canonical_json(&RunSpec::default());
-        assert!(
-            json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","alpha":0.2,"alpha_lr":0.0001,"#),
-            "{json}"
-        );
+        assert!(json.starts_with(r#"{"actor_lr":0.0001,"algorithm":"ddpg","alpha":0.2,"alpha_lr":0.0001,"#), "{json}");
         assert!(json.contains(r#""ou":{"mu":0.0,"sigma":0.3,"theta":0.15}"#), "{json}");
         // The same run written two ways (key order, number formatting) has one id.
         let a: RunSpec = serde_norway::from_str("seed: 3\nactor_lr: 1.0e-4\ncritic_lr: 0.0001\n").unwrap();
@@ -135,17 +121,9 @@ mod tests {
         let a: RunSpec = serde_norway::from_str("replay_max_size: 1e6\nbatch_size: 30.0\n").unwrap();
         assert_eq!((a.replay_max_size, a.batch_size), (1_000_000, 30));
         assert_eq!(run_id(&a), run_id(&RunSpec::default()));
-        for bad in [
-            "batch_size: 2.5",
-            "batch_size: -3",
-            "batch_size: many",
-            "episodes: 1e300",
-        ] {
+        for bad in ["batch_size: 2.5", "batch_size: -3", "batch_size: many", "episodes: 1e300"] {
             let err = serde_norway::from_str::<RunSpec>(bad).unwrap_err().to_string();
-            assert!(
-                err.contains("whole number") || err.contains("too large"),
-                "{bad}: {err}"
-            );
+            assert!(err.contains("whole number") || err.contains("too large"), "{bad}: {err}");
         }
     }
 
@@ -153,9 +131,6 @@ mod tests {
     fn ids_are_stable_across_program_versions() {
         // Pinned: if this changes, every stored result is orphaned. Change the
         // RunSpec schema only together with FORMAT_VERSION, and re-pin.
-        assert_eq!(
-            run_id(&RunSpec::default()),
-            "c3afbbb64b3e21c69ce2246852e89d1e624b3c137add9c6903b9e4fbf95a4be3"
-        );
+        assert_eq!(run_id(&RunSpec::default()), "c3afbbb64b3e21c69ce2246852e89d1e624b3c137add9c6903b9e4fbf95a4be3");
     }
 }

@@ -115,10 +115,7 @@ pub struct TestSpec {
 
 impl Default for TestSpec {
     fn default() -> Self {
-        TestSpec {
-            every_n_episode: 10,
-            n_tests: 100,
-        }
+        TestSpec { every_n_episode: 10, n_tests: 100 }
     }
 }
 
@@ -137,11 +134,7 @@ pub struct EpsilonSpec {
 
 impl Default for EpsilonSpec {
     fn default() -> Self {
-        EpsilonSpec {
-            start: 0.9,
-            end: 0.2,
-            decay: 300.0,
-        }
+        EpsilonSpec { start: 0.9, end: 0.2, decay: 300.0 }
     }
 }
 
@@ -160,11 +153,7 @@ pub struct OuSpec {
 
 impl Default for OuSpec {
     fn default() -> Self {
-        OuSpec {
-            mu: 0.0,
-            sigma: 0.3,
-            theta: 0.15,
-        }
+        OuSpec { mu: 0.0, sigma: 0.3, theta: 0.15 }
     }
 }
 
@@ -185,12 +174,7 @@ pub struct PrioritizedSpec {
 
 impl Default for PrioritizedSpec {
     fn default() -> Self {
-        PrioritizedSpec {
-            alpha: 0.6,
-            beta_start: 0.4,
-            beta_frames: 100_000.0,
-            eps: 1e-5,
-        }
+        PrioritizedSpec { alpha: 0.6, beta_start: 0.4, beta_frames: 100_000.0, eps: 1e-5 }
     }
 }
 
@@ -320,34 +304,20 @@ impl RunSpec {
         let mut p = Vec::new();
         let mut need = |ok: bool, fields: &[&'static str], message: String| {
             if !ok {
-                p.push(Problem {
-                    fields: fields.to_vec(),
-                    message,
-                });
+                p.push(Problem { fields: fields.to_vec(), message });
             }
         };
-        need(
-            self.episodes >= 1,
-            &["episodes"],
-            format!("episodes must be at least 1 (got {})", self.episodes),
-        );
+        need(self.episodes >= 1, &["episodes"], format!("episodes must be at least 1 (got {})", self.episodes));
         need(
             self.episode_max_len >= 1,
             &["episode_max_len"],
             format!("episode_max_len must be at least 1 (got {})", self.episode_max_len),
         );
-        need(
-            self.batch_size >= 1,
-            &["batch_size"],
-            format!("batch_size must be at least 1 (got {})", self.batch_size),
-        );
+        need(self.batch_size >= 1, &["batch_size"], format!("batch_size must be at least 1 (got {})", self.batch_size));
         need(
             self.replay_min_size >= self.batch_size,
             &["replay_min_size", "batch_size"],
-            format!(
-                "replay_min_size ({}) must be at least batch_size ({})",
-                self.replay_min_size, self.batch_size
-            ),
+            format!("replay_min_size ({}) must be at least batch_size ({})", self.replay_min_size, self.batch_size),
         );
         need(
             self.replay_max_size >= self.replay_min_size,
@@ -357,11 +327,7 @@ impl RunSpec {
                 self.replay_max_size, self.replay_min_size
             ),
         );
-        need(
-            !self.hidden.is_empty(),
-            &["hidden"],
-            "hidden must list at least one layer width".into(),
-        );
+        need(!self.hidden.is_empty(), &["hidden"], "hidden must list at least one layer width".into());
         need(
             self.hidden.iter().all(|&h| h >= 1),
             &["hidden"],
@@ -392,10 +358,7 @@ impl RunSpec {
         need(
             self.test.every_n_episode >= 1,
             &["test.every_n_episode"],
-            format!(
-                "test.every_n_episode must be at least 1 (got {})",
-                self.test.every_n_episode
-            ),
+            format!("test.every_n_episode must be at least 1 (got {})", self.test.every_n_episode),
         );
         need(
             self.test.n_tests >= 1,
@@ -407,21 +370,9 @@ impl RunSpec {
             &["epsilon.decay"],
             format!("epsilon.decay must be > 0 (got {})", self.epsilon.decay),
         );
-        need(
-            self.ou.sigma >= 0.0,
-            &["ou.sigma"],
-            format!("ou.sigma must be ≥ 0 (got {})", self.ou.sigma),
-        );
-        need(
-            self.ou.theta >= 0.0,
-            &["ou.theta"],
-            format!("ou.theta must be ≥ 0 (got {})", self.ou.theta),
-        );
-        need(
-            self.alpha.is_finite() && self.alpha > 0.0,
-            &["alpha"],
-            format!("alpha must be > 0 (got {})", self.alpha),
-        );
+        need(self.ou.sigma >= 0.0, &["ou.sigma"], format!("ou.sigma must be ≥ 0 (got {})", self.ou.sigma));
+        need(self.ou.theta >= 0.0, &["ou.theta"], format!("ou.theta must be ≥ 0 (got {})", self.ou.theta));
+        need(self.alpha.is_finite() && self.alpha > 0.0, &["alpha"], format!("alpha must be > 0 (got {})", self.alpha));
         need(
             self.target_entropy.is_none_or(f64::is_finite),
             &["target_entropy"],
@@ -432,28 +383,16 @@ impl RunSpec {
             &["target_update_interval"],
             "target_update_interval must be at least 1".into(),
         );
-        need(
-            self.policy_delay >= 1,
-            &["policy_delay"],
-            "policy_delay must be at least 1".into(),
-        );
+        need(self.policy_delay >= 1, &["policy_delay"], "policy_delay must be at least 1".into());
         for (field, value) in [
             ("target_noise", self.target_noise),
             ("target_noise_clip", self.target_noise_clip),
             ("exploration_noise", self.exploration_noise),
         ] {
-            need(
-                value.is_finite() && value >= 0.0,
-                &[field],
-                format!("{field} must be ≥ 0 (got {value})"),
-            );
+            need(value.is_finite() && value >= 0.0, &[field], format!("{field} must be ≥ 0 (got {value})"));
         }
         let pr = &self.prioritized;
-        need(
-            pr.alpha >= 0.0,
-            &["prioritized.alpha"],
-            format!("prioritized.alpha must be ≥ 0 (got {})", pr.alpha),
-        );
+        need(pr.alpha >= 0.0, &["prioritized.alpha"], format!("prioritized.alpha must be ≥ 0 (got {})", pr.alpha));
         need(
             (0.0..=1.0).contains(&pr.beta_start),
             &["prioritized.beta_start"],
@@ -464,11 +403,7 @@ impl RunSpec {
             &["prioritized.beta_frames"],
             format!("prioritized.beta_frames must be > 0 (got {})", pr.beta_frames),
         );
-        need(
-            pr.eps > 0.0,
-            &["prioritized.eps"],
-            format!("prioritized.eps must be > 0 (got {})", pr.eps),
-        );
+        need(pr.eps > 0.0, &["prioritized.eps"], format!("prioritized.eps must be > 0 (got {})", pr.eps));
         p
     }
 }

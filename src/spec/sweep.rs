@@ -29,16 +29,7 @@ pub const MAX_GRID_POINTS: usize = 10_000;
 /// Most runs (grid points × seeds) a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
 
-const TOP_KEYS: [&str; 8] = [
-    "name",
-    "description",
-    "env",
-    "seeds",
-    "grid",
-    "params",
-    "overrides",
-    "report",
-];
+const TOP_KEYS: [&str; 8] = ["name", "description", "env", "seeds", "grid", "params", "overrides", "report"];
 
 /// What the report computes (the sweep's `report:` section).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -86,10 +77,7 @@ pub struct Sweep {
 /// Reads, validates and expands a sweep file. Every problem is reported at
 /// once, each with its line and column ([`Error::BadSweep`]).
 pub fn load_sweep(path: &Path) -> Result<Sweep, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput {
-        path: path.to_owned(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
     parse_sweep(&text, path)
 }
 
@@ -99,10 +87,7 @@ pub fn parse_sweep(text: &str, path: &Path) -> Result<Sweep, Error> {
     let sweep = v.sweep(text);
     match sweep {
         Some(sweep) if v.problems.is_empty() => Ok(sweep),
-        _ => Err(Error::BadSweep {
-            path: path.to_owned(),
-            problems: v.problems.into_iter().collect(),
-        }),
+        _ => Err(Error::BadSweep { path: path.to_owned(), problems: v.problems.into_iter().collect() }),
     }
 }
 
@@ -112,11 +97,7 @@ pub fn config_key(spec: &RunSpec) -> String {
     let mut v = serde_json::to_value(spec).expect("a RunSpec serialises");
     v.as_object_mut().expect("a RunSpec is an object").remove("seed");
     let without_seed: RunSpec = serde_json::from_value(v).expect("the rest of a RunSpec deserialises");
-    run_id(&RunSpec {
-        seed: 0,
-        ..without_seed
-    })[..16]
-        .to_owned()
+    run_id(&RunSpec { seed: 0, ..without_seed })[..16].to_owned()
 }
 
 /// A value assigned to a field, and where in the file.
@@ -141,20 +122,14 @@ struct Validator {
 
 impl Validator {
     fn err(&mut self, mark: Mark, message: impl Into<String>) {
-        self.problems.insert(Located {
-            mark,
-            message: message.into(),
-        });
+        self.problems.insert(Located { mark, message: message.into() });
     }
 
     fn sweep(&mut self, text: &str) -> Option<Sweep> {
         let root = match yaml::parse(text) {
             Ok(Some(root)) => root,
             Ok(None) => {
-                self.err(
-                    Mark::START,
-                    "the sweep file is empty; it needs at least `name` and `grid` or `params`",
-                );
+                self.err(Mark::START, "the sweep file is empty; it needs at least `name` and `grid` or `params`");
                 return None;
             }
             Err((mark, message)) => {
@@ -165,11 +140,7 @@ impl Validator {
         let Kind::Map(entries) = &root.kind else {
             self.err(
                 root.mark,
-                format!(
-                    "a sweep file is a mapping of {}, not {}",
-                    TOP_KEYS.join(", "),
-                    root.type_name()
-                ),
+                format!("a sweep file is a mapping of {}, not {}", TOP_KEYS.join(", "), root.type_name()),
             );
             return None;
         };
@@ -189,10 +160,7 @@ impl Validator {
                 }
                 "description" => match node.to_json() {
                     Value::String(s) => description = s,
-                    _ => self.err(
-                        node.mark,
-                        format!("`description` must be a string, not {}", node.type_name()),
-                    ),
+                    _ => self.err(node.mark, format!("`description` must be a string, not {}", node.type_name())),
                 },
                 "env" => settings.extend(self.setting("env", node)),
                 "seeds" => seeds = self.seeds(node).unwrap_or_default(),
@@ -205,10 +173,7 @@ impl Validator {
         }
         let Some(name) = name else {
             if !name_given {
-                self.err(
-                    root.mark,
-                    "the sweep has no `name` (it names the output folder reports/<name>/)",
-                );
+                self.err(root.mark, "the sweep has no `name` (it names the output folder reports/<name>/)");
             }
             return None;
         };
@@ -216,19 +181,10 @@ impl Validator {
         let mut seen: BTreeMap<&str, Mark> = BTreeMap::new();
         for s in &settings {
             if let Some(first) = seen.insert(&s.path, s.mark) {
-                self.err(
-                    s.mark,
-                    format!("`{}` is set twice (first at {}:{})", s.path, first.line, first.column),
-                );
+                self.err(s.mark, format!("`{}` is set twice (first at {}:{})", s.path, first.line, first.column));
             }
             if let Some((axis, _)) = axes.iter().find(|(a, _)| a.path == s.path) {
-                self.err(
-                    s.mark,
-                    format!(
-                        "`{}` is both a grid axis (line {}) and a parameter",
-                        s.path, axis.mark.line
-                    ),
-                );
+                self.err(s.mark, format!("`{}` is both a grid axis (line {}) and a parameter", s.path, axis.mark.line));
             }
         }
         // Expand even with problems above: value problems (batch_size 0 …) are reported in the same pass.
@@ -281,10 +237,7 @@ impl Validator {
                 label.push(format!("{}={}", axis.path, display(v)));
             }
             for (o, used) in overrides.iter().zip(&mut used) {
-                if o.when
-                    .iter()
-                    .all(|(path, any)| get_path(&value, path).is_some_and(|v| any.contains(v)))
-                {
+                if o.when.iter().all(|(path, any)| get_path(&value, path).is_some_and(|v| any.contains(v))) {
                     *used = true;
                     for s in &o.set {
                         set_path(&mut value, &s.path, s.value.clone());
@@ -295,32 +248,16 @@ impl Validator {
             let spec: RunSpec = match serde_json::from_value(value) {
                 Ok(spec) => spec,
                 Err(e) => {
-                    self.err(
-                        Mark::START,
-                        format!("grid point {} does not form a valid run: {e}", label.join(" ")),
-                    );
+                    self.err(Mark::START, format!("grid point {} does not form a valid run: {e}", label.join(" ")));
                     continue;
                 }
             };
             for problem in spec.problems() {
-                let mark = problem
-                    .fields
-                    .iter()
-                    .find_map(|f| origin.get(*f))
-                    .copied()
-                    .unwrap_or(Mark::START);
-                let at = if label.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (grid point {})", label.join(" "))
-                };
+                let mark = problem.fields.iter().find_map(|f| origin.get(*f)).copied().unwrap_or(Mark::START);
+                let at = if label.is_empty() { String::new() } else { format!(" (grid point {})", label.join(" ")) };
                 self.err(mark, format!("{}{at}", problem.message));
             }
-            let config = if label.is_empty() {
-                name.clone()
-            } else {
-                label.join(" ")
-            };
+            let config = if label.is_empty() { name.clone() } else { label.join(" ") };
             let key = config_key(&spec);
             for &seed in &seeds {
                 let spec = RunSpec { seed, ..spec.clone() };
@@ -332,13 +269,7 @@ impl Validator {
                         format!("grid points `{other}` and `{config}` resolve to the same run (seed {seed})"),
                     );
                 }
-                runs.push(PlannedRun {
-                    id,
-                    config_key: key.clone(),
-                    config: config.clone(),
-                    seed,
-                    spec,
-                });
+                runs.push(PlannedRun { id, config_key: key.clone(), config: config.clone(), seed, spec });
             }
         }
         for (o, used) in overrides.iter().zip(used) {
@@ -347,13 +278,7 @@ impl Validator {
             }
         }
         let axes = axes.into_iter().map(|(a, _)| a.path).collect();
-        Some(Sweep {
-            name,
-            description,
-            axes,
-            report,
-            runs,
-        })
+        Some(Sweep { name, description, axes, report, runs })
     }
 
     fn name(&mut self, node: &Node) -> Option<String> {
@@ -361,8 +286,7 @@ impl Validator {
             Value::String(s)
                 if !s.is_empty()
                     && !s.starts_with('.')
-                    && s.chars()
-                        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) =>
+                    && s.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) =>
             {
                 Some(s)
             }
@@ -394,10 +318,8 @@ impl Validator {
                     match item.to_json().as_u64() {
                         Some(s) if seeds.contains(&s) => self.err(item.mark, format!("duplicate seed {s}")),
                         Some(s) => seeds.push(s),
-                        None => self.err(
-                            item.mark,
-                            format!("a seed is a whole number ≥ 0, not {}", display(&item.to_json())),
-                        ),
+                        None => self
+                            .err(item.mark, format!("a seed is a whole number ≥ 0, not {}", display(&item.to_json()))),
                     }
                 }
                 Some(seeds)
@@ -405,10 +327,7 @@ impl Validator {
             _ => {
                 self.err(
                     node.mark,
-                    format!(
-                        "`seeds` must be a count (e.g. 20) or a non-empty list of seeds, not {}",
-                        node.type_name()
-                    ),
+                    format!("`seeds` must be a count (e.g. 20) or a non-empty list of seeds, not {}", node.type_name()),
                 );
                 None
             }
@@ -418,10 +337,7 @@ impl Validator {
     fn report(&mut self, node: &Node) -> Option<ReportSpec> {
         let mut report = ReportSpec::default();
         let Kind::Map(entries) = &node.kind else {
-            self.err(
-                node.mark,
-                "`report` must be a mapping, e.g. {final_return: {last_tests: 3}}",
-            );
+            self.err(node.mark, "`report` must be a mapping, e.g. {final_return: {last_tests: 3}}");
             return None;
         };
         for (key, mark, value) in entries {
@@ -440,10 +356,7 @@ impl Validator {
                 }
                 match value.to_json().as_u64() {
                     Some(k @ 1..) => report.last_tests = k as usize,
-                    _ => self.err(
-                        value.mark,
-                        "`last_tests` must be a whole number ≥ 1 (test phases averaged per run)",
-                    ),
+                    _ => self.err(value.mark, "`last_tests` must be a whole number ≥ 1 (test phases averaged per run)"),
                 }
             }
         }
@@ -454,43 +367,24 @@ impl Validator {
         let mut axes = Vec::new();
         self.fields(node, "", &mut |v, path, values| {
             let Kind::Seq(items) = &values.kind else {
-                v.err(
-                    values.mark,
-                    format!(
-                        "grid axis `{path}` must be a list of values, not {}",
-                        values.type_name()
-                    ),
-                );
+                v.err(values.mark, format!("grid axis `{path}` must be a list of values, not {}", values.type_name()));
                 return;
             };
             if items.is_empty() {
-                v.err(
-                    values.mark,
-                    format!("grid axis `{path}` is empty: give it at least one value"),
-                );
+                v.err(values.mark, format!("grid axis `{path}` is empty: give it at least one value"));
                 return;
             }
             let mut checked: Vec<(Value, Mark)> = Vec::new();
             for item in items {
                 if let Some(s) = v.setting(path, item) {
                     if checked.iter().any(|(c, _)| *c == s.value) {
-                        v.err(
-                            item.mark,
-                            format!("duplicate value {} in grid axis `{path}`", display(&s.value)),
-                        );
+                        v.err(item.mark, format!("duplicate value {} in grid axis `{path}`", display(&s.value)));
                     } else {
                         checked.push((s.value, s.mark));
                     }
                 }
             }
-            axes.push((
-                Setting {
-                    path: path.to_owned(),
-                    value: Value::Null,
-                    mark: values.mark,
-                },
-                checked,
-            ));
+            axes.push((Setting { path: path.to_owned(), value: Value::Null, mark: values.mark }, checked));
         });
         if matches!(&node.kind, Kind::Map(entries) if entries.is_empty()) {
             self.err(node.mark, "`grid` has no axes; leave it out to run the params alone");
@@ -508,10 +402,7 @@ impl Validator {
             let Kind::Map(entries) = &item.kind else {
                 self.err(
                     item.mark,
-                    format!(
-                        "an override is a mapping {{match: ..., set: ...}}, not {}",
-                        item.type_name()
-                    ),
+                    format!("an override is a mapping {{match: ..., set: ...}}, not {}", item.type_name()),
                 );
                 continue;
             };
@@ -526,11 +417,8 @@ impl Validator {
                                 Kind::Seq(items) => items.iter().collect(),
                                 _ => vec![n],
                             };
-                            let any: Vec<Value> = items
-                                .iter()
-                                .filter_map(|i| v.setting(path, i))
-                                .map(|s| s.value)
-                                .collect();
+                            let any: Vec<Value> =
+                                items.iter().filter_map(|i| v.setting(path, i)).map(|s| s.value).collect();
                             when.push((path.to_owned(), any));
                         });
                     }
@@ -547,11 +435,7 @@ impl Validator {
             if (!has_match || !has_set) && !unknown_keys {
                 self.err(item.mark, "an override needs both `match` and `set`");
             }
-            out.push(Override {
-                mark: item.mark,
-                when,
-                set,
-            });
+            out.push(Override { mark: item.mark, when, set });
         }
         out
     }
@@ -565,10 +449,7 @@ impl Validator {
             } else {
                 format!("`{}`", prefix.trim_end_matches('.'))
             };
-            self.err(
-                node.mark,
-                format!("{what} must be a mapping of RunSpec fields, not {}", node.type_name()),
-            );
+            self.err(node.mark, format!("{what} must be a mapping of RunSpec fields, not {}", node.type_name()));
             return;
         };
         for (key, mark, value) in entries {
@@ -594,14 +475,9 @@ impl Validator {
         set_path(&mut value, path, node.to_json());
         match serde_json::from_value::<RunSpec>(value) {
             Ok(spec) => {
-                let normalised = get_path(&serde_json::to_value(spec).expect("serialises"), path)
-                    .cloned()
-                    .unwrap_or(Value::Null);
-                Some(Setting {
-                    path: path.to_owned(),
-                    value: normalised,
-                    mark: node.mark,
-                })
+                let normalised =
+                    get_path(&serde_json::to_value(spec).expect("serialises"), path).cloned().unwrap_or(Value::Null);
+                Some(Setting { path: path.to_owned(), value: normalised, mark: node.mark })
             }
             Err(e) => {
                 self.err(node.mark, format!("`{path}`: {e}"));
@@ -618,13 +494,7 @@ impl Validator {
             .min()
             .map(|(_, c)| format!(" (did you mean `{c}`?)"))
             .unwrap_or_default();
-        self.err(
-            mark,
-            format!(
-                "unknown {what} `{given}`{suggestion}; valid choices: {}",
-                choices.join(", ")
-            ),
-        );
+        self.err(mark, format!("unknown {what} `{given}`{suggestion}; valid choices: {}", choices.join(", ")));
     }
 }
 

@@ -25,10 +25,7 @@ impl Mark {
 
     fn of(m: Marker) -> Mark {
         // yaml-rust2 counts lines from 1 and columns from 0.
-        Mark {
-            line: m.line().max(1),
-            column: m.col() + 1,
-        }
+        Mark { line: m.line().max(1), column: m.col() + 1 }
     }
 }
 
@@ -127,10 +124,7 @@ impl Builder {
                             *pending = Some((key, node.mark));
                         }
                     }
-                    _ => self.fail(
-                        node.mark,
-                        "mapping keys must be plain names, not lists or mappings".into(),
-                    ),
+                    _ => self.fail(node.mark, "mapping keys must be plain names, not lists or mappings".into()),
                 },
                 Some((key, mark)) => entries.push((key, mark, node)),
             },
@@ -149,15 +143,8 @@ impl MarkedEventReceiver for Builder {
                 if anchor != 0 {
                     return self.fail(mark, "anchors and aliases are not supported in sweep files".into());
                 }
-                let value = if style == TScalarStyle::Plain {
-                    resolve_plain(&text)
-                } else {
-                    Value::String(text)
-                };
-                self.push(Node {
-                    kind: Kind::Scalar(value),
-                    mark,
-                });
+                let value = if style == TScalarStyle::Plain { resolve_plain(&text) } else { Value::String(text) };
+                self.push(Node { kind: Kind::Scalar(value), mark });
             }
             Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) if anchor != 0 => {
                 self.fail(mark, "anchors and aliases are not supported in sweep files".into());
@@ -170,17 +157,11 @@ impl MarkedEventReceiver for Builder {
                 // item has been read; its first child's mark is the true start.
                 Some(Open::Seq(start, items)) => {
                     let mark = items.first().map_or(start, |n| n.mark.min(start));
-                    self.push(Node {
-                        kind: Kind::Seq(items),
-                        mark,
-                    })
+                    self.push(Node { kind: Kind::Seq(items), mark })
                 }
                 Some(Open::Map(start, entries, _)) => {
                     let mark = entries.first().map_or(start, |(_, m, _)| (*m).min(start));
-                    self.push(Node {
-                        kind: Kind::Map(entries),
-                        mark,
-                    })
+                    self.push(Node { kind: Kind::Map(entries), mark })
                 }
                 None => self.fail(mark, "unbalanced document".into()),
             },
@@ -212,9 +193,7 @@ fn resolve_plain(text: &str) -> Value {
     }
     // Floats: digits with a '.' and/or an exponent (1e6, 1.0e-4, .5); not inf/nan.
     let looks_float = unsigned.bytes().any(|b| b.is_ascii_digit())
-        && unsigned
-            .bytes()
-            .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-'));
+        && unsigned.bytes().all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-'));
     if looks_float {
         if let Ok(f) = text.parse::<f64>() {
             if let Some(n) = serde_json::Number::from_f64(f) {
@@ -231,9 +210,7 @@ mod tests {
 
     #[test]
     fn nodes_know_their_line_and_column() {
-        let doc = parse("name: x\ngrid:\n  lr: [1e-4, 3]\n  replay: uniform\n")
-            .unwrap()
-            .unwrap();
+        let doc = parse("name: x\ngrid:\n  lr: [1e-4, 3]\n  replay: uniform\n").unwrap().unwrap();
         let Kind::Map(top) = &doc.kind else { panic!() };
         assert_eq!((top[0].0.as_str(), top[0].1), ("name", Mark { line: 1, column: 1 }));
         let Kind::Map(grid) = &top[1].2.kind else { panic!() };
@@ -260,20 +237,13 @@ mod tests {
             ("'3'", serde_json::json!("3")),
         ];
         for (text, expected) in cases {
-            assert_eq!(
-                parse(&format!("k: {text}")).unwrap().unwrap().to_json()["k"],
-                expected,
-                "{text}"
-            );
+            assert_eq!(parse(&format!("k: {text}")).unwrap().unwrap().to_json()["k"], expected, "{text}");
         }
     }
 
     #[test]
     fn duplicate_keys_aliases_and_syntax_errors_are_located() {
-        assert_eq!(
-            parse("a: 1\nb: 2\na: 3\n").unwrap_err(),
-            (Mark { line: 3, column: 1 }, "duplicate key `a`".into())
-        );
+        assert_eq!(parse("a: 1\nb: 2\na: 3\n").unwrap_err(), (Mark { line: 3, column: 1 }, "duplicate key `a`".into()));
         assert!(parse("a: &x 1\nb: *x\n").unwrap_err().1.contains("anchors"));
         let (mark, _) = parse("a: [1, 2\nb: 3\n").unwrap_err();
         assert!(mark.line >= 1);

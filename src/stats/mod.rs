@@ -1,2 +1,408 @@
-//! Statistics of stored runs: robust aggregates of final returns.
+//! Statistics of a sweep folder: across-seed aggregates per configuration and
+//! episode (polars), final returns, robust comparisons, durations; and the
+//! `summary/` CSVs that hold them.
+
+pub mod aggregate;
 pub mod robust;
+
+use crate::error::Error;
+use crate::rng;
+use crate::spec::sweep::{PlannedRun, Sweep};
+use crate::store::{self, RunInfo, Status};
+use aggregate::{Aggregate, Source};
+use robust::Estimate;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Bootstrap resamples for every interval of the report.
+pub const BOOTSTRAP_REPS: usize = 2000;
+/// Seed of the bootstrap generator: fixed, so a report is reproducible.
+pub const BOOTSTRAP_SEED: u64 = 0;
+
+/// The three per-episode metrics of the study's figures.
+pub const METRICS: [Metric; 3] = [Metric::Return, Metric::RunningMean, Metric::Test];
+
+/// A per-episode quantity plotted across seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Metric {
+    /// Return of each training episode (episodes.csv `return`).
+    Return,
+    /// Running mean of the last 100 episodes (episodes.csv `running_mean_100`).
+    RunningMean,
+    /// Test-phase mean return (tests.csv `mean`).
+    Test,
+}
+
+impl Metric {
+    /// Short name, used in file names and CSVs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Return => "return",
+            Metric::RunningMean => "running_mean_100",
+            Metric::Test => "test_return",
+        }
+    }
+
+    /// Axis label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::Return => "return per episode",
+            Metric::RunningMean => "running mean of the last 100 episodes",
+            Metric::Test => "test-phase mean return",
+        }
+    }
+
+    fn file_and_column(self) -> (&'static str, &'static str) {
+        match self {
+            Metric::Return => (store::EPISODES_CSV, "return"),
+            Metric::RunningMean => (store::EPISODES_CSV, "running_mean_100"),
+            Metric::Test => (store::TESTS_CSV, "mean"),
+        }
+    }
+}
+
+/// A stored run of the folder.
+#[derive(Debug, Clone)]
+pub struct StoredRun {
+    /// What the plan says of it.
+    pub planned: PlannedRun,
+    /// Its run.json, if it has finished (completed or failed).
+    pub info: Option<RunInfo>,
+    /// Its final return (completed runs only).
+    pub final_return: Option<f64>,
+}
+
+/// Final-return statistics of one configuration.
+#[derive(Debug, Clone)]
+pub struct ConfigStats {
+    /// Configuration key.
+    pub config_key: String,
+    /// Label (its grid values).
+    pub config: String,
+    /// Completed runs.
+    pub n: usize,
+    /// Failed runs.
+    pub failed: usize,
+    /// Mean of the final returns.
+    pub mean: f64,
+    /// Sample standard deviation (ddof = 1).
+    pub std: f64,
+    /// Interquartile mean with its 95% bootstrap interval.
+    pub iqm: Estimate,
+    /// Median.
+    pub median: f64,
+    /// Smallest final return.
+    pub min: f64,
+    /// Largest final return.
+    pub max: f64,
+    /// The final returns, in seed order.
+    pub finals: Vec<f64>,
+}
+
+/// A comparison of two configurations' final returns.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// Index of X in [`Summary::configs`].
+    pub x: usize,
+    /// Index of Y.
+    pub y: usize,
+    /// P(X > Y) with its 95% bootstrap interval.
+    pub p_improvement: Estimate,
+    /// Welch's t-test of X against Y, when both have two runs or more.
+    pub welch: Option<robust::Welch>,
+}
+
+/// Durations of one group of runs (environment × replay × algorithm).
+#[derive(Debug, Clone)]
+pub struct Durations {
+    /// Environment id.
+    pub env: String,
+    /// Replay kind.
+    pub replay: String,
+    /// Algorithm id.
+    pub algorithm: String,
+    /// Runs timed.
+    pub runs: usize,
+    /// Mean duration of one run, in seconds.
+    pub mean_s: f64,
+    /// Shortest run, in seconds.
+    pub min_s: f64,
+    /// Longest run, in seconds.
+    pub max_s: f64,
+    /// Sum of the runs' durations, in seconds.
+    pub total_s: f64,
+}
+
+/// Everything the report shows.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// The sweep, from plan.json.
+    pub sweep: Sweep,
+    /// Every planned run with what is stored of it.
+    pub runs: Vec<StoredRun>,
+    /// Configurations in plan order.
+    pub configs: Vec<ConfigStats>,
+    /// Per-episode aggregates of each metric, by configuration key then episode.
+    pub per_episode: BTreeMap<Metric, Vec<Aggregate>>,
+    /// Every ordered pair of distinct configurations.
+    pub comparisons: Vec<Comparison>,
+    /// Durations per environment × replay × algorithm.
+    pub durations: Vec<Durations>,
+    /// Sweep wall time: first run start to last run end, in seconds (across resumes).
+    pub wall_s: f64,
+    /// Sum of all run durations, in seconds.
+    pub total_s: f64,
+}
+
+/// Reads a sweep folder and computes every statistic of the report.
+pub fn summarize(dir: &Path) -> Result<Summary, Error> {
+    let sweep = store::read_plan(dir)?;
+    let mut runs: Vec<StoredRun> = sweep
+        .runs
+        .iter()
+        .map(|r| StoredRun { planned: r.clone(), info: store::read_info(dir, &r.id), final_return: None })
+        .collect();
+    let complete: Vec<&StoredRun> =
+        runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).collect();
+    let paths: Vec<(PathBuf, PathBuf)> = complete
+        .iter()
+        .map(|r| {
+            let d = store::run_dir(dir, &r.planned.id);
+            (d.join(store::EPISODES_CSV), d.join(store::TESTS_CSV))
+        })
+        .collect();
+    let sources = |tests: bool| -> Vec<Source<'_>> {
+        complete
+            .iter()
+            .zip(&paths)
+            .map(|(r, (e, t))| Source {
+                config_key: &r.planned.config_key,
+                run_id: &r.planned.id,
+                path: if tests { t } else { e },
+            })
+            .collect()
+    };
+    let mut per_episode = BTreeMap::new();
+    for metric in METRICS {
+        let (file, column) = metric.file_and_column();
+        per_episode.insert(metric, aggregate::per_episode(&sources(file == store::TESTS_CSV), column, dir)?);
+    }
+    let finals: BTreeMap<String, f64> =
+        aggregate::final_returns(&sources(true), sweep.report.last_tests, dir)?.into_iter().collect();
+    for run in &mut runs {
+        run.final_return = finals.get(&run.planned.id).copied();
+    }
+
+    // Configurations in plan order.
+    let mut order: Vec<(String, String)> = Vec::new();
+    for r in &sweep.runs {
+        if !order.iter().any(|(k, _)| *k == r.config_key) {
+            order.push((r.config_key.clone(), r.config.clone()));
+        }
+    }
+    let mut boot = rng::seeded(BOOTSTRAP_SEED);
+    let configs: Vec<ConfigStats> = order
+        .into_iter()
+        .map(|(key, label)| {
+            let of_config: Vec<&StoredRun> = runs.iter().filter(|r| r.planned.config_key == key).collect();
+            let finals: Vec<f64> = of_config.iter().filter_map(|r| r.final_return).collect();
+            let failed =
+                of_config.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
+            let nan = Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN };
+            let any = !finals.is_empty();
+            ConfigStats {
+                config_key: key,
+                config: label,
+                n: finals.len(),
+                failed,
+                mean: if any { robust::mean(&finals) } else { f64::NAN },
+                std: if finals.len() >= 2 { robust::std_dev(&finals) } else { f64::NAN },
+                iqm: if any { robust::bootstrap(&finals, robust::iqm, BOOTSTRAP_REPS, &mut boot) } else { nan },
+                median: if any { robust::median(&finals) } else { f64::NAN },
+                min: finals.iter().copied().fold(f64::INFINITY, f64::min),
+                max: finals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                finals,
+            }
+        })
+        .collect();
+    let mut comparisons = Vec::new();
+    for x in 0..configs.len() {
+        for y in 0..configs.len() {
+            let (fx, fy) = (&configs[x].finals, &configs[y].finals);
+            if x != y && !fx.is_empty() && !fy.is_empty() {
+                comparisons.push(Comparison {
+                    x,
+                    y,
+                    p_improvement: robust::bootstrap_improvement(fx, fy, BOOTSTRAP_REPS, &mut boot),
+                    welch: robust::welch(fx, fy),
+                });
+            }
+        }
+    }
+    let (durations, wall_s, total_s) = durations(&runs);
+    Ok(Summary { sweep, runs, configs, per_episode, comparisons, durations, wall_s, total_s })
+}
+
+fn durations(runs: &[StoredRun]) -> (Vec<Durations>, f64, f64) {
+    let mut groups: BTreeMap<(String, String, String), Vec<f64>> = BTreeMap::new();
+    let (mut first, mut last) = (None::<std::time::SystemTime>, None::<std::time::SystemTime>);
+    for r in runs {
+        let Some(info) = r.info.as_ref().filter(|i| i.status == Status::Completed) else {
+            continue;
+        };
+        let s = &r.planned.spec;
+        groups
+            .entry((s.env.to_string(), s.replay.to_string(), s.algorithm.to_string()))
+            .or_default()
+            .push(info.duration_s);
+        if let (Ok(a), Ok(b)) = (humantime::parse_rfc3339(&info.started), humantime::parse_rfc3339(&info.finished)) {
+            first = Some(first.map_or(a, |f| f.min(a)));
+            last = Some(last.map_or(b, |l| l.max(b)));
+        }
+    }
+    let wall = match (first, last) {
+        (Some(a), Some(b)) => b.duration_since(a).unwrap_or_default().as_secs_f64(),
+        _ => 0.0,
+    };
+    let mut total = 0.0;
+    let rows = groups
+        .into_iter()
+        .map(|((env, replay, algorithm), d)| {
+            let sum: f64 = d.iter().sum();
+            total += sum;
+            Durations {
+                env,
+                replay,
+                algorithm,
+                runs: d.len(),
+                mean_s: sum / d.len() as f64,
+                min_s: d.iter().copied().fold(f64::INFINITY, f64::min),
+                max_s: d.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                total_s: sum,
+            }
+        })
+        .collect();
+    (rows, wall, total)
+}
+
+/// A text cell for a CSV, quoted when it holds a comma, quote or newline.
+fn text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// A float for a CSV: shortest round-trip form, empty for NaN.
+fn num(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The `summary/` CSVs, by file name. Byte-identical for the same stored
+/// runs: nothing here depends on time, except durations.csv, which is the one
+/// place wall-clock times are summarised.
+pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
+    let label: BTreeMap<&str, &str> = s.configs.iter().map(|c| (c.config_key.as_str(), c.config.as_str())).collect();
+    let mut out = Vec::new();
+    for (metric, rows) in &s.per_episode {
+        let mut csv = String::from("config_key,config,episode,n,mean,std,min,max,median,ci95_low,ci95_high\n");
+        for a in rows {
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                a.config_key,
+                text(label.get(a.config_key.as_str()).copied().unwrap_or("")),
+                a.episode,
+                a.n,
+                num(a.mean),
+                num(a.std),
+                num(a.min),
+                num(a.max),
+                num(a.median),
+                num(a.ci_low),
+                num(a.ci_high)
+            );
+        }
+        out.push((
+            match metric {
+                Metric::Return => "episodes_return.csv",
+                Metric::RunningMean => "episodes_running_mean_100.csv",
+                Metric::Test => "tests.csv",
+            },
+            csv,
+        ));
+    }
+    let mut finals = String::from("run_id,config_key,config,seed,status,final_return\n");
+    for r in &s.runs {
+        let status = match &r.info {
+            Some(i) if i.status == Status::Completed => "completed",
+            Some(_) => "failed",
+            None => "missing",
+        };
+        let _ = writeln!(
+            finals,
+            "{},{},{},{},{status},{}",
+            r.planned.id,
+            r.planned.config_key,
+            text(&r.planned.config),
+            r.planned.seed,
+            r.final_return.map(num).unwrap_or_default()
+        );
+    }
+    out.push(("final_returns.csv", finals));
+    let mut stats = String::from("config_key,config,n,failed,mean,std,iqm,iqm_ci95_low,iqm_ci95_high,median,min,max\n");
+    for c in &s.configs {
+        let finite = |x: f64| if x.is_finite() { num(x) } else { String::new() };
+        let _ = writeln!(
+            stats,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            c.config_key,
+            text(&c.config),
+            c.n,
+            c.failed,
+            num(c.mean),
+            num(c.std),
+            num(c.iqm.value),
+            num(c.iqm.low),
+            num(c.iqm.high),
+            num(c.median),
+            finite(c.min),
+            finite(c.max)
+        );
+    }
+    out.push(("final_stats.csv", stats));
+    let mut cmp = String::from("x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p\n");
+    for c in &s.comparisons {
+        let (t, dof, p) = c.welch.map_or((f64::NAN, f64::NAN, f64::NAN), |w| (w.t, w.dof, w.p_two_sided));
+        let _ = writeln!(
+            cmp,
+            "{},{},{},{},{},{},{},{}",
+            text(&s.configs[c.x].config),
+            text(&s.configs[c.y].config),
+            num(c.p_improvement.value),
+            num(c.p_improvement.low),
+            num(c.p_improvement.high),
+            num(t),
+            num(dof),
+            num(p)
+        );
+    }
+    out.push(("comparisons.csv", cmp));
+    let mut dur = String::from("env,replay,algorithm,runs,mean_s,min_s,max_s,total_s\n");
+    for d in &s.durations {
+        let _ = writeln!(
+            dur,
+            "{},{},{},{},{:.3},{:.3},{:.3},{:.3}",
+            d.env, d.replay, d.algorithm, d.runs, d.mean_s, d.min_s, d.max_s, d.total_s
+        );
+    }
+    let _ = writeln!(dur, "all,all,all,{},,,,{:.3}", s.durations.iter().map(|d| d.runs).sum::<usize>(), s.total_s);
+    out.push(("durations.csv", dur));
+    out
+}

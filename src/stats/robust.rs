@@ -106,11 +106,7 @@ pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng:
         })
         .collect();
     let (low, high) = percentile_interval(values);
-    Estimate {
-        value: statistic(x),
-        low,
-        high,
-    }
+    Estimate { value: statistic(x), low, high }
 }
 
 /// P(X > Y) with a 95% bootstrap interval (X and Y resampled independently).
@@ -124,11 +120,7 @@ pub fn bootstrap_improvement(x: &[f64], y: &[f64], reps: usize, rng: &mut Rng) -
         })
         .collect();
     let (low, high) = percentile_interval(values);
-    Estimate {
-        value: probability_of_improvement(x, y),
-        low,
-        high,
-    }
+    Estimate { value: probability_of_improvement(x, y), low, high }
 }
 
 /// Welch's unequal-variance t-test of mean(x) against mean(y).
@@ -155,29 +147,15 @@ pub fn welch(x: &[f64], y: &[f64]) -> Option<Welch> {
     let diff = mean(x) - mean(y);
     let se2 = vx + vy;
     if se2 == 0.0 {
-        let t = if diff == 0.0 {
-            0.0
-        } else {
-            diff.signum() * f64::INFINITY
-        };
+        let t = if diff == 0.0 { 0.0 } else { diff.signum() * f64::INFINITY };
         let p = if diff == 0.0 { 1.0 } else { 0.0 };
         let p_less = if diff < 0.0 { 0.0 } else { 1.0 };
-        return Some(Welch {
-            t,
-            dof: nx + ny - 2.0,
-            p_two_sided: p,
-            p_less,
-        });
+        return Some(Welch { t, dof: nx + ny - 2.0, p_two_sided: p, p_less });
     }
     let t = diff / se2.sqrt();
     let dof = se2.powi(2) / (vx.powi(2) / (nx - 1.0) + vy.powi(2) / (ny - 1.0));
     let cdf = student_t_cdf(t, dof);
-    Some(Welch {
-        t,
-        dof,
-        p_two_sided: 2.0 * cdf.min(1.0 - cdf),
-        p_less: cdf,
-    })
+    Some(Welch { t, dof, p_two_sided: 2.0 * cdf.min(1.0 - cdf), p_less: cdf })
 }
 
 /// CDF of Student's t distribution with `dof` degrees of freedom.
@@ -192,6 +170,20 @@ pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
     } else {
         tail
     }
+}
+
+/// The `p`-quantile of Student's t distribution (bisection on the CDF, to ~1e-12).
+pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
+    let (mut lo, mut hi) = (-1e3, 1e3);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if student_t_cdf(mid, dof) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The regularised incomplete beta function I_x(a, b), by its continued
@@ -256,12 +248,7 @@ fn ln_gamma(x: f64) -> f64 {
     }
     let x = x - 1.0;
     let t = x + G + 0.5;
-    let series: f64 = C[0]
-        + C[1..]
-            .iter()
-            .enumerate()
-            .map(|(i, c)| c / (x + i as f64 + 1.0))
-            .sum::<f64>();
+    let series: f64 = C[0] + C[1..].iter().enumerate().map(|(i, c)| c / (x + i as f64 + 1.0)).sum::<f64>();
     0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + series.ln()
 }
 
@@ -297,6 +284,8 @@ mod tests {
             assert!((p - 0.05).abs() < 2e-4, "t = {t}, ν = {dof}: p = {p}");
         }
         assert!((student_t_cdf(0.0, 5.0) - 0.5).abs() < 1e-15);
+        assert!((student_t_quantile(0.975, 10.0) - 2.228).abs() < 1e-3);
+        assert!((student_t_quantile(0.975, 4.0) - 2.776).abs() < 1e-3);
         // ν = 1 is Cauchy: F(1) = 3/4.
         assert!((student_t_cdf(1.0, 1.0) - 0.75).abs() < 1e-12);
         // ν = 2 has a closed form: F(t) = ½ + t / (2√(2 + t²)).

@@ -85,10 +85,7 @@ fn provision_in(root: &Path, cache: &Path, python: &str) -> Result<PathBuf> {
     let install = cache.join(format!("libtorch-{TORCH_VERSION}-cpu"));
     if !is_complete(&install) {
         fs::create_dir_all(&cache).with_context(|| {
-            format!(
-                "cannot create the cache folder {} (set RLSWEEP_CACHE to a writable folder)",
-                cache.display()
-            )
+            format!("cannot create the cache folder {} (set RLSWEEP_CACHE to a writable folder)", cache.display())
         })?;
         let lock = File::create(cache.join("libtorch.lock"))
             .with_context(|| format!("cannot create a lock file in {}", cache.display()))?;
@@ -153,11 +150,8 @@ fn download_and_unpack(tmp: &Path, install: &Path, python: &str) -> Result<()> {
 
 /// Downloads the pinned wheels with pip and checks their SHA-256.
 fn download(dir: &Path, python: &str) -> Result<Vec<PathBuf>> {
-    let pip_ok = Command::new(python)
-        .args(["-m", "pip", "--version"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
+    let pip_ok =
+        Command::new(python).args(["-m", "pip", "--version"]).output().map(|o| o.status.success()).unwrap_or(false);
     if !pip_ok {
         bail!(
             "`python3 -m pip` does not work on this machine, and rlsweep needs it once to download \
@@ -166,21 +160,14 @@ fn download(dir: &Path, python: &str) -> Result<Vec<PathBuf>> {
         );
     }
     let mut cmd = Command::new(python);
-    cmd.args([
-        "-m",
-        "pip",
-        "download",
-        "--no-deps",
-        "--no-input",
-        "--only-binary=:all:",
-    ])
-    .args(["--python-version", "3.11", "--implementation", "cp"])
-    // torch is manylinux_2_28; the NVIDIA wheels are tagged 2_25 and 2_17.
-    .args(["--platform", "manylinux_2_28_x86_64"])
-    .args(["--platform", "manylinux_2_25_x86_64"])
-    .args(["--platform", "manylinux_2_17_x86_64"])
-    .arg("-d")
-    .arg(dir);
+    cmd.args(["-m", "pip", "download", "--no-deps", "--no-input", "--only-binary=:all:"])
+        .args(["--python-version", "3.11", "--implementation", "cp"])
+        // torch is manylinux_2_28; the NVIDIA wheels are tagged 2_25 and 2_17.
+        .args(["--platform", "manylinux_2_28_x86_64"])
+        .args(["--platform", "manylinux_2_25_x86_64"])
+        .args(["--platform", "manylinux_2_17_x86_64"])
+        .arg("-d")
+        .arg(dir);
     for wheel in &WHEELS {
         cmd.arg(wheel.requirement);
     }
@@ -204,11 +191,7 @@ fn download(dir: &Path, python: &str) -> Result<Vec<PathBuf>> {
                 name.starts_with(wheel.file_prefix) && name.ends_with(".whl")
             })
             .with_context(|| {
-                format!(
-                    "pip reported success but no wheel named {}*.whl is in {}",
-                    wheel.file_prefix,
-                    dir.display()
-                )
+                format!("pip reported success but no wheel named {}*.whl is in {}", wheel.file_prefix, dir.display())
             })?;
         let actual = sha256_file(&path)?;
         if actual != wheel.sha256 {
@@ -348,11 +331,7 @@ mod tests {
 
     fn leftovers(cache: &Path) -> Vec<String> {
         fs::read_dir(cache)
-            .map(|d| {
-                d.flatten()
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .collect::<Vec<_>>()
-            })
+            .map(|d| d.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect::<Vec<_>>())
             .unwrap_or_default()
             .into_iter()
             .filter(|n| n != "libtorch.lock")
@@ -365,10 +344,7 @@ mod tests {
         let python = fake_python(&dir, "exit 1");
         let cache = dir.join("cache");
         let err = provision_in(&dir, &cache, &python).unwrap_err().to_string();
-        assert!(
-            err.contains("python3 -m pip") && err.contains("apt-get install python3-pip"),
-            "{err}"
-        );
+        assert!(err.contains("python3 -m pip") && err.contains("apt-get install python3-pip"), "{err}");
         assert_eq!(leftovers(&cache), Vec::<String>::new());
         assert!(!dir.join("target/libtorch").exists());
     }
@@ -388,11 +364,7 @@ done"#,
         let cache = dir.join("cache");
         let err = provision_in(&dir, &cache, &python).unwrap_err().to_string();
         assert!(err.contains("SHA-256") && err.contains(WHEELS[0].sha256), "{err}");
-        assert_eq!(
-            leftovers(&cache),
-            Vec::<String>::new(),
-            "no half-made folder may remain"
-        );
+        assert_eq!(leftovers(&cache), Vec::<String>::new(), "no half-made folder may remain");
     }
 
     #[test]

@@ -51,6 +51,9 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "test" => {
             libtorch::provision(&root)?;
+            ensure_chromium()?;
+            // The browser test of the report may not skip here.
+            std::env::set_var("RLSWEEP_REQUIRE_BROWSER", "1");
             cargo(&root, &["test", "--workspace", "--release"])
         }
         "bench" => {
@@ -62,27 +65,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 bail!("`cargo xtask learn` needs a check name: {}", LEARN_CHECKS.join(", "));
             };
             if !LEARN_CHECKS.contains(&name.as_str()) {
-                bail!(
-                    "unknown learning check `{name}`; valid choices: {}",
-                    LEARN_CHECKS.join(", ")
-                );
+                bail!("unknown learning check `{name}`; valid choices: {}", LEARN_CHECKS.join(", "));
             }
             libtorch::provision(&root)?;
             let test = name.replace('-', "_");
-            cargo(
-                &root,
-                &[
-                    "test",
-                    "--release",
-                    "--test",
-                    "learn",
-                    "--",
-                    "--ignored",
-                    "--exact",
-                    "--nocapture",
-                    &test,
-                ],
-            )
+            cargo(&root, &["test", "--release", "--test", "learn", "--", "--ignored", "--exact", "--nocapture", &test])
         }
         "fuzz" => {
             let seconds = args.get(1).map(String::as_str).unwrap_or("600");
@@ -91,28 +78,32 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             libtorch::provision(&root)?;
             std::env::set_var("RLSWEEP_FUZZ_SECONDS", seconds);
-            cargo(
-                &root,
-                &[
-                    "test",
-                    "--release",
-                    "--test",
-                    "fuzz_sweep",
-                    "--",
-                    "--nocapture",
-                    "--test-threads",
-                    "1",
-                ],
-            )
+            cargo(&root, &["test", "--release", "--test", "fuzz_sweep", "--", "--nocapture", "--test-threads", "1"])
         }
         "sweep" => {
             if args.len() < 2 {
                 bail!("`cargo xtask sweep` needs a sweep file, e.g. `cargo xtask sweep sweeps/pendulum.yaml`");
             }
             libtorch::provision(&root)?;
-            let mut cargo_args = vec!["run", "--quiet", "--release", "--bin", "rlsweep", "--", "sweep"];
-            cargo_args.extend(args[1..].iter().map(String::as_str));
-            cargo(&root, &cargo_args)
+            let built = cargo(&root, &["build", "--quiet", "--release", "--bin", "rlsweep"])?;
+            if built != ExitCode::SUCCESS {
+                return Ok(built);
+            }
+            let rlsweep = root.join("target/release/rlsweep");
+            // The output folder: what `rlsweep sweep` prints on stdout.
+            let out = Command::new(&rlsweep).arg("sweep").args(&args[1..]).output().context("cannot run rlsweep")?;
+            std::io::Write::write_all(&mut std::io::stderr(), &out.stderr)?;
+            let dir = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+            if dir.is_empty() {
+                // Bad input or an interrupted sweep: nothing to report; pass the code on.
+                return Ok(exit_code(out.status));
+            }
+            // Report even when some runs failed: the report lists them.
+            let report = Command::new(&rlsweep).args(["report", &dir]).status().context("cannot run rlsweep report")?;
+            if !report.success() {
+                return Ok(exit_code(report));
+            }
+            Ok(exit_code(out.status))
         }
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
@@ -123,6 +114,32 @@ fn run(args: &[String]) -> Result<ExitCode> {
             Ok(ExitCode::from(2))
         }
     }
+}
+
+/// Installs Debian's chromium (for the report's browser test) when it is absent.
+fn ensure_chromium() -> Result<()> {
+    let found = |name: &str| Command::new("which").arg(name).output().is_ok_and(|o| o.status.success());
+    if found("chromium") {
+        return Ok(());
+    }
+    eprintln!("xtask: installing Debian's chromium for the report's browser test (once)");
+    let apt = |args: &[&str]| -> Result<bool> {
+        Ok(Command::new("apt-get")
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .status()
+            .context("cannot run apt-get")?
+            .success())
+    };
+    if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "chromium"])?)
+        || !found("chromium")
+    {
+        bail!(
+            "the report's browser test needs Debian's `chromium`, and `apt-get install chromium` failed. \
+             Install it (as root: `apt-get update && apt-get install chromium`), then run `cargo xtask test` again."
+        );
+    }
+    Ok(())
 }
 
 /// The workspace root (the parent of `xtask/`).
@@ -141,9 +158,13 @@ fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
         .current_dir(root)
         .status()
         .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
-    Ok(match status.code() {
+    Ok(exit_code(status))
+}
+
+fn exit_code(status: std::process::ExitStatus) -> ExitCode {
+    match status.code() {
         Some(0) => ExitCode::SUCCESS,
         Some(code) => ExitCode::from(u8::try_from(code).unwrap_or(1)),
         None => ExitCode::from(1),
-    })
+    }
 }

@@ -1,0 +1,352 @@
+//! The report's figures, drawn with plotters to SVG (inlined in index.html)
+//! and PNG. Text uses DejaVu Sans compiled into the binary, so a fresh machine
+//! needs no system fonts; nothing time-dependent is drawn, so figures are
+//! reproducible. Colours (Okabe–Ito) differ in lightness and every series also
+//! has its own marker shape, so figures stay readable in grey-scale print.
+
+use crate::error::Error;
+use crate::stats::{Metric, Summary, METRICS};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::Once;
+
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (900, 520);
+
+/// Okabe–Ito colours, reordered so neighbours differ most in lightness.
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(230, 159, 0),
+    RGBColor(0, 0, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(240, 228, 66),
+];
+
+fn color(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A rendered figure.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem under figures/ (…svg and …png).
+    pub name: String,
+    /// Which metric or view it shows (groups figures in the HTML).
+    pub section: String,
+    /// Title shown above it.
+    pub title: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+/// One series: a mean line with optional ±σ and min–max bands.
+struct Series {
+    label: String,
+    color: RGBColor,
+    marker: usize,
+    line: Vec<(f64, f64)>,
+    sigma: Option<Vec<(f64, f64, f64)>>,
+    range: Option<Vec<(f64, f64, f64)>>,
+}
+
+/// What to draw.
+enum Plot {
+    Lines {
+        title: String,
+        x_label: String,
+        y_label: String,
+        series: Vec<Series>,
+        legend: bool,
+    },
+    /// Horizontal intervals per category: (label, point, low, high).
+    Intervals {
+        title: String,
+        x_label: String,
+        rows: Vec<(String, f64, f64, f64)>,
+    },
+}
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_err() {
+            panic!("the embedded DejaVu Sans font is not a valid TrueType font");
+        }
+    });
+}
+
+/// Every figure of the report; PNGs are written to `png_dir` as they are drawn.
+pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
+    register_font();
+    let mut plots: Vec<(String, &'static str, Plot)> = Vec::new();
+    for (metric, rows) in &summary.per_episode {
+        // One figure per configuration: mean, ±σ band, min–max band.
+        for (i, c) in summary.configs.iter().enumerate() {
+            let agg: Vec<_> = rows.iter().filter(|a| a.config_key == c.config_key).collect();
+            if agg.is_empty() {
+                continue;
+            }
+            let n = agg.iter().map(|a| a.n).max().unwrap_or(0);
+            let series = Series {
+                label: c.config.clone(),
+                color: color(0),
+                marker: usize::MAX,
+                line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
+                sigma: Some(
+                    agg.iter().map(|a| (a.episode as f64, a.mean - a.std.max(0.0), a.mean + a.std.max(0.0))).collect(),
+                ),
+                range: Some(agg.iter().map(|a| (a.episode as f64, a.min, a.max)).collect()),
+            };
+            let title = format!("{}: {} (mean, ±σ, min–max over {n} runs)", c.config, metric.label());
+            plots.push((
+                format!("{}_{}", metric.name(), i),
+                metric.name(),
+                Plot::Lines {
+                    title,
+                    x_label: "episode".into(),
+                    y_label: metric.label().into(),
+                    series: vec![series],
+                    legend: false,
+                },
+            ));
+        }
+        // All configurations overlaid: mean and ±σ.
+        let series: Vec<Series> = summary
+            .configs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| {
+                let agg: Vec<_> = rows.iter().filter(|a| a.config_key == c.config_key).collect();
+                (!agg.is_empty()).then(|| Series {
+                    label: format!("{} (n={})", c.config, agg.iter().map(|a| a.n).max().unwrap_or(0)),
+                    color: color(i),
+                    marker: i,
+                    line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
+                    sigma: Some(
+                        agg.iter()
+                            .map(|a| (a.episode as f64, a.mean - a.std.max(0.0), a.mean + a.std.max(0.0)))
+                            .collect(),
+                    ),
+                    range: None,
+                })
+            })
+            .collect();
+        if !series.is_empty() {
+            let title = format!("All configurations: {} (mean and ±σ across runs)", metric.label());
+            plots.push((
+                format!("{}_all", metric.name()),
+                metric.name(),
+                Plot::Lines { title, x_label: "episode".into(), y_label: metric.label().into(), series, legend: true },
+            ));
+        }
+    }
+    let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(_, c)| c.n > 0).collect();
+    if !with_runs.is_empty() {
+        let k = summary.sweep.report.last_tests;
+        let rows = with_runs
+            .iter()
+            .map(|(_, c)| (format!("{} (n={})", c.config, c.n), c.iqm.value, c.iqm.low, c.iqm.high))
+            .collect();
+        plots.push((
+            "final_iqm".into(),
+            "final",
+            Plot::Intervals {
+                title: format!("Final return (mean of the last {k} test phases): IQM with 95% bootstrap CI"),
+                x_label: "final return".into(),
+                rows,
+            },
+        ));
+        // Performance profile: fraction of runs whose final return exceeds τ.
+        let all: Vec<f64> = with_runs.iter().flat_map(|(_, c)| c.finals.iter().copied()).collect();
+        let (lo, hi) =
+            (all.iter().copied().fold(f64::INFINITY, f64::min), all.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let taus: Vec<f64> = (0..=100).map(|i| lo + (hi - lo) * i as f64 / 100.0).collect();
+        let series = with_runs
+            .iter()
+            .map(|(i, c)| Series {
+                label: format!("{} (n={})", c.config, c.n),
+                color: color(*i),
+                marker: *i,
+                line: taus
+                    .iter()
+                    .map(|&t| (t, c.finals.iter().filter(|&&f| f > t).count() as f64 / c.n as f64))
+                    .collect(),
+                sigma: None,
+                range: None,
+            })
+            .collect();
+        plots.push((
+            "performance_profile".into(),
+            "final",
+            Plot::Lines {
+                title: "Performance profile: fraction of runs with final return > τ".into(),
+                x_label: "τ (final return)".into(),
+                y_label: "fraction of runs".into(),
+                series,
+                legend: true,
+            },
+        ));
+    }
+    let png_dir = png_dir.to_path_buf();
+    plots.into_iter().map(|(name, section, plot)| figure(name, section, plot, &png_dir)).collect()
+}
+
+fn figure(name: String, section: &str, plot: Plot, png_dir: &Path) -> Result<Figure, Error> {
+    let title = match &plot {
+        Plot::Lines { title, .. } | Plot::Intervals { title, .. } => title.clone(),
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        draw(&root, &plot).expect("drawing into a string cannot fail");
+        root.present().expect("an SVG string backend always presents");
+    }
+    let path = png_dir.join(format!("{name}.png"));
+    let failed = |e: String| Error::Io { path: path.clone(), source: std::io::Error::other(e) };
+    let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
+    draw(&root, &plot).map_err(|e| failed(e.to_string()))?;
+    root.present().map_err(|e| failed(e.to_string()))?;
+    Ok(Figure { name, section: section.to_owned(), title, svg })
+}
+
+fn padded(lo: f64, hi: f64) -> Range<f64> {
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = if hi > lo { (hi - lo) * 0.05 } else { 1.0 };
+    (lo - pad)..(hi + pad)
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    match plot {
+        Plot::Lines { title, x_label, y_label, series, legend } => {
+            let xs = series.iter().flat_map(|s| s.line.iter().map(|p| p.0));
+            let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+            let ys = series.iter().flat_map(|s| {
+                let band = s.range.as_ref().or(s.sigma.as_ref()).into_iter().flatten().flat_map(|b| [b.1, b.2]);
+                s.line.iter().map(|p| p.1).chain(band).collect::<Vec<_>>()
+            });
+            let (y0, y1) =
+                ys.filter(|y| y.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+            let mut chart = ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 17))
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(72)
+                .build_cartesian_2d(if x1 > x0 { x0..x1 } else { padded(x0, x1) }, padded(y0, y1))?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label.as_str())
+                .y_desc(y_label.as_str())
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            for s in series {
+                for (band, alpha) in [(&s.range, 0.13), (&s.sigma, 0.30)] {
+                    if let Some(band) = band {
+                        let upper = band.iter().map(|b| (b.0, b.2));
+                        let lower = band.iter().rev().map(|b| (b.0, b.1));
+                        chart.draw_series(std::iter::once(Polygon::new(
+                            upper.chain(lower).collect::<Vec<_>>(),
+                            s.color.mix(alpha).filled(),
+                        )))?;
+                    }
+                }
+                let (c, m) = (s.color, s.marker);
+                if m != usize::MAX {
+                    // A marker shape per series (circle, triangle, cross, ring) keeps grey-scale prints readable.
+                    let every = (s.line.len() / 12).max(1);
+                    let points = s.line.iter().step_by(every).copied();
+                    match m % 4 {
+                        0 => chart.draw_series(points.map(|p| Circle::new(p, 4, c.filled())))?,
+                        1 => chart.draw_series(points.map(|p| TriangleMarker::new(p, 5, c.filled())))?,
+                        2 => chart.draw_series(points.map(|p| Cross::new(p, 4, c.stroke_width(2))))?,
+                        _ => chart.draw_series(points.map(|p| Circle::new(p, 4, c.stroke_width(2))))?,
+                    };
+                }
+                let drawn = chart.draw_series(LineSeries::new(s.line.iter().copied(), s.color.stroke_width(2)))?;
+                if *legend {
+                    let glyph = marker_glyph(m);
+                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(-10, 0), (10, 0)], c.stroke_width(2))
+                            + Text::new(glyph, (-4, -6), ("sans-serif", 12).into_font().color(&c))
+                    });
+                }
+            }
+            if *legend {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::LowerRight)
+                    .label_font(("sans-serif", 12))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(RGBColor(160, 160, 160))
+                    .draw()?;
+            }
+        }
+        Plot::Intervals { title, x_label, rows } => {
+            let (lo, hi) = rows
+                .iter()
+                .flat_map(|r| [r.2, r.3, r.1])
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let n = rows.len();
+            let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+            let mut chart = ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 17))
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(280)
+                .build_cartesian_2d(padded(lo, hi), -0.5..(n as f64 - 0.5))?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label.as_str())
+                .y_labels(n)
+                .y_label_formatter(&|y| {
+                    let i = y.round();
+                    if (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                        labels[i as usize].clone()
+                    } else {
+                        String::new()
+                    }
+                })
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            for (i, (_, point, low, high)) in rows.iter().enumerate() {
+                let (y, c) = (i as f64, color(i));
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(*low, y - 0.18), (*high, y + 0.18)],
+                    c.mix(0.45).filled(),
+                )))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(*point, y - 0.3), (*point, y + 0.3)],
+                    BLACK.stroke_width(3),
+                )))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The glyph of marker shape `m`, as shown in legends.
+fn marker_glyph(m: usize) -> &'static str {
+    ["●", "▲", "✕", "○"][m % 4]
+}
+
+/// The metrics in display order, for the HTML.
+pub fn metric_sections() -> [(Metric, &'static str); 3] {
+    [
+        (METRICS[0], "Return per episode"),
+        (METRICS[1], "Running mean of the last 100 episodes"),
+        (METRICS[2], "Test-phase return"),
+    ]
+}

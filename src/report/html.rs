@@ -1,0 +1,267 @@
+//! index.html: one self-contained page (figures inline as SVG, styles inline,
+//! no scripts, nothing from the network), readable from a file:// URL.
+
+use super::figures::{metric_sections, Figure};
+use super::Provenance;
+use crate::exec::short;
+use crate::stats::Summary;
+use crate::store::Status;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}\
+h1{margin-bottom:.2em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}\
+th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right}th{background:#f2f2f2}td.l,th.l{text-align:left}\
+td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{font-size:.9em;color:#444}\
+.muted{color:#777}code{background:#f4f4f4;padding:0 .2em}svg{max-width:100%;height:auto}";
+
+/// Escapes text for HTML.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// A number for a table: 1 decimal, "—" when undefined.
+fn n1(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.1}")
+    } else {
+        "—".into()
+    }
+}
+
+/// The page.
+pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String {
+    let mut h = String::new();
+    let title = format!("rlsweep report: {}", s.sweep.name);
+    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", esc(&title));
+    let _ = writeln!(h, "<h1>{}</h1>", esc(&title));
+    if !s.sweep.description.is_empty() {
+        let _ = writeln!(h, "<p>{}</p>", esc(&s.sweep.description));
+    }
+    let done = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).count();
+    let failed = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
+    let _ = writeln!(
+        h,
+        "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {} not run. Final return of a run = mean of its last {} test phases.</p>",
+        s.runs.len(),
+        s.runs.len() - done - failed,
+        s.sweep.report.last_tests
+    );
+
+    final_table(&mut h, s);
+    for (metric, heading) in metric_sections() {
+        let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
+        for f in figures.iter().filter(|f| f.section == metric.name()) {
+            figure(&mut h, f);
+        }
+    }
+    let _ = writeln!(h, "<h2 id=\"final\">Final returns</h2>");
+    for f in figures.iter().filter(|f| f.section == "final") {
+        figure(&mut h, f);
+    }
+    comparisons(&mut h, s);
+    durations(&mut h, s);
+    hyperparameters(&mut h, s);
+    run_list(&mut h, s);
+    provenance_section(&mut h, provenance);
+    h.push_str("</body></html>\n");
+    h
+}
+
+fn figure(h: &mut String, f: &Figure) {
+    // The SVG document without its XML declaration, inline.
+    let svg = f.svg.find("<svg").map_or(f.svg.as_str(), |i| &f.svg[i..]);
+    let _ = writeln!(
+        h,
+        "<figure id=\"fig-{}\" class=\"figure\">{svg}<figcaption>{} — <a href=\"figures/{}.png\">PNG</a>, <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
+        f.name,
+        esc(&f.title),
+        f.name,
+        f.name
+    );
+}
+
+fn final_table(h: &mut String, s: &Summary) {
+    h.push_str("<h2 id=\"summary\">Final returns per configuration</h2>\n<table id=\"final-returns\"><tr><th class=\"l\">configuration</th><th>n</th><th>failed</th><th>mean ± σ</th><th>IQM [95% CI]</th><th>median</th><th>min</th><th>max</th></tr>\n");
+    for c in &s.configs {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} ± {}</td><td>{} [{}, {}]</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&c.config),
+            c.n,
+            c.failed,
+            n1(c.mean),
+            n1(c.std),
+            n1(c.iqm.value),
+            n1(c.iqm.low),
+            n1(c.iqm.high),
+            n1(c.median),
+            n1(c.min),
+            n1(c.max)
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+fn comparisons(h: &mut String, s: &Summary) {
+    h.push_str("<h2 id=\"comparisons\">Pairwise comparisons</h2>\n<p>P(X &gt; Y): probability that a run of X ends above a run of Y (Mann–Whitney U / nm, ties ½), with a 95% bootstrap CI; Welch's t-test of the means (two-sided).</p>\n");
+    h.push_str("<table id=\"comparisons-table\"><tr><th class=\"l\">X</th><th class=\"l\">Y</th><th>P(X &gt; Y) [95% CI]</th><th>Welch t</th><th>dof</th><th>p</th></tr>\n");
+    for c in &s.comparisons {
+        let (t, dof, p) = c.welch.map_or(("—".into(), "—".into(), "—".into()), |w| {
+            (format!("{:.2}", w.t), format!("{:.1}", w.dof), p_value(w.p_two_sided))
+        });
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.2} [{:.2}, {:.2}]</td><td>{t}</td><td>{dof}</td><td>{p}</td></tr>",
+            esc(&s.configs[c.x].config),
+            esc(&s.configs[c.y].config),
+            c.p_improvement.value,
+            c.p_improvement.low,
+            c.p_improvement.high
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+fn durations(h: &mut String, s: &Summary) {
+    h.push_str("<h2 id=\"durations\">Durations</h2>\n<table id=\"durations-table\"><tr><th class=\"l\">environment</th><th class=\"l\">replay</th><th class=\"l\">algorithm</th><th>runs</th><th>one run: mean (min–max)</th><th>total (sum of runs)</th></tr>\n");
+    for d in &s.durations {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{} ({}–{})</td><td>{}</td></tr>",
+            esc(&d.env),
+            esc(&d.replay),
+            esc(&d.algorithm),
+            d.runs,
+            hms(d.mean_s),
+            hms(d.min_s),
+            hms(d.max_s),
+            hms(d.total_s)
+        );
+    }
+    h.push_str("</table>\n");
+    let speedup = if s.wall_s > 0.0 { s.total_s / s.wall_s } else { f64::NAN };
+    let _ = writeln!(
+        h,
+        "<p>Sweep wall time (first run start to last run end, across resumes): {}; sum of run times {}; speed-up from parallelism ×{}.</p>",
+        hms(s.wall_s),
+        hms(s.total_s),
+        if speedup.is_finite() { format!("{speedup:.2}") } else { "—".into() }
+    );
+}
+
+/// A p-value with three significant digits, in exponent form when tiny.
+fn p_value(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.2e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// Seconds as `1 h 02 min`, `3 min 05 s` or `12.3 s`.
+fn hms(s: f64) -> String {
+    if !s.is_finite() {
+        return "—".into();
+    }
+    let whole = s.round() as u64;
+    match whole {
+        0..60 => format!("{s:.1} s"),
+        60..3600 => format!("{} min {:02} s", whole / 60, whole % 60),
+        _ => format!("{} h {:02} min", whole / 3600, whole % 3600 / 60),
+    }
+}
+
+/// Resolved parameters of each configuration; the ones that differ between
+/// configurations are highlighted.
+fn hyperparameters(h: &mut String, s: &Summary) {
+    let mut columns: Vec<(String, BTreeMap<String, String>)> = Vec::new();
+    for c in &s.configs {
+        let Some(run) = s.runs.iter().find(|r| r.planned.config_key == c.config_key) else {
+            continue;
+        };
+        let mut flat = BTreeMap::new();
+        flatten("", &serde_json::to_value(&run.planned.spec).expect("a RunSpec serialises"), &mut flat);
+        flat.remove("seed");
+        columns.push((c.config.clone(), flat));
+    }
+    h.push_str("<h2 id=\"hyperparameters\">Hyperparameters</h2>\n<p>Resolved parameters of each configuration (seeds aside); highlighted rows differ between configurations.</p>\n<table id=\"hyperparameters-table\"><tr><th class=\"l\">parameter</th>");
+    for (label, _) in &columns {
+        let _ = write!(h, "<th>{}</th>", esc(label));
+    }
+    h.push_str("</tr>\n");
+    let keys: Vec<String> = columns.first().map(|(_, m)| m.keys().cloned().collect()).unwrap_or_default();
+    for key in keys {
+        let values: Vec<&str> = columns.iter().map(|(_, m)| m.get(&key).map_or("", String::as_str)).collect();
+        let differs = values.iter().any(|v| *v != values[0]);
+        let class = if differs { " class=\"diff\"" } else { "" };
+        let _ = write!(h, "<tr><td class=\"l\">{}</td>", esc(&key));
+        for v in values {
+            let _ = write!(h, "<td{class}>{}</td>", esc(v));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+}
+
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {
+    match v {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                flatten(&if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, v, out);
+            }
+        }
+        serde_json::Value::String(s) => {
+            out.insert(prefix.to_owned(), s.clone());
+        }
+        other => {
+            out.insert(prefix.to_owned(), other.to_string());
+        }
+    }
+}
+
+fn run_list(h: &mut String, s: &Summary) {
+    h.push_str("<h2 id=\"runs\">Runs</h2>\n<table id=\"runs-table\"><tr><th class=\"l\">id</th><th class=\"l\">configuration</th><th>seed</th><th class=\"l\">status</th><th>duration</th><th>final return</th><th class=\"l\">files</th></tr>\n");
+    for r in &s.runs {
+        let (status, duration) = match &r.info {
+            Some(i) if i.status == Status::Completed => ("completed".to_owned(), hms(i.duration_s)),
+            Some(i) => (format!("failed: {}", i.reason.clone().unwrap_or_default()), hms(i.duration_s)),
+            None => ("not run".to_owned(), "—".to_owned()),
+        };
+        let id = &r.planned.id;
+        let files = if r.info.is_some() {
+            format!("<a href=\"runs/{id}/episodes.csv\">episodes.csv</a> <a href=\"runs/{id}/tests.csv\">tests.csv</a> <a href=\"runs/{id}/run.json\">run.json</a>")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\"><code title=\"{id}\">{}</code></td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{duration}</td><td>{}</td><td class=\"l\">{files}</td></tr>",
+            short(id),
+            esc(&r.planned.config),
+            r.planned.seed,
+            esc(&status),
+            r.final_return.map_or("—".into(), n1)
+        );
+    }
+    h.push_str("</table>\n");
+}
+
+fn provenance_section(h: &mut String, p: &Provenance) {
+    let _ = writeln!(
+        h,
+        "<h2 id=\"provenance\">Provenance</h2>\n<table id=\"provenance-table\">\
+<tr><td class=\"l\">rlsweep</td><td class=\"l\">{} (git {})</td></tr>\
+<tr><td class=\"l\">libtorch</td><td class=\"l\">{}</td></tr>\
+<tr><td class=\"l\">CPU</td><td class=\"l\">{}</td></tr>\
+<tr><td class=\"l\">sweep file SHA-256</td><td class=\"l\"><code>{}</code></td></tr>\
+<tr><td class=\"l\">report written</td><td class=\"l\">{}</td></tr></table>\n\
+<p>Every run is a pure function of its spec: <code>rlsweep run DIR/plan.json --run ID --out OTHER</code> re-runs one, and its CSVs must hash as in this folder's run.json; <code>manifest.json</code> lists the SHA-256 of every file of this folder.</p>",
+        esc(&p.rlsweep),
+        esc(&p.git_commit),
+        esc(&p.libtorch),
+        esc(&p.cpu),
+        esc(&p.sweep_sha256),
+        esc(&p.date)
+    );
+}

@@ -1,0 +1,161 @@
+//! The report: aggregates against hand-computed values on a fixture (3 + 2
+//! runs × 5 episodes), reproducibility of the summary, and the files written.
+
+mod common;
+
+use common::{synthetic_folder, Synthetic};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const FIXTURE: &str = "
+name: fixture
+seeds: 3
+grid:
+  critic_lr: [1e-4, 2e-4]
+params:
+  episodes: 5
+report:
+  final_return: {last_tests: 1}
+";
+
+/// Config A (critic_lr 1e-4): 3 runs; config B: 2 runs (its third is left unrun).
+fn fixture(out: &Path) {
+    let run = |returns: [f64; 5], tests: [f64; 2]| Synthetic {
+        returns: returns.to_vec(),
+        tests: vec![(2, tests[0]), (4, tests[1])],
+        failed: false,
+    };
+    synthetic_folder(
+        out,
+        FIXTURE,
+        &[
+            run([-10.0, -8.0, -6.0, -4.0, -2.0], [-7.0, -3.0]),
+            run([-12.0, -9.0, -6.0, -3.0, 0.0], [-8.0, -2.0]),
+            run([-11.0, -7.0, -6.0, -5.0, -1.0], [-9.0, -4.0]),
+            run([-20.0, -20.0, -20.0, -20.0, -20.0], [-9.0, -5.0]),
+            run([-21.0, -19.0, -20.0, -20.0, -20.0], [-9.0, -6.0]),
+        ],
+    );
+}
+
+/// Rows of a summary CSV as maps column → cell.
+fn rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
+    lines.map(|l| header.iter().cloned().zip(l.split(',').map(str::to_owned)).collect()).collect()
+}
+
+fn f(row: &BTreeMap<String, String>, column: &str) -> f64 {
+    row[column].parse().unwrap_or_else(|_| panic!("{column} = {:?}", row[column]))
+}
+
+fn close(a: f64, b: f64, what: &str) {
+    assert!((a - b).abs() < 1e-9, "{what}: {a} vs {b}");
+}
+
+#[test]
+fn aggregates_match_hand_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture(dir.path());
+    rlsweep::report::report(dir.path()).unwrap();
+    let summary = dir.path().join("summary");
+
+    let returns = rows(&summary.join("episodes_return.csv"));
+    let a: Vec<_> = returns.iter().filter(|r| r["config"] == "critic_lr=0.0001").collect();
+    assert_eq!(a.len(), 5);
+    // Episode 1: −10, −12, −11 → mean −11, σ 1 (ddof 1), median −11, CI ± t(0.975, 2)·1/√3.
+    let e1 = a[0];
+    assert_eq!((e1["episode"].as_str(), e1["n"].as_str()), ("1", "3"));
+    close(f(e1, "mean"), -11.0, "mean");
+    close(f(e1, "std"), 1.0, "std");
+    close(f(e1, "min"), -12.0, "min");
+    close(f(e1, "max"), -10.0, "max");
+    close(f(e1, "median"), -11.0, "median");
+    assert!((f(e1, "ci95_low") - (-11.0 - 4.302653 / 3f64.sqrt())).abs() < 1e-5);
+    // Episode 3: −6 three times: σ 0, a zero-width interval.
+    close(f(a[2], "std"), 0.0, "std e3");
+    close(f(a[2], "ci95_high"), -6.0, "ci e3");
+    // Episode 5: −2, 0, −1 → mean −1, median −1, σ 1.
+    close(f(a[4], "mean"), -1.0, "mean e5");
+    // Running mean at episode 2: (−10−8)/2 = −9, (−12−9)/2 = −10.5, (−11−7)/2 = −9 → mean −9.5.
+    let running = rows(&summary.join("episodes_running_mean_100.csv"));
+    let r2 = running.iter().find(|r| r["config"] == "critic_lr=0.0001" && r["episode"] == "2").unwrap();
+    close(f(r2, "mean"), -9.5, "running mean e2");
+    close(f(r2, "median"), -9.0, "running median e2");
+
+    // Test phases at episodes 2 and 4.
+    let tests = rows(&summary.join("tests.csv"));
+    let t4 = tests.iter().find(|r| r["config"] == "critic_lr=0.0001" && r["episode"] == "4").unwrap();
+    close(f(t4, "mean"), -3.0, "test mean e4");
+
+    // Final return = last 1 test phase: A −3, −2, −4; B −5, −6.
+    let finals = rows(&summary.join("final_returns.csv"));
+    let fa: Vec<f64> =
+        finals.iter().filter(|r| r["config"] == "critic_lr=0.0001").map(|r| f(r, "final_return")).collect();
+    assert_eq!(fa, [-3.0, -2.0, -4.0]);
+    assert_eq!(finals.iter().filter(|r| r["status"] == "missing").count(), 1);
+    let stats = rows(&summary.join("final_stats.csv"));
+    let (sa, sb) = (&stats[0], &stats[1]);
+    assert_eq!((sa["n"].as_str(), sb["n"].as_str()), ("3", "2"));
+    close(f(sa, "mean"), -3.0, "final mean A");
+    close(f(sa, "std"), 1.0, "final σ A");
+    close(f(sa, "iqm"), -3.0, "IQM A (n = 3 cuts nothing)");
+    close(f(sa, "median"), -3.0, "median A");
+    close(f(sb, "mean"), -5.5, "final mean B");
+    // The IQM interval lies within the data's range.
+    assert!(f(sa, "iqm_ci95_low") >= -4.0 && f(sa, "iqm_ci95_high") <= -2.0);
+
+    // A vs B: every A run beats every B run; Welch t = 2.5 / √(1/3 + 0.5/2).
+    let cmp = rows(&summary.join("comparisons.csv"));
+    let ab = cmp.iter().find(|r| r["x"] == "critic_lr=0.0001").unwrap();
+    close(f(ab, "p_improvement"), 1.0, "P(A > B)");
+    close(f(ab, "welch_t"), 2.5 / (1.0f64 / 3.0 + 0.25).sqrt(), "Welch t");
+    let dof = (1.0f64 / 3.0 + 0.25).powi(2) / ((1.0f64 / 3.0).powi(2) / 2.0 + 0.25f64.powi(2));
+    close(f(ab, "welch_dof"), dof, "Welch dof");
+
+    // Durations: runs took 10, 11, 12 s (A) and 13, 14 s (B); they span 0 s → 4 + 14 = 18 s.
+    let durations = std::fs::read_to_string(summary.join("durations.csv")).unwrap();
+    assert!(durations.contains("Pendulum-v0,uniform,ddpg,5,12.000,10.000,14.000,60.000"), "{durations}");
+}
+
+#[test]
+fn the_report_is_reproducible_and_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture(dir.path());
+    rlsweep::report::report(dir.path()).unwrap();
+    let manifest = |d: &Path| -> BTreeMap<String, String> {
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap();
+        m["sha256"].as_object().unwrap().iter().map(|(k, v)| (k.clone(), v.as_str().unwrap().to_owned())).collect()
+    };
+    let first = manifest(dir.path());
+    let summary_files: Vec<&String> =
+        first.keys().filter(|k| k.starts_with("summary/") || k.starts_with("figures/")).collect();
+    assert!(summary_files.len() >= 7 + 2 * 10, "{summary_files:?}");
+    rlsweep::report::report(dir.path()).unwrap();
+    let second = manifest(dir.path());
+    for k in summary_files {
+        assert_eq!(first[k], second[k], "{k} changed between two reports of the same runs");
+    }
+    // Every file of the folder is in the manifest, with its real hash.
+    for (k, hash) in &second {
+        let bytes = std::fs::read(dir.path().join(k)).unwrap();
+        assert_eq!(&rlsweep::store::sha256_hex(&bytes), hash, "{k}");
+    }
+    assert!(second.contains_key("index.html") && second.contains_key("plan.json"));
+    assert!(second.keys().any(|k| k.starts_with("runs/") && k.ends_with("/episodes.csv")));
+    // Figures: three per configuration and metric … PNG files are real PNGs.
+    for name in ["return_0", "running_mean_100_1", "test_return_all", "final_iqm", "performance_profile"] {
+        let png = std::fs::read(dir.path().join("figures").join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+        let svg = std::fs::read_to_string(dir.path().join("figures").join(format!("{name}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && (svg.contains("<polyline") || svg.contains("<rect")), "{name}");
+    }
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    // Self-contained: nothing fetched (inline SVGs name their XML namespace, which is not a fetch).
+    for fetch in ["src=\"http", "href=\"http", "<link", "<script", "@import", "url(http"] {
+        assert!(!html.contains(fetch), "index.html fetches something: {fetch}");
+    }
+    assert!(html.contains("over 3 runs") && html.contains("over 2 runs"), "captions say how many runs");
+}

@@ -12,6 +12,9 @@ use rlsweep::spec::{Algorithm, ReplayKind, RunSpec};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 /// Repetitions per measurement; the fastest one is reported.
 const REPS: usize = 5;
 
@@ -134,14 +137,33 @@ fn sweep_efficiency() {
     }
 }
 
+/// `rlsweep report` on 120 synthetic runs × 300 episodes (6 configurations × 20 seeds).
+fn report_time() {
+    const SWEEP: &str = "name: bench\nseeds: 20\ngrid:\n  algorithm: [ddpg, sac, sac_autotune]\n  replay: [uniform, prioritized]\nparams:\n  episodes: 300\n";
+    let dir = std::env::temp_dir().join(format!("rlsweep-bench-report-{}", std::process::id()));
+    let runs: Vec<common::Synthetic> = (0..6).flat_map(|c| common::learning_curves(20, 300, 50.0 * c as f64)).collect();
+    common::synthetic_folder(&dir, SWEEP, &runs);
+    let mut best = Duration::MAX;
+    for _ in 0..3 {
+        let start = Instant::now();
+        black_box(rlsweep::report::report(&dir).unwrap());
+        best = best.min(start.elapsed());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("| report_time | runs | episodes | seconds |");
+    println!("|---|---|---|---|");
+    println!("| report_time | 120 | 300 | {:.2} |", best.as_secs_f64());
+}
+
 fn main() {
     rlsweep::runtime::init();
     let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let benches: [(&str, fn()); 4] = [
+    let benches: [(&str, fn()); 5] = [
         ("env_throughput", env_throughput),
         ("update_throughput", update_throughput),
         ("training_throughput", training_throughput),
         ("sweep_efficiency", sweep_efficiency),
+        ("report_time", report_time),
     ];
     for (name, bench) in benches {
         if only.as_deref().is_none_or(|o| name.contains(o)) {

@@ -129,15 +129,17 @@ where
     let budget: u64 = std::env::var("RLSWEEP_FUZZ_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
     let deadline = Instant::now() + Duration::from_secs(budget / 3);
     let mut total = 0u64;
+    // Small batches when timed, so the deadline is kept even when a mutation plans a huge grid.
+    let batch = if budget > 0 { 20 } else { 300 };
     loop {
-        let mut runner = TestRunner::new(Config { cases: 300, failure_persistence: None, ..Config::default() });
+        let mut runner = TestRunner::new(Config { cases: batch, failure_persistence: None, ..Config::default() });
         runner
             .run(&strategy, |v| {
                 check(v);
                 Ok(())
             })
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        total += 300;
+        total += u64::from(batch);
         if Instant::now() >= deadline {
             break;
         }

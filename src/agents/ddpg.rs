@@ -116,13 +116,7 @@ impl Agent for Ddpg {
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
-        let n = batch.len();
-        let s = nets::matrix(&batch.obs, n);
-        let a = nets::matrix(&batch.actions, n);
-        let r = nets::matrix(&batch.rewards, n);
-        let s2 = nets::matrix(&batch.next_obs, n);
-        let d = nets::matrix(&batch.dones, n);
-        let w = nets::matrix(&batch.weights, n);
+        let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
 
         // y = r + γ(1 − d) Q'(s', μ'(s'))
         let y = tch::no_grad(|| {

@@ -205,6 +205,38 @@ pub fn standard_normal(rows: usize, cols: usize, rng: &mut Rng) -> Tensor {
     Tensor::from_slice(&data).view([rows as i64, cols as i64])
 }
 
+/// A replay batch as tensors, one row per transition: s, a, r, s', d (1 =
+/// terminal) and the importance weights w.
+pub struct BatchTensors {
+    /// Observations s, n × obs_dim.
+    pub s: Tensor,
+    /// Actions a, n × act_dim.
+    pub a: Tensor,
+    /// Rewards r, n × 1.
+    pub r: Tensor,
+    /// Next observations s', n × obs_dim.
+    pub s2: Tensor,
+    /// Terminal flags d, n × 1.
+    pub d: Tensor,
+    /// Importance weights w, n × 1.
+    pub w: Tensor,
+}
+
+impl BatchTensors {
+    /// Copies a batch into tensors.
+    pub fn new(batch: &crate::replay::Batch) -> Self {
+        let n = batch.len();
+        BatchTensors {
+            s: matrix(&batch.obs, n),
+            a: matrix(&batch.actions, n),
+            r: matrix(&batch.rewards, n),
+            s2: matrix(&batch.next_obs, n),
+            d: matrix(&batch.dones, n),
+            w: matrix(&batch.weights, n),
+        }
+    }
+}
+
 /// A CPU f32 matrix of `rows` rows from row-major data.
 pub fn matrix(data: &[f32], rows: usize) -> Tensor {
     let cols = if rows == 0 { 0 } else { data.len() / rows };

@@ -138,13 +138,8 @@ impl Agent for Td3 {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
+        let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
         let n = batch.len();
-        let s = nets::matrix(&batch.obs, n);
-        let a = nets::matrix(&batch.actions, n);
-        let r = nets::matrix(&batch.rewards, n);
-        let s2 = nets::matrix(&batch.next_obs, n);
-        let d = nets::matrix(&batch.dones, n);
-        let w = nets::matrix(&batch.weights, n);
         let xi = nets::standard_normal(n, self.bounds.low.len(), rng);
 
         let y = self.target(&r, &s2, &d, &xi);

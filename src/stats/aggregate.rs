@@ -76,6 +76,11 @@ fn f64s(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>, Error> {
     Ok(column.f64().map_err(polars_err(path))?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
+fn strings(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, Error> {
+    let column = df.column(name).map_err(polars_err(path))?;
+    Ok(column.str().map_err(polars_err(path))?.iter().map(|s| s.unwrap_or_default().to_owned()).collect())
+}
+
 /// Groups `metric` of the `sources` by configuration and `episode`: n, mean,
 /// std, min, max, median and the 95% CI of the mean, sorted by configuration
 /// key then episode.
@@ -98,14 +103,7 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str, dir: &Path) -> Result<V
         .sort(["config_key", "episode"], SortMultipleOptions::default())
         .collect()
         .map_err(polars_err(dir))?;
-    let keys: Vec<String> = df
-        .column("config_key")
-        .map_err(polars_err(dir))?
-        .str()
-        .map_err(polars_err(dir))?
-        .iter()
-        .map(|s| s.unwrap_or_default().to_owned())
-        .collect();
+    let keys = strings(&df, "config_key", dir)?;
     let episodes = f64s(&df, "episode", dir)?;
     let n = f64s(&df, "n", dir)?;
     let (mean, std, min, max, median) = (
@@ -153,13 +151,6 @@ pub fn final_returns(sources: &[Source<'_>], last_tests: usize, dir: &Path) -> R
         .sort(["run_id"], SortMultipleOptions::default())
         .collect()
         .map_err(polars_err(dir))?;
-    let ids: Vec<String> = df
-        .column("run_id")
-        .map_err(polars_err(dir))?
-        .str()
-        .map_err(polars_err(dir))?
-        .iter()
-        .map(|s| s.unwrap_or_default().to_owned())
-        .collect();
+    let ids = strings(&df, "run_id", dir)?;
     Ok(ids.into_iter().zip(f64s(&df, "final", dir)?).collect())
 }

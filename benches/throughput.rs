@@ -4,7 +4,7 @@
 //! slower number.
 
 use rand::Rng as _;
-use rlsweep::agents::{self, ActionBounds, Update};
+use rlsweep::agents::{self, flops, ActionBounds, Update};
 use rlsweep::envs::{self, EnvId};
 use rlsweep::replay::{self, Batch, Transition};
 use rlsweep::rng;
@@ -55,12 +55,41 @@ fn env_throughput() {
     }
 }
 
+/// Single-core libtorch matmul throughput in FLOP/s for an (m × 256) · (256 × 256)
+/// product into a preallocated output: the machine's practical FLOP bound.
+fn matmul_flops(m: i64) -> f64 {
+    const PRODUCTS: u64 = 2_000;
+    let mut rng = rng::seeded(2);
+    let mut random = |rows: i64, cols: i64| {
+        let values: Vec<f32> = (0..rows * cols).map(|_| rng.random_range(-1.0..1.0)).collect();
+        tch::Tensor::from_slice(&values).view([rows, cols])
+    };
+    let (a, b, out) = (random(m, 256), random(256, 256), tch::Tensor::zeros([m, 256], tch::kind::FLOAT_CPU));
+    let rate = best_rate(PRODUCTS, || {
+        for _ in 0..PRODUCTS {
+            black_box(a.mm_out(&out, &b));
+        }
+    });
+    rate * 2.0 * (m * 256 * 256) as f64
+}
+
 /// Gradient updates per second on Pendulum-shaped batches (obs 3, action 1),
-/// hidden 256×256, for each algorithm and batch size.
+/// hidden 256×256, for each algorithm and batch size, with the matmul FLOPs of
+/// an update and the fraction of the matmul throughput (measured here, at the
+/// same batch size) that the update reaches.
 fn update_throughput() {
     const UPDATES: u64 = 300;
-    println!("| update_throughput | algorithm | batch | updates/s |");
-    println!("|---|---|---|---|");
+    let peak_256 = matmul_flops(256);
+    let peak_30 = matmul_flops(30);
+    println!("| matmul_throughput | shape | GFLOP/s |");
+    println!("|---|---|---|");
+    println!("| matmul_throughput | 256×256 · 256×256 | {:.1} |", peak_256 / 1e9);
+    println!("| matmul_throughput | 30×256 · 256×256 | {:.1} |", peak_30 / 1e9);
+    println!();
+    println!(
+        "| update_throughput | algorithm | batch | updates/s | MFLOP/update | GFLOP/s | of matmul | bound updates/s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
     for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
         for batch_size in [30, 256] {
             let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
@@ -87,7 +116,15 @@ fn update_throughput() {
                     agent.update(&batch, &mut rng, &mut update);
                 }
             });
-            println!("| update_throughput | {algorithm} | {batch_size} | {rate:.0} |");
+            let flops = 2.0 * batch_size as f64 * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay);
+            let peak = if batch_size == 256 { peak_256 } else { peak_30 };
+            println!(
+                "| update_throughput | {algorithm} | {batch_size} | {rate:.0} | {:.1} | {:.1} | {:.1}% | {:.0} |",
+                flops / 1e6,
+                rate * flops / 1e9,
+                100.0 * rate * flops / peak,
+                peak / flops
+            );
         }
     }
 }

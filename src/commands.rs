@@ -1,6 +1,7 @@
 //! What each subcommand does, called by `main.rs` after parsing.
 
 use crate::exec::{self, short};
+use crate::integrity::{self, Stored};
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
 use crate::store::{self, RunState, Times};
@@ -73,7 +74,7 @@ pub fn status(out: &Path) -> Result<(), Error> {
 fn print_states(sweep: &Sweep, out: &Path) {
     let width = sweep.runs.iter().map(|r| r.config.len()).max().unwrap_or(0).max("configuration".len());
     println!("{:<12}  {:<width$}  {:>6}  state", "id", "configuration", "seed");
-    let mut counts = [0usize; 4];
+    let mut counts = [0usize; 5];
     for run in &sweep.runs {
         let state = store::run_state(out, &run.id);
         let (i, name) = match state {
@@ -81,10 +82,15 @@ fn print_states(sweep: &Sweep, out: &Path) {
             RunState::Failed => (1, "failed"),
             RunState::Running => (2, "running"),
             RunState::Todo => (3, "todo"),
+            RunState::Corrupt => (4, "corrupt"),
         };
         counts[i] += 1;
         let reason = match state {
             RunState::Failed => store::read_info(out, &run.id).and_then(|i| i.reason).map(|r| format!(" ({r})")),
+            RunState::Corrupt => match integrity::inspect(out, &run.id) {
+                Stored::Corrupt(reason) => Some(format!(" ({reason})")),
+                _ => None,
+            },
             _ => None,
         };
         println!(
@@ -96,12 +102,13 @@ fn print_states(sweep: &Sweep, out: &Path) {
         );
     }
     println!(
-        "total: {} runs — {} done, {} failed, {} running, {} to do",
+        "total: {} runs — {} done, {} failed, {} running, {} to do{}",
         sweep.runs.len(),
         counts[0],
         counts[1],
         counts[2],
-        counts[3]
+        counts[3],
+        if counts[4] > 0 { format!(", {} corrupt", counts[4]) } else { String::new() }
     );
 }
 
@@ -176,6 +183,7 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
 }
 
 /// `rlsweep report DIR`: summary CSVs, figures, index.html and manifest.json.
+/// Corrupt runs are left out and listed ([`Error::Corrupt`], after writing).
 pub fn report(dir: &Path) -> Result<PathBuf, Error> {
     let written = crate::report::report(dir)?;
     eprintln!(
@@ -184,5 +192,54 @@ pub fn report(dir: &Path) -> Result<PathBuf, Error> {
         written.figures,
         written.index.display()
     );
+    if !written.corrupt.is_empty() {
+        return Err(Error::Corrupt { runs: written.corrupt });
+    }
     Ok(written.index)
+}
+
+/// `rlsweep check DIR --baseline FILE`: prints the check's table and writes
+/// check.json; regressions, then corrupt runs, are errors (exit 1).
+pub fn check(dir: &Path, baseline: &Path, options: &crate::check::Options) -> Result<(), Error> {
+    let report = crate::check::check(dir, baseline, options)?;
+    print!("{}", crate::check::table(&report));
+    if report.regressed > 0 {
+        if !report.corrupt.is_empty() {
+            eprintln!("{}", Error::Corrupt { runs: report.corrupt });
+        }
+        return Err(Error::Regressed { configs: report.regressed });
+    }
+    if !report.corrupt.is_empty() {
+        return Err(Error::Corrupt { runs: report.corrupt });
+    }
+    Ok(())
+}
+
+/// `rlsweep check DIR --write-baseline FILE`: writes the folder's baseline.
+pub fn write_baseline(dir: &Path, path: &Path) -> Result<(), Error> {
+    let baseline = crate::check::write_baseline(dir, path)?;
+    let runs: usize = baseline.configs.values().map(|c| c.n).sum();
+    eprintln!("rlsweep: baseline of {} configurations, {runs} runs: {}", baseline.configs.len(), path.display());
+    Ok(())
+}
+
+/// `rlsweep verify DIR [--sample K|all] [--seed S]`: re-runs a sample of the
+/// folder's complete runs; differing (or corrupt) runs are errors (exit 1).
+pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64) -> Result<(), Error> {
+    let v = crate::verify::verify(dir, sample, seed)?;
+    for (run, outcome) in &v.runs {
+        println!("{}", crate::verify::describe(run, outcome));
+    }
+    let differs = v.runs.iter().filter(|(_, o)| *o != crate::verify::Outcome::Reproduced).count();
+    println!("{} of {} re-run(s) reproduced", v.runs.len() - differs, v.runs.len());
+    if differs > 0 {
+        if !v.corrupt.is_empty() {
+            eprintln!("{}", Error::Corrupt { runs: v.corrupt });
+        }
+        return Err(Error::NotReproduced { runs: differs });
+    }
+    if !v.corrupt.is_empty() {
+        return Err(Error::Corrupt { runs: v.corrupt });
+    }
+    Ok(())
 }

@@ -31,9 +31,6 @@ impl fmt::Display for Listing<'_> {
 /// Everything a command can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A subcommand that a later stage of the project fills in.
-    #[error("`rlsweep {0}` is not implemented yet")]
-    NotImplemented(&'static str),
     /// An unknown environment id.
     #[error("unknown environment `{given}`; valid choices: {}", crate::envs::EnvId::NAMES.join(", "))]
     UnknownEnv { given: String },
@@ -59,6 +56,19 @@ pub enum Error {
     /// A spec that parses but cannot be run.
     #[error("{}: invalid run spec:\n  - {}", path.display(), problems.join("\n  - "))]
     InvalidSpec { path: PathBuf, problems: Vec<String> },
+    /// A folder without plan.json given where a sweep output folder is expected.
+    #[error("{} is not a sweep output folder (it has no plan.json); give the folder `rlsweep sweep` wrote, e.g. reports/<name>", dir.display())]
+    NotASweepFolder { dir: PathBuf },
+    /// Stored runs whose files do not match their run.json (`id: reason` each);
+    /// everything else was done.
+    #[error("{} stored run(s) are corrupt and were left out (`rlsweep sweep` redoes them):\n{}", runs.len(), runs.iter().map(|r| format!("  {r}")).collect::<Vec<_>>().join("\n"))]
+    Corrupt { runs: Vec<String> },
+    /// The regression check found configurations that regressed.
+    #[error("{configs} configuration(s) regressed against the baseline (see the table above and check.json)")]
+    Regressed { configs: usize },
+    /// `verify` re-ran runs whose CSVs differ from the stored ones.
+    #[error("{runs} run(s) did not reproduce (see above)")]
+    NotReproduced { runs: usize },
     /// An input file that cannot be read.
     #[error("cannot read {}: {source}", path.display())]
     ReadInput {
@@ -83,11 +93,11 @@ pub enum Error {
 }
 
 impl Error {
-    /// Exit code: 2 for bad input (and commands not there yet), 1 otherwise.
+    /// Exit code: 2 for bad input, 1 otherwise (130 when interrupted).
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::NotImplemented(_)
-            | Error::UnknownEnv { .. }
+            Error::UnknownEnv { .. }
+            | Error::NotASweepFolder { .. }
             | Error::Parse { .. }
             | Error::InvalidSpec { .. }
             | Error::ReadInput { .. }
@@ -95,7 +105,13 @@ impl Error {
             | Error::UnknownRun { .. }
             | Error::BadData { .. } => 2,
             Error::Interrupted { .. } => 130,
-            Error::Io { .. } | Error::Torch(_) | Error::RunFailed { .. } | Error::RunsFailed { .. } => 1,
+            Error::Io { .. }
+            | Error::Torch(_)
+            | Error::RunFailed { .. }
+            | Error::RunsFailed { .. }
+            | Error::Corrupt { .. }
+            | Error::Regressed { .. }
+            | Error::NotReproduced { .. } => 1,
         }
     }
 }

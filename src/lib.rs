@@ -6,10 +6,12 @@
 //! build on these.
 
 pub mod agents;
+pub mod check;
 pub mod commands;
 pub mod envs;
 pub mod error;
 pub mod exec;
+pub mod integrity;
 pub mod provenance;
 pub mod replay;
 pub mod report;
@@ -19,5 +21,6 @@ pub mod spec;
 pub mod stats;
 pub mod store;
 pub mod train;
+pub mod verify;
 
 pub use error::Error;

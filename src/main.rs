@@ -60,27 +60,62 @@ enum Command {
         /// A sweep output folder
         dir: PathBuf,
     },
-    /// Regression check of final returns against a committed baseline
+    /// Regression check of final returns against a committed baseline (exit 1 on a regression)
+    ///
+    /// Per configuration (matched by its grid values): identical when run ids and final
+    /// returns are equal to the last bit; otherwise regressed when a one-sided Welch's t-test
+    /// says the new mean is lower at level --alpha and the drop exceeds
+    /// max(--margin-rel · |baseline mean|, --margin-sigma · baseline σ); improved symmetrically;
+    /// else consistent. Prints a table and writes check.json into DIR.
     Check {
         /// A sweep output folder
         dir: PathBuf,
-        /// The baseline (JSON)
-        #[arg(long)]
-        baseline: PathBuf,
+        /// The baseline (JSON) to compare with
+        #[arg(long, required_unless_present = "write_baseline", conflicts_with = "write_baseline")]
+        baseline: Option<PathBuf>,
+        /// Instead of checking, write (or overwrite) this baseline from DIR
+        #[arg(long, value_name = "FILE")]
+        write_baseline: Option<PathBuf>,
+        /// Level of the one-sided Welch's t-test, in (0, 1)
+        #[arg(long, default_value_t = 0.01, value_parser = unit_interval)]
+        alpha: f64,
+        /// Margin a change must exceed, as a fraction of |baseline mean|
+        #[arg(long, default_value_t = 0.05, value_parser = non_negative)]
+        margin_rel: f64,
+        /// Margin a change must exceed, in baseline standard deviations
+        #[arg(long, default_value_t = 0.25, value_parser = non_negative)]
+        margin_sigma: f64,
     },
-    /// Re-run K stored runs and compare their output hashes
+    /// Re-run a sample of the stored runs and compare their CSVs' hashes (exit 1 if any differs)
     Verify {
         /// A sweep output folder
         dir: PathBuf,
-        /// How many runs to re-run
-        #[arg(long)]
-        sample: Option<String>,
+        /// How many complete runs to re-run: a count, or `all`
+        #[arg(long, default_value = "2")]
+        sample: rlsweep::verify::Sample,
+        /// Seed of the generator that picks the sample
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
     },
     /// Done / running / failed / to-do runs of a sweep folder
     Status {
         /// A sweep output folder
         dir: PathBuf,
     },
+}
+
+fn unit_interval(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a number strictly between 0 and 1")),
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("`{s}` is not a non-negative number")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -109,8 +144,15 @@ fn dispatch(command: Command) -> Result<(), Error> {
         }
         Command::Status { dir } => commands::status(&dir)?,
         Command::Report { dir } => println!("{}", commands::report(&dir)?.display()),
-        Command::Check { .. } => return Err(Error::NotImplemented("check")),
-        Command::Verify { .. } => return Err(Error::NotImplemented("verify")),
+        Command::Check { dir, baseline, write_baseline, alpha, margin_rel, margin_sigma } => match write_baseline {
+            Some(path) => commands::write_baseline(&dir, &path)?,
+            // clap requires --baseline when --write-baseline is absent.
+            None => {
+                let options = rlsweep::check::Options { alpha, margin_rel, margin_sigma };
+                commands::check(&dir, &baseline.unwrap_or_default(), &options)?;
+            }
+        },
+        Command::Verify { dir, sample, seed } => commands::verify(&dir, sample, seed)?,
     }
     Ok(())
 }

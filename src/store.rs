@@ -6,6 +6,7 @@
 //! wall-clock time: they are byte-identical when a run is repeated. Times,
 //! versions and the CPU go to run.json, with the SHA-256 of both CSVs.
 
+use crate::integrity::{self, Stored};
 use crate::provenance::{self, Cpu};
 use crate::spec::{self, RunSpec};
 use crate::train::RunResult;
@@ -95,9 +96,9 @@ pub fn read_info(out: &Path, id: &str) -> Option<RunInfo> {
     serde_json::from_str(&text).ok()
 }
 
-/// Whether `<out>/runs/<id>` holds a completed run.
+/// Whether `<out>/runs/<id>` holds a completed run whose files match its run.json.
 pub fn is_complete(out: &Path, id: &str) -> bool {
-    read_info(out, id).is_some_and(|info| info.status == Status::Completed)
+    matches!(integrity::inspect(out, id), Stored::Intact(info) if info.status == Status::Completed)
 }
 
 /// episodes.csv: `episode,steps,return,running_mean_100` and the agent's metric
@@ -244,10 +245,13 @@ pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: 
     Ok(())
 }
 
-/// Reads the plan of a sweep folder.
+/// Reads the plan of a sweep folder ([`Error::NotASweepFolder`] without one).
 pub fn read_plan(out: &Path) -> Result<crate::spec::sweep::Sweep, Error> {
     let path = out.join(PLAN_JSON);
-    let text = fs::read_to_string(&path).map_err(|source| Error::ReadInput { path: path.clone(), source })?;
+    let text = fs::read_to_string(&path).map_err(|source| match source.kind() {
+        std::io::ErrorKind::NotFound => Error::NotASweepFolder { dir: out.to_owned() },
+        _ => Error::ReadInput { path: path.clone(), source },
+    })?;
     serde_json::from_str(&text).map_err(|e| Error::Parse {
         path,
         line: e.line(),
@@ -270,6 +274,8 @@ pub enum RunState {
     Done,
     /// Finished with status failed.
     Failed,
+    /// A run folder whose files do not match its run.json (see [`integrity`]).
+    Corrupt,
     /// In flight (or interrupted: a `.partial` folder without a complete run).
     Running,
     /// Not started.
@@ -278,11 +284,12 @@ pub enum RunState {
 
 /// The state of run `id` in `out`.
 pub fn run_state(out: &Path, id: &str) -> RunState {
-    match read_info(out, id).map(|i| i.status) {
-        Some(Status::Completed) => RunState::Done,
+    match integrity::inspect(out, id) {
+        Stored::Intact(info) if info.status == Status::Completed => RunState::Done,
         _ if out.join("runs").join(format!("{id}.partial")).is_dir() => RunState::Running,
-        Some(Status::Failed) => RunState::Failed,
-        None => RunState::Todo,
+        Stored::Intact(_) => RunState::Failed,
+        Stored::Corrupt(_) => RunState::Corrupt,
+        Stored::Absent => RunState::Todo,
     }
 }
 

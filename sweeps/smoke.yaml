@@ -1,21 +1,25 @@
-# A tiny sweep for CI and for trying rlsweep out: every algorithm family and
-# both replay buffers, short enough to finish in well under 2 minutes on 2 cores.
+# A small sweep for CI and for trying rlsweep out: both algorithm families and
+# both replay buffers, 4 seeds, 20 episodes of Pendulum-v0 — about 40 s on 2
+# cores. Learning rates and τ are raised from the study's so that the runs
+# learn within 4,000 steps (DDPG ≈ −150, SAC ≈ −250 at the end, from ≈ −1400):
+# the regression check against sweeps/baselines/smoke.json can then tell a
+# change that breaks learning (exit 1) from one that only reshuffles seeds.
 name: smoke
-description: Smoke test — DDPG and SAC, uniform and prioritized replay, short Pendulum-v0 runs
+description: Smoke test — DDPG and SAC, uniform and prioritized replay, 20 Pendulum-v0 episodes
 env: Pendulum-v0
-seeds: 3
+seeds: 4
 grid:
   algorithm: [ddpg, sac]
   replay: [uniform, prioritized]
 params:
-  episodes: 12
-  episode_max_len: 100
+  episodes: 20
+  episode_max_len: 200
   random_episodes: 2
-  batch_size: 32
-  replay_min_size: 200
-  actor_lr: 1e-3
-  critic_lr: 1e-3
-  soft_target_tau: 0.005
+  batch_size: 64
+  replay_min_size: 400
+  actor_lr: 2e-3
+  critic_lr: 2e-3
+  soft_target_tau: 0.01
   hidden: [64, 64]
   test: {every_n_episode: 4, n_tests: 10}
 report:

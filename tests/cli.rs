@@ -23,16 +23,6 @@ fn help_lists_every_subcommand() {
 }
 
 #[test]
-fn subcommands_not_built_yet_say_so_and_exit_2() {
-    let dir = tempfile::tempdir().unwrap();
-    for args in [&["check", "x", "--baseline", "b.json"][..], &["verify", "x"]] {
-        let out = rlsweep(args, dir.path());
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert!(stderr(&out).contains("not implemented yet"), "{args:?}: {}", stderr(&out));
-    }
-}
-
-#[test]
 fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
     let dir = tempfile::tempdir().unwrap();
     let cases: [(&str, &str, &[&str]); 6] = [

@@ -121,7 +121,7 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert_eq!(count("mountaincar.yaml"), 2 * 20);
     assert_eq!(count("td3.yaml"), 4 * 2 * 20);
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
-    assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 2000), "smoke stays tiny");
+    assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
     for run in &pendulum.runs {
         // The study's table, SAC with α = 0.2.

@@ -1,6 +1,7 @@
 //! Agents: the `Agent` trait and the algorithms (one file each).
 
 mod ddpg;
+pub mod flops;
 pub mod nets;
 pub mod noise;
 mod sac;

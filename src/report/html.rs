@@ -40,11 +40,13 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     }
     let done = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).count();
     let failed = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
+    let corrupt = s.runs.iter().filter(|r| r.corrupt.is_some()).count();
     let _ = writeln!(
         h,
-        "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {} not run. Final return of a run = mean of its last {} test phases.</p>",
+        "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {}{} not run. Final return of a run = mean of its last {} test phases.</p>",
         s.runs.len(),
-        s.runs.len() - done - failed,
+        if corrupt > 0 { format!("<b>{corrupt} corrupt (left out: files do not match their run.json)</b>, ") } else { String::new() },
+        s.runs.len() - done - failed - corrupt,
         s.sweep.report.last_tests
     );
 
@@ -226,7 +228,10 @@ fn run_list(h: &mut String, s: &Summary) {
         let (status, duration) = match &r.info {
             Some(i) if i.status == Status::Completed => ("completed".to_owned(), hms(i.duration_s)),
             Some(i) => (format!("failed: {}", i.reason.clone().unwrap_or_default()), hms(i.duration_s)),
-            None => ("not run".to_owned(), "—".to_owned()),
+            None => match &r.corrupt {
+                Some(reason) => (format!("corrupt: {reason}"), "—".to_owned()),
+                None => ("not run".to_owned(), "—".to_owned()),
+            },
         };
         let id = &r.planned.id;
         let files = if r.info.is_some() {
@@ -256,7 +261,7 @@ fn provenance_section(h: &mut String, p: &Provenance) {
 <tr><td class=\"l\">CPU</td><td class=\"l\">{}</td></tr>\
 <tr><td class=\"l\">sweep file SHA-256</td><td class=\"l\"><code>{}</code></td></tr>\
 <tr><td class=\"l\">report written</td><td class=\"l\">{}</td></tr></table>\n\
-<p>Every run is a pure function of its spec: <code>rlsweep run DIR/plan.json --run ID --out OTHER</code> re-runs one, and its CSVs must hash as in this folder's run.json; <code>manifest.json</code> lists the SHA-256 of every file of this folder.</p>",
+<p>Every run is a pure function of its spec. To check that this report reproduces on your machine, run <code>rlsweep verify DIR --sample 5</code> (or <code>--sample all</code>): it re-runs a seeded sample of the complete runs into a temporary folder and compares their CSVs with the SHA-256 in each run.json, printing <i>reproduced</i> or <i>differs</i> with the first differing line. <code>rlsweep run DIR/plan.json --run ID --out OTHER</code> re-runs one run by hand; <code>manifest.json</code> lists the SHA-256 of every file of this folder.</p>",
         esc(&p.rlsweep),
         esc(&p.git_commit),
         esc(&p.libtorch),

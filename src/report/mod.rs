@@ -38,6 +38,8 @@ pub struct Written {
     pub figures: usize,
     /// Complete runs aggregated.
     pub runs: usize,
+    /// Runs left out as corrupt (`id: reason`).
+    pub corrupt: Vec<String>,
 }
 
 /// Writes summary/, figures/, index.html and manifest.json into `dir`.
@@ -69,5 +71,5 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
     store::write_atomic(&index, html::page(&summary, &figures, &provenance).as_bytes())?;
     store::write_manifest(dir)?;
     let runs = summary.configs.iter().map(|c| c.n).sum();
-    Ok(Written { index, figures: figures.len(), runs })
+    Ok(Written { index, figures: figures.len(), runs, corrupt: stats::corrupt_runs(&summary) })
 }

@@ -6,6 +6,7 @@ pub mod aggregate;
 pub mod robust;
 
 use crate::error::Error;
+use crate::integrity::{self, Stored};
 use crate::rng;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, RunInfo, Status};
@@ -67,8 +68,10 @@ impl Metric {
 pub struct StoredRun {
     /// What the plan says of it.
     pub planned: PlannedRun,
-    /// Its run.json, if it has finished (completed or failed).
+    /// Its run.json, if it has finished (completed or failed) and its files are intact.
     pub info: Option<RunInfo>,
+    /// Why its run folder cannot be trusted, when it is corrupt (then `info` is `None`).
+    pub corrupt: Option<String>,
     /// Its final return (completed runs only).
     pub final_return: Option<f64>,
 }
@@ -161,7 +164,14 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     let mut runs: Vec<StoredRun> = sweep
         .runs
         .iter()
-        .map(|r| StoredRun { planned: r.clone(), info: store::read_info(dir, &r.id), final_return: None })
+        .map(|r| {
+            let (info, corrupt) = match integrity::inspect(dir, &r.id) {
+                Stored::Intact(info) => (Some(info), None),
+                Stored::Corrupt(reason) => (None, Some(reason)),
+                Stored::Absent => (None, None),
+            };
+            StoredRun { planned: r.clone(), info, corrupt, final_return: None }
+        })
         .collect();
     let complete: Vec<&StoredRun> =
         runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).collect();
@@ -172,6 +182,12 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             (d.join(store::EPISODES_CSV), d.join(store::TESTS_CSV))
         })
         .collect();
+    // Hashes match, so these are the files as written; a CSV rlsweep did not
+    // write (a hand-made folder) still gets a located error, not a polars one.
+    for (episodes, tests) in &paths {
+        integrity::check_csv(episodes, &["episode", "steps", "return", "running_mean_100"], "episode")?;
+        integrity::check_csv(tests, &["episode", "mean", "std", "min", "max", "mean_steps"], "episode")?;
+    }
     let sources = |tests: bool| -> Vec<Source<'_>> {
         complete
             .iter()
@@ -242,6 +258,11 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     }
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary { sweep, runs, configs, per_episode, comparisons, durations, wall_s, total_s })
+}
+
+/// The corrupt runs of a summary, as `id: reason`.
+pub fn corrupt_runs(s: &Summary) -> Vec<String> {
+    s.runs.iter().filter_map(|r| r.corrupt.as_ref().map(|reason| format!("{}: {reason}", r.planned.id))).collect()
 }
 
 fn durations(runs: &[StoredRun]) -> (Vec<Durations>, f64, f64) {
@@ -343,6 +364,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         let status = match &r.info {
             Some(i) if i.status == Status::Completed => "completed",
             Some(_) => "failed",
+            None if r.corrupt.is_some() => "corrupt",
             None => "missing",
         };
         let _ = writeln!(

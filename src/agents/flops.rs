@@ -1,0 +1,108 @@
+//! Matrix-multiply work of one gradient update, counted from the network
+//! shapes, for comparing measured updates/s with the machine's matmul
+//! throughput (BENCHMARKS.md).
+//!
+//! Counting rule, per sample of the batch: a dense layer with `i` inputs and
+//! `o` outputs costs `i·o` multiply-accumulates (MACs) forward, `i·o` for its
+//! weight gradient and `i·o` for the gradient of its input. The input gradient
+//! of a network's first layer is only paid when that input itself needs a
+//! gradient (the actor's action fed into the critic for the policy loss).
+//! Element-wise work (activations, losses, Adam, Polyak averaging) is not
+//! counted: it is O(parameters) per update, not O(batch · parameters).
+
+use crate::spec::Algorithm;
+
+/// Layer shapes (inputs, outputs) of an MLP.
+fn layers(inputs: usize, hidden: &[usize], outputs: usize) -> Vec<(usize, usize)> {
+    let widths: Vec<usize> = std::iter::once(inputs).chain(hidden.iter().copied()).chain([outputs]).collect();
+    widths.windows(2).map(|w| (w[0], w[1])).collect()
+}
+
+/// MACs of one network pass, per sample.
+#[derive(Debug, Clone, Copy)]
+struct Net {
+    /// Forward pass.
+    forward: u64,
+    /// Input gradients of every layer but the first.
+    inner_input_grads: u64,
+    /// Input gradient of the first layer.
+    first_input_grad: u64,
+}
+
+impl Net {
+    fn new(inputs: usize, hidden: &[usize], outputs: usize) -> Self {
+        let shapes = layers(inputs, hidden, outputs);
+        let macs = |(i, o): &(usize, usize)| (i * o) as u64;
+        let forward = shapes.iter().map(macs).sum();
+        let first_input_grad = macs(&shapes[0]);
+        Net { forward, inner_input_grads: forward - first_input_grad, first_input_grad }
+    }
+
+    /// Forward, then backward to the weights (and the first layer's input when `input_grad`).
+    fn trained(&self, input_grad: bool) -> u64 {
+        self.forward + self.forward + self.inner_input_grads + if input_grad { self.first_input_grad } else { 0 }
+    }
+}
+
+/// Matrix-multiply MACs of one update of `algorithm`, per sample of the batch,
+/// as rlsweep's agents compute it (hidden widths `hidden`, critics take the
+/// concatenated observation and action). TD3's delayed actor step is averaged
+/// over `policy_delay` updates. Multiply by 2 · batch size for FLOPs per update.
+///
+/// The policy loss backpropagates through the critic into the action; autograd
+/// also computes the critic's weight gradients there (unused, as usually written),
+/// and they are counted.
+pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden: &[usize], policy_delay: usize) -> f64 {
+    let critic = Net::new(obs_dim + act_dim, hidden, 1);
+    match algorithm {
+        Algorithm::Ddpg => {
+            let actor = Net::new(obs_dim, hidden, act_dim);
+            let target = actor.forward + critic.forward;
+            let critic_step = critic.trained(false);
+            let actor_step = actor.trained(false) + critic.trained(true);
+            (target + critic_step + actor_step) as f64
+        }
+        Algorithm::Td3 => {
+            let actor = Net::new(obs_dim, hidden, act_dim);
+            let target = actor.forward + 2 * critic.forward;
+            let critic_step = 2 * critic.trained(false);
+            // The policy loss uses Q1 only.
+            let actor_step = actor.trained(false) + critic.trained(true);
+            (target + critic_step) as f64 + actor_step as f64 / policy_delay.max(1) as f64
+        }
+        Algorithm::Sac | Algorithm::SacAutotune => {
+            // The actor outputs a mean and a log σ per action dimension.
+            let actor = Net::new(obs_dim, hidden, 2 * act_dim);
+            let target = actor.forward + 2 * critic.forward;
+            let critic_step = 2 * critic.trained(false);
+            let actor_step = actor.trained(false) + 2 * critic.trained(true);
+            (target + critic_step + actor_step) as f64
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sac_count_matches_a_hand_count() {
+        // Pendulum (obs 3, action 1), hidden 256×256. Actor 3→256→256→2 and critic
+        // 4→256→256→1 are both 66,816 MACs forward.
+        // target: actor + 2 critics forward                      = 3 · 66,816 = 200,448
+        // critics: 2 · (forward + weights + inner inputs 65,792) = 2 · 199,424 = 398,848
+        // policy: actor fwd 66,816 + 2 critics fwd/weights/all inputs 2 · 200,448
+        //         + actor weights 66,816 + actor inner inputs 66,048       = 600,576
+        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1), 1_199_872.0);
+        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1), 1_199_872.0);
+    }
+
+    #[test]
+    fn ddpg_and_td3_counts_match_a_hand_count() {
+        // Actor 3→256→256→1: 66,560 forward, 65,792 inner inputs; critic 66,816 / 65,792.
+        // DDPG: target 133,376 + critic 199,424 + policy (66,560 + 200,448 + 66,560 + 65,792).
+        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1), 732_160.0);
+        // TD3: target 66,560 + 2 · 66,816; critics 2 · 199,424; policy 399,360 every 2nd update.
+        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2), 200_192.0 + 398_848.0 + 399_360.0 / 2.0);
+    }
+}

@@ -1,0 +1,171 @@
+//! `rlsweep verify DIR`: re-runs a seeded sample of a sweep folder's complete
+//! runs into a temporary folder and compares their CSVs' SHA-256 with the
+//! stored run.json — the user's proof that a report reproduces on their machine.
+
+use crate::exec::short;
+use crate::integrity::{self, Stored};
+use crate::spec::sweep::PlannedRun;
+use crate::store::{self, Status, Times};
+use crate::{rng, train, Error};
+use rayon::prelude::*;
+use std::path::Path;
+use std::time::SystemTime;
+
+/// How many runs to re-run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sample {
+    /// This many, chosen with the seeded generator (all of them if fewer are complete).
+    Count(usize),
+    /// Every complete run.
+    All,
+}
+
+impl std::str::FromStr for Sample {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "all" => Ok(Sample::All),
+            _ => match s.parse::<usize>() {
+                Ok(k) if k >= 1 => Ok(Sample::Count(k)),
+                _ => Err(format!("`{s}` is neither a count of runs (1 or more) nor `all`")),
+            },
+        }
+    }
+}
+
+/// What re-running one run showed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Both CSVs hash as stored.
+    Reproduced,
+    /// A CSV differs: which, and its first differing line (1-based) on each side.
+    Differs { file: &'static str, line: usize, stored: String, rerun: String },
+}
+
+/// The result of a verification.
+#[derive(Debug, Clone)]
+pub struct Verification {
+    /// Each re-run run, in plan order.
+    pub runs: Vec<(PlannedRun, Outcome)>,
+    /// Runs left out because their files do not match their run.json (`id: reason`).
+    pub corrupt: Vec<String>,
+}
+
+/// Picks the runs to re-run: `sample` of the complete, intact runs, drawn
+/// with a generator seeded by `seed`, returned in plan order.
+pub fn choose(complete: &[PlannedRun], sample: Sample, seed: u64) -> Vec<PlannedRun> {
+    let k = match sample {
+        Sample::All => complete.len(),
+        Sample::Count(k) => k.min(complete.len()),
+    };
+    let mut picked = rand::seq::index::sample(&mut rng::seeded(seed), complete.len(), k).into_vec();
+    picked.sort_unstable();
+    picked.into_iter().map(|i| complete[i].clone()).collect()
+}
+
+/// Re-runs the chosen runs of `dir` (in parallel, on rayon's pool) and compares them.
+pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Error> {
+    let sweep = store::read_plan(dir)?;
+    let mut complete = Vec::new();
+    let mut corrupt = Vec::new();
+    for run in &sweep.runs {
+        match integrity::inspect(dir, &run.id) {
+            Stored::Intact(info) if info.status == Status::Completed => complete.push(run.clone()),
+            Stored::Corrupt(reason) => corrupt.push(format!("{}: {reason}", run.id)),
+            _ => {}
+        }
+    }
+    let chosen = choose(&complete, sample, seed);
+    let tmp = tempfile::Builder::new()
+        .prefix("rlsweep-verify-")
+        .tempdir()
+        .map_err(|source| Error::Io { path: std::env::temp_dir(), source })?;
+    eprintln!("rlsweep: re-running {} of {} complete runs into {}", chosen.len(), complete.len(), tmp.path().display());
+    let outcomes: Vec<Result<Outcome, Error>> = chosen.par_iter().map(|run| rerun(dir, tmp.path(), run)).collect();
+    let mut runs = Vec::new();
+    for (run, outcome) in chosen.into_iter().zip(outcomes) {
+        runs.push((run, outcome?));
+    }
+    Ok(Verification { runs, corrupt })
+}
+
+fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
+    let started = SystemTime::now();
+    let result = train::train(&run.spec, |_| {})?;
+    let times = Times { started, finished: SystemTime::now() };
+    let new_dir = store::write_run(tmp, &run.spec, &result, times)?;
+    let stored_dir = store::run_dir(dir, &run.id);
+    for file in [store::EPISODES_CSV, store::TESTS_CSV] {
+        let read = |d: &Path| {
+            let path = d.join(file);
+            std::fs::read_to_string(&path).map_err(|source| Error::ReadInput { path, source })
+        };
+        let (stored, rerun) = (read(&stored_dir)?, read(&new_dir)?);
+        if stored != rerun {
+            let (line, stored, rerun) = first_difference(&stored, &rerun);
+            eprintln!("rlsweep: re-ran {}: {file} differs", short(&run.id));
+            return Ok(Outcome::Differs { file, line, stored, rerun });
+        }
+    }
+    eprintln!("rlsweep: re-ran {}: same bytes", short(&run.id));
+    Ok(Outcome::Reproduced)
+}
+
+/// The first line (1-based) where two texts differ, and that line on each side
+/// (`<end of file>` past the end of one).
+pub fn first_difference(a: &str, b: &str) -> (usize, String, String) {
+    let (mut la, mut lb) = (a.lines(), b.lines());
+    let mut n = 0;
+    loop {
+        n += 1;
+        match (la.next(), lb.next()) {
+            (Some(x), Some(y)) if x == y => continue,
+            (None, None) => return (n, "<end of file>".into(), "<end of file>".into()),
+            (x, y) => {
+                let show = |l: Option<&str>| l.map_or("<end of file>".to_owned(), str::to_owned);
+                return (n, show(x), show(y));
+            }
+        }
+    }
+}
+
+/// One line per run: `reproduced` or `differs` with the first differing line.
+pub fn describe(run: &PlannedRun, outcome: &Outcome) -> String {
+    let who = format!("{}  {} seed {}", short(&run.id), run.config, run.seed);
+    match outcome {
+        Outcome::Reproduced => format!("reproduced  {who}"),
+        Outcome::Differs { file, line, stored, rerun } => {
+            format!("differs     {who}: {file} line {line}: stored `{stored}`, re-run `{rerun}`")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_difference_finds_the_line() {
+        assert_eq!(first_difference("a\nb\nc\n", "a\nx\nc\n"), (2, "b".into(), "x".into()));
+        assert_eq!(first_difference("a\nb\n", "a\n"), (2, "b".into(), "<end of file>".into()));
+    }
+
+    #[test]
+    fn the_sample_is_seeded_and_in_plan_order() {
+        let sweep = crate::spec::sweep::parse_sweep("name: t\nseeds: 10\nparams: {episodes: 1}\n", Path::new("t.yaml"))
+            .unwrap();
+        let a = choose(&sweep.runs, Sample::Count(3), 7);
+        assert_eq!(a.len(), 3);
+        assert_eq!(a, choose(&sweep.runs, Sample::Count(3), 7));
+        assert!(a.windows(2).all(|w| w[0].seed < w[1].seed));
+        assert_ne!(
+            (0..5).map(|s| choose(&sweep.runs, Sample::Count(3), s)).collect::<Vec<_>>()[..],
+            vec![a.clone(); 5][..],
+            "different seeds should pick differently"
+        );
+        assert_eq!(choose(&sweep.runs, Sample::All, 0).len(), 10);
+        assert_eq!(choose(&sweep.runs, Sample::Count(50), 0).len(), 10);
+        assert!("0".parse::<Sample>().is_err() && "all".parse::<Sample>() == Ok(Sample::All));
+    }
+}

@@ -1,0 +1,279 @@
+//! The regression check, `verify` and the integrity of stored runs, through the
+//! `rlsweep` binary: real smoke sweeps for the check's verdicts, synthetic
+//! folders (no training) for corrupt and malformed inputs.
+
+mod common;
+
+use common::{learning_curves, synthetic_folder};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rlsweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).output().unwrap()
+}
+
+fn text(out: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
+}
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// sweeps/smoke.yaml with `edit` applied to its text.
+fn smoke_variant(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let source = std::fs::read_to_string(repo("sweeps/smoke.yaml")).unwrap();
+    let path = dir.join(format!("{name}.yaml"));
+    std::fs::write(&path, edit(source)).unwrap();
+    path
+}
+
+fn sweep(file: &Path, out: &Path) {
+    let o = rlsweep(&["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+fn check(dir: &Path, baseline: &Path) -> (i32, String, serde_json::Value) {
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--baseline", baseline.to_str().unwrap()]);
+    let json = std::fs::read_to_string(dir.join("check.json")).map(|t| serde_json::from_str(&t).unwrap());
+    (o.status.code().unwrap(), text(&o), json.unwrap_or(serde_json::Value::Null))
+}
+
+fn verdicts(check_json: &serde_json::Value) -> Vec<String> {
+    check_json["rows"].as_array().unwrap().iter().map(|r| r["verdict"].as_str().unwrap().to_owned()).collect()
+}
+
+/// One test, so the four smoke sweeps share one baseline: (1) the same seeds
+/// again are identical, (2) other seeds are consistent, (3) a sabotaged
+/// critic (learning rate 0) regresses, (4) a baseline whose ids come from
+/// another version falls back to the statistical test.
+#[test]
+fn the_check_tells_identical_consistent_and_regressed_smoke_sweeps_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (base_dir, baseline) = (tmp.path().join("base"), tmp.path().join("baselines/smoke.json"));
+    let smoke = repo("sweeps/smoke.yaml");
+    sweep(&smoke, &base_dir);
+    let o = rlsweep(&["check", base_dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
+    assert_eq!(written["configs"].as_object().unwrap().len(), 4);
+
+    // (1) Same seeds, same code: every configuration identical.
+    let again = tmp.path().join("again");
+    sweep(&smoke, &again);
+    let (code, out, json) = check(&again, &baseline);
+    assert_eq!(code, 0, "{out}");
+    assert_eq!(verdicts(&json), vec!["identical"; 4], "{out}");
+    assert!(out.contains("identical"), "the table goes to stdout: {out}");
+
+    // (2) Other seeds: not identical, not regressed.
+    let other = smoke_variant(tmp.path(), "other-seeds", |s| s.replace("seeds: 4", "seeds: [100, 101, 102, 103]"));
+    let other_dir = tmp.path().join("other");
+    sweep(&other, &other_dir);
+    let (code, out, json) = check(&other_dir, &baseline);
+    assert_eq!(code, 0, "{out}");
+    for v in verdicts(&json) {
+        assert!(v == "consistent" || v == "improved", "{out}");
+    }
+
+    // (3) Sabotage: critics that never learn. Same grid labels, other ids.
+    let sabotaged = smoke_variant(tmp.path(), "sabotaged", |s| s.replace("critic_lr: 2e-3", "critic_lr: 0.0"));
+    let sabotaged_dir = tmp.path().join("sabotaged");
+    sweep(&sabotaged, &sabotaged_dir);
+    let (code, out, json) = check(&sabotaged_dir, &baseline);
+    assert_eq!(code, 1, "{out}");
+    assert!(verdicts(&json).iter().all(|v| v == "regressed"), "{out}");
+    assert!(out.contains("REGRESSED"), "{out}");
+
+    // (4) A baseline from "another version": every id different, the values the same.
+    let mut foreign = written.clone();
+    foreign["rlsweep"] = "0.0.1".into();
+    for config in foreign["configs"].as_object_mut().unwrap().values_mut() {
+        for run in config["runs"].as_array_mut().unwrap() {
+            let id = run["run_id"].as_str().unwrap().replace(|c: char| c != '0', "f");
+            run["run_id"] = id.into();
+        }
+    }
+    let foreign_path = tmp.path().join("foreign.json");
+    std::fs::write(&foreign_path, serde_json::to_string_pretty(&foreign).unwrap()).unwrap();
+    let (code, out, json) = check(&again, &foreign_path);
+    assert_eq!(code, 0, "{out}");
+    assert_eq!(verdicts(&json), vec!["consistent"; 4], "{out}");
+    assert!(json["rows"][0]["p"].as_f64().is_some(), "the statistical test ran: {out}");
+}
+
+const FIXTURE: &str = "
+name: fixture
+seeds: 4
+grid:
+  algorithm: [ddpg, sac]
+params:
+  episodes: 40
+report:
+  final_return: {last_tests: 2}
+";
+
+/// A synthetic sweep folder of 2 configurations × 4 runs.
+fn fixture(dir: &Path) {
+    let runs: Vec<_> = (0..2).flat_map(|c| learning_curves(4, 40, 100.0 * c as f64)).collect();
+    synthetic_folder(dir, FIXTURE, &runs);
+}
+
+fn first_run(dir: &Path) -> PathBuf {
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    dir.join("runs").join(plan["runs"][0]["id"].as_str().unwrap())
+}
+
+#[test]
+fn a_run_with_one_flipped_byte_is_corrupt_everywhere_and_the_rest_is_still_done() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    fixture(&dir);
+    let baseline = tmp.path().join("baseline.json");
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    let run = first_run(&dir);
+    let csv = run.join("tests.csv");
+    let mut bytes = std::fs::read(&csv).unwrap();
+    let i = bytes.len() / 2;
+    bytes[i] ^= 0x01;
+    std::fs::write(&csv, bytes).unwrap();
+    let id = run.file_name().unwrap().to_str().unwrap().to_owned();
+
+    let o = rlsweep(&["report", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains(&id[..12]) && text(&o).contains("tests.csv does not match"), "{}", text(&o));
+    // The report was still written, without the corrupt run, which it lists.
+    let finals = std::fs::read_to_string(dir.join("summary/final_returns.csv")).unwrap();
+    let row = finals.lines().find(|l| l.starts_with(&id)).unwrap();
+    assert!(row.contains(",corrupt,") && row.ends_with(','), "{row}");
+    let stats = std::fs::read_to_string(dir.join("summary/final_stats.csv")).unwrap();
+    assert!(stats.lines().nth(1).unwrap().contains(",3,0,"), "3 runs aggregated: {stats}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.contains("corrupt: tests.csv does not match"), "index.html lists it");
+
+    // check: the other runs are compared, the corrupt one is named, exit 1.
+    let (code, out, json) = check(&dir, &baseline);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains(&id[..12]), "{out}");
+    assert_eq!(json["corrupt"].as_array().unwrap().len(), 1);
+    assert_eq!(json["regressed"], 0);
+
+    // status shows it, and verify leaves it out and exits 1.
+    let o = rlsweep(&["status", dir.to_str().unwrap()]);
+    assert!(text(&o).contains("corrupt"), "{}", text(&o));
+
+    // Half-deleted: a run folder without its run.json is corrupt too.
+    std::fs::remove_file(run.join("run.json")).unwrap();
+    let o = rlsweep(&["report", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("run.json cannot be read"), "{}", text(&o));
+}
+
+#[test]
+fn verify_reproduces_real_runs_and_points_at_the_first_differing_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("tiny");
+    let file = tmp.path().join("tiny.yaml");
+    std::fs::write(
+        &file,
+        "name: tiny\nseeds: 3\nparams:\n  episodes: 3\n  episode_max_len: 50\n  random_episodes: 1\n  batch_size: 16\n  replay_min_size: 50\n  hidden: [16]\n  test: {every_n_episode: 3, n_tests: 2}\n",
+    )
+    .unwrap();
+    sweep(&file, &dir);
+    let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let outcomes = |out: &str, word: &str| out.lines().filter(|l| l.starts_with(word)).count();
+    assert_eq!(outcomes(&text(&o), "reproduced"), 3, "{}", text(&o));
+
+    // A stored CSV edited consistently (hash updated): verify catches the difference.
+    let run = first_run(&dir);
+    let episodes = run.join("episodes.csv");
+    let original = std::fs::read_to_string(&episodes).unwrap();
+    let mut lines: Vec<String> = original.lines().map(str::to_owned).collect();
+    let cells: Vec<&str> = lines[2].split(',').collect();
+    let edited_line = format!("{},{},{},{}", cells[0], cells[1], "-1.5", cells[3..].join(","));
+    lines[2] = edited_line.clone();
+    let edited = lines.join("\n") + "\n";
+    std::fs::write(&episodes, &edited).unwrap();
+    let info_path = run.join("run.json");
+    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&info_path).unwrap()).unwrap();
+    info["sha256"]["episodes.csv"] = rlsweep::store::sha256_hex(edited.as_bytes()).into();
+    std::fs::write(&info_path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let out = text(&o);
+    assert!(out.contains("differs") && out.contains("episodes.csv line 3"), "{out}");
+    assert!(out.contains(&edited_line), "{out}");
+    assert_eq!(outcomes(&out, "reproduced"), 2, "{out}");
+
+    // A seeded sample of 1 is the same run each time.
+    let pick = |seed: &str| {
+        let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "1", "--seed", seed]);
+        text(&o)
+            .lines()
+            .filter(|l| l.starts_with("reproduced") || l.starts_with("differs"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(pick("3"), pick("3"));
+}
+
+#[test]
+fn bad_inputs_exit_2_with_the_file_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Not a sweep folder.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    for args in [vec!["report"], vec!["check", "--write-baseline", "b.json"], vec!["verify"]] {
+        let mut full = vec![args[0], empty.to_str().unwrap()];
+        full.extend(&args[1..]);
+        let o = rlsweep(&full);
+        assert_eq!(o.status.code(), Some(2), "{full:?}: {}", text(&o));
+        assert!(text(&o).contains("not a sweep output folder") && text(&o).contains("plan.json"), "{}", text(&o));
+    }
+    assert_eq!(std::fs::read_dir(&empty).unwrap().count(), 0, "nothing written");
+
+    // A CSV whose hash matches but whose contents are not numbers: file, line, column.
+    let dir = tmp.path().join("sweep");
+    fixture(&dir);
+    let o = rlsweep(&["report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let index_before = std::fs::read(dir.join("index.html")).unwrap();
+    let run = first_run(&dir);
+    let tests = run.join("tests.csv");
+    let original = std::fs::read_to_string(&tests).unwrap();
+    let mut lines: Vec<String> = original.lines().map(str::to_owned).collect();
+    let mut cells: Vec<String> = lines[2].split(',').map(str::to_owned).collect();
+    cells[1] = "n/a".into();
+    lines[2] = cells.join(",");
+    let edited = lines.join("\n") + "\n";
+    std::fs::write(&tests, &edited).unwrap();
+    let info_path = run.join("run.json");
+    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&info_path).unwrap()).unwrap();
+    info["sha256"]["tests.csv"] = rlsweep::store::sha256_hex(edited.as_bytes()).into();
+    std::fs::write(&info_path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let o = rlsweep(&["report", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let expected = format!("{}:3:2:", tests.display());
+    assert!(text(&o).contains(&expected) && text(&o).contains("n/a"), "{}", text(&o));
+    assert_eq!(std::fs::read(dir.join("index.html")).unwrap(), index_before, "the old report is untouched");
+
+    // A malformed baseline: file and line; no check.json.
+    let clean = tmp.path().join("clean");
+    fixture(&clean);
+    let bad = tmp.path().join("bad.json");
+    std::fs::write(&bad, "{\n  \"format\": 1,\n  \"sweep\": \"fixture\",\n  \"last_tests\": \"two\"\n}\n").unwrap();
+    let (code, out, json) = check(&clean, &bad);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains(&format!("{}:4:", bad.display())), "{out}");
+    assert!(json.is_null(), "no check.json written");
+    let o = rlsweep(&["check", clean.to_str().unwrap(), "--baseline", "/nonexistent/baseline.json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = rlsweep(&["check", clean.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "--baseline or --write-baseline is required: {}", text(&o));
+    let o = rlsweep(&["check", clean.to_str().unwrap(), "--baseline", bad.to_str().unwrap(), "--alpha", "2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}

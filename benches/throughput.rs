@@ -67,7 +67,7 @@ fn matmul_flops(m: i64) -> f64 {
     let (a, b, out) = (random(m, 256), random(256, 256), tch::Tensor::zeros([m, 256], tch::kind::FLOAT_CPU));
     let rate = best_rate(PRODUCTS, || {
         for _ in 0..PRODUCTS {
-            black_box(a.mm_out(&out, &b));
+            let _ = black_box(a.mm_out(&out, &b));
         }
     });
     rate * 2.0 * (m * 256 * 256) as f64

@@ -16,7 +16,7 @@ usage: cargo xtask <command>
 
 commands:
   sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...`
-  test                  provision, then run every test (what CI runs)
+  test                  provision, run every test, then the smoke sweep's regression gate (what CI runs)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
@@ -54,11 +54,15 @@ fn run(args: &[String]) -> Result<ExitCode> {
             ensure_chromium()?;
             // The browser test of the report may not skip here.
             std::env::set_var("RLSWEEP_REQUIRE_BROWSER", "1");
-            cargo(&root, &["test", "--workspace", "--release"])
+            let tested = cargo(&root, &["test", "--workspace", "--release"])?;
+            if tested != ExitCode::SUCCESS {
+                return Ok(tested);
+            }
+            smoke_gate(&root)
         }
         "bench" => {
             libtorch::provision(&root)?;
-            cargo(&root, &["bench", "--package", "rlsweep", "--bench", "throughput"])
+            cargo(&root, &["bench", "--workspace", "--bench", "throughput"])
         }
         "learn" => {
             let Some(name) = args.get(1) else {
@@ -114,6 +118,34 @@ fn run(args: &[String]) -> Result<ExitCode> {
             Ok(ExitCode::from(2))
         }
     }
+}
+
+/// The end-to-end gate after the tests: the smoke sweep from scratch, its
+/// report, the regression check against the committed baseline, and `verify`
+/// of two runs. The binary is the one `cargo test --release` just built.
+fn smoke_gate(root: &Path) -> Result<ExitCode> {
+    let rlsweep = root.join("target/release/rlsweep");
+    let out = root.join("target/ci-smoke");
+    if out.exists() {
+        std::fs::remove_dir_all(&out).with_context(|| format!("cannot remove {}", out.display()))?;
+    }
+    let out = out.to_string_lossy().into_owned();
+    let steps: [&[&str]; 4] = [
+        &["sweep", "sweeps/smoke.yaml", "--out", &out],
+        &["report", &out],
+        &["check", &out, "--baseline", "sweeps/baselines/smoke.json"],
+        &["verify", &out, "--sample", "2"],
+    ];
+    for args in steps {
+        eprintln!("xtask: rlsweep {}", args.join(" "));
+        let status = Command::new(&rlsweep).args(args).current_dir(root).status().context("cannot run rlsweep")?;
+        if !status.success() {
+            eprintln!("xtask: the smoke gate failed at `rlsweep {}`", args.join(" "));
+            return Ok(exit_code(status));
+        }
+    }
+    eprintln!("xtask: smoke gate passed (sweep, report, check against sweeps/baselines/smoke.json, verify)");
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Installs Debian's chromium (for the report's browser test) when it is absent.

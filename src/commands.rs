@@ -26,15 +26,28 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
         return Ok(store::run_dir(&out, &id));
     }
     eprintln!("rlsweep: run {id}: {} {} {} seed {}", spec.algorithm, spec.replay, spec.env, spec.seed);
-    train_and_store(&spec, &out, print_progress)
+    train_and_store(&spec, &out, existing(force), print_progress)
+}
+
+fn existing(force: bool) -> store::Existing {
+    if force {
+        store::Existing::Replace
+    } else {
+        store::Existing::Keep
+    }
 }
 
 /// Trains `spec` and writes its folder under `out`; failures are written too.
-pub fn train_and_store(spec: &RunSpec, out: &Path, progress: impl FnMut(Progress)) -> Result<PathBuf, Error> {
+pub fn train_and_store(
+    spec: &RunSpec,
+    out: &Path,
+    existing: store::Existing,
+    progress: impl FnMut(Progress),
+) -> Result<PathBuf, Error> {
     let started = SystemTime::now();
     let result = train::train(spec, progress)?;
     let times = Times { started, finished: SystemTime::now() };
-    let dir = store::write_run(out, spec, &result, times)?;
+    let dir = store::write_run(out, spec, &result, times, existing)?;
     match result.failure {
         None => Ok(dir),
         Some(reason) => Err(Error::RunFailed { id: spec::run_id(spec), reason, dir }),
@@ -152,6 +165,37 @@ pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: 
     Ok(())
 }
 
+/// `rlsweep sweep FILE --backend slurm …`: submits the missing runs as one job
+/// array, follows it (unless `--no-wait` or `--dry-run`), then reports.
+/// Prints the output folder (or, with `--no-wait`, the job id) on stdout.
+pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm::Options) -> Result<(), Error> {
+    let source = std::fs::read_to_string(sweep_path)
+        .map_err(|source| Error::ReadInput { path: sweep_path.to_owned(), source })?;
+    let sweep = parse_sweep(&source, sweep_path)?;
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
+    match crate::slurm::sweep(&sweep, &source, &out, options)? {
+        crate::slurm::Submitted::DryRun(path) => {
+            eprintln!("rlsweep: dry run: the script is {} (nothing submitted)", path.display());
+            return Ok(());
+        }
+        crate::slurm::Submitted::Job { id, followed: false, .. } => {
+            println!("{id}");
+            return Ok(());
+        }
+        crate::slurm::Submitted::NothingToDo => {
+            eprintln!("rlsweep: every run of {} is complete in {}", sweep.name, out.display());
+        }
+        crate::slurm::Submitted::Job { .. } => {}
+    }
+    report(&out)?;
+    println!("{}", out.display());
+    let incomplete = crate::slurm::incomplete(&sweep, &out);
+    if !incomplete.is_empty() {
+        return Err(Error::RunsFailed { failed: incomplete });
+    }
+    Ok(())
+}
+
 /// `rlsweep run SWEEP.yaml|plan.json --run ID [--out DIR]`: trains one run
 /// of a sweep (by id or unique id prefix) into the sweep's output folder.
 pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> Result<PathBuf, Error> {
@@ -179,7 +223,7 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
     }
     eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
     store::begin_run(&out, &run.id)?;
-    train_and_store(&run.spec, &out, print_progress)
+    train_and_store(&run.spec, &out, existing(force), print_progress)
 }
 
 /// `rlsweep report DIR`: summary CSVs, figures, index.html and manifest.json.

@@ -69,6 +69,10 @@ pub enum Error {
     /// `verify` re-ran runs whose CSVs differ from the stored ones.
     #[error("{runs} run(s) did not reproduce (see above)")]
     NotReproduced { runs: usize },
+    /// The Slurm backend cannot submit: no sbatch, sbatch refused the job, or
+    /// the output folder is not writable.
+    #[error("{message}")]
+    Slurm { message: String },
     /// An input file that cannot be read.
     #[error("cannot read {}: {source}", path.display())]
     ReadInput {
@@ -98,6 +102,7 @@ impl Error {
         match self {
             Error::UnknownEnv { .. }
             | Error::NotASweepFolder { .. }
+            | Error::Slurm { .. }
             | Error::Parse { .. }
             | Error::InvalidSpec { .. }
             | Error::ReadInput { .. }

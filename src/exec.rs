@@ -90,7 +90,8 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
                 let Some(run) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     break;
                 };
-                let outcome = run_one(run, out, worker, display);
+                let existing = if options.force { store::Existing::Replace } else { store::Existing::Keep };
+                let outcome = run_one(run, out, existing, worker, display);
                 display.finished(worker, run, &outcome);
                 outcomes.lock().expect("no worker panics while holding the lock").push(((*run).clone(), outcome));
             });
@@ -133,7 +134,7 @@ enum Outcome {
 }
 
 /// Trains one run in isolation: a panic becomes a failed run, not a dead sweep.
-fn run_one(run: &PlannedRun, out: &Path, worker: usize, display: &Display) -> Outcome {
+fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usize, display: &Display) -> Outcome {
     if let Err(e) = store::begin_run(out, &run.id) {
         return Outcome::Error(e.to_string());
     }
@@ -151,7 +152,7 @@ fn run_one(run: &PlannedRun, out: &Path, worker: usize, display: &Display) -> Ou
     let times = Times { started, finished: SystemTime::now() };
     let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
     let failure = result.failure.clone();
-    match store::write_run(out, &run.spec, &result, times) {
+    match store::write_run(out, &run.spec, &result, times, existing) {
         Err(e) => Outcome::Error(e.to_string()),
         Ok(_) => match failure {
             None => Outcome::Completed { seconds },

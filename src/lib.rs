@@ -17,6 +17,7 @@ pub mod replay;
 pub mod report;
 pub mod rng;
 pub mod runtime;
+pub mod slurm;
 pub mod spec;
 pub mod stats;
 pub mod store;

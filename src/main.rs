@@ -17,6 +17,15 @@ struct Cli {
     command: Command,
 }
 
+/// Where the runs of a sweep train.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Backend {
+    /// A rayon pool on this machine
+    Local,
+    /// One Slurm job array (sbatch, squeue)
+    Slurm,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// List the runs of a sweep file, their ids, and what is done or still to do
@@ -31,15 +40,42 @@ enum Command {
     Sweep {
         /// The sweep file (YAML)
         sweep: PathBuf,
-        /// Runs trained in parallel (default: the number of cores)
+        /// Runs trained in parallel (default: the number of cores; local backend)
         #[arg(long)]
         jobs: Option<usize>,
-        /// Redo runs that are already complete
+        /// Redo runs that are already complete (local backend)
         #[arg(long)]
         force: bool,
-        /// Output folder (default: reports/<sweep name>/)
+        /// Output folder (default: reports/<sweep name>/); for Slurm, on a filesystem the nodes share
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Where runs train: this machine, or one Slurm job array
+        #[arg(long, value_enum, default_value = "local")]
+        backend: Backend,
+        /// Slurm: the partition
+        #[arg(long, help_heading = "Slurm backend")]
+        partition: Option<String>,
+        /// Slurm: time limit per run (e.g. 30, 2:00:00, 1-0)
+        #[arg(long, help_heading = "Slurm backend")]
+        time: Option<String>,
+        /// Slurm: CPUs per run (libtorch threads)
+        #[arg(long, default_value_t = 1, help_heading = "Slurm backend")]
+        cpus_per_task: usize,
+        /// Slurm: memory per run (e.g. 2G)
+        #[arg(long, help_heading = "Slurm backend")]
+        mem: Option<String>,
+        /// Slurm: at most K runs at once (the array's %K)
+        #[arg(long, value_name = "K", help_heading = "Slurm backend")]
+        max_parallel: Option<usize>,
+        /// Slurm: one more sbatch option (repeatable), e.g. --sbatch-arg=--account=lab
+        #[arg(long, value_name = "ARG", allow_hyphen_values = true, help_heading = "Slurm backend")]
+        sbatch_arg: Vec<String>,
+        /// Slurm: submit, print the job id and return
+        #[arg(long, help_heading = "Slurm backend")]
+        no_wait: bool,
+        /// Slurm: write and print the sbatch script, submit nothing
+        #[arg(long, help_heading = "Slurm backend")]
+        dry_run: bool,
     },
     /// Train one run, from a RunSpec (JSON) or one run of a sweep file
     Run {
@@ -54,6 +90,9 @@ enum Command {
         /// Redo the run even if it is already complete there
         #[arg(long)]
         force: bool,
+        /// libtorch threads (a Slurm task passes its CPU count)
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
     /// Aggregate stored runs into summary CSVs, figures and index.html
     Report {
@@ -132,15 +171,43 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Error> {
     match command {
-        Command::Run { spec, run: None, out, force } => {
-            println!("{}", commands::run(&spec, out.as_deref(), force)?.display());
-        }
-        Command::Run { spec, run: Some(id), out, force } => {
-            println!("{}", commands::run_from_plan(&spec, &id, out.as_deref(), force)?.display());
+        Command::Run { spec, run, out, force, threads } => {
+            rlsweep::runtime::set_threads(threads);
+            let dir = match run {
+                None => commands::run(&spec, out.as_deref(), force)?,
+                Some(id) => commands::run_from_plan(&spec, &id, out.as_deref(), force)?,
+            };
+            println!("{}", dir.display());
         }
         Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
-        Command::Sweep { sweep, jobs, force, out } => {
+        Command::Sweep { sweep, jobs, force, out, backend: Backend::Local, .. } => {
             commands::sweep(&sweep, out.as_deref(), jobs, force)?;
+        }
+        Command::Sweep {
+            sweep,
+            out,
+            backend: Backend::Slurm,
+            partition,
+            time,
+            cpus_per_task,
+            mem,
+            max_parallel,
+            sbatch_arg,
+            no_wait,
+            dry_run,
+            ..
+        } => {
+            let options = rlsweep::slurm::Options {
+                partition,
+                time,
+                cpus_per_task,
+                mem,
+                max_parallel,
+                sbatch_args: sbatch_arg,
+                no_wait,
+                dry_run,
+            };
+            commands::sweep_slurm(&sweep, out.as_deref(), &options)?;
         }
         Command::Status { dir } => commands::status(&dir)?,
         Command::Report { dir } => println!("{}", commands::report(&dir)?.display()),

@@ -23,3 +23,10 @@ pub fn init() {
         tch::set_num_interop_threads(1);
     });
 }
+
+/// Sets libtorch's intra-op threads (a Slurm task given several CPUs uses
+/// them all). More than one thread may change the low bits of results: run
+/// ids do not record it, so keep 1 where byte-identical CSVs matter.
+pub fn set_threads(threads: usize) {
+    tch::set_num_threads(threads.clamp(1, 1024) as i32);
+}

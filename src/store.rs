@@ -148,14 +148,31 @@ fn write_synced(path: &Path, contents: &[u8]) -> Result<(), Error> {
     file.sync_all().map_err(io_err(path))
 }
 
-/// Writes a finished run (completed or failed) to `<out>/runs/<id>/`, through
-/// `<id>.partial/` and a rename; an earlier folder of the same id is replaced.
-/// Returns the run folder.
-pub fn write_run(out: &Path, spec: &RunSpec, result: &RunResult, times: Times) -> Result<PathBuf, Error> {
+/// What [`write_run`] does when `<out>/runs/<id>/` already holds a complete run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Existing {
+    /// Replace it (`--force`).
+    Replace,
+    /// Keep it and discard the new copy: another process (a requeued or
+    /// duplicate Slurm task) finished the same run first. Failed or corrupt
+    /// folders are still replaced.
+    Keep,
+}
+
+/// Writes a finished run (completed or failed) to `<out>/runs/<id>/`: into a
+/// folder of this process's own, then renamed into place, so two processes
+/// writing the same run never mix files. Returns the run folder.
+pub fn write_run(
+    out: &Path,
+    spec: &RunSpec,
+    result: &RunResult,
+    times: Times,
+    existing: Existing,
+) -> Result<PathBuf, Error> {
     let id = spec::run_id(spec);
     let runs = out.join("runs");
     fs::create_dir_all(&runs).map_err(io_err(&runs))?;
-    let partial = runs.join(format!("{id}.partial"));
+    let partial = runs.join(format!("{id}.partial.{}-{}", hostname(), std::process::id()));
     if partial.exists() {
         fs::remove_dir_all(&partial).map_err(io_err(&partial))?;
     }
@@ -197,20 +214,30 @@ pub fn write_run(out: &Path, spec: &RunSpec, result: &RunResult, times: Times) -
     write_synced(&partial.join(RUN_JSON), info_json.as_bytes())?;
 
     let dir = run_dir(out, &id);
-    if dir.exists() {
-        // Move the old folder aside first: a rename cannot replace a non-empty folder.
-        let old = runs.join(format!("{id}.replaced-{}", std::process::id()));
-        fs::rename(&dir, &old).map_err(io_err(&dir))?;
-        fs::rename(&partial, &dir).map_err(io_err(&dir))?;
-        fs::remove_dir_all(&old).map_err(io_err(&old))?;
-    } else {
-        fs::rename(&partial, &dir).map_err(io_err(&dir))?;
+    // A rename onto a non-empty folder fails: exactly one of two writers wins.
+    if fs::rename(&partial, &dir).is_err() {
+        if existing == Existing::Keep && is_complete(out, &id) {
+            fs::remove_dir_all(&partial).map_err(io_err(&partial))?;
+        } else {
+            // Move the old folder aside first, then put ours in its place.
+            let old = runs.join(format!("{id}.replaced-{}", std::process::id()));
+            fs::rename(&dir, &old).map_err(io_err(&dir))?;
+            fs::rename(&partial, &dir).map_err(io_err(&dir))?;
+            fs::remove_dir_all(&old).map_err(io_err(&old))?;
+        }
     }
+    // The in-flight marker of begin_run has done its work.
+    let _ = fs::remove_dir(runs.join(format!("{id}.partial")));
     // Make the rename itself durable.
     if let Ok(d) = File::open(&runs) {
         let _ = d.sync_all();
     }
     Ok(dir)
+}
+
+/// This machine's host name (for names of temporary folders on shared filesystems).
+fn hostname() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_owned()).unwrap_or_else(|_| "host".into())
 }
 
 /// The copy of the sweep file in a sweep folder.
@@ -237,7 +264,7 @@ pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: 
     write_atomic(&out.join(PLAN_JSON), plan.as_bytes())?;
     for entry in fs::read_dir(&runs).map_err(io_err(&runs))?.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        if name.ends_with(".partial") || name.contains(".replaced-") {
+        if name.contains(".partial") || name.contains(".replaced-") {
             let path = entry.path();
             fs::remove_dir_all(&path).map_err(io_err(&path))?;
         }

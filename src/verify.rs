@@ -94,7 +94,7 @@ fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
     let started = SystemTime::now();
     let result = train::train(&run.spec, |_| {})?;
     let times = Times { started, finished: SystemTime::now() };
-    let new_dir = store::write_run(tmp, &run.spec, &result, times)?;
+    let new_dir = store::write_run(tmp, &run.spec, &result, times, store::Existing::Replace)?;
     let stored_dir = store::run_dir(dir, &run.id);
     for file in [store::EPISODES_CSV, store::TESTS_CSV] {
         let read = |d: &Path| {

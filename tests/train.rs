@@ -38,8 +38,8 @@ fn same_spec_twice_gives_identical_csv_bytes() {
     for replay in [ReplayKind::Uniform, ReplayKind::Prioritized] {
         let spec = tiny(3, replay);
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-        let dir_a = commands::train_and_store(&spec, a.path(), |_| {}).unwrap();
-        let dir_b = commands::train_and_store(&spec, b.path(), |_| {}).unwrap();
+        let dir_a = commands::train_and_store(&spec, a.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap();
+        let dir_b = commands::train_and_store(&spec, b.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap();
         assert_eq!(csvs(&dir_a), csvs(&dir_b), "{replay}");
         assert_eq!(info(&dir_a).sha256, info(&dir_b).sha256);
     }
@@ -57,8 +57,10 @@ fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
     for (algorithm, extra) in columns {
         let spec = RunSpec { algorithm, ..tiny(7, ReplayKind::Prioritized) };
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-        let first = csvs(&commands::train_and_store(&spec, a.path(), |_| {}).unwrap());
-        let second = csvs(&commands::train_and_store(&spec, b.path(), |_| {}).unwrap());
+        let first =
+            csvs(&commands::train_and_store(&spec, a.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap());
+        let second =
+            csvs(&commands::train_and_store(&spec, b.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap());
         assert_eq!(first, second, "{algorithm}");
         let header = first.0.lines().next().unwrap();
         assert_eq!(header, format!("episode,steps,return,running_mean_100,{extra}"), "{algorithm}");
@@ -70,13 +72,21 @@ fn concurrent_runs_match_runs_alone() {
     rlsweep::runtime::init();
     let specs = [tiny(1, ReplayKind::Prioritized), tiny(2, ReplayKind::Uniform)];
     let alone_out = tempfile::tempdir().unwrap();
-    let alone: Vec<(String, String)> =
-        specs.iter().map(|s| csvs(&commands::train_and_store(s, alone_out.path(), |_| {}).unwrap())).collect();
+    let alone: Vec<(String, String)> = specs
+        .iter()
+        .map(|s| {
+            csvs(&commands::train_and_store(s, alone_out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap())
+        })
+        .collect();
     let out = tempfile::tempdir().unwrap();
     let together: Vec<(String, String)> = std::thread::scope(|scope| {
         let handles: Vec<_> = specs
             .iter()
-            .map(|s| scope.spawn(|| csvs(&commands::train_and_store(s, out.path(), |_| {}).unwrap())))
+            .map(|s| {
+                scope.spawn(|| {
+                    csvs(&commands::train_and_store(s, out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap())
+                })
+            })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
@@ -89,7 +99,7 @@ fn run_folder_has_the_documented_files_and_columns() {
     rlsweep::runtime::init();
     let spec = tiny(4, ReplayKind::Uniform);
     let out = tempfile::tempdir().unwrap();
-    let dir = commands::train_and_store(&spec, out.path(), |_| {}).unwrap();
+    let dir = commands::train_and_store(&spec, out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap();
     assert_eq!(dir, out.path().join("runs").join(spec::run_id(&spec)));
     assert!(!out.path().join("runs").join(format!("{}.partial", spec::run_id(&spec))).exists());
 
@@ -136,7 +146,7 @@ fn a_diverging_run_is_recorded_as_failed_with_what_it_has() {
     // An absurd critic learning rate blows the critic up within a few updates.
     let spec = RunSpec { critic_lr: 1e30, actor_lr: 1e30, ..tiny(5, ReplayKind::Prioritized) };
     let out = tempfile::tempdir().unwrap();
-    let err = commands::train_and_store(&spec, out.path(), |_| {}).unwrap_err();
+    let err = commands::train_and_store(&spec, out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap_err();
     let rlsweep::Error::RunFailed { reason, dir, .. } = &err else { panic!("expected RunFailed, got {err}") };
     assert!(reason.contains("non-finite"), "{reason}");
     let info = info(dir);

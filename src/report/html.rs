@@ -234,7 +234,7 @@ fn run_list(h: &mut String, s: &Summary) {
             },
         };
         let id = &r.planned.id;
-        let files = if r.info.is_some() {
+        let files = if r.info.is_some() || r.corrupt.is_some() {
             format!("<a href=\"runs/{id}/episodes.csv\">episodes.csv</a> <a href=\"runs/{id}/tests.csv\">tests.csv</a> <a href=\"runs/{id}/run.json\">run.json</a>")
         } else {
             String::new()

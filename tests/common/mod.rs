@@ -59,7 +59,7 @@ pub fn synthetic_folder(out: &Path, yaml: &str, runs: &[Synthetic]) {
         };
         let started = t0 + Duration::from_secs(i as u64);
         let times = Times { started, finished: started + Duration::from_secs(10 + i as u64) };
-        store::write_run(out, &planned.spec, &result, times).unwrap();
+        store::write_run(out, &planned.spec, &result, times, store::Existing::Replace).unwrap();
     }
 }
 

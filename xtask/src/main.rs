@@ -6,6 +6,7 @@
 //! binary and test.
 
 mod libtorch;
+mod slurm;
 
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -21,6 +22,7 @@ commands:
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
   provision             only provision libtorch and print where it is
+  slurm up|down         start (installing it once) or stop a one-node Slurm on 127.0.0.1 for the tests
 ";
 
 /// The learning checks of tests/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
@@ -54,6 +56,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
             ensure_chromium()?;
             // The browser test of the report may not skip here.
             std::env::set_var("RLSWEEP_REQUIRE_BROWSER", "1");
+            // A one-node Slurm for the Slurm backend's tests, stopped however the tests end.
+            slurm::up(&root)?;
+            let _slurm = slurm::Running(&root);
+            std::env::set_var("SLURM_CONF", slurm::conf(&root));
+            std::env::set_var("RLSWEEP_REQUIRE_SLURM", "1");
             let tested = cargo(&root, &["test", "--workspace", "--release"])?;
             if tested != ExitCode::SUCCESS {
                 return Ok(tested);
@@ -109,6 +116,18 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             Ok(exit_code(out.status))
         }
+        "slurm" => match args.get(1).map(String::as_str) {
+            Some("up") => {
+                slurm::up(&root)?;
+                println!("export SLURM_CONF={}", slurm::conf(&root).display());
+                Ok(ExitCode::SUCCESS)
+            }
+            Some("down") => {
+                slurm::down(&root);
+                Ok(ExitCode::SUCCESS)
+            }
+            _ => bail!("`cargo xtask slurm` takes `up` or `down`"),
+        },
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(ExitCode::SUCCESS)
@@ -185,7 +204,20 @@ fn workspace_root() -> PathBuf {
 /// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(&cargo)
+    let mut command = Command::new(&cargo);
+    // `cargo run` gave us xtask's CARGO_MANIFEST_DIR, CARGO_PKG_* …; some build
+    // scripts (ring's) watch those, so passing them on would make every
+    // `cargo xtask` build and every plain `cargo` build invalidate each other.
+    for (key, _) in std::env::vars_os() {
+        let key = key.to_string_lossy();
+        if key.starts_with("CARGO_PKG_")
+            || key.starts_with("CARGO_MANIFEST_")
+            || matches!(key.as_ref(), "CARGO_CRATE_NAME" | "CARGO_BIN_NAME" | "CARGO_PRIMARY_PACKAGE" | "OUT_DIR")
+        {
+            command.env_remove(key.as_ref());
+        }
+    }
+    let status = command
         .args(args)
         .current_dir(root)
         .status()

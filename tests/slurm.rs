@@ -1,0 +1,193 @@
+//! The Slurm backend against a real slurmctld + slurmd (`cargo xtask test`
+//! starts a one-node cluster on 127.0.0.1 and sets SLURM_CONF; without one
+//! these tests say so and pass, unless RLSWEEP_REQUIRE_SLURM is set).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// One node: the tests take turns.
+static CLUSTER: Mutex<()> = Mutex::new(());
+
+fn slurm_here() -> bool {
+    let up = std::env::var_os("SLURM_CONF").is_some()
+        && Command::new("sinfo").arg("--noheader").output().is_ok_and(|o| o.status.success());
+    if !up {
+        assert!(
+            std::env::var_os("RLSWEEP_REQUIRE_SLURM").is_none(),
+            "RLSWEEP_REQUIRE_SLURM is set but no Slurm answers"
+        );
+        eprintln!(
+            "skipped: no Slurm cluster (run `cargo xtask test`, or `cargo xtask slurm up` and export SLURM_CONF)"
+        );
+    }
+    up
+}
+
+fn rlsweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Every run's CSVs, by run id.
+fn csvs(out: &Path) -> BTreeMap<String, (Vec<u8>, Vec<u8>)> {
+    std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().join("run.json").exists())
+        .map(|e| {
+            let d = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, (std::fs::read(d.join("episodes.csv")).unwrap(), std::fs::read(d.join("tests.csv")).unwrap()))
+        })
+        .collect()
+}
+
+fn wait_until(what: &str, seconds: u64, mut done: impl FnMut() -> bool) {
+    let deadline = Instant::now() + Duration::from_secs(seconds);
+    while !done() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+fn queue(job: &str, states: &str) -> Vec<String> {
+    let o = Command::new("squeue")
+        .args(["--noheader", "--array", "--jobs", job, "--states", states, "--format=%i"])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout).lines().map(|l| l.trim().to_owned()).filter(|l| !l.is_empty()).collect()
+}
+
+#[test]
+fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
+
+    // --dry-run: the script, stored in the folder, and nothing submitted.
+    let dry = tmp.path().join("dry");
+    let o = rlsweep(&["sweep", s(&smoke), "--backend", "slurm", "--out", s(&dry), "--dry-run", "--max-parallel", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let script = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(script.starts_with("#!/bin/bash") && script.contains("#SBATCH --array=0-15%2"), "{script}");
+    let stored = std::fs::read_dir(dry.join("slurm")).unwrap().flatten().next().unwrap().path();
+    assert_eq!(std::fs::read_to_string(&stored).unwrap(), script);
+    assert!(!dry.join("runs").read_dir().unwrap().any(|_| true), "no run trained");
+
+    let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
+    let o = rlsweep(&["sweep", s(&smoke), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["sweep", s(&smoke), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("submitted Slurm job array"), "{}", text(&o));
+    assert!(slurm.join("index.html").exists(), "the report follows the array");
+    let (a, b) = (csvs(&local), csvs(&slurm));
+    assert_eq!(a.len(), 16);
+    assert!(a == b, "the Slurm backend's CSVs differ from the local backend's");
+    // Nothing missing: submitting again submits nothing.
+    let o = rlsweep(&["sweep", s(&smoke), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success() && text(&o).contains("every run of smoke is complete"), "{}", text(&o));
+}
+
+const TINY: &str = "name: tiny\nseeds: 4\nparams:\n  episodes: 12\n  episode_max_len: 200\n  random_episodes: 1\n  batch_size: 32\n  replay_min_size: 200\n  hidden: [32, 32]\n  test: {every_n_episode: 6, n_tests: 2}\n";
+
+#[test]
+fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("tiny.yaml");
+    std::fs::write(&file, TINY).unwrap();
+    let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    // One task at a time; cancel the first one while it trains.
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--no-wait", "--max-parallel", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let job = String::from_utf8_lossy(&o.stdout).trim().to_owned();
+    assert!(job.parse::<u64>().is_ok(), "--no-wait prints the job id: {job:?}");
+    let mut running = Vec::new();
+    wait_until("a running task", 60, || {
+        running = queue(&job, "RUNNING");
+        !running.is_empty()
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    let cancelled = running[0].clone();
+    assert!(Command::new("scancel").arg(&cancelled).status().unwrap().success());
+    wait_until("the array to end", 120, || queue(&job, "all").is_empty());
+    let done = csvs(&slurm);
+    assert_eq!(done.len(), 3, "the cancelled run is not complete; the others are");
+    let status = text(&rlsweep(&["status", s(&slurm)]));
+    assert!(status.contains("3 done"), "{status}");
+
+    // The same command again submits exactly the missing run and ends identical.
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains(": 1 run(s), script"), "{}", text(&o));
+    assert!(csvs(&local) == csvs(&slurm), "resubmitted sweep differs from the local one");
+}
+
+#[test]
+fn a_failing_task_is_reported_failed_and_the_rest_complete() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("diverge.yaml");
+    // A critic learning rate of 1e30 makes the losses non-finite: that run fails.
+    std::fs::write(&file, TINY.replace("seeds: 4", "seeds: 1\ngrid:\n  critic_lr: [1e-3, 1e30, 2e-3]")).unwrap();
+    let out = tmp.path().join("out");
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("failed: non-finite"), "{}", text(&o));
+    let status = text(&rlsweep(&["status", s(&out)]));
+    assert!(status.contains("2 done, 1 failed"), "{status}");
+    assert!(out.join("index.html").exists(), "reported anyway");
+}
+
+#[test]
+fn slurm_errors_are_one_paragraph_and_exit_2() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("tiny.yaml");
+    std::fs::write(&file, TINY).unwrap();
+    // No sbatch on PATH.
+    let o = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["sweep", s(&file), "--backend", "slurm", "--out", s(&tmp.path().join("a"))])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("`sbatch` is not on PATH"), "{}", text(&o));
+    // An output folder that cannot be written.
+    let blocked: PathBuf = tmp.path().join("file");
+    std::fs::write(&blocked, "").unwrap();
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&blocked.join("out"))]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("not writable"), "{}", text(&o));
+    if !slurm_here() {
+        return;
+    }
+    // sbatch rejecting the job: a partition that does not exist.
+    let o =
+        rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&tmp.path().join("b")), "--partition", "nope"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("sbatch rejected the job array") && text(&o).contains("partition"), "{}", text(&o));
+}

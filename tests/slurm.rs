@@ -130,7 +130,7 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
     std::thread::sleep(Duration::from_millis(500));
     let cancelled = running[0].clone();
     assert!(Command::new("scancel").arg(&cancelled).status().unwrap().success());
-    wait_until("the array to end", 120, || queue(&job, "all").is_empty());
+    wait_until("the array to end", 120, || queue(&job, "PENDING,RUNNING,COMPLETING,CONFIGURING,SUSPENDED").is_empty());
     let done = csvs(&slurm);
     assert_eq!(done.len(), 3, "the cancelled run is not complete; the others are");
     let status = text(&rlsweep(&["status", s(&slurm)]));

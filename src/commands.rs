@@ -236,9 +236,7 @@ pub fn report(dir: &Path) -> Result<PathBuf, Error> {
         written.figures,
         written.index.display()
     );
-    if !written.corrupt.is_empty() {
-        return Err(Error::Corrupt { runs: written.corrupt });
-    }
+    failing(None, written.corrupt)?;
     Ok(written.index)
 }
 
@@ -247,16 +245,22 @@ pub fn report(dir: &Path) -> Result<PathBuf, Error> {
 pub fn check(dir: &Path, baseline: &Path, options: &crate::check::Options) -> Result<(), Error> {
     let report = crate::check::check(dir, baseline, options)?;
     print!("{}", crate::check::table(&report));
-    if report.regressed > 0 {
-        if !report.corrupt.is_empty() {
-            eprintln!("{}", Error::Corrupt { runs: report.corrupt });
+    let regressed = (report.regressed > 0).then_some(Error::Regressed { configs: report.regressed });
+    failing(regressed, report.corrupt)
+}
+
+/// The command's result: `primary` as the error (after printing the corrupt
+/// runs, if any), else the corrupt runs as the error, else success.
+fn failing(primary: Option<Error>, corrupt: Vec<String>) -> Result<(), Error> {
+    let corrupt = (!corrupt.is_empty()).then_some(Error::Corrupt { runs: corrupt });
+    match (primary, corrupt) {
+        (Some(primary), Some(corrupt)) => {
+            eprintln!("rlsweep: error: {corrupt}");
+            Err(primary)
         }
-        return Err(Error::Regressed { configs: report.regressed });
+        (Some(e), None) | (None, Some(e)) => Err(e),
+        (None, None) => Ok(()),
     }
-    if !report.corrupt.is_empty() {
-        return Err(Error::Corrupt { runs: report.corrupt });
-    }
-    Ok(())
 }
 
 /// `rlsweep check DIR --write-baseline FILE`: writes the folder's baseline.
@@ -276,14 +280,5 @@ pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64) -> Result<()
     }
     let differs = v.runs.iter().filter(|(_, o)| *o != crate::verify::Outcome::Reproduced).count();
     println!("{} of {} re-run(s) reproduced", v.runs.len() - differs, v.runs.len());
-    if differs > 0 {
-        if !v.corrupt.is_empty() {
-            eprintln!("{}", Error::Corrupt { runs: v.corrupt });
-        }
-        return Err(Error::NotReproduced { runs: differs });
-    }
-    if !v.corrupt.is_empty() {
-        return Err(Error::Corrupt { runs: v.corrupt });
-    }
-    Ok(())
+    failing((differs > 0).then_some(Error::NotReproduced { runs: differs }), v.corrupt)
 }

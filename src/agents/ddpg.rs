@@ -130,7 +130,7 @@ impl Agent for Ddpg {
         self.critic_opt.backward_step(&critic_loss);
 
         // Actor: minimise −1/N Σ Q(s, μ(s)).
-        let actor_loss = -self.critic.q(&s, &self.policy(&self.actor, &s)).mean(None);
+        let actor_loss = -self.critic.q_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
         self.actor_opt.backward_step(&actor_loss);
 
         // soft_update: θ' ← τθ + (1 − τ)θ'

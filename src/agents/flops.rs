@@ -42,6 +42,11 @@ impl Net {
     fn trained(&self, input_grad: bool) -> u64 {
         self.forward + self.forward + self.inner_input_grads + if input_grad { self.first_input_grad } else { 0 }
     }
+
+    /// Forward, then backward to the input only (weights detached).
+    fn frozen(&self) -> u64 {
+        self.forward + self.inner_input_grads + self.first_input_grad
+    }
 }
 
 /// Matrix-multiply MACs of one update of `algorithm`, per sample of the batch,
@@ -49,9 +54,9 @@ impl Net {
 /// concatenated observation and action). TD3's delayed actor step is averaged
 /// over `policy_delay` updates. Multiply by 2 · batch size for FLOPs per update.
 ///
-/// The policy loss backpropagates through the critic into the action; autograd
-/// also computes the critic's weight gradients there (unused, as usually written),
-/// and they are counted.
+/// The policy loss backpropagates through the critic into the action with the
+/// critic's weights detached ([`QNetwork::q_frozen`](super::nets::QNetwork::q_frozen)),
+/// so no critic weight gradient is computed (or counted) there.
 pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden: &[usize], policy_delay: usize) -> f64 {
     let critic = Net::new(obs_dim + act_dim, hidden, 1);
     match algorithm {
@@ -59,7 +64,7 @@ pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden:
             let actor = Net::new(obs_dim, hidden, act_dim);
             let target = actor.forward + critic.forward;
             let critic_step = critic.trained(false);
-            let actor_step = actor.trained(false) + critic.trained(true);
+            let actor_step = actor.trained(false) + critic.frozen();
             (target + critic_step + actor_step) as f64
         }
         Algorithm::Td3 => {
@@ -67,7 +72,7 @@ pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden:
             let target = actor.forward + 2 * critic.forward;
             let critic_step = 2 * critic.trained(false);
             // The policy loss uses Q1 only.
-            let actor_step = actor.trained(false) + critic.trained(true);
+            let actor_step = actor.trained(false) + critic.frozen();
             (target + critic_step) as f64 + actor_step as f64 / policy_delay.max(1) as f64
         }
         Algorithm::Sac | Algorithm::SacAutotune => {
@@ -75,7 +80,7 @@ pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden:
             let actor = Net::new(obs_dim, hidden, 2 * act_dim);
             let target = actor.forward + 2 * critic.forward;
             let critic_step = 2 * critic.trained(false);
-            let actor_step = actor.trained(false) + 2 * critic.trained(true);
+            let actor_step = actor.trained(false) + 2 * critic.frozen();
             (target + critic_step + actor_step) as f64
         }
     }
@@ -93,16 +98,19 @@ mod tests {
         // critics: 2 · (forward + weights + inner inputs 65,792) = 2 · 199,424 = 398,848
         // policy: actor fwd 66,816 + 2 critics fwd/weights/all inputs 2 · 200,448
         //         + actor weights 66,816 + actor inner inputs 66,048       = 600,576
-        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1), 1_199_872.0);
-        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1), 1_199_872.0);
+        // Total 1,199,872 as usually written; the critics' weight gradients in the
+        // policy loss (2 · 66,816) are not computed here: 1,066,240 (issue 7's figure).
+        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1), 1_066_240.0);
+        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1), 1_066_240.0);
     }
 
     #[test]
     fn ddpg_and_td3_counts_match_a_hand_count() {
         // Actor 3→256→256→1: 66,560 forward, 65,792 inner inputs; critic 66,816 / 65,792.
-        // DDPG: target 133,376 + critic 199,424 + policy (66,560 + 200,448 + 66,560 + 65,792).
-        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1), 732_160.0);
-        // TD3: target 66,560 + 2 · 66,816; critics 2 · 199,424; policy 399,360 every 2nd update.
-        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2), 200_192.0 + 398_848.0 + 399_360.0 / 2.0);
+        // DDPG: target 133,376 + critic 199,424 + policy (actor 66,560 + 66,560 + 65,792,
+        // critic forward and input gradients 2 · 66,816, no critic weight gradients).
+        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1), 665_344.0);
+        // TD3: target 66,560 + 2 · 66,816; critics 2 · 199,424; policy 332,544 every 2nd update.
+        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2), 200_192.0 + 398_848.0 + 332_544.0 / 2.0);
     }
 }

@@ -30,6 +30,12 @@ impl Linear {
     pub fn forward(&self, x: &Tensor) -> Tensor {
         x.linear(&self.weight, Some(&self.bias))
     }
+
+    /// [`forward`](Self::forward) with the parameters detached: gradients flow to
+    /// `x` only, and no weight gradient is computed.
+    pub fn forward_frozen(&self, x: &Tensor) -> Tensor {
+        x.linear(&self.weight.detach(), Some(&self.bias.detach()))
+    }
 }
 
 /// A multilayer perceptron: ReLU after every layer but the last.
@@ -89,9 +95,18 @@ impl Mlp {
 
     /// The network's output for a batch.
     pub fn forward(&self, x: &Tensor) -> Tensor {
+        self.apply(x, Linear::forward)
+    }
+
+    /// The output with the parameters detached (see [`Linear::forward_frozen`]).
+    pub fn forward_frozen(&self, x: &Tensor) -> Tensor {
+        self.apply(x, Linear::forward_frozen)
+    }
+
+    fn apply(&self, x: &Tensor, layer_forward: impl Fn(&Linear, &Tensor) -> Tensor) -> Tensor {
         let (last, hidden) = self.layers.split_last().expect("an Mlp has at least one layer");
-        let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer.forward(&h).relu());
-        last.forward(&h)
+        let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer_forward(layer, &h).relu());
+        layer_forward(last, &h)
     }
 }
 
@@ -127,6 +142,13 @@ impl QNetwork {
         self.0.forward(&Tensor::cat(&[s, a], 1))
     }
 
+    /// Q(s, a) as a function of `a` only, for a policy loss: the critic's
+    /// weights are detached, so its backward computes no weight gradients the
+    /// actor's optimiser would throw away (the actor's gradient is the same).
+    pub fn q_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        self.0.forward_frozen(&Tensor::cat(&[s, a], 1))
+    }
+
     /// A copy as variables of `path` (a target network).
     pub fn copy_to(&self, path: &nn::Path) -> QNetwork {
         QNetwork(self.0.copy_to(path))
@@ -160,6 +182,11 @@ impl TwinQ {
     /// min(Q1(s, a), Q2(s, a)), batch × 1.
     pub fn min_q(&self, s: &Tensor, a: &Tensor) -> Tensor {
         self.q1.q(s, a).minimum(&self.q2.q(s, a))
+    }
+
+    /// [`min_q`](Self::min_q) with the critics' weights detached (see [`QNetwork::q_frozen`]).
+    pub fn min_q_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        self.q1.q_frozen(s, a).minimum(&self.q2.q_frozen(s, a))
     }
 
     /// A copy as variables of `path` (the target critics).

@@ -190,7 +190,7 @@ impl Agent for Sac {
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)).
         let pi = self.sample(&s, &xi);
-        let actor_loss = (&pi.log_prob * alpha - self.critic.min_q(&s, &pi.action)).mean(None);
+        let actor_loss = (&pi.log_prob * alpha - self.critic.min_q_frozen(&s, &pi.action)).mean(None);
         self.actor_opt.backward_step(&actor_loss);
 
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).

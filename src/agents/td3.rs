@@ -150,7 +150,7 @@ impl Agent for Td3 {
 
         let mut actor_loss = None;
         if self.updates % self.policy_delay == 0 {
-            let loss = -self.critic.q1.q(&s, &self.policy(&self.actor, &s)).mean(None);
+            let loss = -self.critic.q1.q_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
             self.actor_opt.backward_step(&loss);
             self.actor_soft.apply(self.tau);
             self.critic_soft.apply(self.tau);

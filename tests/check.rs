@@ -125,6 +125,24 @@ fn first_run(dir: &Path) -> PathBuf {
     dir.join("runs").join(plan["runs"][0]["id"].as_str().unwrap())
 }
 
+/// Sets cell `column` (0-based) of line `line` (0-based, header 0) of a run's CSV
+/// to `value` and records the new SHA-256 in its run.json, as if rlsweep had
+/// written it so. Returns the edited line.
+fn edit_consistently(run: &Path, file: &str, line: usize, column: usize, value: &str) -> String {
+    let path = run.join(file);
+    let mut lines: Vec<String> = std::fs::read_to_string(&path).unwrap().lines().map(str::to_owned).collect();
+    let mut cells: Vec<String> = lines[line].split(',').map(str::to_owned).collect();
+    cells[column] = value.to_owned();
+    lines[line] = cells.join(",");
+    let edited = lines.join("\n") + "\n";
+    std::fs::write(&path, &edited).unwrap();
+    let info_path = run.join("run.json");
+    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&info_path).unwrap()).unwrap();
+    info["sha256"][file] = rlsweep::store::sha256_hex(edited.as_bytes()).into();
+    std::fs::write(&info_path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    lines[line].clone()
+}
+
 #[test]
 fn a_run_with_one_flipped_byte_is_corrupt_everywhere_and_the_rest_is_still_done() {
     let tmp = tempfile::tempdir().unwrap();
@@ -189,19 +207,7 @@ fn verify_reproduces_real_runs_and_points_at_the_first_differing_line() {
     assert_eq!(outcomes(&text(&o), "reproduced"), 3, "{}", text(&o));
 
     // A stored CSV edited consistently (hash updated): verify catches the difference.
-    let run = first_run(&dir);
-    let episodes = run.join("episodes.csv");
-    let original = std::fs::read_to_string(&episodes).unwrap();
-    let mut lines: Vec<String> = original.lines().map(str::to_owned).collect();
-    let cells: Vec<&str> = lines[2].split(',').collect();
-    let edited_line = format!("{},{},{},{}", cells[0], cells[1], "-1.5", cells[3..].join(","));
-    lines[2] = edited_line.clone();
-    let edited = lines.join("\n") + "\n";
-    std::fs::write(&episodes, &edited).unwrap();
-    let info_path = run.join("run.json");
-    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&info_path).unwrap()).unwrap();
-    info["sha256"]["episodes.csv"] = rlsweep::store::sha256_hex(edited.as_bytes()).into();
-    std::fs::write(&info_path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let edited_line = edit_consistently(&first_run(&dir), "episodes.csv", 2, 2, "-1.5");
     let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let out = text(&o);
@@ -242,19 +248,8 @@ fn bad_inputs_exit_2_with_the_file_and_write_nothing() {
     let o = rlsweep(&["report", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let index_before = std::fs::read(dir.join("index.html")).unwrap();
-    let run = first_run(&dir);
-    let tests = run.join("tests.csv");
-    let original = std::fs::read_to_string(&tests).unwrap();
-    let mut lines: Vec<String> = original.lines().map(str::to_owned).collect();
-    let mut cells: Vec<String> = lines[2].split(',').map(str::to_owned).collect();
-    cells[1] = "n/a".into();
-    lines[2] = cells.join(",");
-    let edited = lines.join("\n") + "\n";
-    std::fs::write(&tests, &edited).unwrap();
-    let info_path = run.join("run.json");
-    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&info_path).unwrap()).unwrap();
-    info["sha256"]["tests.csv"] = rlsweep::store::sha256_hex(edited.as_bytes()).into();
-    std::fs::write(&info_path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let tests = first_run(&dir).join("tests.csv");
+    edit_consistently(&first_run(&dir), "tests.csv", 2, 1, "n/a");
     let o = rlsweep(&["report", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let expected = format!("{}:3:2:", tests.display());

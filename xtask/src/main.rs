@@ -169,19 +169,10 @@ fn smoke_gate(root: &Path) -> Result<ExitCode> {
 
 /// Installs Debian's chromium (for the report's browser test) when it is absent.
 fn ensure_chromium() -> Result<()> {
-    let found = |name: &str| Command::new("which").arg(name).output().is_ok_and(|o| o.status.success());
     if found("chromium") {
         return Ok(());
     }
     eprintln!("xtask: installing Debian's chromium for the report's browser test (once)");
-    let apt = |args: &[&str]| -> Result<bool> {
-        Ok(Command::new("apt-get")
-            .args(args)
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .status()
-            .context("cannot run apt-get")?
-            .success())
-    };
     if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "chromium"])?)
         || !found("chromium")
     {
@@ -191,6 +182,21 @@ fn ensure_chromium() -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Whether `program` is on PATH.
+fn found(program: &str) -> bool {
+    Command::new("which").arg(program).output().is_ok_and(|o| o.status.success())
+}
+
+/// Runs `apt-get ARGS` non-interactively; whether it succeeded.
+fn apt(args: &[&str]) -> Result<bool> {
+    Ok(Command::new("apt-get")
+        .args(args)
+        .env("DEBIAN_FRONTEND", "noninteractive")
+        .status()
+        .context("cannot run apt-get")?
+        .success())
 }
 
 /// The workspace root (the parent of `xtask/`).

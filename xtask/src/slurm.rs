@@ -7,6 +7,7 @@
 //! and slurmd, and waits until the node is idle; `down` stops them by their
 //! pid files. Clients find the cluster through `SLURM_CONF`.
 
+use crate::{apt, found};
 use anyhow::{bail, Context, Result};
 use std::fs;
 use std::os::unix::fs::PermissionsExt;
@@ -24,10 +25,6 @@ pub fn dir(root: &Path) -> PathBuf {
 /// slurm.conf of the cluster (what `SLURM_CONF` must point at).
 pub fn conf(root: &Path) -> PathBuf {
     dir(root).join("slurm.conf")
-}
-
-fn found(program: &str) -> bool {
-    Command::new("which").arg(program).output().is_ok_and(|o| o.status.success())
 }
 
 fn run(program: &str, args: &[&str]) -> Result<String> {
@@ -51,14 +48,6 @@ fn install() -> Result<()> {
         fs::write(policy, "#!/bin/sh\nexit 101\n").context("cannot write /usr/sbin/policy-rc.d (run as root)")?;
         fs::set_permissions(policy, fs::Permissions::from_mode(0o755))?;
     }
-    let apt = |args: &[&str]| -> Result<bool> {
-        Ok(Command::new("apt-get")
-            .args(args)
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .status()
-            .context("cannot run apt-get")?
-            .success())
-    };
     let mut args = vec!["install", "-y", "-qq", "--no-install-recommends"];
     args.extend(PACKAGES);
     let installed = apt(&args)? || (apt(&["update", "-qq"])? && apt(&args)?);

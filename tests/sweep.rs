@@ -249,7 +249,10 @@ fn a_killed_sweep_resumes_without_losing_or_redoing_runs() {
     let complete = || -> Vec<String> {
         std::fs::read_dir(&runs)
             .map(|d| {
+                // A run folder's name is its id; `<id>.partial.<host>-<pid>/` holds a
+                // run.json for a moment before it is renamed into place.
                 d.flatten()
+                    .filter(|e| !e.file_name().to_string_lossy().contains('.'))
                     .filter(|e| e.path().join("run.json").is_file())
                     .map(|e| e.file_name().to_string_lossy().into_owned())
                     .collect()

@@ -79,6 +79,7 @@ fn matmul_flops(m: i64) -> f64 {
 /// same batch size) that the update reaches.
 fn update_throughput() {
     const UPDATES: u64 = 300;
+    rlsweep::runtime::flush_denormals(); // as train does on the thread of each run
     let peak_256 = matmul_flops(256);
     let peak_30 = matmul_flops(30);
     println!("| matmul_throughput | shape | GFLOP/s |");

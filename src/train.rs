@@ -91,6 +91,7 @@ pub fn train_until(
     mut progress: impl FnMut(Progress),
     stop: &AtomicBool,
 ) -> Result<Option<RunResult>, Error> {
+    crate::runtime::flush_denormals();
     let mut env = envs::make(spec.env, spec.episode_max_len);
     let mut test_envs: Vec<Box<dyn Env>> =
         (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();

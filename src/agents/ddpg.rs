@@ -14,11 +14,12 @@
 
 use super::nets::{self, Mlp, QNetwork, SoftUpdate};
 use super::noise::{self, OrnsteinUhlenbeck};
+use super::adam::Adam;
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, RunSpec};
-use tch::nn::{self, OptimizerConfig, VarStore};
+use tch::nn::VarStore;
 use tch::Tensor;
 
 /// Bound of the uniform init of the last layer of actor and critic (paper, §7).
@@ -30,8 +31,8 @@ pub struct Ddpg {
     actor_target: Mlp,
     critic: QNetwork,
     critic_target: QNetwork,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
+    actor_opt: Adam,
+    critic_opt: Adam,
     actor_soft: SoftUpdate,
     critic_soft: SoftUpdate,
     // The stores own the variables; kept alive with the agent.
@@ -64,9 +65,8 @@ impl Ddpg {
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
-        let actor_opt = adam.build(&actor_vs, spec.actor_lr)?;
-        let critic_opt = adam.build(&critic_vs, spec.critic_lr)?;
+        let actor_opt = Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay);
+        let critic_opt = Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay);
         Ok(Ddpg {
             actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),

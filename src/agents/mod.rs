@@ -1,5 +1,6 @@
 //! Agents: the `Agent` trait and the algorithms (one file each).
 
+mod adam;
 mod ddpg;
 pub mod flops;
 pub mod nets;

@@ -216,13 +216,37 @@ impl SoftUpdate {
         SoftUpdate { pairs: pairs.into_iter().map(|(_, t, o)| (t, o)).collect() }
     }
 
-    /// θ' ← τθ + (1 − τ)θ' for every pair (as θ' + τ(θ − θ'), one fused op).
+    /// θ' ← τθ + (1 − τ)θ' for every pair (as libtorch's `lerp_` computes it:
+    /// θ' + τ(θ − θ') for τ < ½), one pass in Rust: a libtorch op per tensor costs more
+    /// in dispatch than the arithmetic at these sizes.
     pub fn apply(&mut self, tau: f64) {
-        tch::no_grad(|| {
-            for (target, online) in &mut self.pairs {
-                let _ = target.lerp_(&*online, tau);
+        let tau = tau as f32;
+        for (target, online) in &self.pairs {
+            let n = target.numel();
+            assert!(
+                online.numel() == n && [target, online].iter().all(|t| t.kind() == Kind::Float && t.is_contiguous()),
+                "soft update of equally shaped contiguous f32 parameters"
+            );
+            // SAFETY: both are contiguous CPU f32 tensors of n elements (checked
+            // above), distinct variables of two stores owned by one agent, and not
+            // read by anything while the agent updates itself.
+            let (target, online) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(target.data_ptr() as *mut f32, n),
+                    std::slice::from_raw_parts(online.data_ptr() as *const f32, n),
+                )
+            };
+            if tau < 0.5 {
+                for (t, &o) in target.iter_mut().zip(online) {
+                    *t += tau * (o - *t);
+                }
+            } else {
+                // libtorch's other branch: exact at τ = 1 (a hard copy).
+                for (t, &o) in target.iter_mut().zip(online) {
+                    *t = o - (o - *t) * (1.0 - tau);
+                }
             }
-        });
+        }
     }
 }
 

@@ -19,11 +19,12 @@
 //! Test phases act with the mean action tanh(μ(s)).
 
 use super::nets::{self, default_bound, Mlp, SoftUpdate, TwinQ};
+use super::adam::Adam;
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
-use tch::nn::{self, OptimizerConfig, VarStore};
+use tch::nn::VarStore;
 use tch::{Kind, Tensor};
 
 const LOG_STD_MIN: f64 = -20.0;
@@ -34,12 +35,12 @@ pub struct Sac {
     actor: Mlp,
     critic: TwinQ,
     critic_target: TwinQ,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
+    actor_opt: Adam,
+    critic_opt: Adam,
     critic_soft: SoftUpdate,
     /// log α: a variable trained by `alpha_opt` with autotune, a constant otherwise.
     log_alpha: Tensor,
-    alpha_opt: Option<nn::Optimizer>,
+    alpha_opt: Option<Adam>,
     target_entropy: f64,
     _stores: [VarStore; 4],
     action_scale: Tensor,
@@ -78,15 +79,14 @@ impl Sac {
         let critic_target = critic.copy_to(&critic_target_vs.root());
         critic_target_vs.freeze();
         let log_alpha = alpha_vs.root().var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
-        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
         let alpha_opt = match spec.algorithm {
-            Algorithm::SacAutotune => Some(nn::Adam::default().build(&alpha_vs, spec.alpha_lr)?),
+            Algorithm::SacAutotune => Some(Adam::new(&alpha_vs, spec.alpha_lr, 0.0)),
             _ => None,
         };
         let scale: Vec<f32> = bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h - l) / 2.0).collect();
         Ok(Sac {
-            actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
-            critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
+            actor_opt: Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay),
+            critic_opt: Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
             actor,
             critic,

@@ -17,11 +17,12 @@
 use super::ddpg::FINAL_LAYER_INIT;
 use super::nets::{self, Mlp, SoftUpdate, TwinQ};
 use super::noise::Gaussian;
+use super::adam::Adam;
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::RunSpec;
-use tch::nn::{self, OptimizerConfig, VarStore};
+use tch::nn::VarStore;
 use tch::Tensor;
 
 /// A TD3 agent.
@@ -30,8 +31,8 @@ pub struct Td3 {
     actor_target: Mlp,
     critic: TwinQ,
     critic_target: TwinQ,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
+    actor_opt: Adam,
+    critic_opt: Adam,
     actor_soft: SoftUpdate,
     critic_soft: SoftUpdate,
     _stores: [VarStore; 4],
@@ -68,10 +69,9 @@ impl Td3 {
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let adam = nn::Adam { wd: spec.weight_decay, ..Default::default() };
         Ok(Td3 {
-            actor_opt: adam.build(&actor_vs, spec.actor_lr)?,
-            critic_opt: adam.build(&critic_vs, spec.critic_lr)?,
+            actor_opt: Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay),
+            critic_opt: Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay),
             actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
             actor,

@@ -155,17 +155,27 @@ impl QNetwork {
     }
 }
 
-/// Twin critics Q1, Q2 (TD3, SAC), in one variable store: one optimiser trains both.
+/// Twin critics Q1, Q2 (TD3, SAC) as one network: every layer holds both
+/// critics' weights stacked, so one batched matmul (`baddbmm`) evaluates both.
+/// At small batches an update pays per libtorch op rather than per FLOP, and
+/// this halves the ops of every critic evaluation and its backward pass. The
+/// parameters are the same numbers two separate [`QNetwork`]s would draw.
 #[derive(Debug)]
 pub struct TwinQ {
-    /// First critic.
-    pub q1: QNetwork,
-    /// Second critic.
-    pub q2: QNetwork,
+    layers: Vec<TwinLinear>,
+}
+
+/// One layer of both critics: h_i ← h_i W_iᵀ + b_i for i = 1, 2.
+#[derive(Debug)]
+pub struct TwinLinear {
+    /// W₁ᵀ and W₂ᵀ stacked, 2 × in × out.
+    pub weight: Tensor,
+    /// b₁ and b₂ stacked, 2 × 1 × out.
+    pub bias: Tensor,
 }
 
 impl TwinQ {
-    /// Both critics, drawn one after the other from `rng`.
+    /// Both critics, drawn one after the other from `rng` (each as [`QNetwork::new`] draws).
     pub fn new(
         path: &nn::Path,
         obs_dim: usize,
@@ -174,24 +184,80 @@ impl TwinQ {
         final_bound: f64,
         rng: &mut Rng,
     ) -> Self {
-        let q1 = QNetwork::new(&path.sub("q1"), obs_dim, act_dim, hidden, final_bound, rng);
-        let q2 = QNetwork::new(&path.sub("q2"), obs_dim, act_dim, hidden, final_bound, rng);
-        TwinQ { q1, q2 }
+        let scratch = var_store();
+        let q1 = QNetwork::new(&scratch.root().sub("q1"), obs_dim, act_dim, hidden, final_bound, rng);
+        let q2 = QNetwork::new(&scratch.root().sub("q2"), obs_dim, act_dim, hidden, final_bound, rng);
+        let layers = q1
+            .0
+            .layers()
+            .iter()
+            .zip(q2.0.layers())
+            .enumerate()
+            .map(|(i, (l1, l2))| {
+                let weight = Tensor::stack(&[l1.weight.detach().tr(), l2.weight.detach().tr()], 0).contiguous();
+                let bias = Tensor::stack(&[l1.bias.detach(), l2.bias.detach()], 0).unsqueeze(1);
+                TwinLinear::new(&path.sub(format!("l{i}")), &weight, &bias)
+            })
+            .collect();
+        TwinQ { layers }
+    }
+
+    /// The layers, input side first.
+    pub fn layers(&self) -> &[TwinLinear] {
+        &self.layers
+    }
+
+    /// (Q1(s, a), Q2(s, a)) stacked, 2 × batch × 1.
+    pub fn q(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        self.apply(s, a, |t| t.shallow_clone())
     }
 
     /// min(Q1(s, a), Q2(s, a)), batch × 1.
     pub fn min_q(&self, s: &Tensor, a: &Tensor) -> Tensor {
-        self.q1.q(s, a).minimum(&self.q2.q(s, a))
+        let q = self.q(s, a);
+        q.select(0, 0).minimum(&q.select(0, 1))
     }
 
-    /// [`min_q`](Self::min_q) with the critics' weights detached (see [`QNetwork::q_frozen`]).
+    /// [`min_q`](Self::min_q) as a function of `a` only: the critics' weights
+    /// are detached (see [`QNetwork::q_frozen`]).
     pub fn min_q_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
-        self.q1.q_frozen(s, a).minimum(&self.q2.q_frozen(s, a))
+        let q = self.apply(s, a, Tensor::detach);
+        q.select(0, 0).minimum(&q.select(0, 1))
+    }
+
+    /// Q1(s, a) alone with its weights detached (TD3's policy loss), batch × 1.
+    pub fn q1_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
+        let (last, hidden) = self.layers.split_last().expect("a critic has at least one layer");
+        let first = |t: &Tensor| t.select(0, 0).detach();
+        let x = Tensor::cat(&[s, a], 1);
+        let h = hidden.iter().fold(x, |h, l| first(&l.bias).addmm(&h, &first(&l.weight)).relu());
+        first(&last.bias).addmm(&h, &first(&last.weight))
+    }
+
+    /// The stacked critics on [s, a], each parameter passed through `param` first.
+    fn apply(&self, s: &Tensor, a: &Tensor, param: impl Fn(&Tensor) -> Tensor) -> Tensor {
+        let (last, hidden) = self.layers.split_last().expect("a critic has at least one layer");
+        let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+        let layer = |l: &TwinLinear, h: &Tensor| param(&l.bias).baddbmm(h, &param(&l.weight), 1, 1);
+        let h = hidden.iter().fold(x, |h, l| layer(l, &h).relu());
+        layer(last, &h)
     }
 
     /// A copy as variables of `path` (the target critics).
     pub fn copy_to(&self, path: &nn::Path) -> TwinQ {
-        TwinQ { q1: self.q1.copy_to(&path.sub("q1")), q2: self.q2.copy_to(&path.sub("q2")) }
+        let layers = self
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| TwinLinear::new(&path.sub(format!("l{i}")), &l.weight.detach(), &l.bias.detach()))
+            .collect();
+        TwinQ { layers }
+    }
+}
+
+impl TwinLinear {
+    fn new(path: &nn::Path, weight: &Tensor, bias: &Tensor) -> Self {
+        TwinLinear { weight: path.var_copy("weight", weight), bias: path.var_copy("bias", bias) }
     }
 }
 
@@ -312,6 +378,31 @@ pub fn var_store() -> VarStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn twin_critics_are_two_critics_evaluated_at_once() {
+        let vs = var_store();
+        let (mut rng_twin, mut rng_single) = (crate::rng::seeded(3), crate::rng::seeded(3));
+        let twin = TwinQ::new(&vs.root(), 3, 1, &[16, 8], 0.1, &mut rng_twin);
+        let single = var_store();
+        let q1 = QNetwork::new(&single.root().sub("q1"), 3, 1, &[16, 8], 0.1, &mut rng_single);
+        let q2 = QNetwork::new(&single.root().sub("q2"), 3, 1, &[16, 8], 0.1, &mut rng_single);
+        let s = standard_normal(5, 3, &mut rng_single);
+        let a = standard_normal(5, 1, &mut rng_single).set_requires_grad(true);
+        let close = |x: &Tensor, y: &Tensor| {
+            let (x, y) = (to_vec(x), to_vec(y));
+            x.len() == y.len() && x.iter().zip(&y).all(|(p, q)| (p - q).abs() < 1e-5)
+        };
+        let q = twin.q(&s, &a);
+        assert!(close(&q.select(0, 0), &q1.q(&s, &a)) && close(&q.select(0, 1), &q2.q(&s, &a)));
+        assert!(close(&twin.min_q(&s, &a), &q1.q(&s, &a).minimum(&q2.q(&s, &a))));
+        assert!(close(&twin.q1_frozen(&s, &a), &q1.q(&s, &a)));
+        // The frozen forms give the action its gradient and the weights none.
+        twin.min_q_frozen(&s, &a).sum(Kind::Float).backward();
+        twin.q1_frozen(&s, &a).sum(Kind::Float).backward();
+        assert!(a.grad().defined());
+        assert!(vs.trainable_variables().iter().all(|v| !v.grad().defined()), "no critic weight gradient");
+    }
 
     #[test]
     fn soft_update_is_tau_online_plus_one_minus_tau_target() {

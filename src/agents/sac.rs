@@ -184,8 +184,9 @@ impl Agent for Sac {
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
         let y = self.target(&r, &s2, &d, &xi_next, alpha);
-        let (td1, td2) = (self.critic.q1.q(&s, &a) - &y, self.critic.q2.q(&s, &a) - &y);
-        let critic_loss = (&w * td1.square()).mean(None) * 0.5 + (&w * td2.square()).mean(None) * 0.5;
+        // td is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
+        let td = self.critic.q(&s, &a) - &y;
+        let critic_loss = (&w * td.square()).mean(None);
         self.critic_opt.backward_step(&critic_loss);
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)).
@@ -203,7 +204,7 @@ impl Agent for Sac {
             self.critic_soft.apply(self.tau);
         }
 
-        out.td_errors = nets::to_vec(&((td1.abs() + td2.abs()) * 0.5).detach());
+        out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));
         out.metrics = vec![
             Some(critic_loss.double_value(&[])),
             Some(actor_loss.double_value(&[])),
@@ -216,7 +217,7 @@ impl Agent for Sac {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
+    use crate::agents::testing::{fixed_batch, forward, layers, row, twin_layers, Layers};
     use crate::rng;
 
     fn agent(spec: &RunSpec) -> Sac {
@@ -278,8 +279,8 @@ mod tests {
         let xi = nets::to_vec(&nets::standard_normal(3, 1, &mut draws));
 
         let actor = layers(&sac.actor);
-        let (q1, q2) = (layers(&sac.critic.q1.0), layers(&sac.critic.q2.0));
-        let (q1_t, q2_t) = (layers(&sac.critic_target.q1.0), layers(&sac.critic_target.q2.0));
+        let (q1, q2) = (twin_layers(&sac.critic, 0), twin_layers(&sac.critic, 1));
+        let (q1_t, q2_t) = (twin_layers(&sac.critic_target, 0), twin_layers(&sac.critic_target, 1));
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         // (action, log π) of the policy at s with noise ξ.
         let sample = |s: &[f64], xi: f64| {

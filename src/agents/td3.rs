@@ -143,21 +143,22 @@ impl Agent for Td3 {
         let xi = nets::standard_normal(n, self.bounds.low.len(), rng);
 
         let y = self.target(&r, &s2, &d, &xi);
-        let (td1, td2) = (self.critic.q1.q(&s, &a) - &y, self.critic.q2.q(&s, &a) - &y);
-        let critic_loss = (&w * td1.square()).mean(None) + (&w * td2.square()).mean(None);
+        // td is 2 × batch × 1 (both critics); Σ_i mean_batch is twice the mean over it.
+        let td = self.critic.q(&s, &a) - &y;
+        let critic_loss = (&w * td.square()).mean(None) * 2.0;
         self.critic_opt.backward_step(&critic_loss);
         self.updates += 1;
 
         let mut actor_loss = None;
         if self.updates % self.policy_delay == 0 {
-            let loss = -self.critic.q1.q_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
+            let loss = -self.critic.q1_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
             self.actor_opt.backward_step(&loss);
             self.actor_soft.apply(self.tau);
             self.critic_soft.apply(self.tau);
             actor_loss = Some(loss.double_value(&[]));
         }
 
-        out.td_errors = nets::to_vec(&((td1.abs() + td2.abs()) * 0.5).detach());
+        out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));
         out.metrics = vec![Some(critic_loss.double_value(&[])), actor_loss];
     }
 }
@@ -165,7 +166,7 @@ impl Agent for Td3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
+    use crate::agents::testing::{fixed_batch, forward, layers, row, twin_layers, Layers};
     use crate::rng;
 
     fn agent(spec: &RunSpec) -> Td3 {
@@ -197,7 +198,7 @@ mod tests {
             &Tensor::from_slice(&xi).view([3, 1]),
         ));
         let actor_t = layers(&agent.actor_target);
-        let (q1_t, q2_t) = (layers(&agent.critic_target.q1.0), layers(&agent.critic_target.q2.0));
+        let (q1_t, q2_t) = (twin_layers(&agent.critic_target, 0), twin_layers(&agent.critic_target, 1));
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         for i in 0..3 {
             let s2 = row(&batch.next_obs, 3, i);
@@ -217,10 +218,10 @@ mod tests {
         let mut update = Update::default();
         let mut rng = rng::seeded(0);
         let mut actor_before = layers(&agent.actor);
-        let mut target_before = layers(&agent.critic_target.q1.0);
+        let mut target_before = twin_layers(&agent.critic_target, 0);
         for k in 1..=6 {
             agent.update(&batch, &mut rng, &mut update);
-            let (actor, target) = (layers(&agent.actor), layers(&agent.critic_target.q1.0));
+            let (actor, target) = (layers(&agent.actor), twin_layers(&agent.critic_target, 0));
             let delayed = k % 2 == 0;
             assert_eq!(update.metrics[1].is_some(), delayed, "actor loss reported on update {k}");
             assert_eq!(actor != actor_before, delayed, "actor moved on update {k}");

@@ -1,7 +1,7 @@
 //! Test helpers shared by the agents' unit tests: networks read out as f64 and
 //! run by hand, independently of libtorch, and a fixed hand-made batch.
 
-use super::nets::{self, Mlp};
+use super::nets::{self, Mlp, TwinQ};
 use crate::replay::Batch;
 
 /// An MLP's layers as f64: (weight rows, bias) per layer.
@@ -16,6 +16,20 @@ pub fn layers(net: &Mlp) -> Layers {
             let w: Vec<f64> = nets::to_vec(&l.weight).into_iter().map(f64::from).collect();
             let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
             (rows, nets::to_vec(&l.bias).into_iter().map(f64::from).collect())
+        })
+        .collect()
+}
+
+/// Critic `i` (0 or 1) of twin critics, as [`layers`] reads an MLP.
+pub fn twin_layers(twin: &TwinQ, i: i64) -> Layers {
+    twin.layers()
+        .iter()
+        .map(|l| {
+            let w = l.weight.select(0, i).tr().contiguous(); // out × in
+            let (out, inp) = (w.size()[0] as usize, w.size()[1] as usize);
+            let w: Vec<f64> = nets::to_vec(&w).into_iter().map(f64::from).collect();
+            let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
+            (rows, nets::to_vec(&l.bias.select(0, i)).into_iter().map(f64::from).collect())
         })
         .collect()
 }

@@ -73,13 +73,42 @@ fn matmul_flops(m: i64) -> f64 {
     rate * 2.0 * (m * 256 * 256) as f64
 }
 
-/// Gradient updates per second on Pendulum-shaped batches (obs 3, action 1),
-/// hidden 256×256, for each algorithm and batch size, with the matmul FLOPs of
-/// an update and the fraction of the matmul throughput (measured here, at the
-/// same batch size) that the update reaches.
-fn update_throughput() {
+/// Gradient updates per second of `spec`'s agent on Pendulum-shaped batches
+/// (obs 3, action 1) sampled from a 10,000-transition buffer (best of REPS × 300).
+fn update_rate(spec: &RunSpec) -> f64 {
     const UPDATES: u64 = 300;
     rlsweep::runtime::flush_denormals(); // as train does on the thread of each run
+    let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
+    let mut agent = agents::make(spec, 3, bounds, &mut rng::seeded(0)).unwrap();
+    let mut buffer = replay::make(spec, 3, 1);
+    let mut rng = rng::seeded(1);
+    for _ in 0..10_000 {
+        let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let next: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let action = [rng.random_range(-2.0..2.0)];
+        buffer.push(Transition {
+            obs: &obs,
+            action: &action,
+            reward: -rng.random::<f32>(),
+            next_obs: &next,
+            done: false,
+        });
+    }
+    let (mut batch, mut update) = (Batch::default(), Update::default());
+    best_rate(UPDATES, || {
+        for _ in 0..UPDATES {
+            buffer.sample(spec.batch_size, &mut rng, &mut batch);
+            agent.update(&batch, &mut rng, &mut update);
+        }
+    })
+}
+
+const ALGORITHMS: [Algorithm; 4] = [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune];
+
+/// Gradient updates per second, hidden 256×256, for each algorithm and batch
+/// size, with the matmul FLOPs of an update and the fraction of the matmul
+/// throughput (measured here, at the same batch size) that the update reaches.
+fn update_throughput() {
     let peak_256 = matmul_flops(256);
     let peak_30 = matmul_flops(30);
     println!("| matmul_throughput | shape | GFLOP/s |");
@@ -91,32 +120,10 @@ fn update_throughput() {
         "| update_throughput | algorithm | batch | updates/s | MFLOP/update | GFLOP/s | of matmul | bound updates/s |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
+    for algorithm in ALGORITHMS {
         for batch_size in [30, 256] {
             let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
-            let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
-            let mut agent = agents::make(&spec, 3, bounds, &mut rng::seeded(0)).unwrap();
-            let mut buffer = replay::make(&spec, 3, 1);
-            let mut rng = rng::seeded(1);
-            for _ in 0..10_000 {
-                let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-                let next: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-                let action = [rng.random_range(-2.0..2.0)];
-                buffer.push(Transition {
-                    obs: &obs,
-                    action: &action,
-                    reward: -rng.random::<f32>(),
-                    next_obs: &next,
-                    done: false,
-                });
-            }
-            let (mut batch, mut update) = (Batch::default(), Update::default());
-            let rate = best_rate(UPDATES, || {
-                for _ in 0..UPDATES {
-                    buffer.sample(batch_size, &mut rng, &mut batch);
-                    agent.update(&batch, &mut rng, &mut update);
-                }
-            });
+            let rate = update_rate(&spec);
             let flops = 2.0 * batch_size as f64 * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay);
             let peak = if batch_size == 256 { peak_256 } else { peak_30 };
             println!(
@@ -130,25 +137,39 @@ fn update_throughput() {
     }
 }
 
-/// Whole training (env, acting, replay, updates, no test phases): env steps per second.
+/// Whole training (env, acting, replay, updates, one short test phase): env
+/// steps per second, and the share of the time that is not the updates
+/// themselves (the update rate measured here, for the same configuration).
 fn training_throughput() {
-    println!("| training_throughput | algorithm | replay | env steps/s |");
-    println!("|---|---|---|---|");
-    for replay in [ReplayKind::Uniform, ReplayKind::Prioritized] {
-        let spec = RunSpec {
-            replay,
-            episodes: 8,
-            random_episodes: 1,
-            replay_min_size: 200,
-            // One test phase at the very end, of one episode: nearly all time is training.
-            test: rlsweep::spec::TestSpec { every_n_episode: 8, n_tests: 1 },
-            ..RunSpec::default()
-        };
-        let steps = (spec.episodes * spec.episode_max_len) as u64;
-        let rate = best_rate(steps, || {
-            black_box(rlsweep::train::train(&spec, |_| {}).unwrap());
-        });
-        println!("| training_throughput | {} | {replay} | {rate:.0} |", spec.algorithm);
+    println!(
+        "| training_throughput | algorithm | replay | env steps/s | updates | update-only updates/s | not update |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for algorithm in ALGORITHMS {
+        for replay in [ReplayKind::Uniform, ReplayKind::Prioritized] {
+            let spec = RunSpec {
+                algorithm,
+                replay,
+                episodes: 8,
+                random_episodes: 1,
+                replay_min_size: 200,
+                // One test phase at the very end, of one episode: nearly all time is training.
+                test: rlsweep::spec::TestSpec { every_n_episode: 8, n_tests: 1 },
+                ..RunSpec::default()
+            };
+            let steps = (spec.episodes * spec.episode_max_len) as u64;
+            // An update on every step from the one that fills the buffer to replay_min_size.
+            let updates = (steps as usize - spec.replay_min_size + 1) * spec.n_updates_per_step;
+            let rate = best_rate(steps, || {
+                black_box(rlsweep::train::train(&spec, |_| {}).unwrap());
+            });
+            let update_rate = update_rate(&spec);
+            let not_update = 1.0 - (updates as f64 / update_rate) / (steps as f64 / rate);
+            println!(
+                "| training_throughput | {algorithm} | {replay} | {rate:.0} | {updates} | {update_rate:.0} | {:.1}% |",
+                100.0 * not_update
+            );
+        }
     }
 }
 

@@ -162,7 +162,10 @@ mod tests {
                 for (a, b) in [(&w1, &w2), (&b1, &b2)] {
                     let (a, b) = (nets::to_vec(a), nets::to_vec(b));
                     for (p, q) in a.iter().zip(&b) {
-                        assert!((p - q).abs() <= 1e-6 * q.abs().max(1.0), "step {step}, λ {weight_decay}: {a:?} vs {b:?}");
+                        assert!(
+                            (p - q).abs() <= 1e-6 * q.abs().max(1.0),
+                            "step {step}, λ {weight_decay}: {a:?} vs {b:?}"
+                        );
                     }
                 }
             }

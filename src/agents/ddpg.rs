@@ -12,9 +12,9 @@
 //!
 //! Exploration acts with clip(μ(s) + ε·OU, action bounds).
 
+use super::adam::Adam;
 use super::nets::{self, Mlp, QNetwork, SoftUpdate};
 use super::noise::{self, OrnsteinUhlenbeck};
-use super::adam::Adam;
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;

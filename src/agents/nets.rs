@@ -187,18 +187,17 @@ impl TwinQ {
         let scratch = var_store();
         let q1 = QNetwork::new(&scratch.root().sub("q1"), obs_dim, act_dim, hidden, final_bound, rng);
         let q2 = QNetwork::new(&scratch.root().sub("q2"), obs_dim, act_dim, hidden, final_bound, rng);
-        let layers = q1
-            .0
-            .layers()
-            .iter()
-            .zip(q2.0.layers())
-            .enumerate()
-            .map(|(i, (l1, l2))| {
-                let weight = Tensor::stack(&[l1.weight.detach().tr(), l2.weight.detach().tr()], 0).contiguous();
-                let bias = Tensor::stack(&[l1.bias.detach(), l2.bias.detach()], 0).unsqueeze(1);
-                TwinLinear::new(&path.sub(format!("l{i}")), &weight, &bias)
-            })
-            .collect();
+        let layers =
+            q1.0.layers()
+                .iter()
+                .zip(q2.0.layers())
+                .enumerate()
+                .map(|(i, (l1, l2))| {
+                    let weight = Tensor::stack(&[l1.weight.detach().tr(), l2.weight.detach().tr()], 0).contiguous();
+                    let bias = Tensor::stack(&[l1.bias.detach(), l2.bias.detach()], 0).unsqueeze(1);
+                    TwinLinear::new(&path.sub(format!("l{i}")), &weight, &bias)
+                })
+                .collect();
         TwinQ { layers }
     }
 

@@ -18,8 +18,8 @@
 //!
 //! Test phases act with the mean action tanh(μ(s)).
 
-use super::nets::{self, default_bound, Mlp, SoftUpdate, TwinQ};
 use super::adam::Adam;
+use super::nets::{self, default_bound, Mlp, SoftUpdate, TwinQ};
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;

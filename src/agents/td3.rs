@@ -14,10 +14,10 @@
 //! σ̃, c and the exploration noise are in units of the action scale
 //! ((high − low)/2). Exploration acts with clip(π(s) + N(0, σ), bounds).
 
+use super::adam::Adam;
 use super::ddpg::FINAL_LAYER_INIT;
 use super::nets::{self, Mlp, SoftUpdate, TwinQ};
 use super::noise::Gaussian;
-use super::adam::Adam;
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;

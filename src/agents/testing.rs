@@ -9,29 +9,20 @@ pub type Layers = Vec<(Vec<Vec<f64>>, Vec<f64>)>;
 
 /// Reads an MLP's parameters.
 pub fn layers(net: &Mlp) -> Layers {
-    net.layers()
-        .iter()
-        .map(|l| {
-            let (out, inp) = (l.weight.size()[0] as usize, l.weight.size()[1] as usize);
-            let w: Vec<f64> = nets::to_vec(&l.weight).into_iter().map(f64::from).collect();
-            let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
-            (rows, nets::to_vec(&l.bias).into_iter().map(f64::from).collect())
-        })
-        .collect()
+    net.layers().iter().map(|l| layer(&l.weight, &l.bias)).collect()
 }
 
 /// Critic `i` (0 or 1) of twin critics, as [`layers`] reads an MLP.
 pub fn twin_layers(twin: &TwinQ, i: i64) -> Layers {
-    twin.layers()
-        .iter()
-        .map(|l| {
-            let w = l.weight.select(0, i).tr().contiguous(); // out × in
-            let (out, inp) = (w.size()[0] as usize, w.size()[1] as usize);
-            let w: Vec<f64> = nets::to_vec(&w).into_iter().map(f64::from).collect();
-            let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
-            (rows, nets::to_vec(&l.bias.select(0, i)).into_iter().map(f64::from).collect())
-        })
-        .collect()
+    twin.layers().iter().map(|l| layer(&l.weight.select(0, i).tr(), &l.bias.select(0, i))).collect()
+}
+
+/// One layer's (weight rows, bias) from its out × in weight and its bias.
+fn layer(weight: &tch::Tensor, bias: &tch::Tensor) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let (out, inp) = (weight.size()[0] as usize, weight.size()[1] as usize);
+    let w: Vec<f64> = nets::to_vec(weight).into_iter().map(f64::from).collect();
+    let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
+    (rows, nets::to_vec(bias).into_iter().map(f64::from).collect())
 }
 
 /// W_L(…relu(W_1 x + b_1)…) + b_L in f64.

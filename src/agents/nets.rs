@@ -224,6 +224,37 @@ impl TwinQ {
         q.select(0, 0).minimum(&q.select(0, 1))
     }
 
+    /// min(Q1(s, a), Q2(s, a)), batch × 1, and its gradient with respect to
+    /// `a`, batch × act_dim, by the chain rule written out (no autograd graph,
+    /// no weight gradients): g ← (g Wₗ) ⊙ 1[hₗ > 0] from the output down, where
+    /// hₗ is layer l's input. At a tie each critic gets half, as libtorch's
+    /// `minimum` does. The same numbers as back-propagating
+    /// [`min_q_frozen`](Self::min_q_frozen), at a fraction of the libtorch ops.
+    pub fn min_q_and_action_grad(&self, s: &Tensor, a: &Tensor) -> (Tensor, Tensor) {
+        tch::no_grad(|| {
+            let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+            let mut inputs = Vec::with_capacity(self.layers.len());
+            let mut h = x;
+            for (k, l) in self.layers.iter().enumerate() {
+                let z = l.bias.baddbmm(&h, &l.weight, 1, 1);
+                inputs.push(h);
+                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+            }
+            let (q1, q2) = (h.select(0, 0), h.select(0, 1));
+            let first = q1.lt_tensor(&q2).to_kind(Kind::Float) + q1.eq_tensor(&q2).to_kind(Kind::Float) * 0.5;
+            let mut g = Tensor::stack(&[&first, &(-&first + 1.0)], 0);
+            for (k, l) in self.layers.iter().enumerate().rev() {
+                g = g.bmm(&l.weight.transpose(1, 2));
+                if k > 0 {
+                    g = g * inputs[k].gt(0.0);
+                }
+            }
+            let obs_dim = s.size()[1];
+            let grad_a = g.sum_dim_intlist(&[0i64][..], false, Kind::Float).narrow(1, obs_dim, a.size()[1]);
+            (q1.minimum(&q2), grad_a)
+        })
+    }
+
     /// Q1(s, a) alone with its weights detached (TD3's policy loss), batch × 1.
     pub fn q1_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
         let (last, hidden) = self.layers.split_last().expect("a critic has at least one layer");
@@ -317,8 +348,12 @@ impl SoftUpdate {
 
 /// A matrix of `rows` × `cols` standard normal draws from `rng` (the run's, never libtorch's).
 pub fn standard_normal(rows: usize, cols: usize, rng: &mut Rng) -> Tensor {
-    let data: Vec<f32> = (0..rows * cols).map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal)).collect();
-    Tensor::from_slice(&data).view([rows as i64, cols as i64])
+    matrix(&standard_normal_values(rows * cols, rng), rows)
+}
+
+/// `n` standard normal draws from `rng`, the same numbers [`standard_normal`] puts in a matrix.
+pub fn standard_normal_values(n: usize, rng: &mut Rng) -> Vec<f32> {
+    (0..n).map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal)).collect()
 }
 
 /// A replay batch as tensors, one row per transition: s, a, r, s', d (1 =
@@ -401,6 +436,11 @@ mod tests {
         twin.q1_frozen(&s, &a).sum(Kind::Float).backward();
         assert!(a.grad().defined());
         assert!(vs.trainable_variables().iter().all(|v| !v.grad().defined()), "no critic weight gradient");
+        // The written-out action gradient is autograd's.
+        let a2 = a.detach().set_requires_grad(true);
+        twin.min_q_frozen(&s, &a2).sum(Kind::Float).backward();
+        let (min, grad) = twin.min_q_and_action_grad(&s, &a);
+        assert!(close(&min, &twin.min_q(&s, &a)) && close(&grad, &a2.grad()), "{grad} vs {}", a2.grad());
     }
 
     #[test]

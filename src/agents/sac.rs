@@ -16,6 +16,13 @@
 //!            the bracket is a constant, and α = exp(log α))
 //!   θ̄_i    ← τθ_i + (1 − τ)θ̄_i every `target_update_interval` updates (soft_update)
 //!
+//! ∇J_π is taken by the chain rule written out ([`Sac::policy_step`]): the
+//! critics' gradient with respect to ã without an autograd graph, the
+//! squashed Gaussian's derivatives in closed form, and one backward pass
+//! through the actor alone. Autograd of the same expression gives the same
+//! gradient (a unit test compares them) at about twice the libtorch ops, which
+//! is what a small-batch update pays for.
+//!
 //! Test phases act with the mean action tanh(μ(s)).
 
 use super::adam::Adam;
@@ -46,6 +53,9 @@ pub struct Sac {
     action_scale: Tensor,
     action_bias: Tensor,
     log_scale: Tensor,
+    /// (high − low)/2 and (high + low)/2 per action component, for the policy step.
+    scale: Vec<f32>,
+    bias: Vec<f32>,
     obs_dim: usize,
     act_dim: usize,
     discount: f64,
@@ -97,7 +107,9 @@ impl Sac {
             _stores: [actor_vs, critic_vs, critic_target_vs, alpha_vs],
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
+            bias: bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h + l) / 2.0).collect(),
             log_scale: nets::row(&scale).log(),
+            scale,
             obs_dim,
             act_dim,
             discount: spec.discount,
@@ -138,6 +150,74 @@ impl Sac {
             r + (1.0 - d) * soft_q * self.discount
         })
     }
+
+    /// The policy step's loss J_π on observations `s` with standard normal ξ
+    /// (n × act_dim, row-major), and a surrogate whose gradient with respect to
+    /// the actor's parameters is ∇J_π. By the chain rule, with ã = scale·tanh(u)
+    /// + bias, u = μ + σξ, σ = exp(clamp(ρ)) for the actor's outputs (μ, ρ):
+    ///   ∂J/∂u = 1/N (α ∂log π/∂u − ∂min Q/∂ã · scale (1 − tanh² u)),  ∂log π/∂u = 2 tanh u
+    ///   ∂J/∂μ = ∂J/∂u,   ∂J/∂ρ = 1/N (−α) + ∂J/∂u · σξ   (0 where the clamp is active)
+    /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; only the actor is
+    /// back-propagated, through the surrogate Σ (actor outputs) ⊙ ∂J/∂(outputs).
+    fn policy_step(&self, s: &Tensor, xi: &[f32], alpha: f64) -> PolicyStep {
+        let out = self.actor.forward(s);
+        let values = nets::to_vec(&out);
+        let (k, n) = (self.act_dim, xi.len() / self.act_dim);
+        let component = |i: usize, j: usize| {
+            let (mu, rho, xi) =
+                (f64::from(values[i * 2 * k + j]), f64::from(values[i * 2 * k + k + j]), f64::from(xi[i * k + j]));
+            let log_std = rho.clamp(LOG_STD_MIN, LOG_STD_MAX);
+            let sigma = log_std.exp();
+            let u = mu + sigma * xi;
+            (rho, log_std, sigma, xi, u, u.tanh())
+        };
+        let mut actions = vec![0.0f32; n * k];
+        let mut log_probs = vec![0.0f64; n];
+        for i in 0..n {
+            for j in 0..k {
+                let (_, log_std, _, xi, u, t) = component(i, j);
+                let scale = f64::from(self.scale[j]);
+                actions[i * k + j] = (scale * t + f64::from(self.bias[j])) as f32;
+                // −½ξ² − log σ − ½ log 2π − log scale − log(1 − tanh² u), the last as
+                // 2(log 2 − u − softplus(−2u)) for numerical stability.
+                log_probs[i] += -0.5 * xi * xi
+                    - log_std
+                    - 0.5 * (2.0 * std::f64::consts::PI).ln()
+                    - scale.ln()
+                    - 2.0 * (std::f64::consts::LN_2 - u - softplus(-2.0 * u));
+            }
+        }
+        let (min_q, dq_da) = self.critic.min_q_and_action_grad(s, &nets::matrix(&actions, n));
+        let (min_q, dq_da) = (nets::to_vec(&min_q), nets::to_vec(&dq_da));
+        let mut grad = vec![0.0f32; n * 2 * k];
+        for i in 0..n {
+            for j in 0..k {
+                let (rho, _, sigma, xi, _, t) = component(i, j);
+                let da_du = f64::from(self.scale[j]) * (1.0 - t * t);
+                let dj_du = (alpha * 2.0 * t - f64::from(dq_da[i * k + j]) * da_du) / n as f64;
+                grad[i * 2 * k + j] = dj_du as f32;
+                let clamped = !(LOG_STD_MIN..=LOG_STD_MAX).contains(&rho);
+                grad[i * 2 * k + k + j] = if clamped { 0.0 } else { (-alpha / n as f64 + dj_du * sigma * xi) as f32 };
+            }
+        }
+        let loss = log_probs.iter().zip(&min_q).map(|(l, q)| alpha * l - f64::from(*q)).sum::<f64>() / n as f64;
+        PolicyStep { surrogate: (out * nets::matrix(&grad, n)).sum(Kind::Float), loss, log_probs }
+    }
+}
+
+/// What [`Sac::policy_step`] computes.
+struct PolicyStep {
+    /// Σ (actor outputs) ⊙ ∂J_π/∂(outputs): back-propagating it gives ∇J_π.
+    surrogate: Tensor,
+    /// J_π itself.
+    loss: f64,
+    /// log π(ã|s) per sample.
+    log_probs: Vec<f64>,
+}
+
+/// softplus(x) = log(1 + eˣ), without overflow.
+fn softplus(x: f64) -> f64 {
+    x.max(0.0) + (-x.abs()).exp().ln_1p()
 }
 
 /// log π(a|s) of a = scale·tanh(u) + bias, u = μ + σ ⊙ ξ, summed over the
@@ -179,7 +259,7 @@ impl Agent for Sac {
         let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
         let n = batch.len();
         let xi_next = nets::standard_normal(n, self.act_dim, rng);
-        let xi = nets::standard_normal(n, self.act_dim, rng);
+        let xi = nets::standard_normal_values(n * self.act_dim, rng);
         let alpha = self.alpha();
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
@@ -189,14 +269,14 @@ impl Agent for Sac {
         let critic_loss = (&w * td.square()).mean(None);
         self.critic_opt.backward_step(&critic_loss);
 
-        // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)).
-        let pi = self.sample(&s, &xi);
-        let actor_loss = (&pi.log_prob * alpha - self.critic.min_q_frozen(&s, &pi.action)).mean(None);
-        self.actor_opt.backward_step(&actor_loss);
+        // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
+        let pi = self.policy_step(&s, &xi, alpha);
+        self.actor_opt.backward_step(&pi.surrogate);
 
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
+        let log_prob = nets::matrix(&pi.log_probs.iter().map(|&l| l as f32).collect::<Vec<_>>(), n);
         if let Some(opt) = &mut self.alpha_opt {
-            opt.backward_step(&alpha_loss(&self.log_alpha, &pi.log_prob, self.target_entropy));
+            opt.backward_step(&alpha_loss(&self.log_alpha, &log_prob, self.target_entropy));
         }
 
         self.updates += 1;
@@ -207,9 +287,9 @@ impl Agent for Sac {
         out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));
         out.metrics = vec![
             Some(critic_loss.double_value(&[])),
-            Some(actor_loss.double_value(&[])),
+            Some(pi.loss),
             Some(alpha),
-            Some(-pi.log_prob.mean(None).double_value(&[])),
+            Some(-pi.log_probs.iter().sum::<f64>() / n as f64),
         ];
     }
 }
@@ -253,6 +333,57 @@ mod tests {
         for (k, &l) in nets::to_vec(&logp).iter().enumerate().step_by(9973) {
             let expected = log_prob_by_hand(mean, log_std, f64::from(xi[k]));
             assert!((f64::from(l) - expected).abs() < 1e-3 * expected.abs().max(1.0), "a = {}", a[k]);
+        }
+    }
+
+    #[test]
+    fn the_written_out_policy_gradient_is_autograds() {
+        // log σ inside its clamp, then pushed beyond it (no gradient to ρ there).
+        for rho_bias in [None, Some(5.0)] {
+            let sac = agent(&RunSpec { hidden: vec![16, 16], ..RunSpec::default() });
+            if let Some(b) = rho_bias {
+                tch::no_grad(|| {
+                    let _ = sac.actor.layers().last().unwrap().bias.get(1).fill_(b);
+                });
+            }
+            let batch = fixed_batch();
+            let s = nets::matrix(&batch.obs, 3);
+            let xi = [0.3f32, -1.2, 2.0];
+            let alpha = 0.7;
+            let grads = || -> Vec<f32> {
+                sac.actor
+                    .layers()
+                    .iter()
+                    .flat_map(|l| [nets::to_vec(&l.weight.grad()), nets::to_vec(&l.bias.grad())])
+                    .flatten()
+                    .collect()
+            };
+            // Autograd through the whole expression.
+            let pi = sac.sample(&s, &Tensor::from_slice(&xi).view([3, 1]));
+            let loss = (&pi.log_prob * alpha - sac.critic.min_q_frozen(&s, &pi.action)).mean(None);
+            loss.backward();
+            let expected = grads();
+            for l in sac.actor.layers() {
+                let _ = l.weight.grad().zero_();
+                let _ = l.bias.grad().zero_();
+            }
+            let step = sac.policy_step(&s, &xi, alpha);
+            assert!(
+                (step.loss - loss.double_value(&[])).abs() < 1e-5,
+                "J_π {} vs {}",
+                step.loss,
+                loss.double_value(&[])
+            );
+            for (l, e) in step.log_probs.iter().zip(nets::to_vec(&pi.log_prob)) {
+                assert!((l - f64::from(e)).abs() < 1e-4, "log π {l} vs {e}");
+            }
+            step.surrogate.backward();
+            let got = grads();
+            let largest = expected.iter().fold(0.0f32, |m, g| m.max(g.abs()));
+            assert!(largest > 1e-3, "a gradient to compare");
+            for (g, e) in got.iter().zip(&expected) {
+                assert!((g - e).abs() <= 1e-5 * largest.max(1.0), "∇J_π {g} vs autograd {e} (ρ bias {rho_bias:?})");
+            }
         }
     }
 

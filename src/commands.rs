@@ -26,15 +26,7 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
         return Ok(store::run_dir(&out, &id));
     }
     eprintln!("rlsweep: run {id}: {} {} {} seed {}", spec.algorithm, spec.replay, spec.env, spec.seed);
-    train_and_store(&spec, &out, existing(force), print_progress)
-}
-
-fn existing(force: bool) -> store::Existing {
-    if force {
-        store::Existing::Replace
-    } else {
-        store::Existing::Keep
-    }
+    train_and_store(&spec, &out, store::Existing::from_force(force), print_progress)
 }
 
 /// Trains `spec` and writes its folder under `out`; failures are written too.
@@ -223,7 +215,7 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
     }
     eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
     store::begin_run(&out, &run.id)?;
-    train_and_store(&run.spec, &out, existing(force), print_progress)
+    train_and_store(&run.spec, &out, store::Existing::from_force(force), print_progress)
 }
 
 /// `rlsweep report DIR`: summary CSVs, figures, index.html and manifest.json.

@@ -90,8 +90,7 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
                 let Some(run) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     break;
                 };
-                let existing = if options.force { store::Existing::Replace } else { store::Existing::Keep };
-                let outcome = run_one(run, out, existing, worker, display);
+                let outcome = run_one(run, out, store::Existing::from_force(options.force), worker, display);
                 display.finished(worker, run, &outcome);
                 outcomes.lock().expect("no worker panics while holding the lock").push(((*run).clone(), outcome));
             });

@@ -159,6 +159,17 @@ pub enum Existing {
     Keep,
 }
 
+impl Existing {
+    /// [`Replace`](Self::Replace) with `--force`, else [`Keep`](Self::Keep).
+    pub fn from_force(force: bool) -> Self {
+        if force {
+            Existing::Replace
+        } else {
+            Existing::Keep
+        }
+    }
+}
+
 /// Writes a finished run (completed or failed) to `<out>/runs/<id>/`: into a
 /// folder of this process's own, then renamed into place, so two processes
 /// writing the same run never mix files. Returns the run folder.

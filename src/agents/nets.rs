@@ -309,6 +309,12 @@ impl SoftUpdate {
             })
             .collect();
         pairs.sort_by(|a, b| a.0.cmp(&b.0));
+        for (name, t, o) in &pairs {
+            assert!(
+                o.numel() == t.numel() && [t, o].iter().all(|t| t.kind() == Kind::Float && t.is_contiguous()),
+                "soft update of `{name}`: equally shaped contiguous f32 parameters"
+            );
+        }
         SoftUpdate { pairs: pairs.into_iter().map(|(_, t, o)| (t, o)).collect() }
     }
 
@@ -319,13 +325,10 @@ impl SoftUpdate {
         let tau = tau as f32;
         for (target, online) in &self.pairs {
             let n = target.numel();
-            assert!(
-                online.numel() == n && [target, online].iter().all(|t| t.kind() == Kind::Float && t.is_contiguous()),
-                "soft update of equally shaped contiguous f32 parameters"
-            );
-            // SAFETY: both are contiguous CPU f32 tensors of n elements (checked
-            // above), distinct variables of two stores owned by one agent, and not
-            // read by anything while the agent updates itself.
+            // SAFETY: both are contiguous CPU f32 tensors of n elements (checked in
+            // `new`; variables are updated in place, never re-laid out), distinct
+            // variables of two stores owned by one agent, and not read by anything
+            // while the agent updates itself.
             let (target, online) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(target.data_ptr() as *mut f32, n),

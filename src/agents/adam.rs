@@ -10,7 +10,9 @@
 //! Adam issues about eight element-wise ops per tensor (each a dispatcher
 //! round trip and a full pass over memory, two of them allocating), which at
 //! small batches cost as much as the matmuls. The pass also zeroes the
-//! gradient, so the next backward accumulates into it in place.
+//! gradient, so the next backward accumulates into it in place. The gradients
+//! can also be given explicitly ([`Adam::step_with`]), from a written-out
+//! backward pass.
 
 use tch::nn::VarStore;
 use tch::{Kind, Tensor};
@@ -41,8 +43,12 @@ struct Moments {
 impl Adam {
     /// Adam over every trainable variable of `vs`, learning rate `lr`, L2 penalty `weight_decay`.
     pub fn new(vs: &VarStore, lr: f64, weight_decay: f64) -> Self {
-        let params = vs
-            .trainable_variables()
+        Adam::over(vs.trainable_variables(), lr, weight_decay)
+    }
+
+    /// Adam over `params`, in this order (the order [`step_with`](Self::step_with) takes gradients in).
+    pub fn over(params: Vec<Tensor>, lr: f64, weight_decay: f64) -> Self {
+        let params = params
             .into_iter()
             .map(|param| {
                 assert!(
@@ -65,6 +71,15 @@ impl Adam {
     /// One step with the gradients accumulated since the last one (parameters
     /// without a gradient are left alone, as in PyTorch); zeroes the gradients.
     pub fn step(&mut self) {
+        let grads: Vec<Tensor> = self.params.iter().map(|p| p.param.grad()).collect();
+        self.step_with(&grads);
+    }
+
+    /// One step with gradients computed by hand, one per parameter in the
+    /// order given to [`over`](Self::over), each shaped as its parameter. They
+    /// are consumed: the pass leaves them zeroed.
+    pub fn step_with(&mut self, grads: &[Tensor]) {
+        assert_eq!(grads.len(), self.params.len(), "one gradient per parameter");
         self.step += 1;
         let bias1 = 1.0 - BETA1.powi(self.step);
         let bias2 = 1.0 - BETA2.powi(self.step);
@@ -79,18 +94,19 @@ impl Adam {
             eps: EPS as f32,
             weight_decay: self.weight_decay as f32,
         };
-        for Moments { param, m, v } in &mut self.params {
-            let grad = param.grad();
+        for (Moments { param, m, v }, grad) in self.params.iter_mut().zip(grads) {
             if !grad.defined() {
                 continue;
             }
-            assert!(grad.is_contiguous() && grad.kind() == Kind::Float, "autograd keeps a parameter's layout");
+            assert!(
+                grad.is_contiguous() && grad.kind() == Kind::Float && grad.size() == param.size(),
+                "a gradient has its parameter's shape and layout"
+            );
             let n = m.len();
             // SAFETY: `param` is a contiguous CPU f32 tensor of n elements (checked in
-            // `new`) and so is its gradient (autograd gives a gradient the parameter's
-            // layout). Both are owned by this agent and not in use by anything else: the
-            // backward pass that wrote the gradient has finished, and no graph that
-            // saved the parameter is evaluated again.
+            // `over`) and so is its gradient (checked above). Both are owned by this agent
+            // and not in use by anything else: the backward pass that wrote the gradient
+            // has finished, and no graph that saved the parameter is evaluated again.
             let (theta, g) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(param.data_ptr() as *mut f32, n),
@@ -171,6 +187,25 @@ mod tests {
             }
             let last = tch::no_grad(|| loss(&w1, &b1, &x).double_value(&[]));
             assert!(last < 0.1 * initial, "Adam descends: {initial} → {last}");
+        }
+    }
+
+    #[test]
+    fn explicit_gradients_step_as_accumulated_ones() {
+        let (auto_vs, w1, b1, x) = problem();
+        let (_explicit_vs, w2, b2, _) = problem();
+        let mut auto = Adam::new(&auto_vs, 0.05, 0.01);
+        let mut explicit = Adam::over(vec![w2.shallow_clone(), b2.shallow_clone()], 0.05, 0.01);
+        for _ in 0..5 {
+            auto.backward_step(&loss(&w1, &b1, &x));
+            let grads = {
+                let (w, b) = (w2.detach().set_requires_grad(true), b2.detach().set_requires_grad(true));
+                loss(&w, &b, &x).backward();
+                [w.grad().copy(), b.grad().copy()]
+            };
+            explicit.step_with(&grads);
+            assert_eq!(nets::to_vec(&w1), nets::to_vec(&w2));
+            assert_eq!(nets::to_vec(&b1), nets::to_vec(&b2));
         }
     }
 

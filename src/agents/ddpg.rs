@@ -65,8 +65,8 @@ impl Ddpg {
         let critic_target = critic.copy_to(&critic_target_vs.root());
         actor_target_vs.freeze();
         critic_target_vs.freeze();
-        let actor_opt = Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay);
-        let critic_opt = Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay);
+        let actor_opt = Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay);
+        let critic_opt = Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay);
         Ok(Ddpg {
             actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
@@ -124,21 +124,25 @@ impl Agent for Ddpg {
             &r + (1.0 - &d) * self.critic_target.q(&s2, &a2) * self.discount
         });
 
-        // Critic: minimise 1/N Σ w (y − Q(s, a))².
-        let td = self.critic.q(&s, &a) - &y;
+        // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: QNetwork::backward).
+        let q = self.critic.trace(&s, &a);
+        let td = &q.output - &y;
         let critic_loss = (&w * td.square()).mean(None);
-        self.critic_opt.backward_step(&critic_loss);
+        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 1.0)));
 
-        // Actor: minimise −1/N Σ Q(s, μ(s)).
-        let actor_loss = -self.critic.q_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
-        self.actor_opt.backward_step(&actor_loss);
+        // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: nets::deterministic_policy_step).
+        let (actor_loss, actor_grads) =
+            nets::deterministic_policy_step(&self.actor, &s, &self.action_scale, &self.action_bias, |mu, g| {
+                self.critic.q_and_action_grad(&s, mu, g)
+            });
+        self.actor_opt.step_with(&actor_grads);
 
         // soft_update: θ' ← τθ + (1 − τ)θ'
         self.actor_soft.apply(self.tau);
         self.critic_soft.apply(self.tau);
 
         out.td_errors = nets::to_vec(&td.detach());
-        out.metrics = vec![Some(critic_loss.double_value(&[])), Some(actor_loss.double_value(&[]))];
+        out.metrics = vec![Some(critic_loss.double_value(&[])), Some(actor_loss)];
     }
 }
 

@@ -93,9 +93,72 @@ impl Mlp {
         &self.layers
     }
 
+    /// The parameters, in the order [`backward`](Self::backward) returns their gradients.
+    pub fn parameters(&self) -> Vec<Tensor> {
+        self.layers.iter().flat_map(|l| [l.weight.shallow_clone(), l.bias.shallow_clone()]).collect()
+    }
+
     /// The network's output for a batch.
     pub fn forward(&self, x: &Tensor) -> Tensor {
         self.apply(x, Linear::forward)
+    }
+
+    /// [`forward`](Self::forward) without an autograd graph, keeping what
+    /// [`backward`](Self::backward) needs.
+    pub fn trace(&self, x: &Tensor) -> Trace {
+        tch::no_grad(|| {
+            let mut inputs = Vec::with_capacity(self.layers.len());
+            let mut h = x.shallow_clone();
+            for (k, layer) in self.layers.iter().enumerate() {
+                let z = layer.forward(&h);
+                inputs.push(h);
+                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+            }
+            Trace { inputs, output: h }
+        })
+    }
+
+    /// ∂L/∂θ for every parameter, in [`parameters`](Self::parameters) order,
+    /// given g = ∂L/∂(output) of a [`trace`](Self::trace)d pass. For each layer
+    /// from the output down, with input h:
+    ///   ∂L/∂W = gᵀh,  ∂L/∂b = Σ_rows g,  then g ← (g W) ⊙ 1[h > 0]
+    /// These are the libtorch ops autograd runs for `forward`, so the gradients
+    /// are the same numbers bit for bit, without autograd's per-node cost and
+    /// without accumulating into `.grad` (a unit test compares the two).
+    pub fn backward(&self, trace: &Trace, grad_output: &Tensor) -> Vec<Tensor> {
+        tch::no_grad(|| {
+            let mut grads = Vec::with_capacity(2 * self.layers.len());
+            let mut g = grad_output.shallow_clone();
+            for k in (0..self.layers.len()).rev() {
+                let h = &trace.inputs[k];
+                grads.push(g.sum_dim_intlist(&[0i64][..], false, Kind::Float));
+                grads.push(g.tr().mm(h));
+                if k > 0 {
+                    g = self.input_grad(trace, k, &g);
+                }
+            }
+            grads.reverse();
+            grads
+        })
+    }
+
+    /// ∂L/∂(network input) given g = ∂L/∂(output) of a [`trace`](Self::trace)d
+    /// pass, no weight gradients (the ops autograd runs with the weights detached).
+    pub fn backward_input(&self, trace: &Trace, grad_output: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            (0..self.layers.len()).rev().fold(grad_output.shallow_clone(), |g, k| self.input_grad(trace, k, &g))
+        })
+    }
+
+    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0]
+    /// for a layer after a ReLU, g Wₖ for the first.
+    fn input_grad(&self, trace: &Trace, k: usize, g: &Tensor) -> Tensor {
+        let g = g.mm(&self.layers[k].weight);
+        if k > 0 {
+            trace.inputs[k].threshold_backward(&g, 0)
+        } else {
+            g
+        }
     }
 
     /// The output with the parameters detached (see [`Linear::forward_frozen`]).
@@ -108,6 +171,45 @@ impl Mlp {
         let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer_forward(layer, &h).relu());
         layer_forward(last, &h)
     }
+}
+
+/// A forward pass without autograd, kept for a written-out backward pass.
+pub struct Trace {
+    /// The input of every layer (after the previous layer's ReLU), input side first.
+    inputs: Vec<Tensor>,
+    /// The network's output.
+    pub output: Tensor,
+}
+
+/// ∂/∂δ of `scale` · mean(w δ²), the mean over all of δ's entries (w broadcast
+/// over them), rounded as autograd computes it: (w · (scale / numel)) · 2δ.
+pub fn weighted_mse_grad(w: &Tensor, td: &Tensor, scale: f32) -> Tensor {
+    let per_entry = scale / td.numel() as f32;
+    tch::no_grad(|| (w * f64::from(per_entry)) * (td * 2.0))
+}
+
+/// The deterministic policy step of DDPG and TD3: J = −1/N Σ Q(s, μ(s)) with
+/// μ(s) = tanh(x)·scale + bias for the actor's output x. Returns J and ∇J for
+/// the actor's parameters ([`Mlp::parameters`] order), by the chain rule
+/// written out: `critic` gives (Q, ∂J/∂μ) for g = ∂J/∂Q = −1/N, then
+/// ∂J/∂x = ∂J/∂μ · scale · (1 − tanh² x) and [`Mlp::backward`]. The same
+/// libtorch ops autograd runs, so the same numbers (a unit test compares them).
+pub fn deterministic_policy_step(
+    actor: &Mlp,
+    s: &Tensor,
+    scale: &Tensor,
+    bias: &Tensor,
+    critic: impl FnOnce(&Tensor, &Tensor) -> (Tensor, Tensor),
+) -> (f64, Vec<Tensor>) {
+    let trace = actor.trace(s);
+    tch::no_grad(|| {
+        let t = trace.output.tanh();
+        let mu = &t * scale + bias;
+        let n = s.size()[0];
+        let (q, dj_dmu) = critic(&mu, &Tensor::full([n, 1], f64::from(-1.0f32 / n as f32), (Kind::Float, Device::Cpu)));
+        let dj_dx = Tensor::tanh_backward(&(dj_dmu * scale), &t);
+        (-q.mean(None).double_value(&[]), actor.backward(&trace, &dj_dx))
+    })
 }
 
 /// tanh(x) scaled to the action bounds: tanh(x)·scale + bias.
@@ -147,6 +249,30 @@ impl QNetwork {
     /// actor's optimiser would throw away (the actor's gradient is the same).
     pub fn q_frozen(&self, s: &Tensor, a: &Tensor) -> Tensor {
         self.0.forward_frozen(&Tensor::cat(&[s, a], 1))
+    }
+
+    /// [`q`](Self::q) traced for [`backward`](Self::backward) (see [`Mlp::trace`]).
+    pub fn trace(&self, s: &Tensor, a: &Tensor) -> Trace {
+        self.0.trace(&Tensor::cat(&[s, a], 1))
+    }
+
+    /// The parameters, in the order [`backward`](Self::backward) returns their gradients.
+    pub fn parameters(&self) -> Vec<Tensor> {
+        self.0.parameters()
+    }
+
+    /// ∂L/∂θ given g = ∂L/∂Q of a [`trace`](Self::trace)d pass ([`Mlp::backward`]).
+    pub fn backward(&self, trace: &Trace, grad_q: &Tensor) -> Vec<Tensor> {
+        self.0.backward(trace, grad_q)
+    }
+
+    /// Q(s, a), batch × 1, and ∂L/∂a (batch × act_dim) for g = ∂L/∂Q, by the
+    /// chain rule written out: the numbers autograd gives back-propagating
+    /// [`q_frozen`](Self::q_frozen), without its graph.
+    pub fn q_and_action_grad(&self, s: &Tensor, a: &Tensor, grad_q: &Tensor) -> (Tensor, Tensor) {
+        let trace = self.trace(s, a);
+        let grad_x = self.0.backward_input(&trace, grad_q);
+        (trace.output, grad_x.narrow(1, s.size()[1], a.size()[1]))
     }
 
     /// A copy as variables of `path` (a target network).
@@ -206,9 +332,61 @@ impl TwinQ {
         &self.layers
     }
 
+    /// The parameters, in the order [`backward`](Self::backward) returns their gradients.
+    pub fn parameters(&self) -> Vec<Tensor> {
+        self.layers.iter().flat_map(|l| [l.weight.shallow_clone(), l.bias.shallow_clone()]).collect()
+    }
+
     /// (Q1(s, a), Q2(s, a)) stacked, 2 × batch × 1.
     pub fn q(&self, s: &Tensor, a: &Tensor) -> Tensor {
         self.apply(s, a, |t| t.shallow_clone())
+    }
+
+    /// [`q`](Self::q) without an autograd graph, kept for [`backward`](Self::backward).
+    pub fn trace(&self, s: &Tensor, a: &Tensor) -> Trace {
+        tch::no_grad(|| {
+            let mut inputs = Vec::with_capacity(self.layers.len());
+            let mut h = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+            for (k, l) in self.layers.iter().enumerate() {
+                let z = l.bias.baddbmm(&h, &l.weight, 1, 1);
+                inputs.push(h);
+                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+            }
+            Trace { inputs, output: h }
+        })
+    }
+
+    /// ∂L/∂θ of both critics, in [`parameters`](Self::parameters) order, given
+    /// g = ∂L/∂(Q1, Q2) (2 × batch × 1) of a [`trace`](Self::trace)d pass: per
+    /// layer, ∂L/∂Wᵀ = hᵀg, ∂L/∂b = Σ_rows g, g ← (g W) ⊙ 1[h > 0], as batched
+    /// matmuls over the two critics. The ops autograd runs for [`q`](Self::q),
+    /// so the same numbers bit for bit (see [`Mlp::backward`]).
+    pub fn backward(&self, trace: &Trace, grad_q: &Tensor) -> Vec<Tensor> {
+        tch::no_grad(|| {
+            let mut grads = Vec::with_capacity(2 * self.layers.len());
+            let mut g = grad_q.shallow_clone();
+            for k in (0..self.layers.len()).rev() {
+                let h = &trace.inputs[k];
+                grads.push(g.sum_dim_intlist(&[1i64][..], true, Kind::Float));
+                grads.push(h.transpose(1, 2).bmm(&g));
+                if k > 0 {
+                    g = self.input_grad(trace, k, &g);
+                }
+            }
+            grads.reverse();
+            grads
+        })
+    }
+
+    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0]
+    /// for a layer after a ReLU, g Wₖ for the first.
+    fn input_grad(&self, trace: &Trace, k: usize, g: &Tensor) -> Tensor {
+        let g = g.bmm(&self.layers[k].weight.transpose(1, 2));
+        if k > 0 {
+            trace.inputs[k].threshold_backward(&g, 0)
+        } else {
+            g
+        }
     }
 
     /// min(Q1(s, a), Q2(s, a)), batch × 1.
@@ -231,27 +409,41 @@ impl TwinQ {
     /// `minimum` does. The same numbers as back-propagating
     /// [`min_q_frozen`](Self::min_q_frozen), at a fraction of the libtorch ops.
     pub fn min_q_and_action_grad(&self, s: &Tensor, a: &Tensor) -> (Tensor, Tensor) {
+        let trace = self.trace(s, a);
         tch::no_grad(|| {
-            let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
-            let mut inputs = Vec::with_capacity(self.layers.len());
-            let mut h = x;
-            for (k, l) in self.layers.iter().enumerate() {
-                let z = l.bias.baddbmm(&h, &l.weight, 1, 1);
-                inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu() } else { z };
-            }
-            let (q1, q2) = (h.select(0, 0), h.select(0, 1));
+            let (q1, q2) = (trace.output.select(0, 0), trace.output.select(0, 1));
             let first = q1.lt_tensor(&q2).to_kind(Kind::Float) + q1.eq_tensor(&q2).to_kind(Kind::Float) * 0.5;
             let mut g = Tensor::stack(&[&first, &(-&first + 1.0)], 0);
-            for (k, l) in self.layers.iter().enumerate().rev() {
-                g = g.bmm(&l.weight.transpose(1, 2));
-                if k > 0 {
-                    g = g * inputs[k].gt(0.0);
-                }
+            for k in (0..self.layers.len()).rev() {
+                g = self.input_grad(&trace, k, &g);
             }
             let obs_dim = s.size()[1];
             let grad_a = g.sum_dim_intlist(&[0i64][..], false, Kind::Float).narrow(1, obs_dim, a.size()[1]);
             (q1.minimum(&q2), grad_a)
+        })
+    }
+
+    /// Q1(s, a), batch × 1, and ∂L/∂a for g = ∂L/∂Q1 (TD3's policy loss), by
+    /// the chain rule written out: the numbers autograd gives back-propagating
+    /// [`q1_frozen`](Self::q1_frozen), without its graph.
+    pub fn q1_and_action_grad(&self, s: &Tensor, a: &Tensor, grad_q: &Tensor) -> (Tensor, Tensor) {
+        tch::no_grad(|| {
+            let first = |t: &Tensor| t.select(0, 0);
+            let mut inputs = Vec::with_capacity(self.layers.len());
+            let mut h = Tensor::cat(&[s, a], 1);
+            for (k, l) in self.layers.iter().enumerate() {
+                let z = first(&l.bias).addmm(&h, &first(&l.weight));
+                inputs.push(h);
+                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+            }
+            let mut g = grad_q.shallow_clone();
+            for (k, l) in self.layers.iter().enumerate().rev() {
+                g = g.mm(&first(&l.weight).tr());
+                if k > 0 {
+                    g = inputs[k].threshold_backward(&g, 0);
+                }
+            }
+            (h, g.narrow(1, s.size()[1], a.size()[1]))
         })
     }
 
@@ -444,6 +636,84 @@ mod tests {
         twin.min_q_frozen(&s, &a2).sum(Kind::Float).backward();
         let (min, grad) = twin.min_q_and_action_grad(&s, &a);
         assert!(close(&min, &twin.min_q(&s, &a)) && close(&grad, &a2.grad()), "{grad} vs {}", a2.grad());
+    }
+
+    /// The gradients autograd leaves in `params`' `.grad`, then cleared.
+    fn autograd_grads(params: &[Tensor]) -> Vec<Vec<f32>> {
+        let grads = params.iter().map(|p| to_vec(&p.grad())).collect();
+        for p in params {
+            let _ = p.grad().zero_();
+        }
+        grads
+    }
+
+    #[test]
+    fn written_out_critic_gradients_are_autograds_bit_for_bit() {
+        let mut rng = crate::rng::seeded(4);
+        let (s, a) = (standard_normal(7, 3, &mut rng), standard_normal(7, 1, &mut rng));
+        let y = standard_normal(7, 1, &mut rng);
+        let w = Tensor::from_slice(&[0.5f32, 1.0, 0.25, 2.0, 1.0, 0.75, 1.5]).view([7, 1]);
+        // The critic losses of DDPG (scale 1, one critic), SAC (1) and TD3 (2, twin critics).
+        let vs = var_store();
+        let single = QNetwork::new(&vs.root(), 3, 1, &[16, 8], 0.1, &mut rng);
+        (&w * (single.q(&s, &a) - &y).square()).mean(None).backward();
+        let expected = autograd_grads(&single.parameters());
+        let trace = single.trace(&s, &a);
+        let got = single.backward(&trace, &weighted_mse_grad(&w, &(&trace.output - &y), 1.0));
+        assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "one critic");
+        assert!(got.iter().zip(single.parameters()).all(|(g, p)| g.size() == p.size()));
+        for scale in [1.0f32, 2.0] {
+            let vs = var_store();
+            let twin = TwinQ::new(&vs.root(), 3, 1, &[16, 8], 0.1, &mut rng);
+            ((&w * (twin.q(&s, &a) - &y).square()).mean(None) * f64::from(scale)).backward();
+            let expected = autograd_grads(&twin.parameters());
+            let trace = twin.trace(&s, &a);
+            let got = twin.backward(&trace, &weighted_mse_grad(&w, &(&trace.output - &y), scale));
+            assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "twin critics, scale {scale}");
+            assert!(got.iter().zip(twin.parameters()).all(|(g, p)| g.size() == p.size()));
+        }
+    }
+
+    #[test]
+    fn written_out_mlp_gradients_are_autograds_bit_for_bit() {
+        let mut rng = crate::rng::seeded(5);
+        let vs = var_store();
+        let mlp = Mlp::new(&vs.root(), 3, &[16, 8], 2, 0.1, &mut rng);
+        let (x, g) = (standard_normal(6, 3, &mut rng), standard_normal(6, 2, &mut rng));
+        (mlp.forward(&x) * &g).sum(Kind::Float).backward();
+        let expected = autograd_grads(&mlp.parameters());
+        let trace = mlp.trace(&x);
+        assert_eq!(to_vec(&trace.output), to_vec(&mlp.forward(&x)));
+        assert_eq!(mlp.backward(&trace, &g).iter().map(to_vec).collect::<Vec<_>>(), expected);
+    }
+
+    #[test]
+    fn written_out_deterministic_policy_gradients_are_autograds_bit_for_bit() {
+        let mut rng = crate::rng::seeded(6);
+        let s = standard_normal(7, 3, &mut rng);
+        let (scale, bias) = (row(&[2.0]), row(&[0.5]));
+        let vs = var_store();
+        let actor = Mlp::new(&vs.root().sub("actor"), 3, &[16, 8], 1, 0.5, &mut rng);
+        let critic = QNetwork::new(&vs.root().sub("q"), 3, 1, &[16, 8], 0.5, &mut rng);
+        let twin = TwinQ::new(&vs.root().sub("twin"), 3, 1, &[16, 8], 0.5, &mut rng);
+        let mu = || squash(&actor.forward(&s), &scale, &bias);
+        // DDPG: −mean Q(s, μ(s)).
+        let loss = -critic.q_frozen(&s, &mu()).mean(None);
+        loss.backward();
+        let expected = autograd_grads(&actor.parameters());
+        let (got_loss, got) =
+            deterministic_policy_step(&actor, &s, &scale, &bias, |mu, g| critic.q_and_action_grad(&s, mu, g));
+        assert_eq!(got_loss, loss.double_value(&[]));
+        assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "DDPG");
+        // TD3: −mean Q1(s, π(s)).
+        let loss = -twin.q1_frozen(&s, &mu()).mean(None);
+        loss.backward();
+        let expected = autograd_grads(&actor.parameters());
+        let (got_loss, got) =
+            deterministic_policy_step(&actor, &s, &scale, &bias, |pi, g| twin.q1_and_action_grad(&s, pi, g));
+        assert_eq!(got_loss, loss.double_value(&[]));
+        assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "TD3");
+        assert!(expected.iter().flatten().any(|&g| g != 0.0), "a gradient to compare");
     }
 
     #[test]

@@ -21,7 +21,8 @@
 //! squashed Gaussian's derivatives in closed form, and one backward pass
 //! through the actor alone. Autograd of the same expression gives the same
 //! gradient (a unit test compares them) at about twice the libtorch ops, which
-//! is what a small-batch update pays for.
+//! is what a small-batch update pays for. ∇J_Q is written out too
+//! ([`TwinQ::backward`]: the ops autograd would run, bit for bit).
 //!
 //! Test phases act with the mean action tanh(μ(s)).
 
@@ -95,8 +96,8 @@ impl Sac {
         };
         let scale: Vec<f32> = bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h - l) / 2.0).collect();
         Ok(Sac {
-            actor_opt: Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay),
-            critic_opt: Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay),
+            actor_opt: Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay),
+            critic_opt: Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
             actor,
             critic,
@@ -157,11 +158,11 @@ impl Sac {
     /// + bias, u = μ + σξ, σ = exp(clamp(ρ)) for the actor's outputs (μ, ρ):
     ///   ∂J/∂u = 1/N (α ∂log π/∂u − ∂min Q/∂ã · scale (1 − tanh² u)),  ∂log π/∂u = 2 tanh u
     ///   ∂J/∂μ = ∂J/∂u,   ∂J/∂ρ = 1/N (−α) + ∂J/∂u · σξ   (0 where the clamp is active)
-    /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; only the actor is
-    /// back-propagated, through the surrogate Σ (actor outputs) ⊙ ∂J/∂(outputs).
+    /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; ∂J/∂(outputs)
+    /// goes back through the actor alone ([`Mlp::backward`]).
     fn policy_step(&self, s: &Tensor, xi: &[f32], alpha: f64) -> PolicyStep {
-        let out = self.actor.forward(s);
-        let values = nets::to_vec(&out);
+        let trace = self.actor.trace(s);
+        let values = nets::to_vec(&trace.output);
         let (k, n) = (self.act_dim, xi.len() / self.act_dim);
         let component = |i: usize, j: usize| {
             let (mu, rho, xi) =
@@ -201,14 +202,14 @@ impl Sac {
             }
         }
         let loss = log_probs.iter().zip(&min_q).map(|(l, q)| alpha * l - f64::from(*q)).sum::<f64>() / n as f64;
-        PolicyStep { surrogate: (out * nets::matrix(&grad, n)).sum(Kind::Float), loss, log_probs }
+        PolicyStep { grads: self.actor.backward(&trace, &nets::matrix(&grad, n)), loss, log_probs }
     }
 }
 
 /// What [`Sac::policy_step`] computes.
 struct PolicyStep {
-    /// Σ (actor outputs) ⊙ ∂J_π/∂(outputs): back-propagating it gives ∇J_π.
-    surrogate: Tensor,
+    /// ∇J_π, one tensor per actor parameter ([`Mlp::parameters`] order).
+    grads: Vec<Tensor>,
     /// J_π itself.
     loss: f64,
     /// log π(ã|s) per sample.
@@ -264,14 +265,15 @@ impl Agent for Sac {
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
         let y = self.target(&r, &s2, &d, &xi_next, alpha);
+        let q = self.critic.trace(&s, &a);
         // td is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
-        let td = self.critic.q(&s, &a) - &y;
+        let td = &q.output - &y;
         let critic_loss = (&w * td.square()).mean(None);
-        self.critic_opt.backward_step(&critic_loss);
+        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 1.0)));
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
         let pi = self.policy_step(&s, &xi, alpha);
-        self.actor_opt.backward_step(&pi.surrogate);
+        self.actor_opt.step_with(&pi.grads);
 
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
         let log_prob = nets::matrix(&pi.log_probs.iter().map(|&l| l as f32).collect::<Vec<_>>(), n);
@@ -350,23 +352,12 @@ mod tests {
             let s = nets::matrix(&batch.obs, 3);
             let xi = [0.3f32, -1.2, 2.0];
             let alpha = 0.7;
-            let grads = || -> Vec<f32> {
-                sac.actor
-                    .layers()
-                    .iter()
-                    .flat_map(|l| [nets::to_vec(&l.weight.grad()), nets::to_vec(&l.bias.grad())])
-                    .flatten()
-                    .collect()
-            };
+            let flat = |grads: &[Tensor]| -> Vec<f32> { grads.iter().flat_map(nets::to_vec).collect() };
             // Autograd through the whole expression.
             let pi = sac.sample(&s, &Tensor::from_slice(&xi).view([3, 1]));
             let loss = (&pi.log_prob * alpha - sac.critic.min_q_frozen(&s, &pi.action)).mean(None);
             loss.backward();
-            let expected = grads();
-            for l in sac.actor.layers() {
-                let _ = l.weight.grad().zero_();
-                let _ = l.bias.grad().zero_();
-            }
+            let expected = flat(&sac.actor.parameters().iter().map(Tensor::grad).collect::<Vec<_>>());
             let step = sac.policy_step(&s, &xi, alpha);
             assert!(
                 (step.loss - loss.double_value(&[])).abs() < 1e-5,
@@ -377,8 +368,7 @@ mod tests {
             for (l, e) in step.log_probs.iter().zip(nets::to_vec(&pi.log_prob)) {
                 assert!((l - f64::from(e)).abs() < 1e-4, "log π {l} vs {e}");
             }
-            step.surrogate.backward();
-            let got = grads();
+            let got = flat(&step.grads);
             let largest = expected.iter().fold(0.0f32, |m, g| m.max(g.abs()));
             assert!(largest > 1e-3, "a gradient to compare");
             for (g, e) in got.iter().zip(&expected) {

@@ -70,8 +70,8 @@ impl Td3 {
         actor_target_vs.freeze();
         critic_target_vs.freeze();
         Ok(Td3 {
-            actor_opt: Adam::new(&actor_vs, spec.actor_lr, spec.weight_decay),
-            critic_opt: Adam::new(&critic_vs, spec.critic_lr, spec.weight_decay),
+            actor_opt: Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay),
+            critic_opt: Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay),
             actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
             critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
             actor,
@@ -144,18 +144,24 @@ impl Agent for Td3 {
 
         let y = self.target(&r, &s2, &d, &xi);
         // td is 2 × batch × 1 (both critics); Σ_i mean_batch is twice the mean over it.
-        let td = self.critic.q(&s, &a) - &y;
+        // The gradient is written out (TwinQ::backward).
+        let q = self.critic.trace(&s, &a);
+        let td = &q.output - &y;
         let critic_loss = (&w * td.square()).mean(None) * 2.0;
-        self.critic_opt.backward_step(&critic_loss);
+        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 2.0)));
         self.updates += 1;
 
         let mut actor_loss = None;
         if self.updates % self.policy_delay == 0 {
-            let loss = -self.critic.q1_frozen(&s, &self.policy(&self.actor, &s)).mean(None);
-            self.actor_opt.backward_step(&loss);
+            // −1/N Σ Q1(s, π(s)), the chain rule written out (nets::deterministic_policy_step).
+            let (loss, grads) =
+                nets::deterministic_policy_step(&self.actor, &s, &self.action_scale, &self.action_bias, |pi, g| {
+                    self.critic.q1_and_action_grad(&s, pi, g)
+                });
+            self.actor_opt.step_with(&grads);
             self.actor_soft.apply(self.tau);
             self.critic_soft.apply(self.tau);
-            actor_loss = Some(loss.double_value(&[]));
+            actor_loss = Some(loss);
         }
 
         out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));

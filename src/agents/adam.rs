@@ -9,12 +9,10 @@
 //! One fused pass over each parameter tensor's memory, done in Rust: libtorch's
 //! Adam issues about eight element-wise ops per tensor (each a dispatcher
 //! round trip and a full pass over memory, two of them allocating), which at
-//! small batches cost as much as the matmuls. The pass also zeroes the
-//! gradient, so the next backward accumulates into it in place. The gradients
-//! can also be given explicitly ([`Adam::step_with`]), from a written-out
-//! backward pass.
+//! small batches cost as much as the matmuls. The agents compute their
+//! gradients by hand (written-out backward passes, no autograd) and hand them
+//! to [`Adam::step_with`].
 
-use tch::nn::VarStore;
 use tch::{Kind, Tensor};
 
 /// β₁, β₂, ε: PyTorch's defaults (and the study's).
@@ -41,11 +39,6 @@ struct Moments {
 }
 
 impl Adam {
-    /// Adam over every trainable variable of `vs`, learning rate `lr`, L2 penalty `weight_decay`.
-    pub fn new(vs: &VarStore, lr: f64, weight_decay: f64) -> Self {
-        Adam::over(vs.trainable_variables(), lr, weight_decay)
-    }
-
     /// Adam over `params`, in this order (the order [`step_with`](Self::step_with) takes gradients in).
     pub fn over(params: Vec<Tensor>, lr: f64, weight_decay: f64) -> Self {
         let params = params
@@ -62,22 +55,10 @@ impl Adam {
         Adam { params, lr, weight_decay, step: 0 }
     }
 
-    /// Back-propagates `loss` and takes one step.
-    pub fn backward_step(&mut self, loss: &Tensor) {
-        loss.backward();
-        self.step();
-    }
-
-    /// One step with the gradients accumulated since the last one (parameters
-    /// without a gradient are left alone, as in PyTorch); zeroes the gradients.
-    pub fn step(&mut self) {
-        let grads: Vec<Tensor> = self.params.iter().map(|p| p.param.grad()).collect();
-        self.step_with(&grads);
-    }
-
-    /// One step with gradients computed by hand, one per parameter in the
-    /// order given to [`over`](Self::over), each shaped as its parameter. They
-    /// are consumed: the pass leaves them zeroed.
+    /// One step with the gradients, one per parameter in the order given to
+    /// [`over`](Self::over), each shaped as its parameter (an undefined one
+    /// leaves its parameter alone, as PyTorch does without a gradient). They are
+    /// consumed: the pass leaves them zeroed.
     pub fn step_with(&mut self, grads: &[Tensor]) {
         assert_eq!(grads.len(), self.params.len(), "one gradient per parameter");
         self.step += 1;
@@ -149,7 +130,7 @@ impl Constants {
 mod tests {
     use super::*;
     use crate::agents::nets;
-    use tch::nn::OptimizerConfig;
+    use tch::nn::{OptimizerConfig, VarStore};
 
     /// A least-squares problem with two parameter tensors (one of odd size).
     fn problem() -> (VarStore, Tensor, Tensor, Tensor) {
@@ -164,16 +145,23 @@ mod tests {
         (x.linear(w, Some(b)) - 1.0).square().mean(None)
     }
 
+    /// ∇loss for (w, b) by autograd, the variables' `.grad` left untouched.
+    fn gradients(w: &Tensor, b: &Tensor, x: &Tensor) -> [Tensor; 2] {
+        let (w, b) = (w.detach().set_requires_grad(true), b.detach().set_requires_grad(true));
+        loss(&w, &b, x).backward();
+        [w.grad().copy(), b.grad().copy()]
+    }
+
     #[test]
     fn matches_libtorch_adam_step_for_step() {
         for weight_decay in [0.0, 0.01] {
-            let (ours_vs, w1, b1, x) = problem();
+            let (_ours_vs, w1, b1, x) = problem();
             let (theirs_vs, w2, b2, _) = problem();
-            let mut ours = Adam::new(&ours_vs, 0.05, weight_decay);
+            let mut ours = Adam::over(vec![w1.shallow_clone(), b1.shallow_clone()], 0.05, weight_decay);
             let mut theirs = tch::nn::Adam { wd: weight_decay, ..Default::default() }.build(&theirs_vs, 0.05).unwrap();
             let initial = loss(&w1, &b1, &x).double_value(&[]);
             for step in 1..=50 {
-                ours.backward_step(&loss(&w1, &b1, &x));
+                ours.step_with(&gradients(&w1, &b1, &x));
                 theirs.backward_step(&loss(&w2, &b2, &x));
                 for (a, b) in [(&w1, &w2), (&b1, &b2)] {
                     let (a, b) = (nets::to_vec(a), nets::to_vec(b));
@@ -191,38 +179,21 @@ mod tests {
     }
 
     #[test]
-    fn explicit_gradients_step_as_accumulated_ones() {
-        let (auto_vs, w1, b1, x) = problem();
-        let (_explicit_vs, w2, b2, _) = problem();
-        let mut auto = Adam::new(&auto_vs, 0.05, 0.01);
-        let mut explicit = Adam::over(vec![w2.shallow_clone(), b2.shallow_clone()], 0.05, 0.01);
-        for _ in 0..5 {
-            auto.backward_step(&loss(&w1, &b1, &x));
-            let grads = {
-                let (w, b) = (w2.detach().set_requires_grad(true), b2.detach().set_requires_grad(true));
-                loss(&w, &b, &x).backward();
-                [w.grad().copy(), b.grad().copy()]
-            };
-            explicit.step_with(&grads);
-            assert_eq!(nets::to_vec(&w1), nets::to_vec(&w2));
-            assert_eq!(nets::to_vec(&b1), nets::to_vec(&b2));
-        }
-    }
-
-    #[test]
     fn first_step_moves_every_parameter_by_lr_against_its_gradient_sign() {
         // At t = 1, m̂ = g and v̂ = g², so the step is lr · g / (|g| + ε) ≈ lr · sign(g).
-        let (vs, w, b, x) = problem();
+        let (_vs, w, b, x) = problem();
         let before: Vec<f32> = nets::to_vec(&w).into_iter().chain(nets::to_vec(&b)).collect();
-        loss(&w, &b, &x).backward();
-        let grad: Vec<f32> = nets::to_vec(&w.grad()).into_iter().chain(nets::to_vec(&b.grad())).collect();
-        let mut adam = Adam::new(&vs, 0.01, 0.0);
-        adam.step();
+        let grads = gradients(&w, &b, &x);
+        let grad: Vec<f32> = grads.iter().flat_map(nets::to_vec).collect();
+        let mut adam = Adam::over(vec![w.shallow_clone(), b.shallow_clone()], 0.01, 0.0);
+        adam.step_with(&grads);
         let after: Vec<f32> = nets::to_vec(&w).into_iter().chain(nets::to_vec(&b)).collect();
         for ((p0, p1), g) in before.iter().zip(&after).zip(&grad) {
             assert!((p0 - p1 - 0.01 * g.signum()).abs() < 1e-6, "{p0} → {p1} with gradient {g}");
         }
-        // The gradients are zeroed for the next backward.
-        assert!(nets::to_vec(&w.grad()).iter().chain(&nets::to_vec(&b.grad())).all(|&g| g == 0.0));
+        // An undefined gradient leaves its parameter alone.
+        adam.step_with(&[Tensor::new(), gradients(&w, &b, &x)[1].shallow_clone()]);
+        assert_eq!(nets::to_vec(&w), after[..6]);
+        assert_ne!(nets::to_vec(&b), after[6..]);
     }
 }

@@ -110,9 +110,10 @@ impl Mlp {
             let mut inputs = Vec::with_capacity(self.layers.len());
             let mut h = x.shallow_clone();
             for (k, layer) in self.layers.iter().enumerate() {
-                let z = layer.forward(&h);
+                let mut z = layer.forward(&h);
                 inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+                // In place: the matmul's fresh output is not needed again.
+                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
             }
             Trace { inputs, output: h }
         })
@@ -168,7 +169,7 @@ impl Mlp {
 
     fn apply(&self, x: &Tensor, layer_forward: impl Fn(&Linear, &Tensor) -> Tensor) -> Tensor {
         let (last, hidden) = self.layers.split_last().expect("an Mlp has at least one layer");
-        let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer_forward(layer, &h).relu());
+        let h = hidden.iter().fold(x.shallow_clone(), |h, layer| layer_forward(layer, &h).relu_());
         layer_forward(last, &h)
     }
 }
@@ -348,9 +349,9 @@ impl TwinQ {
             let mut inputs = Vec::with_capacity(self.layers.len());
             let mut h = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
             for (k, l) in self.layers.iter().enumerate() {
-                let z = l.bias.baddbmm(&h, &l.weight, 1, 1);
+                let mut z = l.bias.baddbmm(&h, &l.weight, 1, 1);
                 inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
             }
             Trace { inputs, output: h }
         })
@@ -432,9 +433,9 @@ impl TwinQ {
             let mut inputs = Vec::with_capacity(self.layers.len());
             let mut h = Tensor::cat(&[s, a], 1);
             for (k, l) in self.layers.iter().enumerate() {
-                let z = first(&l.bias).addmm(&h, &first(&l.weight));
+                let mut z = first(&l.bias).addmm(&h, &first(&l.weight));
                 inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu() } else { z };
+                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
             }
             let mut g = grad_q.shallow_clone();
             for (k, l) in self.layers.iter().enumerate().rev() {
@@ -461,7 +462,7 @@ impl TwinQ {
         let (last, hidden) = self.layers.split_last().expect("a critic has at least one layer");
         let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
         let layer = |l: &TwinLinear, h: &Tensor| param(&l.bias).baddbmm(h, &param(&l.weight), 1, 1);
-        let h = hidden.iter().fold(x, |h, l| layer(l, &h).relu());
+        let h = hidden.iter().fold(x, |h, l| layer(l, &h).relu_());
         layer(last, &h)
     }
 

@@ -91,7 +91,7 @@ impl Sac {
         critic_target_vs.freeze();
         let log_alpha = alpha_vs.root().var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
         let alpha_opt = match spec.algorithm {
-            Algorithm::SacAutotune => Some(Adam::new(&alpha_vs, spec.alpha_lr, 0.0)),
+            Algorithm::SacAutotune => Some(Adam::over(vec![log_alpha.shallow_clone()], spec.alpha_lr, 0.0)),
             _ => None,
         };
         let scale: Vec<f32> = bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h - l) / 2.0).collect();
@@ -231,9 +231,19 @@ fn squashed_log_prob(xi: &Tensor, log_std: &Tensor, u: &Tensor, log_scale: &Tens
     (gaussian - log_det).sum_dim_intlist(&[-1i64][..], true, Kind::Float)
 }
 
-/// J(α) = −mean(log α · (log π + target_entropy)), the bracket held constant.
+/// J(α) = −mean(log α · (log π + target_entropy)), the bracket held constant
+/// (the autograd form [`alpha_grad`] is checked against).
+#[cfg(test)]
 fn alpha_loss(log_alpha: &Tensor, log_prob: &Tensor, target_entropy: f64) -> Tensor {
     -(log_alpha * (log_prob.detach() + target_entropy)).mean(None)
+}
+
+/// ∂J(α)/∂log α = −1/N Σ (log π + target_entropy), shaped as log α (1), in
+/// the ops autograd runs for [`alpha_loss`] (so the same number, bit for bit).
+fn alpha_grad(log_prob: &Tensor, target_entropy: f64) -> Tensor {
+    let n = log_prob.size()[0];
+    let per_sample = Tensor::full([n, 1], f64::from(-1.0f32 / n as f32), (Kind::Float, tch::Device::Cpu));
+    (per_sample * (log_prob + target_entropy)).sum_dim_intlist(&[0i64][..], true, Kind::Float).view([1])
 }
 
 impl Agent for Sac {
@@ -278,7 +288,7 @@ impl Agent for Sac {
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
         let log_prob = nets::matrix(&pi.log_probs.iter().map(|&l| l as f32).collect::<Vec<_>>(), n);
         if let Some(opt) = &mut self.alpha_opt {
-            opt.backward_step(&alpha_loss(&self.log_alpha, &log_prob, self.target_entropy));
+            opt.step_with(&[alpha_grad(&log_prob, self.target_entropy)]);
         }
 
         self.updates += 1;
@@ -444,6 +454,8 @@ mod tests {
         assert!((grad - fd).abs() < 1e-3, "autograd {grad} vs finite difference {fd}");
         // By hand: dJ/dlog α = −mean(log π + target) = −(−0.7 + 0.4 − 2.1 + 1.3)/4 + 1 = 1.275.
         assert!((grad - 1.275).abs() < 1e-5, "{grad}");
+        // The written-out gradient the update steps with is autograd's, bit for bit.
+        assert_eq!(nets::to_vec(&alpha_grad(&log_prob, target_entropy)), nets::to_vec(&log_alpha.grad()));
     }
 
     #[test]

@@ -39,11 +39,13 @@ fn s(p: &Path) -> &str {
 }
 
 /// Every run's CSVs, by run id.
+/// The CSVs of the complete runs (renamed run folders: a run being written
+/// lives in `<id>.partial.<host>-<pid>/`, with its run.json before the rename).
 fn csvs(out: &Path) -> BTreeMap<String, (Vec<u8>, Vec<u8>)> {
     std::fs::read_dir(out.join("runs"))
         .unwrap()
         .flatten()
-        .filter(|e| e.path().join("run.json").exists())
+        .filter(|e| !e.file_name().to_string_lossy().contains('.') && e.path().join("run.json").exists())
         .map(|e| {
             let d = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
@@ -112,12 +114,13 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("tiny.yaml");
-    std::fs::write(&file, TINY).unwrap();
+    // Runs of several seconds, so that the cancel lands while the first one trains.
+    std::fs::write(&file, TINY.replace("  episodes: 12\n", "  episodes: 60\n")).unwrap();
     let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
     let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
     assert!(o.status.success(), "{}", text(&o));
 
-    // One task at a time; cancel the first one while it trains.
+    // One task at a time; cancel the first one as soon as it trains.
     let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--no-wait", "--max-parallel", "1"]);
     assert!(o.status.success(), "{}", text(&o));
     let job = String::from_utf8_lossy(&o.stdout).trim().to_owned();
@@ -127,7 +130,13 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
         running = queue(&job, "RUNNING");
         !running.is_empty()
     });
-    std::thread::sleep(Duration::from_millis(500));
+    // `runs/<id>.partial/` marks a run in training (store::begin_run).
+    wait_until("the task to start training", 60, || {
+        slurm
+            .join("runs")
+            .read_dir()
+            .is_ok_and(|mut d| d.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".partial"))))
+    });
     let cancelled = running[0].clone();
     assert!(Command::new("scancel").arg(&cancelled).status().unwrap().success());
     wait_until("the array to end", 120, || queue(&job, "PENDING,RUNNING,COMPLETING,CONFIGURING,SUSPENDED").is_empty());

@@ -11,6 +11,10 @@
 //!   θ' ← τθ + (1 − τ)θ'                                         (soft_update, both nets)
 //!
 //! Exploration acts with clip(μ(s) + ε·OU, action bounds).
+//!
+//! Both gradients are taken by the chain rule written out
+//! ([`QNetwork::backward`], [`nets::deterministic_policy_step`]): the libtorch
+//! ops autograd would run, without its graph, so the same numbers bit for bit.
 
 use super::adam::Adam;
 use super::nets::{self, Mlp, QNetwork, SoftUpdate};

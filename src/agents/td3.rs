@@ -13,6 +13,10 @@
 //!
 //! σ̃, c and the exploration noise are in units of the action scale
 //! ((high − low)/2). Exploration acts with clip(π(s) + N(0, σ), bounds).
+//!
+//! The gradients are taken by the chain rule written out ([`TwinQ::backward`],
+//! [`nets::deterministic_policy_step`]): the libtorch ops autograd would run,
+//! without its graph, so the same numbers bit for bit.
 
 use super::adam::Adam;
 use super::ddpg::FINAL_LAYER_INIT;

@@ -106,17 +106,7 @@ impl Mlp {
     /// [`forward`](Self::forward) without an autograd graph, keeping what
     /// [`backward`](Self::backward) needs.
     pub fn trace(&self, x: &Tensor) -> Trace {
-        tch::no_grad(|| {
-            let mut inputs = Vec::with_capacity(self.layers.len());
-            let mut h = x.shallow_clone();
-            for (k, layer) in self.layers.iter().enumerate() {
-                let mut z = layer.forward(&h);
-                inputs.push(h);
-                // In place: the matmul's fresh output is not needed again.
-                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
-            }
-            Trace { inputs, output: h }
-        })
+        Trace::record(x.shallow_clone(), self.layers.len(), |k, h| self.layers[k].forward(h))
     }
 
     /// ∂L/∂θ for every parameter, in [`parameters`](Self::parameters) order,
@@ -127,39 +117,22 @@ impl Mlp {
     /// are the same numbers bit for bit, without autograd's per-node cost and
     /// without accumulating into `.grad` (a unit test compares the two).
     pub fn backward(&self, trace: &Trace, grad_output: &Tensor) -> Vec<Tensor> {
-        tch::no_grad(|| {
-            let mut grads = Vec::with_capacity(2 * self.layers.len());
-            let mut g = grad_output.shallow_clone();
-            for k in (0..self.layers.len()).rev() {
-                let h = &trace.inputs[k];
-                grads.push(g.sum_dim_intlist(&[0i64][..], false, Kind::Float));
-                grads.push(g.tr().mm(h));
-                if k > 0 {
-                    g = self.input_grad(trace, k, &g);
-                }
-            }
-            grads.reverse();
-            grads
-        })
+        trace.backward(
+            grad_output,
+            |g, h| [g.tr().mm(h), g.sum_dim_intlist(&[0i64][..], false, Kind::Float)],
+            |k, g| self.input_grad(trace, k, g),
+        )
     }
 
     /// ∂L/∂(network input) given g = ∂L/∂(output) of a [`trace`](Self::trace)d
     /// pass, no weight gradients (the ops autograd runs with the weights detached).
     pub fn backward_input(&self, trace: &Trace, grad_output: &Tensor) -> Tensor {
-        tch::no_grad(|| {
-            (0..self.layers.len()).rev().fold(grad_output.shallow_clone(), |g, k| self.input_grad(trace, k, &g))
-        })
+        trace.backward_input(grad_output, |k, g| self.input_grad(trace, k, g))
     }
 
-    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0]
-    /// for a layer after a ReLU, g Wₖ for the first.
+    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0].
     fn input_grad(&self, trace: &Trace, k: usize, g: &Tensor) -> Tensor {
-        let g = g.mm(&self.layers[k].weight);
-        if k > 0 {
-            trace.inputs[k].threshold_backward(&g, 0)
-        } else {
-            g
-        }
+        trace.relu_grad(k, g.mm(&self.layers[k].weight))
     }
 
     /// The output with the parameters detached (see [`Linear::forward_frozen`]).
@@ -180,6 +153,63 @@ pub struct Trace {
     inputs: Vec<Tensor>,
     /// The network's output.
     pub output: Tensor,
+}
+
+impl Trace {
+    /// A forward pass through `layers` affine maps, `affine(k, h)` for layer k,
+    /// without autograd: a ReLU after every layer but the last (in place: the
+    /// matmul's fresh output is not needed again), each layer's input kept.
+    fn record(x: Tensor, layers: usize, affine: impl Fn(usize, &Tensor) -> Tensor) -> Trace {
+        tch::no_grad(|| {
+            let mut inputs = Vec::with_capacity(layers);
+            let mut h = x;
+            for k in 0..layers {
+                let mut z = affine(k, &h);
+                inputs.push(h);
+                h = if k + 1 < layers { z.relu_() } else { z };
+            }
+            Trace { inputs, output: h }
+        })
+    }
+
+    /// g ⊙ 1[hₖ > 0] for a layer k after a ReLU (its input hₖ is the ReLU's
+    /// output: autograd's `threshold_backward`), g itself for the first layer.
+    fn relu_grad(&self, k: usize, g: Tensor) -> Tensor {
+        if k > 0 {
+            self.inputs[k].threshold_backward(&g, 0)
+        } else {
+            g
+        }
+    }
+
+    /// The backward pass from the output down: at layer k, with g = ∂L/∂(its
+    /// output) and h its input, `param_grads(g, h)` = [∂L/∂W, ∂L/∂b], then
+    /// g ← `input_grad(k, g)`. The gradients come back input side first.
+    fn backward(
+        &self,
+        grad_output: &Tensor,
+        param_grads: impl Fn(&Tensor, &Tensor) -> [Tensor; 2],
+        input_grad: impl Fn(usize, &Tensor) -> Tensor,
+    ) -> Vec<Tensor> {
+        tch::no_grad(|| {
+            let mut grads = Vec::with_capacity(2 * self.inputs.len());
+            let mut g = grad_output.shallow_clone();
+            for k in (0..self.inputs.len()).rev() {
+                let [weight, bias] = param_grads(&g, &self.inputs[k]);
+                grads.extend([bias, weight]);
+                if k > 0 {
+                    g = input_grad(k, &g);
+                }
+            }
+            grads.reverse();
+            grads
+        })
+    }
+
+    /// ∂L/∂(network input): g ← `input_grad(k, g)` from the last layer down.
+    fn backward_input(&self, grad_output: &Tensor, input_grad: impl Fn(usize, &Tensor) -> Tensor) -> Tensor {
+        tch::no_grad(|| (0..self.inputs.len()).rev().fold(grad_output.shallow_clone(), |g, k| input_grad(k, &g)))
+    }
 }
 
 /// ∂/∂δ of `scale` · mean(w δ²), the mean over all of δ's entries (w broadcast
@@ -345,16 +375,8 @@ impl TwinQ {
 
     /// [`q`](Self::q) without an autograd graph, kept for [`backward`](Self::backward).
     pub fn trace(&self, s: &Tensor, a: &Tensor) -> Trace {
-        tch::no_grad(|| {
-            let mut inputs = Vec::with_capacity(self.layers.len());
-            let mut h = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
-            for (k, l) in self.layers.iter().enumerate() {
-                let mut z = l.bias.baddbmm(&h, &l.weight, 1, 1);
-                inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
-            }
-            Trace { inputs, output: h }
-        })
+        let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+        Trace::record(x, self.layers.len(), |k, h| self.layers[k].bias.baddbmm(h, &self.layers[k].weight, 1, 1))
     }
 
     /// ∂L/∂θ of both critics, in [`parameters`](Self::parameters) order, given
@@ -363,31 +385,16 @@ impl TwinQ {
     /// matmuls over the two critics. The ops autograd runs for [`q`](Self::q),
     /// so the same numbers bit for bit (see [`Mlp::backward`]).
     pub fn backward(&self, trace: &Trace, grad_q: &Tensor) -> Vec<Tensor> {
-        tch::no_grad(|| {
-            let mut grads = Vec::with_capacity(2 * self.layers.len());
-            let mut g = grad_q.shallow_clone();
-            for k in (0..self.layers.len()).rev() {
-                let h = &trace.inputs[k];
-                grads.push(g.sum_dim_intlist(&[1i64][..], true, Kind::Float));
-                grads.push(h.transpose(1, 2).bmm(&g));
-                if k > 0 {
-                    g = self.input_grad(trace, k, &g);
-                }
-            }
-            grads.reverse();
-            grads
-        })
+        trace.backward(
+            grad_q,
+            |g, h| [h.transpose(1, 2).bmm(g), g.sum_dim_intlist(&[1i64][..], true, Kind::Float)],
+            |k, g| self.input_grad(trace, k, g),
+        )
     }
 
-    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0]
-    /// for a layer after a ReLU, g Wₖ for the first.
+    /// ∂L/∂(input of layer k) from g = ∂L/∂(output of layer k): (g Wₖ) ⊙ 1[hₖ > 0].
     fn input_grad(&self, trace: &Trace, k: usize, g: &Tensor) -> Tensor {
-        let g = g.bmm(&self.layers[k].weight.transpose(1, 2));
-        if k > 0 {
-            trace.inputs[k].threshold_backward(&g, 0)
-        } else {
-            g
-        }
+        trace.relu_grad(k, g.bmm(&self.layers[k].weight.transpose(1, 2)))
     }
 
     /// min(Q1(s, a), Q2(s, a)), batch × 1.
@@ -414,10 +421,8 @@ impl TwinQ {
         tch::no_grad(|| {
             let (q1, q2) = (trace.output.select(0, 0), trace.output.select(0, 1));
             let first = q1.lt_tensor(&q2).to_kind(Kind::Float) + q1.eq_tensor(&q2).to_kind(Kind::Float) * 0.5;
-            let mut g = Tensor::stack(&[&first, &(-&first + 1.0)], 0);
-            for k in (0..self.layers.len()).rev() {
-                g = self.input_grad(&trace, k, &g);
-            }
+            let g = Tensor::stack(&[&first, &(-&first + 1.0)], 0);
+            let g = trace.backward_input(&g, |k, g| self.input_grad(&trace, k, g));
             let obs_dim = s.size()[1];
             let grad_a = g.sum_dim_intlist(&[0i64][..], false, Kind::Float).narrow(1, obs_dim, a.size()[1]);
             (q1.minimum(&q2), grad_a)
@@ -428,24 +433,12 @@ impl TwinQ {
     /// the chain rule written out: the numbers autograd gives back-propagating
     /// [`q1_frozen`](Self::q1_frozen), without its graph.
     pub fn q1_and_action_grad(&self, s: &Tensor, a: &Tensor, grad_q: &Tensor) -> (Tensor, Tensor) {
-        tch::no_grad(|| {
-            let first = |t: &Tensor| t.select(0, 0);
-            let mut inputs = Vec::with_capacity(self.layers.len());
-            let mut h = Tensor::cat(&[s, a], 1);
-            for (k, l) in self.layers.iter().enumerate() {
-                let mut z = first(&l.bias).addmm(&h, &first(&l.weight));
-                inputs.push(h);
-                h = if k + 1 < self.layers.len() { z.relu_() } else { z };
-            }
-            let mut g = grad_q.shallow_clone();
-            for (k, l) in self.layers.iter().enumerate().rev() {
-                g = g.mm(&first(&l.weight).tr());
-                if k > 0 {
-                    g = inputs[k].threshold_backward(&g, 0);
-                }
-            }
-            (h, g.narrow(1, s.size()[1], a.size()[1]))
-        })
+        let first = |t: &Tensor| t.select(0, 0);
+        let weight = |k: usize| first(&self.layers[k].weight);
+        let x = Tensor::cat(&[s, a], 1);
+        let trace = Trace::record(x, self.layers.len(), |k, h| first(&self.layers[k].bias).addmm(h, &weight(k)));
+        let g = trace.backward_input(grad_q, |k, g| trace.relu_grad(k, g.mm(&weight(k).tr())));
+        (trace.output, g.narrow(1, s.size()[1], a.size()[1]))
     }
 
     /// Q1(s, a) alone with its weights detached (TD3's policy loss), batch × 1.
@@ -698,23 +691,23 @@ mod tests {
         let critic = QNetwork::new(&vs.root().sub("q"), 3, 1, &[16, 8], 0.5, &mut rng);
         let twin = TwinQ::new(&vs.root().sub("twin"), 3, 1, &[16, 8], 0.5, &mut rng);
         let mu = || squash(&actor.forward(&s), &scale, &bias);
-        // DDPG: −mean Q(s, μ(s)).
-        let loss = -critic.q_frozen(&s, &mu()).mean(None);
-        loss.backward();
-        let expected = autograd_grads(&actor.parameters());
-        let (got_loss, got) =
-            deterministic_policy_step(&actor, &s, &scale, &bias, |mu, g| critic.q_and_action_grad(&s, mu, g));
-        assert_eq!(got_loss, loss.double_value(&[]));
-        assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "DDPG");
-        // TD3: −mean Q1(s, π(s)).
-        let loss = -twin.q1_frozen(&s, &mu()).mean(None);
-        loss.backward();
-        let expected = autograd_grads(&actor.parameters());
-        let (got_loss, got) =
-            deterministic_policy_step(&actor, &s, &scale, &bias, |pi, g| twin.q1_and_action_grad(&s, pi, g));
-        assert_eq!(got_loss, loss.double_value(&[]));
-        assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "TD3");
-        assert!(expected.iter().flatten().any(|&g| g != 0.0), "a gradient to compare");
+        let check = |loss: Tensor, (got_loss, got): (f64, Vec<Tensor>), what: &str| {
+            loss.backward();
+            let expected = autograd_grads(&actor.parameters());
+            assert_eq!(got_loss, loss.double_value(&[]), "{what}");
+            assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "{what}");
+            assert!(expected.iter().flatten().any(|&g| g != 0.0), "{what}: a gradient to compare");
+        };
+        check(
+            -critic.q_frozen(&s, &mu()).mean(None),
+            deterministic_policy_step(&actor, &s, &scale, &bias, |mu, g| critic.q_and_action_grad(&s, mu, g)),
+            "DDPG: −mean Q(s, μ(s))",
+        );
+        check(
+            -twin.q1_frozen(&s, &mu()).mean(None),
+            deterministic_policy_step(&actor, &s, &scale, &bias, |pi, g| twin.q1_and_action_grad(&s, pi, g)),
+            "TD3: −mean Q1(s, π(s))",
+        );
     }
 
     #[test]

@@ -313,6 +313,12 @@ mod tests {
     use super::*;
     use std::os::unix::fs::PermissionsExt;
 
+    /// Held by each test for its whole run: they write a fake `python3` and then
+    /// execute it, and a fork by a test running beside them (inheriting the
+    /// script's still-open write descriptor until its exec) makes that exec fail
+    /// with ETXTBSY ("text file busy"), which reads as "pip does not work".
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     /// A fresh scratch folder under the system temp dir.
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("xtask-test-{name}-{}", std::process::id()));
@@ -340,6 +346,7 @@ mod tests {
 
     #[test]
     fn missing_pip_is_a_clear_error_and_leaves_nothing() {
+        let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let dir = scratch("nopip");
         let python = fake_python(&dir, "exit 1");
         let cache = dir.join("cache");
@@ -351,6 +358,7 @@ mod tests {
 
     #[test]
     fn wrong_hash_is_refused_and_leaves_nothing() {
+        let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let dir = scratch("badhash");
         // `--version` succeeds; `download ... -d DIR` writes wheels with the right names, wrong bytes.
         let python = fake_python(
@@ -369,6 +377,7 @@ done"#,
 
     #[test]
     fn an_install_without_its_marker_is_not_trusted() {
+        let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let dir = scratch("nomarker");
         let cache = dir.join("cache");
         let install = cache.join(format!("libtorch-{TORCH_VERSION}-cpu"));

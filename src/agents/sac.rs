@@ -153,8 +153,8 @@ impl Sac {
     }
 
     /// The policy step's loss J_π on observations `s` with standard normal ξ
-    /// (n × act_dim, row-major), and a surrogate whose gradient with respect to
-    /// the actor's parameters is ∇J_π. By the chain rule, with ã = scale·tanh(u)
+    /// (n × act_dim, row-major), and its gradient ∇J_π with respect to the
+    /// actor's parameters. By the chain rule, with ã = scale·tanh(u)
     /// + bias, u = μ + σξ, σ = exp(clamp(ρ)) for the actor's outputs (μ, ρ):
     ///   ∂J/∂u = 1/N (α ∂log π/∂u − ∂min Q/∂ã · scale (1 − tanh² u)),  ∂log π/∂u = 2 tanh u
     ///   ∂J/∂μ = ∂J/∂u,   ∂J/∂ρ = 1/N (−α) + ∂J/∂u · σξ   (0 where the clamp is active)

@@ -58,7 +58,7 @@ impl Adam {
     /// One step with the gradients, one per parameter in the order given to
     /// [`over`](Self::over), each shaped as its parameter (an undefined one
     /// leaves its parameter alone, as PyTorch does without a gradient). They are
-    /// consumed: the pass leaves them zeroed.
+    /// only read: each update computes fresh gradients, so nothing is zeroed.
     pub fn step_with(&mut self, grads: &[Tensor]) {
         assert_eq!(grads.len(), self.params.len(), "one gradient per parameter");
         self.step += 1;
@@ -91,7 +91,7 @@ impl Adam {
             let (theta, g) = unsafe {
                 (
                     std::slice::from_raw_parts_mut(param.data_ptr() as *mut f32, n),
-                    std::slice::from_raw_parts_mut(grad.data_ptr() as *mut f32, n),
+                    std::slice::from_raw_parts(grad.data_ptr() as *const f32, n),
                 )
             };
             constants.update(theta, g, m, v);
@@ -113,15 +113,14 @@ struct Constants {
 
 impl Constants {
     /// The element-wise update of one tensor (a loop the compiler vectorises).
-    fn update(&self, theta: &mut [f32], g: &mut [f32], m: &mut [f32], v: &mut [f32]) {
+    fn update(&self, theta: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
         let Constants { beta1, beta2, one_minus_beta1, one_minus_beta2, step_size, inv_sqrt_bias2, eps, weight_decay } =
             *self;
-        for (((theta, g), m), v) in theta.iter_mut().zip(g.iter_mut()).zip(m.iter_mut()).zip(v.iter_mut()) {
+        for (((theta, g), m), v) in theta.iter_mut().zip(g.iter()).zip(m.iter_mut()).zip(v.iter_mut()) {
             let grad = *g + weight_decay * *theta;
             *m = beta1 * *m + one_minus_beta1 * grad;
             *v = beta2 * *v + one_minus_beta2 * grad * grad;
             *theta -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + eps);
-            *g = 0.0;
         }
     }
 }

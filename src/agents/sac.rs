@@ -53,8 +53,7 @@ pub struct Sac {
     _stores: [VarStore; 4],
     action_scale: Tensor,
     action_bias: Tensor,
-    log_scale: Tensor,
-    /// (high − low)/2 and (high + low)/2 per action component, for the policy step.
+    /// (high − low)/2 and (high + low)/2 per action component.
     scale: Vec<f32>,
     bias: Vec<f32>,
     obs_dim: usize,
@@ -65,12 +64,25 @@ pub struct Sac {
     updates: usize,
 }
 
-/// A sampled action and its log-probability.
-struct Sample {
-    /// ã scaled to the action bounds, batch × act_dim.
-    action: Tensor,
-    /// log π(ã|s), batch × 1.
-    log_prob: Tensor,
+/// Component j of one draw ã = scale·tanh(u) + bias, u = μ + σξ, from the
+/// actor's outputs (μ, ρ) with σ = exp(clamp(ρ)), in f64.
+struct Component {
+    /// ρ before the clamp.
+    rho: f64,
+    /// log σ = clamp(ρ, −20, 2).
+    log_std: f64,
+    sigma: f64,
+    xi: f64,
+    u: f64,
+    /// tanh u.
+    t: f64,
+}
+
+/// Squashed-Gaussian draws for a batch: ã scaled to the action bounds (n ×
+/// act_dim, row-major) and log π(ã|s) per row.
+struct Draws {
+    actions: Vec<f32>,
+    log_probs: Vec<f64>,
 }
 
 impl Sac {
@@ -109,7 +121,6 @@ impl Sac {
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
             bias: bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h + l) / 2.0).collect(),
-            log_scale: nets::row(&scale).log(),
             scale,
             obs_dim,
             act_dim,
@@ -133,23 +144,60 @@ impl Sac {
         (mean, log_std)
     }
 
-    /// ã ~ π(·|s) by reparameterisation with the given standard normal ξ.
-    fn sample(&self, s: &Tensor, xi: &Tensor) -> Sample {
-        let (mean, log_std) = self.mean_log_std(s);
-        let u = &mean + log_std.exp() * xi;
-        Sample {
-            action: nets::squash(&u, &self.action_scale, &self.action_bias),
-            log_prob: squashed_log_prob(xi, &log_std, &u, &self.log_scale),
-        }
+    /// Component j of row i of the draws from the actor's outputs `out` (n × 2·act_dim,
+    /// row-major: μ then ρ) with standard normal ξ (n × act_dim).
+    fn component(&self, out: &[f32], xi: &[f32], i: usize, j: usize) -> Component {
+        let k = self.act_dim;
+        let (mu, rho, xi) =
+            (f64::from(out[i * 2 * k + j]), f64::from(out[i * 2 * k + k + j]), f64::from(xi[i * k + j]));
+        let log_std = rho.clamp(LOG_STD_MIN, LOG_STD_MAX);
+        let sigma = log_std.exp();
+        let u = mu + sigma * xi;
+        Component { rho, log_std, sigma, xi, u, t: u.tanh() }
     }
 
-    /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')), with ξ for a' given.
-    fn target(&self, r: &Tensor, s2: &Tensor, d: &Tensor, xi: &Tensor, alpha: f64) -> Tensor {
-        tch::no_grad(|| {
-            let next = self.sample(s2, xi);
-            let soft_q = self.critic_target.min_q(s2, &next.action) - next.log_prob * alpha;
-            r + (1.0 - d) * soft_q * self.discount
-        })
+    /// ã ~ π(·|s) by reparameterisation, for every row of the actor's outputs
+    /// `out` with the given standard normal ξ, and log π(ã|s) =
+    /// Σ_j −½ξ² − log σ − ½ log 2π − log scale − log(1 − tanh² u), the last as
+    /// 2(log 2 − u − softplus(−2u)) for numerical stability. Element-wise work
+    /// on a batch × act_dim matrix: a plain loop, not two dozen libtorch ops.
+    fn draw(&self, out: &[f32], xi: &[f32]) -> Draws {
+        let (k, n) = (self.act_dim, xi.len() / self.act_dim);
+        let mut actions = vec![0.0f32; n * k];
+        let mut log_probs = vec![0.0f64; n];
+        for i in 0..n {
+            for j in 0..k {
+                let Component { log_std, xi, u, t, .. } = self.component(out, xi, i, j);
+                let scale = f64::from(self.scale[j]);
+                actions[i * k + j] = (scale * t + f64::from(self.bias[j])) as f32;
+                log_probs[i] += -0.5 * xi * xi
+                    - log_std
+                    - 0.5 * (2.0 * std::f64::consts::PI).ln()
+                    - scale.ln()
+                    - 2.0 * (std::f64::consts::LN_2 - u - softplus(-2.0 * u));
+            }
+        }
+        Draws { actions, log_probs }
+    }
+
+    /// The actor's outputs for a batch, as numbers (no autograd).
+    fn outputs(&self, s: &Tensor) -> Vec<f32> {
+        tch::no_grad(|| nets::to_vec(&self.actor.forward(s)))
+    }
+
+    /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')) per transition,
+    /// a' ~ π(·|s') with ξ given.
+    fn target(&self, batch: &Batch, s2: &Tensor, xi: &[f32], alpha: f64) -> Vec<f32> {
+        let next = self.draw(&self.outputs(s2), xi);
+        let n = batch.len();
+        let min_q = tch::no_grad(|| nets::to_vec(&self.critic_target.min_q(s2, &nets::matrix(&next.actions, n))));
+        (0..n)
+            .map(|i| {
+                let soft_q = f64::from(min_q[i]) - alpha * next.log_probs[i];
+                let not_done = 1.0 - f64::from(batch.dones[i]);
+                (f64::from(batch.rewards[i]) + self.discount * not_done * soft_q) as f32
+            })
+            .collect()
     }
 
     /// The policy step's loss J_π on observations `s` with standard normal ξ
@@ -162,38 +210,15 @@ impl Sac {
     /// goes back through the actor alone ([`Mlp::backward`]).
     fn policy_step(&self, s: &Tensor, xi: &[f32], alpha: f64) -> PolicyStep {
         let trace = self.actor.trace(s);
-        let values = nets::to_vec(&trace.output);
+        let out = nets::to_vec(&trace.output);
         let (k, n) = (self.act_dim, xi.len() / self.act_dim);
-        let component = |i: usize, j: usize| {
-            let (mu, rho, xi) =
-                (f64::from(values[i * 2 * k + j]), f64::from(values[i * 2 * k + k + j]), f64::from(xi[i * k + j]));
-            let log_std = rho.clamp(LOG_STD_MIN, LOG_STD_MAX);
-            let sigma = log_std.exp();
-            let u = mu + sigma * xi;
-            (rho, log_std, sigma, xi, u, u.tanh())
-        };
-        let mut actions = vec![0.0f32; n * k];
-        let mut log_probs = vec![0.0f64; n];
-        for i in 0..n {
-            for j in 0..k {
-                let (_, log_std, _, xi, u, t) = component(i, j);
-                let scale = f64::from(self.scale[j]);
-                actions[i * k + j] = (scale * t + f64::from(self.bias[j])) as f32;
-                // −½ξ² − log σ − ½ log 2π − log scale − log(1 − tanh² u), the last as
-                // 2(log 2 − u − softplus(−2u)) for numerical stability.
-                log_probs[i] += -0.5 * xi * xi
-                    - log_std
-                    - 0.5 * (2.0 * std::f64::consts::PI).ln()
-                    - scale.ln()
-                    - 2.0 * (std::f64::consts::LN_2 - u - softplus(-2.0 * u));
-            }
-        }
+        let Draws { actions, log_probs } = self.draw(&out, xi);
         let (min_q, dq_da) = self.critic.min_q_and_action_grad(s, &nets::matrix(&actions, n));
         let (min_q, dq_da) = (nets::to_vec(&min_q), nets::to_vec(&dq_da));
         let mut grad = vec![0.0f32; n * 2 * k];
         for i in 0..n {
             for j in 0..k {
-                let (rho, _, sigma, xi, _, t) = component(i, j);
+                let Component { rho, sigma, xi, t, .. } = self.component(&out, xi, i, j);
                 let da_du = f64::from(self.scale[j]) * (1.0 - t * t);
                 let dj_du = (alpha * 2.0 * t - f64::from(dq_da[i * k + j]) * da_du) / n as f64;
                 grad[i * 2 * k + j] = dj_du as f32;
@@ -219,16 +244,6 @@ struct PolicyStep {
 /// softplus(x) = log(1 + eˣ), without overflow.
 fn softplus(x: f64) -> f64 {
     x.max(0.0) + (-x.abs()).exp().ln_1p()
-}
-
-/// log π(a|s) of a = scale·tanh(u) + bias, u = μ + σ ⊙ ξ, summed over the
-/// action dimensions (batch × 1): the Gaussian log-density of u,
-/// −½ξ² − log σ − ½ log 2π, minus log|da/du| = log scale + log(1 − tanh² u),
-/// with log(1 − tanh² u) = 2(log 2 − u − softplus(−2u)) for numerical stability.
-fn squashed_log_prob(xi: &Tensor, log_std: &Tensor, u: &Tensor, log_scale: &Tensor) -> Tensor {
-    let gaussian = xi.square() * -0.5 - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
-    let log_det = log_scale + (-(u * -2.0).softplus() - u + std::f64::consts::LN_2) * 2.0;
-    (gaussian - log_det).sum_dim_intlist(&[-1i64][..], true, Kind::Float)
 }
 
 /// J(α) = −mean(log α · (log π + target_entropy)), the bracket held constant
@@ -262,23 +277,29 @@ impl Agent for Sac {
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
-        let xi = nets::standard_normal(1, self.act_dim, rng);
-        tch::no_grad(|| nets::to_vec(&self.sample(&nets::matrix(obs, 1), &xi).action))
+        let xi = nets::standard_normal_values(self.act_dim, rng);
+        self.draw(&self.outputs(&nets::matrix(obs, 1)), &xi).actions
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
+        let nets::BatchTensors { s, a, s2, w, .. } = nets::BatchTensors::new(batch);
         let n = batch.len();
-        let xi_next = nets::standard_normal(n, self.act_dim, rng);
+        let xi_next = nets::standard_normal_values(n * self.act_dim, rng);
         let xi = nets::standard_normal_values(n * self.act_dim, rng);
         let alpha = self.alpha();
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
-        let y = self.target(&r, &s2, &d, &xi_next, alpha);
+        let y = nets::matrix(&self.target(batch, &s2, &xi_next, alpha), n);
         let q = self.critic.trace(&s, &a);
         // td is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
         let td = &q.output - &y;
-        let critic_loss = (&w * td.square()).mean(None);
+        let td_values = nets::to_vec(&td);
+        let critic_loss = td_values
+            .iter()
+            .enumerate()
+            .map(|(i, e)| f64::from(batch.weights[i % n]) * f64::from(*e).powi(2))
+            .sum::<f64>()
+            / (2 * n) as f64;
         self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 1.0)));
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
@@ -296,13 +317,10 @@ impl Agent for Sac {
             self.critic_soft.apply(self.tau);
         }
 
-        out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));
-        out.metrics = vec![
-            Some(critic_loss.double_value(&[])),
-            Some(pi.loss),
-            Some(alpha),
-            Some(-pi.log_probs.iter().sum::<f64>() / n as f64),
-        ];
+        // |δ| averaged over the two critics, per transition (the priorities' input).
+        out.td_errors = (0..n).map(|i| (td_values[i].abs() + td_values[n + i].abs()) / 2.0).collect();
+        out.metrics =
+            vec![Some(critic_loss), Some(pi.loss), Some(alpha), Some(-pi.log_probs.iter().sum::<f64>() / n as f64)];
     }
 }
 
@@ -314,6 +332,35 @@ mod tests {
 
     fn agent(spec: &RunSpec) -> Sac {
         Sac::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1)).unwrap()
+    }
+
+    /// A sampled action and its log-probability.
+    struct Sample {
+        /// ã scaled to the action bounds, batch × act_dim.
+        action: Tensor,
+        /// log π(ã|s), batch × 1.
+        log_prob: Tensor,
+    }
+
+    /// ã ~ π(·|s) with the given ξ in libtorch ops (autograd can go through
+    /// it): the independent form [`Sac::draw`] and the policy step are checked against.
+    fn sample(sac: &Sac, s: &Tensor, xi: &Tensor) -> Sample {
+        let (mean, log_std) = sac.mean_log_std(s);
+        let u = &mean + log_std.exp() * xi;
+        Sample {
+            action: nets::squash(&u, &sac.action_scale, &sac.action_bias),
+            log_prob: squashed_log_prob(xi, &log_std, &u, &nets::row(&sac.scale).log()),
+        }
+    }
+
+    /// log π(a|s) of a = scale·tanh(u) + bias, u = μ + σ ⊙ ξ, summed over the
+    /// action dimensions (batch × 1): the Gaussian log-density of u,
+    /// −½ξ² − log σ − ½ log 2π, minus log|da/du| = log scale + log(1 − tanh² u),
+    /// with log(1 − tanh² u) = 2(log 2 − u − softplus(−2u)) for numerical stability.
+    fn squashed_log_prob(xi: &Tensor, log_std: &Tensor, u: &Tensor, log_scale: &Tensor) -> Tensor {
+        let gaussian = xi.square() * -0.5 - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        let log_det = log_scale + (-(u * -2.0).softplus() - u + std::f64::consts::LN_2) * 2.0;
+        (gaussian - log_det).sum_dim_intlist(&[-1i64][..], true, Kind::Float)
     }
 
     /// log π of a = 2·tanh(u) + 0 with u ~ N(μ, σ), by hand in f64.
@@ -349,6 +396,32 @@ mod tests {
     }
 
     #[test]
+    fn draws_are_the_squashed_gaussian_in_tensor_ops() {
+        // Bounds [−1, 3] (scale 2, bias 1); the last row's ρ beyond the clamp.
+        let spec = RunSpec { hidden: vec![8], ..RunSpec::default() };
+        let sac = Sac::new(&spec, 3, ActionBounds { low: vec![-1.0], high: vec![3.0] }, &mut rng::seeded(2)).unwrap();
+        let out = [0.3f32, -0.5, -1.2, 0.1, 2.5, 4.0];
+        let xi = [0.7f32, -1.1, 0.4];
+        let draws = sac.draw(&out, &xi);
+        let (mean, rho) = (Tensor::from_slice(&[0.3f32, -1.2, 2.5]).view([3, 1]), [-0.5f32, 0.1, 4.0]);
+        let log_std = Tensor::from_slice(&rho).view([3, 1]).clamp(LOG_STD_MIN, LOG_STD_MAX);
+        let xi_t = Tensor::from_slice(&xi).view([3, 1]);
+        let u = &mean + log_std.exp() * &xi_t;
+        let action = nets::to_vec(&nets::squash(&u, &sac.action_scale, &sac.action_bias));
+        let log_prob = nets::to_vec(&squashed_log_prob(&xi_t, &log_std, &u, &nets::row(&sac.scale).log()));
+        for i in 0..3 {
+            assert!((draws.actions[i] - action[i]).abs() < 1e-6, "ã {} vs {}", draws.actions[i], action[i]);
+            assert!(
+                (draws.log_probs[i] - f64::from(log_prob[i])).abs() < 1e-5,
+                "log π {} vs {}",
+                draws.log_probs[i],
+                log_prob[i]
+            );
+            assert!(draws.actions[i] > -1.0 && draws.actions[i] < 3.0);
+        }
+    }
+
+    #[test]
     fn the_written_out_policy_gradient_is_autograds() {
         // log σ inside its clamp, then pushed beyond it (no gradient to ρ there).
         for rho_bias in [None, Some(5.0)] {
@@ -364,7 +437,7 @@ mod tests {
             let alpha = 0.7;
             let flat = |grads: &[Tensor]| -> Vec<f32> { grads.iter().flat_map(nets::to_vec).collect() };
             // Autograd through the whole expression.
-            let pi = sac.sample(&s, &Tensor::from_slice(&xi).view([3, 1]));
+            let pi = sample(&sac, &s, &Tensor::from_slice(&xi).view([3, 1]));
             let loss = (&pi.log_prob * alpha - sac.critic.min_q_frozen(&s, &pi.action)).mean(None);
             loss.backward();
             let expected = flat(&sac.actor.parameters().iter().map(Tensor::grad).collect::<Vec<_>>());

@@ -375,7 +375,7 @@ impl TwinQ {
 
     /// [`q`](Self::q) without an autograd graph, kept for [`backward`](Self::backward).
     pub fn trace(&self, s: &Tensor, a: &Tensor) -> Trace {
-        let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+        let x = Tensor::cat(&[s, a], 1).expand([2, -1, -1], false);
         Trace::record(x, self.layers.len(), |k, h| self.layers[k].bias.baddbmm(h, &self.layers[k].weight, 1, 1))
     }
 
@@ -410,23 +410,49 @@ impl TwinQ {
         q.select(0, 0).minimum(&q.select(0, 1))
     }
 
-    /// min(Q1(s, a), Q2(s, a)), batch × 1, and its gradient with respect to
-    /// `a`, batch × act_dim, by the chain rule written out (no autograd graph,
-    /// no weight gradients): g ← (g Wₗ) ⊙ 1[hₗ > 0] from the output down, where
-    /// hₗ is layer l's input. At a tie each critic gets half, as libtorch's
-    /// `minimum` does. The same numbers as back-propagating
-    /// [`min_q_frozen`](Self::min_q_frozen), at a fraction of the libtorch ops.
-    pub fn min_q_and_action_grad(&self, s: &Tensor, a: &Tensor) -> (Tensor, Tensor) {
+    /// min(Q1(s, a), Q2(s, a)) per row (n), and its gradient with respect to
+    /// `a` (n × act_dim, row-major), by the chain rule written out (no autograd
+    /// graph, no weight gradients): g ← (g Wₗ) ⊙ 1[hₗ > 0] from the output
+    /// down, where hₗ is layer l's input. At a tie each critic gets half, as
+    /// libtorch's `minimum` does. The same numbers as back-propagating
+    /// [`min_q_frozen`](Self::min_q_frozen); the per-row choice of critic and
+    /// the sum over the two are plain loops (on n numbers: cheaper than the
+    /// dozen libtorch ops they would be).
+    pub fn min_q_and_action_grad(&self, s: &Tensor, a: &Tensor) -> (Vec<f32>, Vec<f32>) {
         let trace = self.trace(s, a);
-        tch::no_grad(|| {
-            let (q1, q2) = (trace.output.select(0, 0), trace.output.select(0, 1));
-            let first = q1.lt_tensor(&q2).to_kind(Kind::Float) + q1.eq_tensor(&q2).to_kind(Kind::Float) * 0.5;
-            let g = Tensor::stack(&[&first, &(-&first + 1.0)], 0);
-            let g = trace.backward_input(&g, |k, g| self.input_grad(&trace, k, g));
-            let obs_dim = s.size()[1];
-            let grad_a = g.sum_dim_intlist(&[0i64][..], false, Kind::Float).narrow(1, obs_dim, a.size()[1]);
-            (q1.minimum(&q2), grad_a)
-        })
+        let q = to_vec(&trace.output);
+        let n = q.len() / 2;
+        let (q1, q2) = q.split_at(n);
+        // ∂min/∂Q1 per row (1, ½ at a tie, 0), then ∂min/∂Q2 = 1 − that.
+        let first: Vec<f32> = q1
+            .iter()
+            .zip(q2)
+            .map(|(x, y)| {
+                if x < y {
+                    1.0
+                } else if x == y {
+                    0.5
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let g: Vec<f32> = first.iter().copied().chain(first.iter().map(|f| -f + 1.0)).collect();
+        let g =
+            tch::no_grad(|| trace.backward_input(&shaped(&g, &[2, n as i64, 1]), |k, g| self.input_grad(&trace, k, g)));
+        let g = to_vec(&g);
+        let (obs_dim, act_dim) = (s.size()[1] as usize, a.size()[1] as usize);
+        let inputs = obs_dim + act_dim;
+        // Σ over the two critics (from 0, as libtorch's sum adds), action columns only.
+        let grad_a = (0..n * act_dim)
+            .map(|k| {
+                let (i, j) = (k / act_dim, obs_dim + k % act_dim);
+                0.0 + g[i * inputs + j] + g[n * inputs + i * inputs + j]
+            })
+            .collect();
+        let min_q =
+            q1.iter().zip(q2).map(|(&x, &y)| if x.is_nan() || y.is_nan() { f32::NAN } else { x.min(y) }).collect();
+        (min_q, grad_a)
     }
 
     /// Q1(s, a), batch × 1, and ∂L/∂a for g = ∂L/∂Q1 (TD3's policy loss), by
@@ -453,7 +479,7 @@ impl TwinQ {
     /// The stacked critics on [s, a], each parameter passed through `param` first.
     fn apply(&self, s: &Tensor, a: &Tensor, param: impl Fn(&Tensor) -> Tensor) -> Tensor {
         let (last, hidden) = self.layers.split_last().expect("a critic has at least one layer");
-        let x = Tensor::cat(&[s, a], 1).unsqueeze(0).expand([2, -1, -1], false);
+        let x = Tensor::cat(&[s, a], 1).expand([2, -1, -1], false);
         let layer = |l: &TwinLinear, h: &Tensor| param(&l.bias).baddbmm(h, &param(&l.weight), 1, 1);
         let h = hidden.iter().fold(x, |h, l| layer(l, &h).relu_());
         layer(last, &h)
@@ -580,7 +606,16 @@ impl BatchTensors {
 /// A CPU f32 matrix of `rows` rows from row-major data.
 pub fn matrix(data: &[f32], rows: usize) -> Tensor {
     let cols = if rows == 0 { 0 } else { data.len() / rows };
-    Tensor::from_slice(data).view([rows as i64, cols as i64])
+    shaped(data, &[rows as i64, cols as i64])
+}
+
+/// A CPU f32 tensor of the given shape from row-major data: one libtorch call
+/// (a slice then a `view` would be two, and an update makes a dozen of these).
+pub fn shaped(data: &[f32], size: &[i64]) -> Tensor {
+    assert_eq!(size.iter().product::<i64>(), data.len() as i64, "the shape holds the data");
+    // SAFETY: the bytes of initialised f32s, read while `data` is borrowed (libtorch copies them).
+    let bytes = unsafe { std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), std::mem::size_of_val(data)) };
+    Tensor::from_data_size(bytes, size, Kind::Float)
 }
 
 /// A CPU f32 row vector of constants, broadcastable over a batch.
@@ -588,8 +623,15 @@ pub fn row(values: &[f32]) -> Tensor {
     Tensor::from_slice(values).view([1, values.len() as i64])
 }
 
-/// Copies a tensor's values out (flattened).
+/// Copies a tensor's values out (flattened, row-major).
 pub fn to_vec(t: &Tensor) -> Vec<f32> {
+    let n = t.numel();
+    if n > 0 && t.kind() == Kind::Float && t.device() == Device::Cpu && t.is_contiguous() {
+        // SAFETY: a contiguous CPU f32 tensor holds its n values from `data_ptr` on, and
+        // nothing writes to it while `t` is borrowed here. (No libtorch op is dispatched:
+        // the general path below costs four.)
+        return unsafe { std::slice::from_raw_parts(t.data_ptr() as *const f32, n) }.to_vec();
+    }
     Vec::<f32>::try_from(t.to_kind(Kind::Float).flatten(0, -1)).expect("a float tensor converts to Vec<f32>")
 }
 
@@ -629,7 +671,8 @@ mod tests {
         let a2 = a.detach().set_requires_grad(true);
         twin.min_q_frozen(&s, &a2).sum(Kind::Float).backward();
         let (min, grad) = twin.min_q_and_action_grad(&s, &a);
-        assert!(close(&min, &twin.min_q(&s, &a)) && close(&grad, &a2.grad()), "{grad} vs {}", a2.grad());
+        assert_eq!(min, to_vec(&twin.min_q(&s, &a)));
+        assert_eq!(grad, to_vec(&a2.grad()), "the action gradient is autograd's, bit for bit");
     }
 
     /// The gradients autograd leaves in `params`' `.grad`, then cleared.

@@ -214,7 +214,6 @@ impl Sac {
         let (k, n) = (self.act_dim, xi.len() / self.act_dim);
         let Draws { actions, log_probs } = self.draw(&out, xi);
         let (min_q, dq_da) = self.critic.min_q_and_action_grad(s, &nets::matrix(&actions, n));
-        let (min_q, dq_da) = (nets::to_vec(&min_q), nets::to_vec(&dq_da));
         let mut grad = vec![0.0f32; n * 2 * k];
         for i in 0..n {
             for j in 0..k {

@@ -120,19 +120,16 @@ impl Agent for Ddpg {
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
+        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
 
         // y = r + γ(1 − d) Q'(s', μ'(s'))
-        let y = tch::no_grad(|| {
-            let a2 = self.policy(&self.actor_target, &s2);
-            &r + (1.0 - &d) * self.critic_target.q(&s2, &a2) * self.discount
-        });
+        let next_q = tch::no_grad(|| nets::to_vec(&self.critic_target.q(&s2, &self.policy(&self.actor_target, &s2))));
+        let y = nets::bellman_target(batch, &next_q, self.discount);
 
         // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: QNetwork::backward).
         let q = self.critic.trace(&s, &a);
-        let td = &q.output - &y;
-        let critic_loss = (&w * td.square()).mean(None);
-        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 1.0)));
+        let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
+        self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
 
         // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: nets::deterministic_policy_step).
         let (actor_loss, actor_grads) =
@@ -145,8 +142,8 @@ impl Agent for Ddpg {
         self.actor_soft.apply(self.tau);
         self.critic_soft.apply(self.tau);
 
-        out.td_errors = nets::to_vec(&td.detach());
-        out.metrics = vec![Some(critic_loss.double_value(&[])), Some(actor_loss)];
+        out.metrics = vec![Some(critic.loss), Some(actor_loss)];
+        out.td_errors = critic.td;
     }
 }
 

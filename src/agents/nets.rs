@@ -212,11 +212,47 @@ impl Trace {
     }
 }
 
-/// ∂/∂δ of `scale` · mean(w δ²), the mean over all of δ's entries (w broadcast
-/// over them), rounded as autograd computes it: (w · (scale / numel)) · 2δ.
-pub fn weighted_mse_grad(w: &Tensor, td: &Tensor, scale: f32) -> Tensor {
-    let per_entry = scale / td.numel() as f32;
-    tch::no_grad(|| (w * f64::from(per_entry)) * (td * 2.0))
+/// The Bellman target y = r + γ(1 − d) q̄ per transition, given the target
+/// networks' value q̄ of s' (one per transition): in f32, in the order
+/// libtorch evaluates `r + (1 − d) · q̄ · γ` (so the same numbers).
+pub fn bellman_target(batch: &crate::replay::Batch, next_q: &[f32], discount: f64) -> Vec<f32> {
+    let gamma = discount as f32;
+    batch.rewards.iter().zip(&batch.dones).zip(next_q).map(|((r, d), q)| r + (1.0 - d) * q * gamma).collect()
+}
+
+/// A critic loss J = `scale` · mean(w δ²) over every output of `q` (n × 1, or
+/// critics × n × 1 for twin critics), δ = Q − y, with y and the importance
+/// weights w per transition (n).
+pub struct CriticError {
+    /// δ per output, in `q`'s (row-major) order.
+    pub td: Vec<f32>,
+    /// J, in f64.
+    pub loss: f64,
+    /// ∂J/∂Q shaped as `q`, rounded as autograd computes it for the loss in
+    /// libtorch ops: (w · fl(scale / numel)) · 2δ.
+    pub grad: Tensor,
+}
+
+impl CriticError {
+    /// δ, J and ∂J/∂Q of critic outputs `q` against targets `y`: plain loops on
+    /// a few dozen numbers rather than half a dozen libtorch ops.
+    pub fn new(q: &Tensor, y: &[f32], w: &[f32], scale: f32) -> Self {
+        let n = y.len();
+        let td: Vec<f32> = to_vec(q).iter().enumerate().map(|(k, q)| q - y[k % n]).collect();
+        let per_entry = scale / td.len() as f32;
+        let grad: Vec<f32> = td.iter().enumerate().map(|(k, d)| (w[k % n] * per_entry) * (d * 2.0)).collect();
+        let squares = td.iter().enumerate().map(|(k, d)| f64::from(w[k % n]) * f64::from(*d).powi(2));
+        let loss = f64::from(scale) * squares.sum::<f64>() / td.len() as f64;
+        CriticError { grad: shaped(&grad, &q.size()), td, loss }
+    }
+
+    /// |δ| averaged over the two critics per transition, for twin critics'
+    /// errors (critic 1's n, then critic 2's): what prioritized replay gets.
+    pub fn mean_abs_over_twins(&self) -> Vec<f32> {
+        let (q1, q2) = self.td.split_at(self.td.len() / 2);
+        // (0 + |δ₁| + |δ₂|) · ½, as libtorch's mean over the critics computes it.
+        q1.iter().zip(q2).map(|(a, b)| (0.0 + a.abs() + b.abs()) * 0.5).collect()
+    }
 }
 
 /// The deterministic policy step of DDPG and TD3: J = −1/N Σ Q(s, μ(s)) with
@@ -571,35 +607,22 @@ pub fn standard_normal_values(n: usize, rng: &mut Rng) -> Vec<f32> {
     (0..n).map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal)).collect()
 }
 
-/// A replay batch as tensors, one row per transition: s, a, r, s', d (1 =
-/// terminal) and the importance weights w.
+/// The network inputs of a replay batch as tensors, one row per transition:
+/// s, a, s' (rewards, terminal flags and importance weights are used as numbers).
 pub struct BatchTensors {
     /// Observations s, n × obs_dim.
     pub s: Tensor,
     /// Actions a, n × act_dim.
     pub a: Tensor,
-    /// Rewards r, n × 1.
-    pub r: Tensor,
     /// Next observations s', n × obs_dim.
     pub s2: Tensor,
-    /// Terminal flags d, n × 1.
-    pub d: Tensor,
-    /// Importance weights w, n × 1.
-    pub w: Tensor,
 }
 
 impl BatchTensors {
     /// Copies a batch into tensors.
     pub fn new(batch: &crate::replay::Batch) -> Self {
         let n = batch.len();
-        BatchTensors {
-            s: matrix(&batch.obs, n),
-            a: matrix(&batch.actions, n),
-            r: matrix(&batch.rewards, n),
-            s2: matrix(&batch.next_obs, n),
-            d: matrix(&batch.dones, n),
-            w: matrix(&batch.weights, n),
-        }
+        BatchTensors { s: matrix(&batch.obs, n), a: matrix(&batch.actions, n), s2: matrix(&batch.next_obs, n) }
     }
 }
 
@@ -689,14 +712,23 @@ mod tests {
         let mut rng = crate::rng::seeded(4);
         let (s, a) = (standard_normal(7, 3, &mut rng), standard_normal(7, 1, &mut rng));
         let y = standard_normal(7, 1, &mut rng);
-        let w = Tensor::from_slice(&[0.5f32, 1.0, 0.25, 2.0, 1.0, 0.75, 1.5]).view([7, 1]);
+        let weights = [0.5f32, 1.0, 0.25, 2.0, 1.0, 0.75, 1.5];
+        let w = Tensor::from_slice(&weights).view([7, 1]);
+        // The written-out δ, J and ∂J/∂Q against the libtorch expression of the loss.
+        let error = |q: &Tensor, scale: f32| {
+            let e = CriticError::new(q, &to_vec(&y), &weights, scale);
+            assert_eq!(e.td, to_vec(&(q - &y)), "δ = Q − y");
+            let loss = ((&w * (q - &y).square()).mean(None) * f64::from(scale)).double_value(&[]);
+            assert!((e.loss - loss).abs() < 1e-6 * loss.abs().max(1.0), "J {} vs {loss}", e.loss);
+            e.grad
+        };
         // The critic losses of DDPG (scale 1, one critic), SAC (1) and TD3 (2, twin critics).
         let vs = var_store();
         let single = QNetwork::new(&vs.root(), 3, 1, &[16, 8], 0.1, &mut rng);
         (&w * (single.q(&s, &a) - &y).square()).mean(None).backward();
         let expected = autograd_grads(&single.parameters());
         let trace = single.trace(&s, &a);
-        let got = single.backward(&trace, &weighted_mse_grad(&w, &(&trace.output - &y), 1.0));
+        let got = single.backward(&trace, &error(&trace.output, 1.0));
         assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "one critic");
         assert!(got.iter().zip(single.parameters()).all(|(g, p)| g.size() == p.size()));
         for scale in [1.0f32, 2.0] {
@@ -705,7 +737,7 @@ mod tests {
             ((&w * (twin.q(&s, &a) - &y).square()).mean(None) * f64::from(scale)).backward();
             let expected = autograd_grads(&twin.parameters());
             let trace = twin.trace(&s, &a);
-            let got = twin.backward(&trace, &weighted_mse_grad(&w, &(&trace.output - &y), scale));
+            let got = twin.backward(&trace, &error(&trace.output, scale));
             assert_eq!(got.iter().map(to_vec).collect::<Vec<_>>(), expected, "twin critics, scale {scale}");
             assert!(got.iter().zip(twin.parameters()).all(|(g, p)| g.size() == p.size()));
         }

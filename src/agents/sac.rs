@@ -281,25 +281,18 @@ impl Agent for Sac {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, s2, w, .. } = nets::BatchTensors::new(batch);
+        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
         let n = batch.len();
         let xi_next = nets::standard_normal_values(n * self.act_dim, rng);
         let xi = nets::standard_normal_values(n * self.act_dim, rng);
         let alpha = self.alpha();
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
-        let y = nets::matrix(&self.target(batch, &s2, &xi_next, alpha), n);
+        let y = self.target(batch, &s2, &xi_next, alpha);
         let q = self.critic.trace(&s, &a);
-        // td is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
-        let td = &q.output - &y;
-        let td_values = nets::to_vec(&td);
-        let critic_loss = td_values
-            .iter()
-            .enumerate()
-            .map(|(i, e)| f64::from(batch.weights[i % n]) * f64::from(*e).powi(2))
-            .sum::<f64>()
-            / (2 * n) as f64;
-        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 1.0)));
+        // δ is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
+        let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
+        self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
         let pi = self.policy_step(&s, &xi, alpha);
@@ -316,10 +309,9 @@ impl Agent for Sac {
             self.critic_soft.apply(self.tau);
         }
 
-        // |δ| averaged over the two critics, per transition (the priorities' input).
-        out.td_errors = (0..n).map(|i| (td_values[i].abs() + td_values[n + i].abs()) / 2.0).collect();
+        out.td_errors = critic.mean_abs_over_twins();
         out.metrics =
-            vec![Some(critic_loss), Some(pi.loss), Some(alpha), Some(-pi.log_probs.iter().sum::<f64>() / n as f64)];
+            vec![Some(critic.loss), Some(pi.loss), Some(alpha), Some(-pi.log_probs.iter().sum::<f64>() / n as f64)];
     }
 }
 

@@ -110,12 +110,13 @@ impl Td3 {
     }
 
     /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)), with ξ for ε given.
-    fn target(&self, r: &Tensor, s2: &Tensor, d: &Tensor, xi: &Tensor) -> Tensor {
-        tch::no_grad(|| {
+    fn target(&self, batch: &Batch, s2: &Tensor, xi: &Tensor) -> Vec<f32> {
+        let next_q = tch::no_grad(|| {
             let a2 =
                 (self.policy(&self.actor_target, s2) + self.smoothing_noise(xi)).maximum(&self.low).minimum(&self.high);
-            r + (1.0 - d) * self.critic_target.min_q(s2, &a2) * self.discount
-        })
+            nets::to_vec(&self.critic_target.min_q(s2, &a2))
+        });
+        nets::bellman_target(batch, &next_q, self.discount)
     }
 }
 
@@ -142,17 +143,16 @@ impl Agent for Td3 {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, r, s2, d, w } = nets::BatchTensors::new(batch);
+        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
         let n = batch.len();
         let xi = nets::standard_normal(n, self.bounds.low.len(), rng);
 
-        let y = self.target(&r, &s2, &d, &xi);
-        // td is 2 × batch × 1 (both critics); Σ_i mean_batch is twice the mean over it.
+        let y = self.target(batch, &s2, &xi);
+        // δ is 2 × batch × 1 (both critics); Σ_i mean_batch is twice the mean over it.
         // The gradient is written out (TwinQ::backward).
         let q = self.critic.trace(&s, &a);
-        let td = &q.output - &y;
-        let critic_loss = (&w * td.square()).mean(None) * 2.0;
-        self.critic_opt.step_with(&self.critic.backward(&q, &nets::weighted_mse_grad(&w, &td, 2.0)));
+        let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 2.0);
+        self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
         self.updates += 1;
 
         let mut actor_loss = None;
@@ -168,8 +168,8 @@ impl Agent for Td3 {
             actor_loss = Some(loss);
         }
 
-        out.td_errors = nets::to_vec(&td.detach().abs().mean_dim(0, false, None));
-        out.metrics = vec![Some(critic_loss.double_value(&[])), actor_loss];
+        out.td_errors = critic.mean_abs_over_twins();
+        out.metrics = vec![Some(critic.loss), actor_loss];
     }
 }
 
@@ -201,12 +201,7 @@ mod tests {
         let agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
-        let y = nets::to_vec(&agent.target(
-            &nets::matrix(&batch.rewards, 3),
-            &nets::matrix(&batch.next_obs, 3),
-            &nets::matrix(&batch.dones, 3),
-            &Tensor::from_slice(&xi).view([3, 1]),
-        ));
+        let y = agent.target(&batch, &nets::matrix(&batch.next_obs, 3), &Tensor::from_slice(&xi).view([3, 1]));
         let actor_t = layers(&agent.actor_target);
         let (q1_t, q2_t) = (twin_layers(&agent.critic_target, 0), twin_layers(&agent.critic_target, 1));
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];

@@ -172,6 +172,14 @@ impl Trace {
         })
     }
 
+    /// The pass of an [`Mlp`] restricted to rows `start..start + len` of its
+    /// batch (rows are independent samples, so this is the pass on those rows
+    /// alone, up to the matmul's rounding), for a backward pass through them.
+    pub fn rows(&self, start: usize, len: usize) -> Trace {
+        let rows = |t: &Tensor| t.narrow(0, start as i64, len as i64);
+        Trace { inputs: self.inputs.iter().map(rows).collect(), output: rows(&self.output) }
+    }
+
     /// g ⊙ 1[hₖ > 0] for a layer k after a ReLU (its input hₖ is the ReLU's
     /// output: autograd's `threshold_backward`), g itself for the first layer.
     fn relu_grad(&self, k: usize, g: Tensor) -> Tensor {

@@ -27,7 +27,7 @@
 //! Test phases act with the mean action tanh(μ(s)).
 
 use super::adam::Adam;
-use super::nets::{self, default_bound, Mlp, SoftUpdate, TwinQ};
+use super::nets::{self, default_bound, Mlp, SoftUpdate, Trace, TwinQ};
 use super::{ActionBounds, Agent, Update};
 use crate::replay::Batch;
 use crate::rng::Rng;
@@ -186,9 +186,9 @@ impl Sac {
     }
 
     /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')) per transition,
-    /// a' ~ π(·|s') with ξ given.
-    fn target(&self, batch: &Batch, s2: &Tensor, xi: &[f32], alpha: f64) -> Vec<f32> {
-        let next = self.draw(&self.outputs(s2), xi);
+    /// a' ~ π(·|s') with ξ given, from the actor's outputs on s'.
+    fn target(&self, batch: &Batch, s2: &Tensor, outputs: &[f32], xi: &[f32], alpha: f64) -> Vec<f32> {
+        let next = self.draw(outputs, xi);
         let n = batch.len();
         let min_q = tch::no_grad(|| nets::to_vec(&self.critic_target.min_q(s2, &nets::matrix(&next.actions, n))));
         (0..n)
@@ -207,9 +207,9 @@ impl Sac {
     ///   ∂J/∂u = 1/N (α ∂log π/∂u − ∂min Q/∂ã · scale (1 − tanh² u)),  ∂log π/∂u = 2 tanh u
     ///   ∂J/∂μ = ∂J/∂u,   ∂J/∂ρ = 1/N (−α) + ∂J/∂u · σξ   (0 where the clamp is active)
     /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; ∂J/∂(outputs)
-    /// goes back through the actor alone ([`Mlp::backward`]).
-    fn policy_step(&self, s: &Tensor, xi: &[f32], alpha: f64) -> PolicyStep {
-        let trace = self.actor.trace(s);
+    /// goes back through the actor alone ([`Mlp::backward`]) from `trace`, the
+    /// actor's pass on `s`.
+    fn policy_step(&self, s: &Tensor, trace: &Trace, xi: &[f32], alpha: f64) -> PolicyStep {
         let out = nets::to_vec(&trace.output);
         let (k, n) = (self.act_dim, xi.len() / self.act_dim);
         let Draws { actions, log_probs } = self.draw(&out, xi);
@@ -226,7 +226,7 @@ impl Sac {
             }
         }
         let loss = log_probs.iter().zip(&min_q).map(|(l, q)| alpha * l - f64::from(*q)).sum::<f64>() / n as f64;
-        PolicyStep { grads: self.actor.backward(&trace, &nets::matrix(&grad, n)), loss, log_probs }
+        PolicyStep { grads: self.actor.backward(trace, &nets::matrix(&grad, n)), loss, log_probs }
     }
 }
 
@@ -286,16 +286,22 @@ impl Agent for Sac {
         let xi_next = nets::standard_normal_values(n * self.act_dim, rng);
         let xi = nets::standard_normal_values(n * self.act_dim, rng);
         let alpha = self.alpha();
+        // π on s and on s' in one pass (rows 0..n, then n..2n): the actor does not change
+        // before the policy step, and at small batches a layer costs about the same for
+        // 2n rows as for n (its weights are read once).
+        let pi_trace = self.actor.trace(&Tensor::cat(&[&s, &s2], 0));
+        let outputs = nets::to_vec(&pi_trace.output);
+        let on_s2 = &outputs[n * 2 * self.act_dim..];
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
-        let y = self.target(batch, &s2, &xi_next, alpha);
+        let y = self.target(batch, &s2, on_s2, &xi_next, alpha);
         let q = self.critic.trace(&s, &a);
         // δ is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
         let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
         self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
-        let pi = self.policy_step(&s, &xi, alpha);
+        let pi = self.policy_step(&s, &pi_trace.rows(0, n), &xi, alpha);
         self.actor_opt.step_with(&pi.grads);
 
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
@@ -432,7 +438,7 @@ mod tests {
             let loss = (&pi.log_prob * alpha - sac.critic.min_q_frozen(&s, &pi.action)).mean(None);
             loss.backward();
             let expected = flat(&sac.actor.parameters().iter().map(Tensor::grad).collect::<Vec<_>>());
-            let step = sac.policy_step(&s, &xi, alpha);
+            let step = sac.policy_step(&s, &sac.actor.trace(&s), &xi, alpha);
             assert!(
                 (step.loss - loss.double_value(&[])).abs() < 1e-5,
                 "J_π {} vs {}",

@@ -11,7 +11,7 @@
 //! round trip and a full pass over memory, two of them allocating), which at
 //! small batches cost as much as the matmuls. The agents compute their
 //! gradients by hand (written-out backward passes, no autograd) and hand them
-//! to [`Adam::step_with`].
+//! to [`Adam::step_with`] as plain numbers.
 
 use tch::{Kind, Tensor};
 
@@ -56,10 +56,10 @@ impl Adam {
     }
 
     /// One step with the gradients, one per parameter in the order given to
-    /// [`over`](Self::over), each shaped as its parameter (an undefined one
-    /// leaves its parameter alone, as PyTorch does without a gradient). They are
-    /// only read: each update computes fresh gradients, so nothing is zeroed.
-    pub fn step_with(&mut self, grads: &[Tensor]) {
+    /// [`over`](Self::over), each with its parameter's values in its (row-major)
+    /// order; an empty one leaves its parameter alone, as PyTorch does without a
+    /// gradient. They are only read: each update computes fresh gradients.
+    pub fn step_with(&mut self, grads: &[Vec<f32>]) {
         assert_eq!(grads.len(), self.params.len(), "one gradient per parameter");
         self.step += 1;
         let bias1 = 1.0 - BETA1.powi(self.step);
@@ -76,25 +76,16 @@ impl Adam {
             weight_decay: self.weight_decay as f32,
         };
         for (Moments { param, m, v }, grad) in self.params.iter_mut().zip(grads) {
-            if !grad.defined() {
+            if grad.is_empty() {
                 continue;
             }
-            assert!(
-                grad.is_contiguous() && grad.kind() == Kind::Float && grad.size() == param.size(),
-                "a gradient has its parameter's shape and layout"
-            );
             let n = m.len();
+            assert_eq!(grad.len(), n, "a gradient has its parameter's size");
             // SAFETY: `param` is a contiguous CPU f32 tensor of n elements (checked in
-            // `over`) and so is its gradient (checked above). Both are owned by this agent
-            // and not in use by anything else: the backward pass that wrote the gradient
-            // has finished, and no graph that saved the parameter is evaluated again.
-            let (theta, g) = unsafe {
-                (
-                    std::slice::from_raw_parts_mut(param.data_ptr() as *mut f32, n),
-                    std::slice::from_raw_parts(grad.data_ptr() as *const f32, n),
-                )
-            };
-            constants.update(theta, g, m, v);
+            // `over`), owned by this agent and not in use by anything else while it
+            // steps (the networks read their parameters only inside their own calls).
+            let theta = unsafe { std::slice::from_raw_parts_mut(param.data_ptr() as *mut f32, n) };
+            constants.update(theta, grad, m, v);
         }
     }
 }
@@ -145,10 +136,10 @@ mod tests {
     }
 
     /// ∇loss for (w, b) by autograd, the variables' `.grad` left untouched.
-    fn gradients(w: &Tensor, b: &Tensor, x: &Tensor) -> [Tensor; 2] {
+    fn gradients(w: &Tensor, b: &Tensor, x: &Tensor) -> [Vec<f32>; 2] {
         let (w, b) = (w.detach().set_requires_grad(true), b.detach().set_requires_grad(true));
         loss(&w, &b, x).backward();
-        [w.grad().copy(), b.grad().copy()]
+        [nets::to_vec(&w.grad()), nets::to_vec(&b.grad())]
     }
 
     #[test]
@@ -183,15 +174,16 @@ mod tests {
         let (_vs, w, b, x) = problem();
         let before: Vec<f32> = nets::to_vec(&w).into_iter().chain(nets::to_vec(&b)).collect();
         let grads = gradients(&w, &b, &x);
-        let grad: Vec<f32> = grads.iter().flat_map(nets::to_vec).collect();
+        let grad: Vec<f32> = grads.concat();
         let mut adam = Adam::over(vec![w.shallow_clone(), b.shallow_clone()], 0.01, 0.0);
         adam.step_with(&grads);
         let after: Vec<f32> = nets::to_vec(&w).into_iter().chain(nets::to_vec(&b)).collect();
         for ((p0, p1), g) in before.iter().zip(&after).zip(&grad) {
             assert!((p0 - p1 - 0.01 * g.signum()).abs() < 1e-6, "{p0} → {p1} with gradient {g}");
         }
-        // An undefined gradient leaves its parameter alone.
-        adam.step_with(&[Tensor::new(), gradients(&w, &b, &x)[1].shallow_clone()]);
+        // An empty gradient leaves its parameter alone.
+        let [_, b_grad] = gradients(&w, &b, &x);
+        adam.step_with(&[Vec::new(), b_grad]);
         assert_eq!(nets::to_vec(&w), after[..6]);
         assert_ne!(nets::to_vec(&b), after[6..]);
     }

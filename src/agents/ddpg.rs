@@ -13,8 +13,8 @@
 //! Exploration acts with clip(μ(s) + ε·OU, action bounds).
 //!
 //! Both gradients are taken by the chain rule written out
-//! ([`QNetwork::backward`], [`nets::deterministic_policy_step`]): the libtorch
-//! ops autograd would run, without its graph, so the same numbers bit for bit.
+//! ([`QNetwork::backward`], [`nets::deterministic_policy_step`]) on plain
+//! buffers; unit tests compare them with autograd.
 
 use super::adam::Adam;
 use super::nets::{self, Mlp, QNetwork, SoftUpdate};
@@ -24,7 +24,6 @@ use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, RunSpec};
 use tch::nn::VarStore;
-use tch::Tensor;
 
 /// Bound of the uniform init of the last layer of actor and critic (paper, §7).
 pub const FINAL_LAYER_INIT: f64 = 3e-3;
@@ -42,8 +41,8 @@ pub struct Ddpg {
     // The stores own the variables; kept alive with the agent.
     _stores: [VarStore; 4],
     bounds: ActionBounds,
-    action_scale: Tensor,
-    action_bias: Tensor,
+    action_scale: Vec<f32>,
+    action_bias: Vec<f32>,
     obs_dim: usize,
     discount: f64,
     tau: f64,
@@ -92,9 +91,9 @@ impl Ddpg {
         })
     }
 
-    /// μ(s): tanh output scaled to the action bounds.
-    fn policy(&self, net: &Mlp, s: &Tensor) -> Tensor {
-        nets::squash(&net.forward(s), &self.action_scale, &self.action_bias)
+    /// μ(s) for `rows` observations: tanh output scaled to the action bounds.
+    fn policy(&self, net: &Mlp, s: &[f32], rows: usize) -> Vec<f32> {
+        nets::squash(&net.forward(s, rows), &self.action_scale, &self.action_bias)
     }
 }
 
@@ -105,7 +104,7 @@ impl Agent for Ddpg {
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
         let rows = obs.len() / self.obs_dim;
-        tch::no_grad(|| nets::to_vec(&self.policy(&self.actor, &nets::matrix(obs, rows))))
+        self.policy(&self.actor, obs, rows)
     }
 
     fn start_episode(&mut self) {
@@ -120,21 +119,21 @@ impl Agent for Ddpg {
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
+        let (s, a, s2, n) = (&batch.obs, &batch.actions, &batch.next_obs, batch.len());
 
         // y = r + γ(1 − d) Q'(s', μ'(s'))
-        let next_q = tch::no_grad(|| nets::to_vec(&self.critic_target.q(&s2, &self.policy(&self.actor_target, &s2))));
+        let next_q = self.critic_target.q(s2, &self.policy(&self.actor_target, s2, n), n);
         let y = nets::bellman_target(batch, &next_q, self.discount);
 
         // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: QNetwork::backward).
-        let q = self.critic.trace(&s, &a);
+        let q = self.critic.trace(s, a, n);
         let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
         self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
 
         // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: nets::deterministic_policy_step).
         let (actor_loss, actor_grads) =
-            nets::deterministic_policy_step(&self.actor, &s, &self.action_scale, &self.action_bias, |mu, g| {
-                self.critic.q_and_action_grad(&s, mu, g)
+            nets::deterministic_policy_step(&self.actor, s, n, &self.action_scale, &self.action_bias, |mu, g| {
+                self.critic.q_and_action_grad(s, mu, n, g)
             });
         self.actor_opt.step_with(&actor_grads);
 

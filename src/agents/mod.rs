@@ -1,6 +1,7 @@
 //! Agents: the `Agent` trait and the algorithms (one file each).
 
 mod adam;
+mod blas;
 mod ddpg;
 pub mod flops;
 pub mod nets;
@@ -28,14 +29,14 @@ pub struct ActionBounds {
 }
 
 impl ActionBounds {
-    /// (high − low) / 2 as a 1 × dim tensor: tanh ∈ (−1, 1) times this, plus [`bias`](Self::bias).
-    pub fn scale(&self) -> tch::Tensor {
-        nets::row(&self.low.iter().zip(&self.high).map(|(l, h)| (h - l) / 2.0).collect::<Vec<_>>())
+    /// (high − low) / 2 per component: tanh ∈ (−1, 1) times this, plus [`bias`](Self::bias).
+    pub fn scale(&self) -> Vec<f32> {
+        self.low.iter().zip(&self.high).map(|(l, h)| (h - l) / 2.0).collect()
     }
 
-    /// (high + low) / 2 as a 1 × dim tensor.
-    pub fn bias(&self) -> tch::Tensor {
-        nets::row(&self.low.iter().zip(&self.high).map(|(l, h)| (h + l) / 2.0).collect::<Vec<_>>())
+    /// (high + low) / 2 per component.
+    pub fn bias(&self) -> Vec<f32> {
+        self.low.iter().zip(&self.high).map(|(l, h)| (h + l) / 2.0).collect()
     }
 }
 

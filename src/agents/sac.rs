@@ -22,7 +22,7 @@
 //! through the actor alone. Autograd of the same expression gives the same
 //! gradient (a unit test compares them) at about twice the libtorch ops, which
 //! is what a small-batch update pays for. ∇J_Q is written out too
-//! ([`TwinQ::backward`]: the ops autograd would run, bit for bit).
+//! ([`TwinQ::backward`], checked against autograd).
 //!
 //! Test phases act with the mean action tanh(μ(s)).
 
@@ -33,7 +33,7 @@ use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
 use tch::nn::VarStore;
-use tch::{Kind, Tensor};
+use tch::Tensor;
 
 const LOG_STD_MIN: f64 = -20.0;
 const LOG_STD_MAX: f64 = 2.0;
@@ -51,8 +51,6 @@ pub struct Sac {
     alpha_opt: Option<Adam>,
     target_entropy: f64,
     _stores: [VarStore; 4],
-    action_scale: Tensor,
-    action_bias: Tensor,
     /// (high − low)/2 and (high + low)/2 per action component.
     scale: Vec<f32>,
     bias: Vec<f32>,
@@ -106,7 +104,6 @@ impl Sac {
             Algorithm::SacAutotune => Some(Adam::over(vec![log_alpha.shallow_clone()], spec.alpha_lr, 0.0)),
             _ => None,
         };
-        let scale: Vec<f32> = bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h - l) / 2.0).collect();
         Ok(Sac {
             actor_opt: Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay),
             critic_opt: Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay),
@@ -118,10 +115,8 @@ impl Sac {
             alpha_opt,
             target_entropy: spec.target_entropy.unwrap_or(-(act_dim as f64)),
             _stores: [actor_vs, critic_vs, critic_target_vs, alpha_vs],
-            action_scale: bounds.scale(),
-            action_bias: bounds.bias(),
-            bias: bounds.low.iter().zip(&bounds.high).map(|(l, h)| (h + l) / 2.0).collect(),
-            scale,
+            bias: bounds.bias(),
+            scale: bounds.scale(),
             obs_dim,
             act_dim,
             discount: spec.discount,
@@ -133,12 +128,13 @@ impl Sac {
 
     /// α = exp(log α), as a number (no gradient).
     fn alpha(&self) -> f64 {
-        self.log_alpha.exp().double_value(&[0])
+        f64::from(nets::to_vec(&self.log_alpha)[0].exp())
     }
 
-    /// (μ, log σ) of π(·|s), log σ clamped to [−20, 2].
+    /// (μ, log σ) of π(·|s) in libtorch ops (the tests' reference), log σ clamped to [−20, 2].
+    #[cfg(test)]
     fn mean_log_std(&self, s: &Tensor) -> (Tensor, Tensor) {
-        let out = self.actor.forward(s);
+        let out = self.actor.forward_tensor(s);
         let mean = out.narrow(1, 0, self.act_dim as i64);
         let log_std = out.narrow(1, self.act_dim as i64, self.act_dim as i64).clamp(LOG_STD_MIN, LOG_STD_MAX);
         (mean, log_std)
@@ -180,17 +176,12 @@ impl Sac {
         Draws { actions, log_probs }
     }
 
-    /// The actor's outputs for a batch, as numbers (no autograd).
-    fn outputs(&self, s: &Tensor) -> Vec<f32> {
-        tch::no_grad(|| nets::to_vec(&self.actor.forward(s)))
-    }
-
     /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')) per transition,
     /// a' ~ π(·|s') with ξ given, from the actor's outputs on s'.
-    fn target(&self, batch: &Batch, s2: &Tensor, outputs: &[f32], xi: &[f32], alpha: f64) -> Vec<f32> {
+    fn target(&self, batch: &Batch, outputs: &[f32], xi: &[f32], alpha: f64) -> Vec<f32> {
         let next = self.draw(outputs, xi);
         let n = batch.len();
-        let min_q = tch::no_grad(|| nets::to_vec(&self.critic_target.min_q(s2, &nets::matrix(&next.actions, n))));
+        let min_q = self.critic_target.min_q(&batch.next_obs, &next.actions, n);
         (0..n)
             .map(|i| {
                 let soft_q = f64::from(min_q[i]) - alpha * next.log_probs[i];
@@ -209,15 +200,15 @@ impl Sac {
     /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; ∂J/∂(outputs)
     /// goes back through the actor alone ([`Mlp::backward`]) from `trace`, the
     /// actor's pass on `s`.
-    fn policy_step(&self, s: &Tensor, trace: &Trace, xi: &[f32], alpha: f64) -> PolicyStep {
-        let out = nets::to_vec(&trace.output);
+    fn policy_step(&self, s: &[f32], trace: &Trace, xi: &[f32], alpha: f64) -> PolicyStep {
+        let out = &trace.output;
         let (k, n) = (self.act_dim, xi.len() / self.act_dim);
-        let Draws { actions, log_probs } = self.draw(&out, xi);
-        let (min_q, dq_da) = self.critic.min_q_and_action_grad(s, &nets::matrix(&actions, n));
+        let Draws { actions, log_probs } = self.draw(out, xi);
+        let (min_q, dq_da) = self.critic.min_q_and_action_grad(s, &actions, n);
         let mut grad = vec![0.0f32; n * 2 * k];
         for i in 0..n {
             for j in 0..k {
-                let Component { rho, sigma, xi, t, .. } = self.component(&out, xi, i, j);
+                let Component { rho, sigma, xi, t, .. } = self.component(out, xi, i, j);
                 let da_du = f64::from(self.scale[j]) * (1.0 - t * t);
                 let dj_du = (alpha * 2.0 * t - f64::from(dq_da[i * k + j]) * da_du) / n as f64;
                 grad[i * 2 * k + j] = dj_du as f32;
@@ -226,14 +217,14 @@ impl Sac {
             }
         }
         let loss = log_probs.iter().zip(&min_q).map(|(l, q)| alpha * l - f64::from(*q)).sum::<f64>() / n as f64;
-        PolicyStep { grads: self.actor.backward(trace, &nets::matrix(&grad, n)), loss, log_probs }
+        PolicyStep { grads: self.actor.backward(trace, &grad), loss, log_probs }
     }
 }
 
 /// What [`Sac::policy_step`] computes.
 struct PolicyStep {
-    /// ∇J_π, one tensor per actor parameter ([`Mlp::parameters`] order).
-    grads: Vec<Tensor>,
+    /// ∇J_π, one per actor parameter ([`Mlp::parameters`] order).
+    grads: Vec<Vec<f32>>,
     /// J_π itself.
     loss: f64,
     /// log π(ã|s) per sample.
@@ -252,12 +243,11 @@ fn alpha_loss(log_alpha: &Tensor, log_prob: &Tensor, target_entropy: f64) -> Ten
     -(log_alpha * (log_prob.detach() + target_entropy)).mean(None)
 }
 
-/// ∂J(α)/∂log α = −1/N Σ (log π + target_entropy), shaped as log α (1), in
-/// the ops autograd runs for [`alpha_loss`] (so the same number, bit for bit).
-fn alpha_grad(log_prob: &Tensor, target_entropy: f64) -> Tensor {
-    let n = log_prob.size()[0];
-    let per_sample = Tensor::full([n, 1], f64::from(-1.0f32 / n as f32), (Kind::Float, tch::Device::Cpu));
-    (per_sample * (log_prob + target_entropy)).sum_dim_intlist(&[0i64][..], true, Kind::Float).view([1])
+/// ∂J(α)/∂log α = Σ −1/N (log π + target_entropy), in f32 as autograd
+/// computes it for [`alpha_loss`], shaped as log α (one value).
+fn alpha_grad(log_probs: &[f64], target_entropy: f64) -> Vec<f32> {
+    let per_sample = -1.0f32 / log_probs.len() as f32;
+    vec![log_probs.iter().map(|&l| per_sample * (l as f32 + target_entropy as f32)).fold(0.0, |s, x| s + x)]
 }
 
 impl Agent for Sac {
@@ -266,48 +256,43 @@ impl Agent for Sac {
     }
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
-        let rows = obs.len() / self.obs_dim;
-        tch::no_grad(|| {
-            let (mean, _) = self.mean_log_std(&nets::matrix(obs, rows));
-            nets::to_vec(&nets::squash(&mean, &self.action_scale, &self.action_bias))
-        })
+        let out = self.actor.forward(obs, obs.len() / self.obs_dim);
+        let mean: Vec<f32> = out.chunks_exact(2 * self.act_dim).flat_map(|row| row[..self.act_dim].iter().copied()).collect();
+        nets::squash(&mean, &self.scale, &self.bias)
     }
 
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
         let xi = nets::standard_normal_values(self.act_dim, rng);
-        self.draw(&self.outputs(&nets::matrix(obs, 1)), &xi).actions
+        self.draw(&self.actor.forward(obs, 1), &xi).actions
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
-        let n = batch.len();
+        let (s, a, n) = (&batch.obs, &batch.actions, batch.len());
         let xi_next = nets::standard_normal_values(n * self.act_dim, rng);
         let xi = nets::standard_normal_values(n * self.act_dim, rng);
         let alpha = self.alpha();
         // π on s and on s' in one pass (rows 0..n, then n..2n): the actor does not change
         // before the policy step, and at small batches a layer costs about the same for
         // 2n rows as for n (its weights are read once).
-        let pi_trace = self.actor.trace(&Tensor::cat(&[&s, &s2], 0));
-        let outputs = nets::to_vec(&pi_trace.output);
-        let on_s2 = &outputs[n * 2 * self.act_dim..];
+        let pi_trace = self.actor.trace([s.as_slice(), &batch.next_obs].concat(), 2 * n);
+        let on_s2 = &pi_trace.output[n * 2 * self.act_dim..];
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
-        let y = self.target(batch, &s2, on_s2, &xi_next, alpha);
-        let q = self.critic.trace(&s, &a);
-        // δ is 2 × batch × 1 (both critics); the mean over it is Σ_i ½ mean_batch.
+        let y = self.target(batch, on_s2, &xi_next, alpha);
+        let q = self.critic.trace(s, a, n);
+        // δ holds both critics' n; the mean over it is Σ_i ½ mean_batch.
         let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
         self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
-        let pi = self.policy_step(&s, &pi_trace.rows(0, n), &xi, alpha);
+        let pi = self.policy_step(s, &pi_trace.rows(0, n), &xi, alpha);
         self.actor_opt.step_with(&pi.grads);
 
         // Temperature (autotune): J(α) = −mean(log α (log π + target_entropy)).
-        let log_prob = nets::matrix(&pi.log_probs.iter().map(|&l| l as f32).collect::<Vec<_>>(), n);
         if let Some(opt) = &mut self.alpha_opt {
-            opt.step_with(&[alpha_grad(&log_prob, self.target_entropy)]);
+            opt.step_with(&[alpha_grad(&pi.log_probs, self.target_entropy)]);
         }
 
         self.updates += 1;
@@ -326,6 +311,7 @@ mod tests {
     use super::*;
     use crate::agents::testing::{fixed_batch, forward, layers, row, twin_layers, Layers};
     use crate::rng;
+    use tch::Kind;
 
     fn agent(spec: &RunSpec) -> Sac {
         Sac::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1)).unwrap()
@@ -345,7 +331,7 @@ mod tests {
         let (mean, log_std) = sac.mean_log_std(s);
         let u = &mean + log_std.exp() * xi;
         Sample {
-            action: nets::squash(&u, &sac.action_scale, &sac.action_bias),
+            action: u.tanh() * nets::row(&sac.scale) + nets::row(&sac.bias),
             log_prob: squashed_log_prob(xi, &log_std, &u, &nets::row(&sac.scale).log()),
         }
     }
@@ -404,7 +390,7 @@ mod tests {
         let log_std = Tensor::from_slice(&rho).view([3, 1]).clamp(LOG_STD_MIN, LOG_STD_MAX);
         let xi_t = Tensor::from_slice(&xi).view([3, 1]);
         let u = &mean + log_std.exp() * &xi_t;
-        let action = nets::to_vec(&nets::squash(&u, &sac.action_scale, &sac.action_bias));
+        let action = nets::to_vec(&(u.tanh() * nets::row(&sac.scale) + nets::row(&sac.bias)));
         let log_prob = nets::to_vec(&squashed_log_prob(&xi_t, &log_std, &u, &nets::row(&sac.scale).log()));
         for i in 0..3 {
             assert!((draws.actions[i] - action[i]).abs() < 1e-6, "ã {} vs {}", draws.actions[i], action[i]);
@@ -432,13 +418,13 @@ mod tests {
             let s = nets::matrix(&batch.obs, 3);
             let xi = [0.3f32, -1.2, 2.0];
             let alpha = 0.7;
-            let flat = |grads: &[Tensor]| -> Vec<f32> { grads.iter().flat_map(nets::to_vec).collect() };
+
             // Autograd through the whole expression.
             let pi = sample(&sac, &s, &Tensor::from_slice(&xi).view([3, 1]));
             let loss = (&pi.log_prob * alpha - sac.critic.min_q_frozen(&s, &pi.action)).mean(None);
             loss.backward();
-            let expected = flat(&sac.actor.parameters().iter().map(Tensor::grad).collect::<Vec<_>>());
-            let step = sac.policy_step(&s, &sac.actor.trace(&s), &xi, alpha);
+            let expected: Vec<f32> = sac.actor.parameters().iter().flat_map(|p| nets::to_vec(&p.grad())).collect();
+            let step = sac.policy_step(&batch.obs, &sac.actor.trace(batch.obs.clone(), 3), &xi, alpha);
             assert!(
                 (step.loss - loss.double_value(&[])).abs() < 1e-5,
                 "J_π {} vs {}",
@@ -448,7 +434,7 @@ mod tests {
             for (l, e) in step.log_probs.iter().zip(nets::to_vec(&pi.log_prob)) {
                 assert!((l - f64::from(e)).abs() < 1e-4, "log π {l} vs {e}");
             }
-            let got = flat(&step.grads);
+            let got = step.grads.concat();
             let largest = expected.iter().fold(0.0f32, |m, g| m.max(g.abs()));
             assert!(largest > 1e-3, "a gradient to compare");
             for (g, e) in got.iter().zip(&expected) {
@@ -476,8 +462,8 @@ mod tests {
         // The update draws ξ' (next actions) then ξ (policy actions) from this generator.
         sac.update(&batch, &mut rng::seeded(42), &mut update);
         let mut draws = rng::seeded(42);
-        let xi_next = nets::to_vec(&nets::standard_normal(3, 1, &mut draws));
-        let xi = nets::to_vec(&nets::standard_normal(3, 1, &mut draws));
+        let xi_next = nets::standard_normal_values(3, &mut draws);
+        let xi = nets::standard_normal_values(3, &mut draws);
 
         let actor = layers(&sac.actor);
         let (q1, q2) = (twin_layers(&sac.critic, 0), twin_layers(&sac.critic, 1));
@@ -524,8 +510,10 @@ mod tests {
         assert!((grad - fd).abs() < 1e-3, "autograd {grad} vs finite difference {fd}");
         // By hand: dJ/dlog α = −mean(log π + target) = −(−0.7 + 0.4 − 2.1 + 1.3)/4 + 1 = 1.275.
         assert!((grad - 1.275).abs() < 1e-5, "{grad}");
-        // The written-out gradient the update steps with is autograd's, bit for bit.
-        assert_eq!(nets::to_vec(&alpha_grad(&log_prob, target_entropy)), nets::to_vec(&log_alpha.grad()));
+        // The written-out gradient the update steps with is autograd's.
+        let log_probs: Vec<f64> = nets::to_vec(&log_prob).into_iter().map(f64::from).collect();
+        let written_out = alpha_grad(&log_probs, target_entropy);
+        assert!((f64::from(written_out[0]) - grad).abs() < 1e-6, "{written_out:?} vs {grad}");
     }
 
     #[test]

@@ -15,8 +15,8 @@
 //! ((high − low)/2). Exploration acts with clip(π(s) + N(0, σ), bounds).
 //!
 //! The gradients are taken by the chain rule written out ([`TwinQ::backward`],
-//! [`nets::deterministic_policy_step`]): the libtorch ops autograd would run,
-//! without its graph, so the same numbers bit for bit.
+//! [`nets::deterministic_policy_step`]) on plain buffers; unit tests compare
+//! them with autograd.
 
 use super::adam::Adam;
 use super::ddpg::FINAL_LAYER_INIT;
@@ -27,7 +27,6 @@ use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::RunSpec;
 use tch::nn::VarStore;
-use tch::Tensor;
 
 /// A TD3 agent.
 pub struct Td3 {
@@ -41,10 +40,8 @@ pub struct Td3 {
     critic_soft: SoftUpdate,
     _stores: [VarStore; 4],
     bounds: ActionBounds,
-    action_scale: Tensor,
-    action_bias: Tensor,
-    low: Tensor,
-    high: Tensor,
+    action_scale: Vec<f32>,
+    action_bias: Vec<f32>,
     obs_dim: usize,
     discount: f64,
     tau: f64,
@@ -85,8 +82,6 @@ impl Td3 {
             _stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
-            low: nets::row(&bounds.low),
-            high: nets::row(&bounds.high),
             bounds,
             obs_dim,
             discount: spec.discount,
@@ -99,24 +94,27 @@ impl Td3 {
         })
     }
 
-    /// π(s): tanh output scaled to the action bounds.
-    fn policy(&self, net: &Mlp, s: &Tensor) -> Tensor {
-        nets::squash(&net.forward(s), &self.action_scale, &self.action_bias)
+    /// π(s) for `rows` observations: tanh output scaled to the action bounds.
+    fn policy(&self, net: &Mlp, s: &[f32], rows: usize) -> Vec<f32> {
+        nets::squash(&net.forward(s, rows), &self.action_scale, &self.action_bias)
     }
 
-    /// ε = clip(σ̃·ξ, −c, c)·scale for standard normal ξ: the target smoothing noise.
-    fn smoothing_noise(&self, xi: &Tensor) -> Tensor {
-        (xi * self.target_noise).clamp(-self.target_noise_clip, self.target_noise_clip) * &self.action_scale
+    /// ε = clip(σ̃·ξ, −c, c)·scale per component, for standard normal ξ
+    /// (row-major, act_dim columns): the target smoothing noise, in f32.
+    fn smoothing_noise(&self, xi: &[f32]) -> Vec<f32> {
+        let (sigma, c, k) = (self.target_noise as f32, self.target_noise_clip as f32, self.action_scale.len());
+        xi.iter().enumerate().map(|(i, x)| (x * sigma).clamp(-c, c) * self.action_scale[i % k]).collect()
     }
 
     /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)), with ξ for ε given.
-    fn target(&self, batch: &Batch, s2: &Tensor, xi: &Tensor) -> Vec<f32> {
-        let next_q = tch::no_grad(|| {
-            let a2 =
-                (self.policy(&self.actor_target, s2) + self.smoothing_noise(xi)).maximum(&self.low).minimum(&self.high);
-            nets::to_vec(&self.critic_target.min_q(s2, &a2))
-        });
-        nets::bellman_target(batch, &next_q, self.discount)
+    fn target(&self, batch: &Batch, s2: &[f32], xi: &[f32]) -> Vec<f32> {
+        let n = batch.len();
+        let (low, high, k) = (&self.bounds.low, &self.bounds.high, self.bounds.low.len());
+        let a2: Vec<f32> = (self.policy(&self.actor_target, s2, n).iter().zip(self.smoothing_noise(xi)))
+            .enumerate()
+            .map(|(i, (pi, eps))| (pi + eps).max(low[i % k]).min(high[i % k]))
+            .collect();
+        nets::bellman_target(batch, &self.critic_target.min_q(s2, &a2, n), self.discount)
     }
 }
 
@@ -127,7 +125,7 @@ impl Agent for Td3 {
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
         let rows = obs.len() / self.obs_dim;
-        tch::no_grad(|| nets::to_vec(&self.policy(&self.actor, &nets::matrix(obs, rows))))
+        self.policy(&self.actor, obs, rows)
     }
 
     fn start_episode(&mut self) {}
@@ -143,14 +141,13 @@ impl Agent for Td3 {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let nets::BatchTensors { s, a, s2 } = nets::BatchTensors::new(batch);
-        let n = batch.len();
-        let xi = nets::standard_normal(n, self.bounds.low.len(), rng);
+        let (s, a, s2, n) = (&batch.obs, &batch.actions, &batch.next_obs, batch.len());
+        let xi = nets::standard_normal_values(n * self.bounds.low.len(), rng);
 
-        let y = self.target(batch, &s2, &xi);
-        // δ is 2 × batch × 1 (both critics); Σ_i mean_batch is twice the mean over it.
+        let y = self.target(batch, s2, &xi);
+        // δ holds both critics' n; Σ_i mean_batch is twice the mean over it.
         // The gradient is written out (TwinQ::backward).
-        let q = self.critic.trace(&s, &a);
+        let q = self.critic.trace(s, a, n);
         let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 2.0);
         self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
         self.updates += 1;
@@ -159,8 +156,8 @@ impl Agent for Td3 {
         if self.updates % self.policy_delay == 0 {
             // −1/N Σ Q1(s, π(s)), the chain rule written out (nets::deterministic_policy_step).
             let (loss, grads) =
-                nets::deterministic_policy_step(&self.actor, &s, &self.action_scale, &self.action_bias, |pi, g| {
-                    self.critic.q1_and_action_grad(&s, pi, g)
+                nets::deterministic_policy_step(&self.actor, s, n, &self.action_scale, &self.action_bias, |pi, g| {
+                    self.critic.q1_and_action_grad(s, pi, n, g)
                 });
             self.actor_opt.step_with(&grads);
             self.actor_soft.apply(self.tau);
@@ -187,8 +184,7 @@ mod tests {
     fn smoothing_noise_is_clipped_in_units_of_the_action_scale() {
         let agent = agent(&RunSpec { hidden: vec![4], ..RunSpec::default() });
         // σ̃ = 0.2, c = 0.5, scale 2: ξ = 1 → 0.2·2 = 0.4; ξ = 10 → clip(2, −0.5, 0.5)·2 = 1; ξ = −4 → −0.8·… → −1.
-        let xi = Tensor::from_slice(&[1.0f32, 10.0, -4.0, 0.0]).view([4, 1]);
-        let noise = nets::to_vec(&agent.smoothing_noise(&xi));
+        let noise = agent.smoothing_noise(&[1.0f32, 10.0, -4.0, 0.0]);
         let expected = [0.4, 1.0, -1.0, 0.0];
         for (n, e) in noise.iter().zip(expected) {
             assert!((n - e).abs() < 1e-6, "{noise:?}");
@@ -201,7 +197,7 @@ mod tests {
         let agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
-        let y = agent.target(&batch, &nets::matrix(&batch.next_obs, 3), &Tensor::from_slice(&xi).view([3, 1]));
+        let y = agent.target(&batch, &batch.next_obs, &xi);
         let actor_t = layers(&agent.actor_target);
         let (q1_t, q2_t) = (twin_layers(&agent.critic_target, 0), twin_layers(&agent.critic_target, 1));
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];

@@ -58,7 +58,21 @@ pub fn gemm(
     // SAFETY: the slices hold the matrices at these leading dimensions (asserted
     // above), `c` is a distinct mutable buffer, and sgemm reads and writes nothing else.
     unsafe {
-        sgemm_(flag(transpose_b), flag(transpose_a), &n, &m, &k, &alpha, b.as_ptr(), &ldb, a.as_ptr(), &lda, &beta, c.as_mut_ptr(), &ldc);
+        sgemm_(
+            flag(transpose_b),
+            flag(transpose_a),
+            &n,
+            &m,
+            &k,
+            &alpha,
+            b.as_ptr(),
+            &ldb,
+            a.as_ptr(),
+            &lda,
+            &beta,
+            c.as_mut_ptr(),
+            &ldc,
+        );
     }
 }
 

@@ -185,7 +185,11 @@ impl Mlp {
     /// input h: ∂L/∂W = gᵀh, ∂L/∂b = Σ_rows g, then g ← (g W) ⊙ 1[h > 0].
     pub fn backward(&self, trace: &Trace, grad_output: &[f32]) -> Vec<Vec<f32>> {
         let rows = trace.rows;
-        trace.backward(grad_output, |k, g, h| self.layers[k].param_grads(g, h, rows), |k, g| self.input_grad(trace, k, g))
+        trace.backward(
+            grad_output,
+            |k, g, h| self.layers[k].param_grads(g, h, rows),
+            |k, g| self.input_grad(trace, k, g),
+        )
     }
 
     /// ∂L/∂(network input) given g = ∂L/∂(output) of a [`trace`](Self::trace)d
@@ -263,7 +267,9 @@ impl Trace {
     /// ReLU's output; autograd's `threshold_backward`), nothing for the first layer.
     fn relu_grad(&self, k: usize, g: &mut [f32]) {
         if k > 0 {
-            g.iter_mut().zip(&self.inputs[k]).filter(|(_, h)| **h <= 0.0).for_each(|(g, _)| *g = 0.0);
+            // A select, not a branch: ReLU units are on and off at random, and a
+            // mispredicted branch per element cost more than the products here.
+            g.iter_mut().zip(&self.inputs[k]).for_each(|(g, &h)| *g = if h > 0.0 { *g } else { 0.0 });
         }
     }
 
@@ -492,7 +498,12 @@ impl TwinLinear {
     fn affine(&self, h: &[f32], rows: usize, critics: usize) -> Vec<f32> {
         let (i, o) = (self.inputs, self.outputs);
         let bias = values(&self.bias, 2 * o);
-        let mut y: Vec<f32> = (0..critics).flat_map(|c| bias[c * o..(c + 1) * o].repeat(rows)).collect();
+        let mut y = Vec::with_capacity(critics * rows * o);
+        for c in 0..critics {
+            for _ in 0..rows {
+                y.extend_from_slice(&bias[c * o..(c + 1) * o]);
+            }
+        }
         for (c, y) in y.chunks_exact_mut(rows * o).enumerate() {
             gemm(false, false, (rows, o, i), 1.0, &h[c * rows * i..], self.w(c), 1.0, y);
         }

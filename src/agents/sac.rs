@@ -257,7 +257,8 @@ impl Agent for Sac {
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
         let out = self.actor.forward(obs, obs.len() / self.obs_dim);
-        let mean: Vec<f32> = out.chunks_exact(2 * self.act_dim).flat_map(|row| row[..self.act_dim].iter().copied()).collect();
+        let mean: Vec<f32> =
+            out.chunks_exact(2 * self.act_dim).flat_map(|row| row[..self.act_dim].iter().copied()).collect();
         nets::squash(&mean, &self.scale, &self.bias)
     }
 

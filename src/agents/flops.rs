@@ -55,7 +55,7 @@ impl Net {
 /// over `policy_delay` updates. Multiply by 2 · batch size for FLOPs per update.
 ///
 /// The policy loss backpropagates through the critic into the action with the
-/// critic's weights detached ([`QNetwork::q_frozen`](super::nets::QNetwork::q_frozen)),
+/// critic's weights detached (`QNetwork::q_and_action_grad`),
 /// so no critic weight gradient is computed (or counted) there.
 pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden: &[usize], policy_delay: usize) -> f64 {
     let critic = Net::new(obs_dim + act_dim, hidden, 1);

@@ -764,6 +764,7 @@ pub fn standard_normal(rows: usize, cols: usize, rng: &mut Rng) -> Tensor {
 }
 
 /// A CPU f32 matrix of `rows` rows from row-major data.
+#[cfg(test)]
 pub fn matrix(data: &[f32], rows: usize) -> Tensor {
     let cols = if rows == 0 { 0 } else { data.len() / rows };
     Tensor::from_slice(data).view([rows as i64, cols as i64])

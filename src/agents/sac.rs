@@ -17,12 +17,11 @@
 //!   θ̄_i    ← τθ_i + (1 − τ)θ̄_i every `target_update_interval` updates (soft_update)
 //!
 //! ∇J_π is taken by the chain rule written out ([`Sac::policy_step`]): the
-//! critics' gradient with respect to ã without an autograd graph, the
+//! critics' gradient with respect to ã (no critic weight gradients), the
 //! squashed Gaussian's derivatives in closed form, and one backward pass
-//! through the actor alone. Autograd of the same expression gives the same
-//! gradient (a unit test compares them) at about twice the libtorch ops, which
-//! is what a small-batch update pays for. ∇J_Q is written out too
-//! ([`TwinQ::backward`], checked against autograd).
+//! through the actor alone. ∇J_Q is written out too ([`TwinQ::backward`]).
+//! Both run on the networks' plain buffers (see `nets`); unit tests compare
+//! them with autograd of the same expressions.
 //!
 //! Test phases act with the mean action tanh(μ(s)).
 
@@ -193,8 +192,8 @@ impl Sac {
 
     /// The policy step's loss J_π on observations `s` with standard normal ξ
     /// (n × act_dim, row-major), and its gradient ∇J_π with respect to the
-    /// actor's parameters. By the chain rule, with ã = scale·tanh(u)
-    /// + bias, u = μ + σξ, σ = exp(clamp(ρ)) for the actor's outputs (μ, ρ):
+    /// actor's parameters. By the chain rule, with
+    /// ã = scale·tanh(u) + bias, u = μ + σξ, σ = exp(clamp(ρ)) for the actor's outputs (μ, ρ):
     ///   ∂J/∂u = 1/N (α ∂log π/∂u − ∂min Q/∂ã · scale (1 − tanh² u)),  ∂log π/∂u = 2 tanh u
     ///   ∂J/∂μ = ∂J/∂u,   ∂J/∂ρ = 1/N (−α) + ∂J/∂u · σξ   (0 where the clamp is active)
     /// ∂min Q/∂ã comes from [`TwinQ::min_q_and_action_grad`]; ∂J/∂(outputs)

@@ -106,6 +106,20 @@ fn column_sums(g: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     sums
 }
 
+/// The output of `layers` affine maps, `affine(k, h)` for layer k, from input
+/// `x`, with a ReLU after every layer but the last (no inputs kept: see [`Trace`]).
+fn forward_through(x: &[f32], layers: usize, affine: impl Fn(usize, &[f32]) -> Vec<f32>) -> Vec<f32> {
+    (1..layers).fold(affine(0, x), |mut h, k| {
+        relu(&mut h);
+        affine(k, &h)
+    })
+}
+
+/// min(x, y) per element, NaN where either is (as libtorch's `minimum`).
+fn minimum(x: &[f32], y: &[f32]) -> Vec<f32> {
+    x.iter().zip(y).map(|(&x, &y)| if x.is_nan() || y.is_nan() { f32::NAN } else { x.min(y) }).collect()
+}
+
 /// max(x, 0) in place.
 fn relu(h: &mut [f32]) {
     h.iter_mut().for_each(|v| *v = v.max(0.0));
@@ -167,11 +181,7 @@ impl Mlp {
 
     /// The output for `rows` rows of x (rows × inputs, row-major): rows × outputs.
     pub fn forward(&self, x: &[f32], rows: usize) -> Vec<f32> {
-        let (first, rest) = self.layers.split_first().expect("an Mlp has at least one layer");
-        rest.iter().fold(first.affine(x, rows), |mut h, layer| {
-            relu(&mut h);
-            layer.affine(&h, rows)
-        })
+        forward_through(x, self.layers.len(), |k, h| self.layers[k].affine(h, rows))
     }
 
     /// [`forward`](Self::forward), keeping what [`backward`](Self::backward) needs.
@@ -599,13 +609,9 @@ impl TwinQ {
     /// min(Q1(s, a), Q2(s, a)) per row (NaN if either is, as libtorch's `minimum`).
     pub fn min_q(&self, s: &[f32], a: &[f32], rows: usize) -> Vec<f32> {
         let x = state_actions(s, a, rows, 2);
-        let (first, rest) = self.layers.split_first().expect("a critic has at least one layer");
-        let q = rest.iter().fold(first.affine(&x, rows, 2), |mut h, layer| {
-            relu(&mut h);
-            layer.affine(&h, rows, 2)
-        });
+        let q = forward_through(&x, self.layers.len(), |k, h| self.layers[k].affine(h, rows, 2));
         let (q1, q2) = q.split_at(rows);
-        q1.iter().zip(q2).map(|(&x, &y)| if x.is_nan() || y.is_nan() { f32::NAN } else { x.min(y) }).collect()
+        minimum(q1, q2)
     }
 
     /// min(Q1(s, a), Q2(s, a)) per row, and its gradient with respect to `a`
@@ -640,9 +646,7 @@ impl TwinQ {
             .zip(action_columns(g2, rows, act_dim))
             .map(|(x, y)| 0.0 + x + y)
             .collect();
-        let min_q =
-            q1.iter().zip(q2).map(|(&x, &y)| if x.is_nan() || y.is_nan() { f32::NAN } else { x.min(y) }).collect();
-        (min_q, grad_a)
+        (minimum(q1, q2), grad_a)
     }
 
     /// Q1(s, a) per row and ∂L/∂a (rows × act_dim) for g = ∂L/∂Q1 (TD3's

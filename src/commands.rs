@@ -255,11 +255,20 @@ fn failing(primary: Option<Error>, corrupt: Vec<String>) -> Result<(), Error> {
     }
 }
 
-/// `rlsweep check DIR --write-baseline FILE`: writes the folder's baseline.
-pub fn write_baseline(dir: &Path, path: &Path) -> Result<(), Error> {
-    let baseline = crate::check::write_baseline(dir, path)?;
-    let runs: usize = baseline.configs.values().map(|c| c.n).sum();
+/// `rlsweep check DIR --write-baseline FILE [--force]`: writes the folder's
+/// baseline, refusing one too weak to gate on unless `force`.
+pub fn write_baseline(dir: &Path, path: &Path, options: &crate::check::Options, force: bool) -> Result<(), Error> {
+    let baseline = crate::check::baseline::write(dir, path, options, force)?;
+    let runs: usize = baseline.configs.values().map(|c| c.n + c.failed_runs.len()).sum();
     eprintln!("rlsweep: baseline of {} configurations, {runs} runs: {}", baseline.configs.len(), path.display());
+    for (label, c) in &baseline.configs {
+        let share = match (c.min_detectable_drop, c.learning_span) {
+            (Some(d), Some(span)) if span > 0.0 => format!("{d:.1} = {:.0}% of its learning span {span:.1}", 100.0 * d / span),
+            (Some(d), _) => format!("{d:.1}"),
+            _ => "—".to_owned(),
+        };
+        eprintln!("rlsweep:   {label}: minimum detectable drop {share}");
+    }
     Ok(())
 }
 

@@ -66,6 +66,9 @@ pub enum Error {
     /// The regression check found configurations that regressed.
     #[error("{configs} configuration(s) regressed against the baseline (see the table above and check.json)")]
     Regressed { configs: usize },
+    /// A baseline too weak to gate on: the drops it could detect are too large.
+    #[error("refusing to write {}: a regression check against it would be too weak (--force writes it anyway):\n{}", path.display(), problems.iter().map(|p| format!("  {p}")).collect::<Vec<_>>().join("\n"))]
+    WeakBaseline { path: PathBuf, problems: Vec<String> },
     /// `verify` re-ran runs whose CSVs differ from the stored ones.
     #[error("{runs} run(s) did not reproduce (see above)")]
     NotReproduced { runs: usize },
@@ -108,6 +111,7 @@ impl Error {
             | Error::ReadInput { .. }
             | Error::BadSweep { .. }
             | Error::UnknownRun { .. }
+            | Error::WeakBaseline { .. }
             | Error::BadData { .. } => 2,
             Error::Interrupted { .. } => 130,
             Error::Io { .. }

@@ -112,9 +112,13 @@ enum Command {
         /// The baseline (JSON) to compare with
         #[arg(long, required_unless_present = "write_baseline", conflicts_with = "write_baseline")]
         baseline: Option<PathBuf>,
-        /// Instead of checking, write (or overwrite) this baseline from DIR
+        /// Instead of checking, write (or overwrite) this baseline from DIR. Refused (exit 2)
+        /// when a configuration's minimum detectable drop exceeds 15% of its learning span
         #[arg(long, value_name = "FILE")]
         write_baseline: Option<PathBuf>,
+        /// With --write-baseline: write it even when it is too weak to gate on
+        #[arg(long, requires = "write_baseline")]
+        force: bool,
         /// Level of the one-sided Welch's t-test, in (0, 1)
         #[arg(long, default_value_t = 0.01, value_parser = unit_interval)]
         alpha: f64,
@@ -211,14 +215,14 @@ fn dispatch(command: Command) -> Result<(), Error> {
         }
         Command::Status { dir } => commands::status(&dir)?,
         Command::Report { dir } => println!("{}", commands::report(&dir)?.display()),
-        Command::Check { dir, baseline, write_baseline, alpha, margin_rel, margin_sigma } => match write_baseline {
-            Some(path) => commands::write_baseline(&dir, &path)?,
-            // clap requires --baseline when --write-baseline is absent.
-            None => {
-                let options = rlsweep::check::Options { alpha, margin_rel, margin_sigma };
-                commands::check(&dir, &baseline.unwrap_or_default(), &options)?;
+        Command::Check { dir, baseline, write_baseline, force, alpha, margin_rel, margin_sigma } => {
+            let options = rlsweep::check::Options { alpha, margin_rel, margin_sigma };
+            match write_baseline {
+                Some(path) => commands::write_baseline(&dir, &path, &options, force)?,
+                // clap requires --baseline when --write-baseline is absent.
+                None => commands::check(&dir, &baseline.unwrap_or_default(), &options)?,
             }
-        },
+        }
         Command::Verify { dir, sample, seed } => commands::verify(&dir, sample, seed)?,
     }
     Ok(())

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{learning_curves, synthetic_folder};
+use common::{learning_curves, synthetic_folder, Synthetic};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -53,7 +53,12 @@ fn the_check_tells_identical_consistent_and_regressed_smoke_sweeps_apart() {
     let (base_dir, baseline) = (tmp.path().join("base"), tmp.path().join("baselines/smoke.json"));
     let smoke = repo("sweeps/smoke.yaml");
     sweep(&smoke, &base_dir);
+    // 4 seeds cannot see a drop of 15% of what the smoke runs learn: refused, with the numbers.
     let o = rlsweep(&["check", base_dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("minimum detectable drop") && text(&o).contains("learning span"), "{}", text(&o));
+    assert!(!baseline.exists(), "a refused baseline is not written");
+    let o = rlsweep(&["check", base_dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap(), "--force"]);
     assert!(o.status.success(), "{}", text(&o));
     let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
     assert_eq!(written["configs"].as_object().unwrap().len(), 4);
@@ -113,6 +118,97 @@ report:
   final_return: {last_tests: 2}
 ";
 
+#[test]
+fn a_baseline_is_written_only_when_the_check_can_see_a_drop_of_15_percent_of_the_learning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let yaml = "name: power\nseeds: 8\ngrid:\n  algorithm: [ddpg, sac]\nparams:\n  episodes: 40\nreport:\n  final_return: {last_tests: 1}\n";
+    // Runs learn from a first test phase at −1400 to −200 (span 1200). DDPG's
+    // final returns spread ±20, SAC's ±400 (alternating signs: σ ≈ 20 and 428).
+    let runs = |spread: f64| -> Vec<Synthetic> {
+        (0..8)
+            .map(|r| {
+                let sign = if r % 2 == 0 { 1.0 } else { -1.0 };
+                let tests = vec![(10, -1400.0), (20, -800.0), (40, -200.0 + sign * spread)];
+                Synthetic { returns: vec![-1000.0; 40], tests, failed: false }
+            })
+            .collect()
+    };
+    let dir = tmp.path().join("power");
+    synthetic_folder(&dir, yaml, &[runs(20.0), runs(400.0)].concat());
+    let baseline = tmp.path().join("power.json");
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let out = text(&o);
+    assert!(out.contains("`algorithm=sac`") && !out.contains("`algorithm=ddpg`"), "only SAC is too weak: {out}");
+    assert!(out.contains("learning span 1200.0") && out.contains("seeds on each side"), "{out}");
+    assert!(!baseline.exists());
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap(), "--force"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
+    let ddpg = &written["configs"]["algorithm=ddpg"];
+    assert_eq!(ddpg["first_test"], -1400.0);
+    assert!((ddpg["learning_span"].as_f64().unwrap() - 1200.0).abs() < 1e-9);
+    // σ = 20·√(8/7); t₀.₉₉(14) = 2.624, t₀.₉(14) = 1.345, se = σ·√(2/8): (2.624 + 1.345)·10.69 = 42.4.
+    let drop = ddpg["min_detectable_drop"].as_f64().unwrap();
+    assert!((drop - 42.4).abs() < 0.2, "minimum detectable drop {drop}");
+    let [lo, hi] = [0, 1].map(|i| ddpg["std_ci95"][i].as_f64().unwrap());
+    assert!(lo <= 21.38 && 21.38 <= hi, "σ's bootstrap interval [{lo}, {hi}] holds σ");
+    assert_eq!(written["power"]["power"], 0.9);
+
+    // check prints the detectable drop and its share of the span.
+    let (code, out, json) = check(&dir, &baseline);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("detectable drop") && out.contains("42.4 (4% of span 1200)"), "{out}");
+    assert!(json["rows"][0]["min_detectable_drop"].as_f64().is_some());
+}
+
+#[test]
+fn failed_runs_count_as_the_worst_outcome_seen_in_the_report_and_the_check() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sweep");
+    // SAC's first run diverges after one test phase (−1500, the sweep's lowest).
+    let mut runs: Vec<Synthetic> = (0..2).flat_map(|c| learning_curves(4, 40, 100.0 * c as f64)).collect();
+    runs[4] = Synthetic { returns: vec![-1200.0; 12], tests: vec![(10, -1500.0)], failed: true };
+    synthetic_folder(&dir, FIXTURE, &runs);
+    let o = rlsweep(&["report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let finals = std::fs::read_to_string(dir.join("summary/final_returns.csv")).unwrap();
+    let failed = finals.lines().find(|l| l.contains(",failed,")).unwrap();
+    assert!(failed.ends_with(",failed,,-1500"), "no final return, scored −1500: {failed}");
+    let stats = std::fs::read_to_string(dir.join("summary/final_stats.csv")).unwrap();
+    let header: Vec<&str> = stats.lines().next().unwrap().split(',').collect();
+    let col = |line: &str, name: &str| -> String {
+        line.split(',').nth(header.iter().position(|h| *h == name).unwrap()).unwrap().to_owned()
+    };
+    let (ddpg, sac) = (stats.lines().nth(1).unwrap(), stats.lines().nth(2).unwrap());
+    assert_eq!((col(ddpg, "n"), col(ddpg, "failed_score"), col(ddpg, "mean_all")), ("4".into(), "".into(), "".into()));
+    assert_eq!((col(sac, "n"), col(sac, "failed"), col(sac, "n_all"), col(sac, "failed_score")), ("3".into(), "1".into(), "4".into(), "-1500".into()));
+    let completed: Vec<f64> = finals
+        .lines()
+        .filter(|l| l.contains(",completed,") && l.contains("algorithm=sac"))
+        .map(|l| l.split(',').nth(5).unwrap().parse().unwrap())
+        .collect();
+    let mean_all = (completed.iter().sum::<f64>() - 1500.0) / 4.0;
+    assert!((col(sac, "mean_all").parse::<f64>().unwrap() - mean_all).abs() < 1e-9);
+    let cmp = std::fs::read_to_string(dir.join("summary/comparisons.csv")).unwrap();
+    assert!(cmp.lines().skip(1).all(|l| !l.ends_with(",,,,,")), "every pair involves SAC: all-runs columns filled\n{cmp}");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.contains("Counting failed runs") && html.contains("final-returns-all"), "the report shows both");
+
+    // The check scores them the same way, and says so.
+    let baseline = tmp.path().join("b.json");
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap(), "--force"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
+    assert_eq!(written["configs"]["algorithm=sac"]["failed_runs"][0]["final_return"], -1500.0);
+    let (code, out, json) = check(&dir, &baseline);
+    assert_eq!(code, 0, "{out}");
+    assert!(json["failed_runs"].as_str().unwrap().contains("lowest test-phase mean"), "{json}");
+    assert_eq!(json["rows"][1]["sweep"]["failed_score"], -1500.0);
+    assert!((json["rows"][1]["sweep"]["mean"].as_f64().unwrap() - mean_all).abs() < 1e-9, "the check's mean counts it");
+    assert!(out.contains("1 failed scored -1500.0"), "{out}");
+}
+
 /// A synthetic sweep folder of 2 configurations × 4 runs.
 fn fixture(dir: &Path) {
     let runs: Vec<_> = (0..2).flat_map(|c| learning_curves(4, 40, 100.0 * c as f64)).collect();
@@ -149,7 +245,7 @@ fn a_run_with_one_flipped_byte_is_corrupt_everywhere_and_the_rest_is_still_done(
     let dir = tmp.path().join("sweep");
     fixture(&dir);
     let baseline = tmp.path().join("baseline.json");
-    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
+    let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap(), "--force"]);
     assert!(o.status.success(), "{}", text(&o));
 
     let run = first_run(&dir);

@@ -103,18 +103,64 @@ fn final_table(h: &mut String, s: &Summary) {
         );
     }
     h.push_str("</table>\n");
+    all_runs_table(h, s);
+}
+
+/// Where runs failed: the same statistics over every finished run, failed
+/// ones scored, beside the completed-runs-only table above.
+fn all_runs_table(h: &mut String, s: &Summary) {
+    if s.configs.iter().all(|c| c.all_runs.is_none()) {
+        return;
+    }
+    let _ = writeln!(
+        h,
+        "<p>Counting failed runs: {}. Over every finished run of the configurations with failures:</p>",
+        esc(crate::stats::FAILED_RUN_SCORE)
+    );
+    h.push_str("<table id=\"final-returns-all\"><tr><th class=\"l\">configuration</th><th>runs</th><th>failed, scored as</th><th>mean ± σ</th><th>IQM [95% CI]</th><th>median</th></tr>\n");
+    for c in &s.configs {
+        let Some(a) = &c.all_runs else { continue };
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{} × {}</td><td>{} ± {}</td><td>{} [{}, {}]</td><td>{}</td></tr>",
+            esc(&c.config),
+            a.scores.len(),
+            c.failed,
+            n1(a.failed_score),
+            n1(a.mean),
+            n1(a.std),
+            n1(a.iqm.value),
+            n1(a.iqm.low),
+            n1(a.iqm.high),
+            n1(a.median)
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 fn comparisons(h: &mut String, s: &Summary) {
     h.push_str("<h2 id=\"comparisons\">Pairwise comparisons</h2>\n<p>P(X &gt; Y): probability that a run of X ends above a run of Y (Mann–Whitney U / nm, ties ½), with a 95% bootstrap CI; Welch's t-test of the means (two-sided).</p>\n");
-    h.push_str("<table id=\"comparisons-table\"><tr><th class=\"l\">X</th><th class=\"l\">Y</th><th>P(X &gt; Y) [95% CI]</th><th>Welch t</th><th>dof</th><th>p</th></tr>\n");
+    let with_failures = s.comparisons.iter().any(|c| c.all_runs.is_some());
+    let extra = if with_failures { "<th>all runs, failed scored: P(X &gt; Y) [95% CI]</th><th>p</th>" } else { "" };
+    let _ = writeln!(h, "<table id=\"comparisons-table\"><tr><th class=\"l\">X</th><th class=\"l\">Y</th><th>P(X &gt; Y) [95% CI]</th><th>Welch t</th><th>dof</th><th>p</th>{extra}</tr>");
     for c in &s.comparisons {
         let (t, dof, p) = c.welch.map_or(("—".into(), "—".into(), "—".into()), |w| {
             (format!("{:.2}", w.t), format!("{:.1}", w.dof), p_value(w.p_two_sided))
         });
+        let all = match &c.all_runs {
+            Some((e, w)) => format!(
+                "<td>{:.2} [{:.2}, {:.2}]</td><td>{}</td>",
+                e.value,
+                e.low,
+                e.high,
+                w.map_or("—".into(), |w| p_value(w.p_two_sided))
+            ),
+            None if with_failures => "<td>—</td><td>—</td>".to_owned(),
+            None => String::new(),
+        };
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.2} [{:.2}, {:.2}]</td><td>{t}</td><td>{dof}</td><td>{p}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.2} [{:.2}, {:.2}]</td><td>{t}</td><td>{dof}</td><td>{p}</td>{all}</tr>",
             esc(&s.configs[c.x].config),
             esc(&s.configs[c.y].config),
             c.p_improvement.value,

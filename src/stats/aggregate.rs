@@ -154,3 +154,21 @@ pub fn final_returns(sources: &[Source<'_>], last_tests: usize, dir: &Path) -> R
     let ids = strings(&df, "run_id", dir)?;
     Ok(ids.into_iter().zip(f64s(&df, "final", dir)?).collect())
 }
+
+/// The lowest finite test-phase mean (`tests.csv` column `mean`) of each run
+/// that has one, by run id.
+pub fn lowest_test_means(sources: &[Source<'_>], dir: &Path) -> Result<Vec<(String, f64)>, Error> {
+    if sources.is_empty() {
+        return Ok(Vec::new());
+    }
+    let lf = concat_scans(sources, &["mean"], dir)?;
+    let df = lf
+        .filter(col("mean").is_finite())
+        .group_by([col("run_id")])
+        .agg([col("mean").min().alias("lowest")])
+        .sort(["run_id"], SortMultipleOptions::default())
+        .collect()
+        .map_err(polars_err(dir))?;
+    let ids = strings(&df, "run_id", dir)?;
+    Ok(ids.into_iter().zip(f64s(&df, "lowest", dir)?).collect())
+}

@@ -20,6 +20,13 @@ use std::path::{Path, PathBuf};
 pub const BOOTSTRAP_REPS: usize = 2000;
 /// Seed of the bootstrap generator: fixed, so a report is reproducible.
 pub const BOOTSTRAP_SEED: u64 = 0;
+/// Seed of the bootstrap of the all-runs statistics (only drawn where a
+/// configuration has failed runs, so the completed-runs numbers never move).
+pub const BOOTSTRAP_SEED_ALL_RUNS: u64 = 1;
+
+/// How a failed run enters the statistics, as the report and the check say it.
+pub const FAILED_RUN_SCORE: &str = "a failed (diverged) run scores the lowest test-phase mean that any run of the \
+     sweep recorded on its environment: it counts as the worst outcome seen, not as a run that never existed";
 
 /// The three per-episode metrics of the study's figures.
 pub const METRICS: [Metric; 3] = [Metric::Return, Metric::RunningMean, Metric::Test];
@@ -74,6 +81,9 @@ pub struct StoredRun {
     pub corrupt: Option<String>,
     /// Its final return (completed runs only).
     pub final_return: Option<f64>,
+    /// What it counts as in the all-runs statistics: its final return when
+    /// completed, [`FAILED_RUN_SCORE`] when failed; `None` when not finished.
+    pub score: Option<f64>,
 }
 
 /// Final-return statistics of one configuration.
@@ -101,6 +111,27 @@ pub struct ConfigStats {
     pub max: f64,
     /// The final returns, in seed order.
     pub finals: Vec<f64>,
+    /// The same statistics over every finished run, failed ones scored by
+    /// [`FAILED_RUN_SCORE`]; `None` when no run failed (they would be the same).
+    pub all_runs: Option<AllRuns>,
+}
+
+/// Final-return statistics over every finished run of a configuration, its
+/// failed runs scored by [`FAILED_RUN_SCORE`].
+#[derive(Debug, Clone)]
+pub struct AllRuns {
+    /// The score each failed run was given.
+    pub failed_score: f64,
+    /// Every finished run's score (completed: final return), in seed order.
+    pub scores: Vec<f64>,
+    /// Mean of the scores.
+    pub mean: f64,
+    /// Sample standard deviation (ddof = 1) of the scores.
+    pub std: f64,
+    /// Interquartile mean with its 95% bootstrap interval.
+    pub iqm: Estimate,
+    /// Median.
+    pub median: f64,
 }
 
 /// A comparison of two configurations' final returns.
@@ -114,6 +145,9 @@ pub struct Comparison {
     pub p_improvement: Estimate,
     /// Welch's t-test of X against Y, when both have two runs or more.
     pub welch: Option<robust::Welch>,
+    /// P(X > Y) and Welch's test over all finished runs (failed ones scored),
+    /// when X or Y has failed runs.
+    pub all_runs: Option<(Estimate, Option<robust::Welch>)>,
 }
 
 /// Durations of one group of runs (environment × replay × algorithm).
@@ -170,7 +204,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
                 Stored::Corrupt(reason) => (None, Some(reason)),
                 Stored::Absent => (None, None),
             };
-            StoredRun { planned: r.clone(), info, corrupt, final_return: None }
+            StoredRun { planned: r.clone(), info, corrupt, final_return: None, score: None }
         })
         .collect();
     let complete: Vec<&StoredRun> =
@@ -208,7 +242,9 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         aggregate::final_returns(&sources(true), sweep.report.last_tests, dir)?.into_iter().collect();
     for run in &mut runs {
         run.final_return = finals.get(&run.planned.id).copied();
+        run.score = run.final_return;
     }
+    score_failed_runs(dir, &mut runs)?;
 
     // Configurations in plan order.
     let mut order: Vec<(String, String)> = Vec::new();
@@ -218,6 +254,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         }
     }
     let mut boot = rng::seeded(BOOTSTRAP_SEED);
+    let mut boot_all = rng::seeded(BOOTSTRAP_SEED_ALL_RUNS);
     let configs: Vec<ConfigStats> = order
         .into_iter()
         .map(|(key, label)| {
@@ -227,6 +264,16 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
                 of_config.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
             let nan = Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN };
             let any = !finals.is_empty();
+            let scores: Vec<f64> = of_config.iter().filter_map(|r| r.score).collect();
+            let failed_score = of_config.iter().find(|r| r.final_return.is_none()).and_then(|r| r.score);
+            let all_runs = failed_score.map(|failed_score| AllRuns {
+                failed_score,
+                mean: robust::mean(&scores),
+                std: if scores.len() >= 2 { robust::std_dev(&scores) } else { f64::NAN },
+                iqm: robust::bootstrap(&scores, robust::iqm, BOOTSTRAP_REPS, &mut boot_all),
+                median: robust::median(&scores),
+                scores,
+            });
             ConfigStats {
                 config_key: key,
                 config: label,
@@ -239,6 +286,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
                 min: finals.iter().copied().fold(f64::INFINITY, f64::min),
                 max: finals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                 finals,
+                all_runs,
             }
         })
         .collect();
@@ -247,17 +295,68 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         for y in 0..configs.len() {
             let (fx, fy) = (&configs[x].finals, &configs[y].finals);
             if x != y && !fx.is_empty() && !fy.is_empty() {
+                let all_runs = (configs[x].all_runs.is_some() || configs[y].all_runs.is_some()).then(|| {
+                    let (ax, ay) = (configs[x].scores(), configs[y].scores());
+                    (robust::bootstrap_improvement(ax, ay, BOOTSTRAP_REPS, &mut boot_all), robust::welch(ax, ay))
+                });
                 comparisons.push(Comparison {
                     x,
                     y,
                     p_improvement: robust::bootstrap_improvement(fx, fy, BOOTSTRAP_REPS, &mut boot),
                     welch: robust::welch(fx, fy),
+                    all_runs,
                 });
             }
         }
     }
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary { sweep, runs, configs, per_episode, comparisons, durations, wall_s, total_s })
+}
+
+impl ConfigStats {
+    /// Every finished run's score: the final returns, plus the failed runs as
+    /// [`FAILED_RUN_SCORE`] says.
+    pub fn scores(&self) -> &[f64] {
+        self.all_runs.as_ref().map_or(&self.finals, |a| &a.scores)
+    }
+}
+
+/// Gives every failed run its score ([`FAILED_RUN_SCORE`]): the lowest finite
+/// test-phase mean of any intact run (completed or failed) of its environment.
+/// A failed run of an environment on which no run has a finite test phase
+/// keeps no score (it stays out of the statistics, as it did before).
+fn score_failed_runs(dir: &Path, runs: &mut [StoredRun]) -> Result<(), Error> {
+    let failed = |r: &StoredRun| r.info.as_ref().is_some_and(|i| i.status == Status::Failed);
+    if !runs.iter().any(failed) {
+        return Ok(());
+    }
+    let finished: Vec<(usize, PathBuf)> = runs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.info.is_some())
+        .map(|(i, r)| (i, store::run_dir(dir, &r.planned.id).join(store::TESTS_CSV)))
+        .collect();
+    for (i, tests) in &finished {
+        if failed(&runs[*i]) {
+            integrity::check_csv(tests, &["episode", "mean", "std", "min", "max", "mean_steps"], "episode")?;
+        }
+    }
+    let sources: Vec<Source<'_>> = finished
+        .iter()
+        .map(|(i, path)| Source { config_key: &runs[*i].planned.config_key, run_id: &runs[*i].planned.id, path })
+        .collect();
+    let lowest: BTreeMap<String, f64> = aggregate::lowest_test_means(&sources, dir)?.into_iter().collect();
+    let mut worst: BTreeMap<crate::envs::EnvId, f64> = BTreeMap::new();
+    for r in runs.iter() {
+        if let Some(&low) = lowest.get(&r.planned.id) {
+            let w = worst.entry(r.planned.spec.env).or_insert(low);
+            *w = w.min(low);
+        }
+    }
+    for r in runs.iter_mut().filter(|r| failed(r)) {
+        r.score = worst.get(&r.planned.spec.env).copied();
+    }
+    Ok(())
 }
 
 /// The corrupt runs of a summary, as `id: reason`.
@@ -359,7 +458,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             csv,
         ));
     }
-    let mut finals = String::from("run_id,config_key,config,seed,status,final_return\n");
+    let mut finals = String::from("run_id,config_key,config,seed,status,final_return,score\n");
     for r in &s.runs {
         let status = match &r.info {
             Some(i) if i.status == Status::Completed => "completed",
@@ -369,21 +468,39 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         };
         let _ = writeln!(
             finals,
-            "{},{},{},{},{status},{}",
+            "{},{},{},{},{status},{},{}",
             r.planned.id,
             r.planned.config_key,
             text(&r.planned.config),
             r.planned.seed,
-            r.final_return.map(num).unwrap_or_default()
+            r.final_return.map(num).unwrap_or_default(),
+            r.score.map(num).unwrap_or_default()
         );
     }
     out.push(("final_returns.csv", finals));
-    let mut stats = String::from("config_key,config,n,failed,mean,std,iqm,iqm_ci95_low,iqm_ci95_high,median,min,max\n");
+    // The *_all columns: every finished run, failed ones scored (FAILED_RUN_SCORE); empty when none failed.
+    let mut stats = String::from(
+        "config_key,config,n,failed,mean,std,iqm,iqm_ci95_low,iqm_ci95_high,median,min,max,\
+         failed_score,n_all,mean_all,std_all,iqm_all,iqm_all_ci95_low,iqm_all_ci95_high,median_all\n",
+    );
     for c in &s.configs {
         let finite = |x: f64| if x.is_finite() { num(x) } else { String::new() };
+        let all = c.all_runs.as_ref().map_or(",,,,,,,".to_owned(), |a| {
+            format!(
+                "{},{},{},{},{},{},{},{}",
+                num(a.failed_score),
+                a.scores.len(),
+                num(a.mean),
+                num(a.std),
+                num(a.iqm.value),
+                num(a.iqm.low),
+                num(a.iqm.high),
+                num(a.median)
+            )
+        });
         let _ = writeln!(
             stats,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{all}",
             c.config_key,
             text(&c.config),
             c.n,
@@ -399,20 +516,22 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         );
     }
     out.push(("final_stats.csv", stats));
-    let mut cmp = String::from("x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p\n");
+    let mut cmp = String::from(
+        "x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p,\
+         p_improvement_all,p_all_ci95_low,p_all_ci95_high,welch_t_all,welch_dof_all,welch_p_all\n",
+    );
+    let estimate_and_welch = |e: &Estimate, w: &Option<robust::Welch>| {
+        let (t, dof, p) = w.map_or((f64::NAN, f64::NAN, f64::NAN), |w| (w.t, w.dof, w.p_two_sided));
+        format!("{},{},{},{},{},{}", num(e.value), num(e.low), num(e.high), num(t), num(dof), num(p))
+    };
     for c in &s.comparisons {
-        let (t, dof, p) = c.welch.map_or((f64::NAN, f64::NAN, f64::NAN), |w| (w.t, w.dof, w.p_two_sided));
+        let all = c.all_runs.as_ref().map_or(",,,,,".to_owned(), |(e, w)| estimate_and_welch(e, w));
         let _ = writeln!(
             cmp,
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{all}",
             text(&s.configs[c.x].config),
             text(&s.configs[c.y].config),
-            num(c.p_improvement.value),
-            num(c.p_improvement.low),
-            num(c.p_improvement.high),
-            num(t),
-            num(dof),
-            num(p)
+            estimate_and_welch(&c.p_improvement, &c.welch)
         );
     }
     out.push(("comparisons.csv", cmp));

@@ -158,6 +158,28 @@ pub fn welch(x: &[f64], y: &[f64]) -> Option<Welch> {
     Some(Welch { t, dof, p_two_sided: 2.0 * cdf.min(1.0 - cdf), p_less: cdf })
 }
 
+/// The smallest drop of a configuration's mean final return that the
+/// regression check detects with probability `power`, in return units.
+///
+/// The check calls a drop *regressed* when the observed drop d̂ exceeds both
+/// the `margin` and the one-sided critical value t_{1−α,ν}·se of Welch's test,
+/// with se = σ·√(1/n_base + 1/n_new) and both sides' spread taken as the
+/// baseline's σ (a change that moves the mean, not the spread). With d̂
+/// spread around the true drop D by se, P(d̂ > c) ≥ `power` once
+/// D ≥ c + t_{power,ν}·se, c = max(margin, t_{1−α,ν}·se); ν is Welch's
+/// degrees of freedom for equal σ. `None` with fewer than two runs on a side
+/// or no σ.
+pub fn min_detectable_drop(sigma: f64, n_base: usize, n_new: usize, alpha: f64, power: f64, margin: f64) -> Option<f64> {
+    if n_base < 2 || n_new < 2 || !sigma.is_finite() {
+        return None;
+    }
+    let (nb, nn) = (n_base as f64, n_new as f64);
+    let se = sigma * (1.0 / nb + 1.0 / nn).sqrt();
+    let dof = (1.0 / nb + 1.0 / nn).powi(2) / (1.0 / (nb * nb * (nb - 1.0)) + 1.0 / (nn * nn * (nn - 1.0)));
+    let critical = margin.max(student_t_quantile(1.0 - alpha, dof) * se);
+    Some(critical + student_t_quantile(power, dof) * se)
+}
+
 /// CDF of Student's t distribution with `dof` degrees of freedom.
 pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
     if t.is_infinite() {
@@ -293,6 +315,36 @@ mod tests {
             let exact = 0.5 + t / (2.0 * (2.0f64 + t * t).sqrt());
             assert!((student_t_cdf(t, 2.0) - exact).abs() < 1e-12, "t = {t}");
         }
+    }
+
+    #[test]
+    fn the_minimum_detectable_drop_is_detected_nine_times_in_ten() {
+        // Simulate the check's decision rule on normal samples: a baseline of 24
+        // runs (σ 100) and a new sweep of 24 whose mean is lower by exactly the
+        // minimum detectable drop at α = 0.01, power 0.9; the margin, as in the
+        // check, from the drawn baseline (max(0.05·|mean|, 0.25·σ̂)).
+        use rand_distr::{Distribution, Normal};
+        let (sigma, n, alpha) = (100.0, 24, 0.01);
+        let margin_for = |m: f64, s: f64| (0.05 * m.abs()).max(0.25 * s);
+        let drop = min_detectable_drop(sigma, n, n, alpha, 0.9, margin_for(-200.0, sigma)).unwrap();
+        let mut rng = crate::rng::seeded(3);
+        let normal = Normal::new(0.0, sigma).unwrap();
+        let trials = 4000;
+        let mut caught = 0;
+        for _ in 0..trials {
+            let base: Vec<f64> = (0..n).map(|_| -200.0 + normal.sample(&mut rng)).collect();
+            let new: Vec<f64> = (0..n).map(|_| -200.0 - drop + normal.sample(&mut rng)).collect();
+            let w = welch(&new, &base).unwrap();
+            let d = mean(&base) - mean(&new);
+            if w.p_less < alpha && d > margin_for(mean(&base), std_dev(&base)) {
+                caught += 1;
+            }
+        }
+        let rate = caught as f64 / trials as f64;
+        assert!((0.875..=0.925).contains(&rate), "detected {rate} of drops of {drop}");
+        // Half the drop is mostly missed.
+        assert!(min_detectable_drop(sigma, 4, 4, alpha, 0.9, 0.0).unwrap() > 3.0 * drop / 2.0);
+        assert!(min_detectable_drop(sigma, 1, 24, alpha, 0.9, 0.0).is_none());
     }
 
     #[test]

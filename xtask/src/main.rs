@@ -5,6 +5,8 @@
 //! at `target/libtorch`, and rlsweep's build script bakes an rpath into every
 //! binary and test.
 
+mod gate;
+mod gate_audit;
 mod libtorch;
 mod slurm;
 
@@ -17,7 +19,8 @@ usage: cargo xtask <command>
 
 commands:
   sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...`
-  test                  provision, run every test, then the smoke sweep's regression gate (what CI runs)
+  test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
+  gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
@@ -65,7 +68,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
             if tested != ExitCode::SUCCESS {
                 return Ok(tested);
             }
-            smoke_gate(&root)
+            gate::run(&root)
+        }
+        "gate-audit" => {
+            libtorch::provision(&root)?;
+            gate_audit::run(&root, &args[1..])
         }
         "bench" => {
             libtorch::provision(&root)?;
@@ -139,34 +146,6 @@ fn run(args: &[String]) -> Result<ExitCode> {
     }
 }
 
-/// The end-to-end gate after the tests: the smoke sweep from scratch, its
-/// report, the regression check against the committed baseline, and `verify`
-/// of two runs. The binary is the one `cargo test --release` just built.
-fn smoke_gate(root: &Path) -> Result<ExitCode> {
-    let rlsweep = root.join("target/release/rlsweep");
-    let out = root.join("target/ci-smoke");
-    if out.exists() {
-        std::fs::remove_dir_all(&out).with_context(|| format!("cannot remove {}", out.display()))?;
-    }
-    let out = out.to_string_lossy().into_owned();
-    let steps: [&[&str]; 4] = [
-        &["sweep", "sweeps/smoke.yaml", "--out", &out],
-        &["report", &out],
-        &["check", &out, "--baseline", "sweeps/baselines/smoke.json"],
-        &["verify", &out, "--sample", "2"],
-    ];
-    for args in steps {
-        eprintln!("xtask: rlsweep {}", args.join(" "));
-        let status = Command::new(&rlsweep).args(args).current_dir(root).status().context("cannot run rlsweep")?;
-        if !status.success() {
-            eprintln!("xtask: the smoke gate failed at `rlsweep {}`", args.join(" "));
-            return Ok(exit_code(status));
-        }
-    }
-    eprintln!("xtask: smoke gate passed (sweep, report, check against sweeps/baselines/smoke.json, verify)");
-    Ok(ExitCode::SUCCESS)
-}
-
 /// Installs Debian's chromium (for the report's browser test) when it is absent.
 fn ensure_chromium() -> Result<()> {
     if found("chromium") {
@@ -209,6 +188,12 @@ fn workspace_root() -> PathBuf {
 
 /// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
+    let status = cargo_command().args(args).current_dir(root).status().context("cannot run cargo")?;
+    Ok(exit_code(status))
+}
+
+/// A command of the same cargo that runs us, without the variables `cargo run` set for xtask.
+fn cargo_command() -> Command {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = Command::new(&cargo);
     // `cargo run` gave us xtask's CARGO_MANIFEST_DIR, CARGO_PKG_* …; some build
@@ -223,15 +208,10 @@ fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
             command.env_remove(key.as_ref());
         }
     }
-    let status = command
-        .args(args)
-        .current_dir(root)
-        .status()
-        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
-    Ok(exit_code(status))
+    command
 }
 
-fn exit_code(status: std::process::ExitStatus) -> ExitCode {
+pub(crate) fn exit_code(status: std::process::ExitStatus) -> ExitCode {
     match status.code() {
         Some(0) => ExitCode::SUCCESS,
         Some(code) => ExitCode::from(u8::try_from(code).unwrap_or(1)),

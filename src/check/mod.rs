@@ -14,68 +14,20 @@
 //!   than the baseline had is *regressed*; fewer than two runs on a side is
 //!   *inconclusive*.
 
+pub mod baseline;
+
+pub use baseline::{Baseline, BaselineConfig, BaselineRun, BASELINE_FORMAT, POWER};
+
 use crate::stats::{self, robust, Summary};
-use crate::store::{self, Status};
+use crate::store;
 use crate::{provenance, Error};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Version of the baseline file format.
-pub const BASELINE_FORMAT: u32 = 1;
 /// The check's result file, written into the sweep folder.
 pub const CHECK_JSON: &str = "check.json";
-
-/// A committed record of a sweep's final returns.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Baseline {
-    /// [`BASELINE_FORMAT`].
-    pub format: u32,
-    /// The sweep's name.
-    pub sweep: String,
-    /// Final return of a run = mean of its last `last_tests` test phases.
-    pub last_tests: usize,
-    /// rlsweep's version when the baseline was written.
-    pub rlsweep: String,
-    /// libtorch's version when the baseline was written.
-    pub libtorch: String,
-    /// Per configuration label.
-    pub configs: BTreeMap<String, BaselineConfig>,
-}
-
-/// One configuration of a baseline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaselineConfig {
-    /// The configuration key (hash of the resolved spec without the seed).
-    pub config_key: String,
-    /// Completed runs.
-    pub n: usize,
-    /// Failed runs.
-    pub failed: usize,
-    /// Mean final return.
-    pub mean: f64,
-    /// Sample standard deviation (ddof = 1) of the final returns; null for one run.
-    pub std: Option<f64>,
-    /// Interquartile mean of the final returns.
-    pub iqm: f64,
-    /// Every completed run, in seed order.
-    pub runs: Vec<BaselineRun>,
-}
-
-/// One run of a baseline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaselineRun {
-    /// Run id.
-    pub run_id: String,
-    /// Seed.
-    pub seed: u64,
-    /// Final return (JSON keeps every bit of an f64).
-    pub final_return: f64,
-}
 
 /// The statistical test's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,10 +88,16 @@ pub struct Side {
     pub n: usize,
     /// Failed runs.
     pub failed: usize,
-    /// Mean final return.
+    /// The score each failed run counts as ([`stats::FAILED_RUN_SCORE`]), if any failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed_score: Option<f64>,
+    /// Mean over every scored run (completed: final return; failed: its score).
     pub mean: f64,
-    /// Sample standard deviation (null for one run).
+    /// Sample standard deviation of the same (null for one run).
     pub std: Option<f64>,
+    /// 95% bootstrap interval of the baseline's σ (baseline side, format 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub std_ci95: Option<[f64; 2]>,
 }
 
 /// One row of the check.
@@ -155,6 +113,10 @@ pub struct Row {
     pub delta: Option<f64>,
     /// The margin a change must exceed.
     pub margin: Option<f64>,
+    /// The drop of the mean this comparison detects with probability [`POWER`].
+    pub min_detectable_drop: Option<f64>,
+    /// The baseline's learning span (first test phase → final return).
+    pub learning_span: Option<f64>,
     /// One-sided p-value of Welch's test in the direction of Δ.
     pub p: Option<f64>,
     /// The verdict.
@@ -179,6 +141,10 @@ pub struct Report {
     pub margin_rel: f64,
     /// Margin in baseline σ.
     pub margin_sigma: f64,
+    /// Power at which the minimum detectable drops are stated.
+    pub power: f64,
+    /// How failed runs were scored.
+    pub failed_runs: &'static str,
     /// One row per configuration (sweep order, then baseline-only ones).
     pub rows: Vec<Row>,
     /// Configurations that regressed.
@@ -188,18 +154,40 @@ pub struct Report {
 }
 
 fn side_of(c: &BaselineConfig) -> Side {
-    Side { n: c.n, failed: c.failed, mean: c.mean, std: c.std }
+    let scores = c.scores();
+    Side {
+        n: c.n,
+        failed: c.failed,
+        failed_score: c.failed_score(),
+        mean: robust::mean(&scores),
+        std: c.scores_std(),
+        std_ci95: c.std_ci95,
+    }
 }
 
-/// Compares one configuration's runs (`new`: (run id, final return) in seed
-/// order; `failed` runs) with its baseline.
-pub fn compare(config: &str, base: &BaselineConfig, new: &[(String, f64)], failed: usize, options: &Options) -> Row {
-    let finals: Vec<f64> = new.iter().map(|(_, f)| *f).collect();
-    let sweep_side = (!finals.is_empty() || failed > 0).then(|| Side {
+/// One configuration of a new sweep, as the check reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct NewRuns<'a> {
+    /// (run id, final return) of the completed runs, in seed order.
+    pub completed: &'a [(String, f64)],
+    /// Failed runs.
+    pub failed: usize,
+    /// The score of each failed run ([`stats::FAILED_RUN_SCORE`]), when it has one.
+    pub failed_score: Option<f64>,
+}
+
+/// Compares one configuration's new runs with its baseline.
+pub fn compare(config: &str, base: &BaselineConfig, new: NewRuns<'_>, options: &Options) -> Row {
+    let finals: Vec<f64> = new.completed.iter().map(|(_, f)| *f).collect();
+    let mut scores = finals.clone();
+    scores.extend(new.failed_score.map(|s| vec![s; new.failed]).unwrap_or_default());
+    let sweep_side = (!finals.is_empty() || new.failed > 0).then(|| Side {
         n: finals.len(),
-        failed,
-        mean: if finals.is_empty() { f64::NAN } else { robust::mean(&finals) },
-        std: (finals.len() >= 2).then(|| robust::std_dev(&finals)),
+        failed: new.failed,
+        failed_score: new.failed_score.filter(|_| new.failed > 0),
+        mean: if scores.is_empty() { f64::NAN } else { robust::mean(&scores) },
+        std: (scores.len() >= 2).then(|| robust::std_dev(&scores)),
+        std_ci95: None,
     });
     let mut row = Row {
         config: config.to_owned(),
@@ -207,33 +195,36 @@ pub fn compare(config: &str, base: &BaselineConfig, new: &[(String, f64)], faile
         sweep: sweep_side,
         delta: None,
         margin: None,
+        min_detectable_drop: None,
+        learning_span: base.learning_span,
         p: None,
         verdict: Verdict::Consistent,
         note: None,
     };
-    if finals.is_empty() && failed == 0 {
+    if finals.is_empty() && new.failed == 0 {
         row.verdict = Verdict::OnlyInBaseline;
         return row;
     }
+    row.min_detectable_drop = base.detectable_drop(scores.len(), options);
     let base_finals: BTreeMap<&str, u64> =
         base.runs.iter().map(|r| (r.run_id.as_str(), r.final_return.to_bits())).collect();
-    let new_finals: BTreeMap<&str, u64> = new.iter().map(|(id, f)| (id.as_str(), f.to_bits())).collect();
-    if failed == base.failed && base_finals == new_finals {
+    let new_finals: BTreeMap<&str, u64> = new.completed.iter().map(|(id, f)| (id.as_str(), f.to_bits())).collect();
+    if new.failed == base.failed && base_finals == new_finals {
         row.delta = Some(0.0);
         row.verdict = Verdict::Identical;
         return row;
     }
-    let margin = (options.margin_rel * base.mean.abs()).max(options.margin_sigma * base.std.unwrap_or(0.0));
+    let margin = base.margin(options);
     row.margin = Some(margin);
-    if failed > base.failed {
+    if new.failed > base.failed {
         row.verdict = Verdict::Regressed;
-        row.note = Some(format!("{failed} run(s) failed, {} in the baseline", base.failed));
+        row.note = Some(format!("{} run(s) failed, {} in the baseline", new.failed, base.failed));
         return row;
     }
-    let base_values: Vec<f64> = base.runs.iter().map(|r| r.final_return).collect();
-    let delta = robust::mean(&finals) - base.mean;
+    let base_scores = base.scores();
+    let delta = robust::mean(&scores) - robust::mean(&base_scores);
     row.delta = Some(delta);
-    let Some(welch) = robust::welch(&finals, &base_values) else {
+    let Some(welch) = robust::welch(&scores, &base_scores) else {
         row.verdict = Verdict::Inconclusive;
         row.note = Some("Welch's test needs at least 2 runs on each side".into());
         return row;
@@ -254,19 +245,33 @@ pub fn compare(config: &str, base: &BaselineConfig, new: &[(String, f64)], faile
 /// the table, writes check.json into `dir`. Regressions are
 /// [`Error::Regressed`], corrupt runs [`Error::Corrupt`] (both after writing).
 pub fn check(dir: &Path, baseline_path: &Path, options: &Options) -> Result<Report, Error> {
-    let baseline = read_baseline(baseline_path)?;
+    let baseline = baseline::read(baseline_path)?;
     let summary = stats::summarize(dir)?;
     let mut rows = Vec::new();
     for c in &summary.configs {
-        let new: Vec<(String, f64)> = runs_of(&summary, &c.config_key);
+        let completed: Vec<(String, f64)> = runs_of(&summary, &c.config_key);
+        let new = NewRuns {
+            completed: &completed,
+            failed: c.failed,
+            failed_score: c.all_runs.as_ref().map(|a| a.failed_score),
+        };
         match baseline.configs.get(&c.config) {
-            Some(base) => rows.push(compare(&c.config, base, &new, c.failed, options)),
-            None if !new.is_empty() || c.failed > 0 => rows.push(Row {
+            Some(base) => rows.push(compare(&c.config, base, new, options)),
+            None if !completed.is_empty() || c.failed > 0 => rows.push(Row {
                 config: c.config.clone(),
                 baseline: None,
-                sweep: Some(Side { n: c.n, failed: c.failed, mean: c.mean, std: (c.n >= 2).then_some(c.std) }),
+                sweep: Some(Side {
+                    n: c.n,
+                    failed: c.failed,
+                    failed_score: new.failed_score,
+                    mean: robust::mean(c.scores()),
+                    std: (c.scores().len() >= 2).then(|| robust::std_dev(c.scores())),
+                    std_ci95: None,
+                }),
                 delta: None,
                 margin: None,
+                min_detectable_drop: None,
+                learning_span: None,
                 p: None,
                 verdict: Verdict::OnlyInSweep,
                 note: None,
@@ -276,7 +281,7 @@ pub fn check(dir: &Path, baseline_path: &Path, options: &Options) -> Result<Repo
     }
     for (label, base) in &baseline.configs {
         if !summary.configs.iter().any(|c| &c.config == label) {
-            rows.push(compare(label, base, &[], 0, options));
+            rows.push(compare(label, base, NewRuns { completed: &[], failed: 0, failed_score: None }, options));
         }
     }
     let regressed = rows.iter().filter(|r| r.verdict == Verdict::Regressed).count();
@@ -287,6 +292,8 @@ pub fn check(dir: &Path, baseline_path: &Path, options: &Options) -> Result<Repo
         alpha: options.alpha,
         margin_rel: options.margin_rel,
         margin_sigma: options.margin_sigma,
+        power: POWER,
+        failed_runs: stats::FAILED_RUN_SCORE,
         rows,
         regressed,
         corrupt: stats::corrupt_runs(&summary),
@@ -310,15 +317,24 @@ fn runs_of(summary: &Summary, config_key: &str) -> Vec<(String, f64)> {
 /// The check as a text table.
 pub fn table(report: &Report) -> String {
     let side = |s: &Option<Side>| match s {
-        Some(s) if s.n > 0 => {
+        Some(s) if s.n + s.failed > 0 => {
             let std = s.std.map_or(String::new(), |v| format!(" ± {v:.1}"));
-            let failed = if s.failed > 0 { format!(", {} failed", s.failed) } else { String::new() };
-            format!("{:.1}{std} (n {}{failed})", s.mean, s.n)
+            let ci = s.std_ci95.map_or(String::new(), |[lo, hi]| format!(" [σ {lo:.1}–{hi:.1}]"));
+            let failed = match s.failed_score {
+                Some(score) if s.failed > 0 => format!(", {} failed scored {score:.1}", s.failed),
+                _ if s.failed > 0 => format!(", {} failed", s.failed),
+                _ => String::new(),
+            };
+            format!("{:.1}{std}{ci} (n {}{failed})", s.mean, s.n)
         }
-        Some(s) => format!("— ({} failed)", s.failed),
-        None => "—".to_owned(),
+        _ => "—".to_owned(),
     };
-    let cells: Vec<[String; 6]> = report
+    let detectable = |r: &Row| match (r.min_detectable_drop, r.learning_span) {
+        (Some(d), Some(span)) if span > 0.0 => format!("{d:.1} ({:.0}% of span {span:.0})", 100.0 * d / span),
+        (Some(d), _) => format!("{d:.1}"),
+        (None, _) => "—".to_owned(),
+    };
+    let cells: Vec<[String; 7]> = report
         .rows
         .iter()
         .map(|r| {
@@ -332,12 +348,13 @@ pub fn table(report: &Report) -> String {
                 side(&r.sweep),
                 r.delta.map_or("—".into(), |d| format!("{d:+.1}")),
                 r.p.map_or("—".into(), |p| format!("{p:.2e}")),
+                detectable(r),
                 verdict,
             ]
         })
         .collect();
-    let header = ["configuration", "baseline mean ± σ", "new mean ± σ", "Δ", "p", "verdict"];
-    let widths: Vec<usize> = (0..6)
+    let header = ["configuration", "baseline mean ± σ", "new mean ± σ", "Δ", "p", "detectable drop", "verdict"];
+    let widths: Vec<usize> = (0..header.len())
         .map(|i| cells.iter().map(|c| c[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
         .collect();
     let mut out = String::new();
@@ -352,104 +369,17 @@ pub fn table(report: &Report) -> String {
     }
     let _ = writeln!(
         out,
-        "{} configuration(s), {} regressed (one-sided Welch's t-test at α = {}, margin max({}·|baseline mean|, {}·baseline σ))",
+        "{} configuration(s), {} regressed (one-sided Welch's t-test at α = {}, margin max({}·|baseline mean|, {}·baseline σ));\n\
+         detectable drop: the drop of the mean caught with probability {}; failed runs: {}",
         report.rows.len(),
         report.regressed,
         report.alpha,
         report.margin_rel,
-        report.margin_sigma
+        report.margin_sigma,
+        report.power,
+        report.failed_runs
     );
     out
-}
-
-/// Reads and checks a baseline file. Syntax and schema errors carry line and
-/// column; inconsistent contents name the configuration.
-pub fn read_baseline(path: &Path) -> Result<Baseline, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
-    let baseline: Baseline = serde_json::from_str(&text).map_err(|e| Error::Parse {
-        path: path.to_owned(),
-        line: e.line(),
-        column: e.column(),
-        message: format!("not a valid rlsweep baseline: {e}"),
-    })?;
-    let bad = |message: String| Error::BadData { path: path.to_owned(), message };
-    if baseline.format != BASELINE_FORMAT {
-        return Err(bad(format!(
-            "baseline format {} is not supported (this rlsweep reads {BASELINE_FORMAT})",
-            baseline.format
-        )));
-    }
-    for (label, c) in &baseline.configs {
-        if c.runs.len() != c.n || c.n == 0 {
-            return Err(bad(format!("configuration `{label}`: n is {} but {} runs are listed", c.n, c.runs.len())));
-        }
-        let finals: Vec<f64> = c.runs.iter().map(|r| r.final_return).collect();
-        let mean = robust::mean(&finals);
-        if (mean - c.mean).abs() > 1e-9 * mean.abs().max(1.0) {
-            return Err(bad(format!("configuration `{label}`: mean {} is not the mean of its runs ({mean})", c.mean)));
-        }
-    }
-    Ok(baseline)
-}
-
-/// The baseline of a finished sweep folder: every configuration with at least
-/// one completed run. Corrupt runs are left out (and reported by the caller).
-pub fn baseline_of(summary: &Summary) -> Baseline {
-    let configs = summary
-        .configs
-        .iter()
-        .filter(|c| c.n > 0)
-        .map(|c| {
-            let runs = summary
-                .runs
-                .iter()
-                .filter(|r| r.planned.config_key == c.config_key)
-                .filter_map(|r| {
-                    r.final_return.map(|f| BaselineRun {
-                        run_id: r.planned.id.clone(),
-                        seed: r.planned.seed,
-                        final_return: f,
-                    })
-                })
-                .collect();
-            let config = BaselineConfig {
-                config_key: c.config_key.clone(),
-                n: c.n,
-                failed: c.failed,
-                mean: c.mean,
-                std: (c.n >= 2).then_some(c.std),
-                iqm: robust::iqm(&c.finals),
-                runs,
-            };
-            (c.config.clone(), config)
-        })
-        .collect();
-    Baseline {
-        format: BASELINE_FORMAT,
-        sweep: summary.sweep.name.clone(),
-        last_tests: summary.sweep.report.last_tests,
-        rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
-        libtorch: provenance::LIBTORCH_VERSION.to_owned(),
-        configs,
-    }
-}
-
-/// Writes the baseline of sweep folder `dir` to `path` (atomically).
-pub fn write_baseline(dir: &Path, path: &Path) -> Result<Baseline, Error> {
-    let summary = stats::summarize(dir)?;
-    let baseline = baseline_of(&summary);
-    let mut json = serde_json::to_string_pretty(&baseline).expect("a baseline serialises");
-    json.push('\n');
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|source| Error::Io { path: parent.to_owned(), source })?;
-    }
-    store::write_atomic(path, json.as_bytes())?;
-    let not_complete = summary.runs.iter().filter(|r| r.info.as_ref().is_none_or(|i| i.status != Status::Completed));
-    let missing = not_complete.count();
-    if missing > 0 {
-        eprintln!("rlsweep: warning: {missing} planned run(s) are not complete and are not in the baseline");
-    }
-    Ok(baseline)
 }
 
 #[cfg(test)]
@@ -469,23 +399,33 @@ mod tests {
                 .enumerate()
                 .map(|(i, &f)| BaselineRun { run_id: format!("id{i}"), seed: i as u64, final_return: f })
                 .collect(),
+            failed_runs: Vec::new(),
+            std_ci95: None,
+            first_test: None,
+            learning_span: None,
+            min_detectable_drop: None,
         }
     }
 
-    fn new(ids: &str, finals: &[f64]) -> Vec<(String, f64)> {
-        finals.iter().enumerate().map(|(i, &f)| (format!("{ids}{i}"), f)).collect()
+    fn ids(prefix: &str, finals: &[f64]) -> Vec<(String, f64)> {
+        finals.iter().enumerate().map(|(i, &f)| (format!("{prefix}{i}"), f)).collect()
+    }
+
+    /// `compare` of completed runs only.
+    fn cmp(b: &BaselineConfig, completed: &[(String, f64)], o: &Options) -> Row {
+        compare("c", b, NewRuns { completed, failed: 0, failed_score: None }, o)
     }
 
     #[test]
     fn same_ids_and_bits_are_identical_and_one_ulp_is_not() {
         let finals = [-150.0, -160.0, -155.0];
         let o = Options::default();
-        assert_eq!(compare("c", &base(&finals), &new("id", &finals), 0, &o).verdict, Verdict::Identical);
+        assert_eq!(cmp(&base(&finals), &ids("id", &finals), &o).verdict, Verdict::Identical);
         let nudged = [-150.0, f64::from_bits((-160.0f64).to_bits() + 1), -155.0];
-        let row = compare("c", &base(&finals), &new("id", &nudged), 0, &o);
+        let row = cmp(&base(&finals), &ids("id", &nudged), &o);
         assert_eq!(row.verdict, Verdict::Consistent);
         // Other ids with the same values: also decided by the test, not "identical".
-        assert_eq!(compare("c", &base(&finals), &new("other", &finals), 0, &o).verdict, Verdict::Consistent);
+        assert_eq!(cmp(&base(&finals), &ids("other", &finals), &o).verdict, Verdict::Consistent);
     }
 
     #[test]
@@ -495,24 +435,24 @@ mod tests {
         // one-sided p = P(T₄ ≤ −12.25) ≈ 1.3e-4 < 0.01; margin max(0.05·155, 0.25·5) = 7.75 < 50.
         let b = base(&[-150.0, -160.0, -155.0]);
         let o = Options::default();
-        let row = compare("c", &b, &new("x", &[-200.0, -210.0, -205.0]), 0, &o);
+        let row = cmp(&b, &ids("x", &[-200.0, -210.0, -205.0]), &o);
         assert_eq!(row.verdict, Verdict::Regressed);
         assert!((row.delta.unwrap() + 50.0).abs() < 1e-12);
         assert!((row.margin.unwrap() - 7.75).abs() < 1e-12);
         let p = row.p.unwrap();
         assert!(p > 1e-4 && p < 2e-4, "p = {p}");
         // The same drop the other way round is an improvement.
-        let up = compare("c", &b, &new("x", &[-100.0, -110.0, -105.0]), 0, &o);
+        let up = cmp(&b, &ids("x", &[-100.0, -110.0, -105.0]), &o);
         assert_eq!(up.verdict, Verdict::Improved);
         // A tight baseline (σ 0.1, margin max(7.75, 0.025) = 7.75): a drop of 6 is
         // significant (t ≈ −73) but inside the margin; a drop of 10 is not.
         let tight = base(&[-155.1, -154.9, -155.0]);
-        let small = compare("c", &tight, &new("x", &[-161.1, -160.9, -161.0]), 0, &o);
+        let small = cmp(&tight, &ids("x", &[-161.1, -160.9, -161.0]), &o);
         assert!(small.p.unwrap() < 1e-3);
         assert_eq!(small.verdict, Verdict::Consistent);
-        assert_eq!(compare("c", &tight, &new("x", &[-165.1, -164.9, -165.0]), 0, &o).verdict, Verdict::Regressed);
+        assert_eq!(cmp(&tight, &ids("x", &[-165.1, -164.9, -165.0]), &o).verdict, Verdict::Regressed);
         // Beyond the margin but not significant: a wide spread.
-        let noisy = compare("c", &b, &new("x", &[-100.0, -250.0, -170.0]), 0, &o);
+        let noisy = cmp(&b, &ids("x", &[-100.0, -250.0, -170.0]), &o);
         assert_eq!(noisy.verdict, Verdict::Consistent);
     }
 
@@ -520,10 +460,11 @@ mod tests {
     fn failures_and_small_samples() {
         let b = base(&[-150.0, -160.0, -155.0]);
         let o = Options::default();
-        let failed = compare("c", &b, &new("x", &[-150.0, -160.0]), 1, &o);
+        let two = ids("x", &[-150.0, -160.0]);
+        let failed = compare("c", &b, NewRuns { completed: &two, failed: 1, failed_score: Some(-1400.0) }, &o);
         assert_eq!(failed.verdict, Verdict::Regressed);
         assert!(failed.note.unwrap().contains("1 run(s) failed"));
-        assert_eq!(compare("c", &b, &new("x", &[-150.0]), 0, &o).verdict, Verdict::Inconclusive);
-        assert_eq!(compare("c", &b, &[], 0, &o).verdict, Verdict::OnlyInBaseline);
+        assert_eq!(cmp(&b, &ids("x", &[-150.0]), &o).verdict, Verdict::Inconclusive);
+        assert_eq!(cmp(&b, &[], &o).verdict, Verdict::OnlyInBaseline);
     }
 }

@@ -1,0 +1,123 @@
+//! The regression gate of `cargo xtask test`: the gate sweep from scratch, its
+//! report, the check against the committed baseline, `verify` of two runs, and
+//! a planted partial regression that the check must catch in exactly one
+//! configuration.
+
+use crate::exit_code;
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+/// The gate sweep and its committed baseline.
+pub const SWEEP: &str = "sweeps/gate.yaml";
+/// The committed baseline of [`SWEEP`].
+pub const BASELINE: &str = "sweeps/baselines/gate.json";
+
+/// The configuration of the planted regression (its learning rates 3× too small).
+const SABOTAGED: &str = "algorithm=ddpg replay=uniform";
+
+/// The `overrides:` block that divides [`SABOTAGED`]'s learning rates (the
+/// gate's `params.actor_lr` and `params.critic_lr`) by 3.
+fn sabotage(sweep: &str) -> Result<String> {
+    let lr = |key: &str| -> Result<f64> {
+        let line = sweep.lines().find(|l| l.trim_start().starts_with(&format!("{key}:")));
+        let value = line.and_then(|l| l.split(':').nth(1)).map(|v| v.split('#').next().unwrap_or("").trim());
+        value.and_then(|v| v.parse().ok()).with_context(|| format!("{SWEEP} sets no numeric `{key}` under params"))
+    };
+    Ok(format!(
+        "overrides:\n  - match: {{algorithm: [ddpg], replay: [uniform]}}\n    set: {{actor_lr: {:e}, critic_lr: {:e}}}\n",
+        lr("actor_lr")? / 3.0,
+        lr("critic_lr")? / 3.0
+    ))
+}
+
+/// Runs `rlsweep ARGS` in `root`; its exit status.
+fn rlsweep(root: &Path, args: &[&str]) -> Result<std::process::ExitStatus> {
+    eprintln!("xtask: rlsweep {}", args.join(" "));
+    Command::new(root.join("target/release/rlsweep")).args(args).current_dir(root).status().context("cannot run rlsweep")
+}
+
+fn fresh(dir: &Path) -> Result<String> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).with_context(|| format!("cannot remove {}", dir.display()))?;
+    }
+    Ok(dir.to_string_lossy().into_owned())
+}
+
+/// The gate; the binary is the one `cargo test --release` just built.
+pub fn run(root: &Path) -> Result<ExitCode> {
+    let out = fresh(&root.join("target/ci-gate"))?;
+    let steps: [&[&str]; 4] = [
+        &["sweep", SWEEP, "--out", &out],
+        &["report", &out],
+        &["check", &out, "--baseline", BASELINE],
+        &["verify", &out, "--sample", "2"],
+    ];
+    for args in steps {
+        let status = rlsweep(root, args)?;
+        if !status.success() {
+            eprintln!("xtask: the gate failed at `rlsweep {}`", args.join(" "));
+            return Ok(exit_code(status));
+        }
+    }
+    partial_regression(root, Path::new(&out))?;
+    eprintln!("xtask: gate passed (sweep, report, check against {BASELINE}, verify, the planted partial regression caught)");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The gate sweep again with [`SABOTAGED`]'s learning rates divided by 3: only
+/// its runs train (the others are copied from `gate`, same ids), and the check
+/// must exit 1 with that configuration *regressed* and every other *identical*.
+fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
+    let dir = root.join("target/ci-gate-partial");
+    let out = fresh(&dir)?;
+    let runs = dir.join("runs");
+    std::fs::create_dir_all(&runs)?;
+    for entry in std::fs::read_dir(gate.join("runs"))? {
+        let entry = entry?;
+        let to = runs.join(entry.file_name());
+        std::fs::create_dir_all(&to)?;
+        for file in std::fs::read_dir(entry.path())? {
+            let file = file?;
+            std::fs::copy(file.path(), to.join(file.file_name()))?;
+        }
+    }
+    let text = std::fs::read_to_string(root.join(SWEEP)).with_context(|| format!("cannot read {SWEEP}"))?;
+    if text.lines().any(|l| l.starts_with("overrides:")) {
+        bail!("{SWEEP} has its own `overrides:`; the planted regression appends one and needs it absent");
+    }
+    let sweep = root.join("target/ci-gate-partial.yaml");
+    std::fs::write(&sweep, format!("{text}{}", sabotage(&text)?))?;
+    let sweep = sweep.to_string_lossy().into_owned();
+    if !rlsweep(root, &["sweep", &sweep, "--out", &out])?.success() {
+        bail!("the planted partial regression's sweep failed");
+    }
+    let status = rlsweep(root, &["check", &out, "--baseline", BASELINE])?;
+    let verdicts = verdicts(&dir.join("check.json"))?;
+    let wrong: Vec<String> = verdicts
+        .iter()
+        .filter(|(config, verdict)| (config == SABOTAGED) != (verdict == "regressed") || (config != SABOTAGED && verdict != "identical"))
+        .map(|(c, v)| format!("{c}: {v}"))
+        .collect();
+    if status.code() != Some(1) || !wrong.is_empty() || !verdicts.iter().any(|(c, _)| c == SABOTAGED) {
+        bail!(
+            "the check missed the planted partial regression (learning rates ÷ 3 for `{SABOTAGED}`): exit {:?}, \
+             expected 1 with only that configuration regressed; wrong verdicts: {}",
+            status.code(),
+            wrong.join("; ")
+        );
+    }
+    eprintln!("xtask: the planted partial regression (`{SABOTAGED}`, learning rates ÷ 3) is regressed, every other configuration identical");
+    Ok(())
+}
+
+/// (configuration, verdict) of every row of a check.json.
+pub fn verdicts(check_json: &PathBuf) -> Result<Vec<(String, String)>> {
+    let text = std::fs::read_to_string(check_json).with_context(|| format!("cannot read {}", check_json.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", check_json.display()))?;
+    let rows = json["rows"].as_array().with_context(|| format!("{} has no rows", check_json.display()))?;
+    Ok(rows
+        .iter()
+        .map(|r| (r["config"].as_str().unwrap_or("?").to_owned(), r["verdict"].as_str().unwrap_or("?").to_owned()))
+        .collect())
+}

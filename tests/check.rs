@@ -134,7 +134,8 @@ fn a_baseline_is_written_only_when_the_check_can_see_a_drop_of_15_percent_of_the
             .collect()
     };
     let dir = tmp.path().join("power");
-    synthetic_folder(&dir, yaml, &[runs(20.0), runs(400.0)].concat());
+    let all: Vec<Synthetic> = runs(20.0).into_iter().chain(runs(400.0)).collect();
+    synthetic_folder(&dir, yaml, &all);
     let baseline = tmp.path().join("power.json");
     let o = rlsweep(&["check", dir.to_str().unwrap(), "--write-baseline", baseline.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));

@@ -122,6 +122,15 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert_eq!(count("td3.yaml"), 4 * 2 * 20);
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
+    // The gate covers every algorithm with both replays, with the gate's seed count.
+    let gate = load_sweep(&sweeps.join("gate.yaml")).unwrap();
+    assert_eq!(gate.runs.len(), 4 * 2 * 24);
+    for algorithm in rlsweep::spec::Algorithm::NAMES {
+        for replay in rlsweep::spec::ReplayKind::NAMES {
+            let label = format!("algorithm={algorithm} replay={replay}");
+            assert_eq!(gate.runs.iter().filter(|r| r.config == label).count(), 24, "{label}");
+        }
+    }
     let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
     for run in &pendulum.runs {
         // The study's table, SAC with α = 0.2.

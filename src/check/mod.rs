@@ -13,6 +13,11 @@
 //!   baseline σ); *improved* symmetrically; else *consistent*. More failed runs
 //!   than the baseline had is *regressed*; fewer than two runs on a side is
 //!   *inconclusive*.
+//!
+//! The test compares every finished run: a failed run enters with its score
+//! ([`stats::FAILED_RUN_SCORE`]). Each row also states the smallest drop the
+//! comparison can detect ([`BaselineConfig::detectable_drop`]) and the
+//! baseline's learning span, so a *consistent* verdict says how much it rules out.
 
 pub mod baseline;
 

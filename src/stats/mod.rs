@@ -265,7 +265,8 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             let nan = Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN };
             let any = !finals.is_empty();
             let scores: Vec<f64> = of_config.iter().filter_map(|r| r.score).collect();
-            let failed_score = of_config.iter().find(|r| r.final_return.is_none()).and_then(|r| r.score);
+            // Not-yet-run runs have no score either: only a failed run's score counts here.
+            let failed_score = of_config.iter().filter(|r| r.final_return.is_none()).find_map(|r| r.score);
             let all_runs = failed_score.map(|failed_score| AllRuns {
                 failed_score,
                 mean: robust::mean(&scores),

@@ -5,7 +5,7 @@
 
 use crate::exit_code;
 use anyhow::{bail, Context, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, ExitCode};
 
 /// The gate sweep and its committed baseline.
@@ -96,10 +96,12 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     let verdicts = verdicts(&dir.join("check.json"))?;
     let wrong: Vec<String> = verdicts
         .iter()
-        .filter(|(config, verdict)| (config == SABOTAGED) != (verdict == "regressed") || (config != SABOTAGED && verdict != "identical"))
-        .map(|(c, v)| format!("{c}: {v}"))
+        .filter(|(config, verdict, _)| {
+            (config == SABOTAGED) != (verdict == "regressed") || (config != SABOTAGED && verdict != "identical")
+        })
+        .map(|(c, v, _)| format!("{c}: {v}"))
         .collect();
-    if status.code() != Some(1) || !wrong.is_empty() || !verdicts.iter().any(|(c, _)| c == SABOTAGED) {
+    if status.code() != Some(1) || !wrong.is_empty() || !verdicts.iter().any(|(c, _, _)| c == SABOTAGED) {
         bail!(
             "the check missed the planted partial regression (learning rates ÷ 3 for `{SABOTAGED}`): exit {:?}, \
              expected 1 with only that configuration regressed; wrong verdicts: {}",
@@ -111,13 +113,19 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     Ok(())
 }
 
-/// (configuration, verdict) of every row of a check.json.
-pub fn verdicts(check_json: &PathBuf) -> Result<Vec<(String, String)>> {
+/// One row of a check.json: configuration, verdict, Δ of the mean (when tested).
+pub type Verdict = (String, String, Option<f64>);
+
+/// The rows of a check.json.
+pub fn verdicts(check_json: &Path) -> Result<Vec<Verdict>> {
     let text = std::fs::read_to_string(check_json).with_context(|| format!("cannot read {}", check_json.display()))?;
     let json: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", check_json.display()))?;
     let rows = json["rows"].as_array().with_context(|| format!("{} has no rows", check_json.display()))?;
     Ok(rows
         .iter()
-        .map(|r| (r["config"].as_str().unwrap_or("?").to_owned(), r["verdict"].as_str().unwrap_or("?").to_owned()))
+        .map(|r| {
+            let word = |key: &str| r[key].as_str().unwrap_or("?").to_owned();
+            (word("config"), word("verdict"), r["delta"].as_f64())
+        })
         .collect())
 }

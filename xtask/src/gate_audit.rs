@@ -7,7 +7,8 @@
 //! is copied aside, and the workspace's own is rebuilt at the end), runs every
 //! audited gate sweep from scratch and checks it against that gate's
 //! committed baseline. A bug is *caught* when the check exits 1. The tables go
-//! to stdout and to `target/gate-audit/audit.md`.
+//! to stdout and to `target/gate-audit/audit.md`; `--tables` makes them again
+//! from the check.json files of the last audit, without building or training.
 
 use crate::{exit_code, gate};
 use anyhow::{bail, Context, Result};
@@ -36,12 +37,15 @@ const GATES: [Gate; 2] = [
 /// One audited tree: the control or one bug.
 struct Outcome {
     bug: String,
-    /// Per gate: exit code of the check and the verdict per configuration.
-    gates: Vec<(i32, Vec<(String, String)>)>,
+    /// Per gate: whether the check caught the bug, and its rows.
+    gates: Vec<(bool, Vec<gate::Verdict>)>,
 }
 
-/// Runs the audit over the patches named in `only` (all when empty).
-pub fn run(root: &Path, only: &[String]) -> Result<ExitCode> {
+/// Runs the audit over the patches named in `args` (all when none), or with
+/// `--tables` only makes its tables again.
+pub fn run(root: &Path, args: &[String]) -> Result<ExitCode> {
+    let tables_only = args.iter().any(|a| a == "--tables");
+    let only: Vec<String> = args.iter().filter(|a| *a != "--tables").cloned().collect();
     let mut patches: Vec<PathBuf> = std::fs::read_dir(root.join(PATCHES))
         .with_context(|| format!("cannot read {PATCHES}"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -56,6 +60,9 @@ pub fn run(root: &Path, only: &[String]) -> Result<ExitCode> {
     patches.retain(|p| only.is_empty() || only.contains(&name(p)));
 
     let work = root.join("target/gate-audit");
+    if tables_only {
+        return write_tables(&work, &stored_outcomes(&work, &patches)?);
+    }
     let tree = work.join("tree");
     copy_tree(root, &tree)?;
     let mut outcomes = Vec::new();
@@ -86,7 +93,10 @@ pub fn run(root: &Path, only: &[String]) -> Result<ExitCode> {
                 .args(["check", &out_s, "--baseline", g.baseline])
                 .current_dir(root)
                 .status()?;
-            gates.push((check.code().unwrap_or(-1), gate::verdicts(&out.join("check.json"))?));
+            if !matches!(check.code(), Some(0 | 1)) {
+                bail!("`rlsweep check` of {} failed (exit {:?})", out.display(), check.code());
+            }
+            gates.push(caught(gate::verdicts(&out.join("check.json"))?));
         }
         outcomes.push(Outcome { bug, gates });
     }
@@ -95,38 +105,69 @@ pub fn run(root: &Path, only: &[String]) -> Result<ExitCode> {
     if restored != ExitCode::SUCCESS {
         bail!("cannot rebuild the workspace's own rlsweep after the audit");
     }
-    let text = tables(&outcomes);
+    write_tables(&work, &outcomes)
+}
+
+/// Whether a check's rows catch the bug (some configuration regressed: the
+/// check exits 1), with the rows.
+fn caught(verdicts: Vec<gate::Verdict>) -> (bool, Vec<gate::Verdict>) {
+    (verdicts.iter().any(|(_, v, _)| v == "regressed"), verdicts)
+}
+
+/// The outcomes of the last audit, from its check.json files.
+fn stored_outcomes(work: &Path, patches: &[PathBuf]) -> Result<Vec<Outcome>> {
+    let mut outcomes = Vec::new();
+    let names = std::iter::once("control".to_owned())
+        .chain(patches.iter().map(|p| p.file_stem().unwrap_or_default().to_string_lossy().into_owned()));
+    for name in names {
+        let mut gates = Vec::new();
+        for g in &GATES {
+            gates.push(caught(gate::verdicts(&work.join("runs").join(g.name).join(&name).join("check.json"))?));
+        }
+        let bug = if name == "control" { "(none: the control)".to_owned() } else { name };
+        outcomes.push(Outcome { bug, gates });
+    }
+    Ok(outcomes)
+}
+
+/// Prints the tables and writes them to `audit.md`; exit 1 when the control
+/// does not pass its own gates (then the audit means nothing).
+fn write_tables(work: &Path, outcomes: &[Outcome]) -> Result<ExitCode> {
+    let text = tables(outcomes);
     print!("{text}");
     std::fs::write(work.join("audit.md"), &text)?;
     eprintln!("xtask: gate-audit: tables written to {}", work.join("audit.md").display());
-    let control_failed = outcomes.first().is_some_and(|o| o.gates.iter().any(|(code, _)| *code != 0));
-    if control_failed {
+    if outcomes.first().is_some_and(|o| o.gates.iter().any(|(caught, _)| *caught)) {
         eprintln!("xtask: gate-audit: the unpatched tree does not pass its own gates: the audit means nothing");
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// One markdown table per gate: bug, verdict per configuration, caught or not.
+/// One markdown table per gate: bug, verdict and Δ of the mean per
+/// configuration, caught or not.
 fn tables(outcomes: &[Outcome]) -> String {
     let mut out = String::new();
     for (g, gate) in GATES.iter().enumerate() {
         let configs: Vec<String> =
-            outcomes.first().map(|o| o.gates[g].1.iter().map(|(c, _)| c.clone()).collect()).unwrap_or_default();
+            outcomes.first().map(|o| o.gates[g].1.iter().map(|(c, _, _)| c.clone()).collect()).unwrap_or_default();
         let short: Vec<String> = configs.iter().map(|c| short_label(c)).collect();
-        let _ = writeln!(out, "\n{} ({} against {})\n", gate.name, gate.sweep, gate.baseline);
+        let _ = writeln!(out, "\n{} ({} against {}): verdict, Δ of the mean final return\n", gate.name, gate.sweep, gate.baseline);
         let _ = writeln!(out, "| bug | {} | caught |", short.join(" | "));
         let _ = writeln!(out, "|---|{}---|", "---|".repeat(configs.len()));
         for o in outcomes {
-            let (code, verdicts) = &o.gates[g];
-            let by_config: BTreeMap<&str, &str> = verdicts.iter().map(|(c, v)| (c.as_str(), v.as_str())).collect();
-            let cells: Vec<&str> = configs.iter().map(|c| by_config.get(c.as_str()).copied().unwrap_or("—")).collect();
-            let caught = match code {
-                1 => "**yes**",
-                0 => "no",
-                _ => "error",
-            };
-            let _ = writeln!(out, "| {} | {} | {caught} |", o.bug, cells.join(" | "));
+            let (caught, verdicts) = &o.gates[g];
+            let by_config: BTreeMap<&str, (&str, Option<f64>)> =
+                verdicts.iter().map(|(c, v, d)| (c.as_str(), (v.as_str(), *d))).collect();
+            let cells: Vec<String> = configs
+                .iter()
+                .map(|c| match by_config.get(c.as_str()) {
+                    Some((v, Some(d))) if *v != "identical" => format!("{} {d:+.0}", if *v == "regressed" { "**regressed**" } else { v }),
+                    Some((v, _)) => (*v).to_owned(),
+                    None => "—".to_owned(),
+                })
+                .collect();
+            let _ = writeln!(out, "| {} | {} | {} |", o.bug, cells.join(" | "), if *caught { "**yes**" } else { "no" });
         }
     }
     out

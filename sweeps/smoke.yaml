@@ -1,9 +1,9 @@
-# A small sweep for CI and for trying rlsweep out: both algorithm families and
-# both replay buffers, 4 seeds, 20 episodes of Pendulum-v0 — about 40 s on 2
-# cores. Learning rates and τ are raised from the study's so that the runs
-# learn within 4,000 steps (DDPG ≈ −150, SAC ≈ −250 at the end, from ≈ −1400):
-# the regression check against sweeps/baselines/smoke.json can then tell a
-# change that breaks learning (exit 1) from one that only reshuffles seeds.
+# A small sweep for trying rlsweep out: both algorithm families and both
+# replay buffers, 4 seeds, 20 episodes of Pendulum-v0 — about 10 s on 2 cores.
+# Learning rates and τ are raised from the study's so that the runs learn
+# within 4,000 steps (DDPG ≈ −150, SAC ≈ −250 at the end, from ≈ −1400).
+# Its 4-seed baseline (sweeps/baselines/smoke.json) is kept as a weak gate to
+# compare with sweeps/gate.yaml: `cargo xtask gate-audit` audits both.
 name: smoke
 description: Smoke test — DDPG and SAC, uniform and prioritized replay, 20 Pendulum-v0 episodes
 env: Pendulum-v0

@@ -263,7 +263,9 @@ pub fn write_baseline(dir: &Path, path: &Path, options: &crate::check::Options, 
     eprintln!("rlsweep: baseline of {} configurations, {runs} runs: {}", baseline.configs.len(), path.display());
     for (label, c) in &baseline.configs {
         let share = match (c.min_detectable_drop, c.learning_span) {
-            (Some(d), Some(span)) if span > 0.0 => format!("{d:.1} = {:.0}% of its learning span {span:.1}", 100.0 * d / span),
+            (Some(d), Some(span)) if span > 0.0 => {
+                format!("{d:.1} = {:.0}% of its learning span {span:.1}", 100.0 * d / span)
+            }
             (Some(d), _) => format!("{d:.1}"),
             _ => "—".to_owned(),
         };

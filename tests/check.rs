@@ -183,7 +183,10 @@ fn failed_runs_count_as_the_worst_outcome_seen_in_the_report_and_the_check() {
     };
     let (ddpg, sac) = (stats.lines().nth(1).unwrap(), stats.lines().nth(2).unwrap());
     assert_eq!((col(ddpg, "n"), col(ddpg, "failed_score"), col(ddpg, "mean_all")), ("4".into(), "".into(), "".into()));
-    assert_eq!((col(sac, "n"), col(sac, "failed"), col(sac, "n_all"), col(sac, "failed_score")), ("3".into(), "1".into(), "4".into(), "-1500".into()));
+    assert_eq!(
+        (col(sac, "n"), col(sac, "failed"), col(sac, "n_all"), col(sac, "failed_score")),
+        ("3".into(), "1".into(), "4".into(), "-1500".into())
+    );
     let completed: Vec<f64> = finals
         .lines()
         .filter(|l| l.contains(",completed,") && l.contains("algorithm=sac"))
@@ -192,7 +195,10 @@ fn failed_runs_count_as_the_worst_outcome_seen_in_the_report_and_the_check() {
     let mean_all = (completed.iter().sum::<f64>() - 1500.0) / 4.0;
     assert!((col(sac, "mean_all").parse::<f64>().unwrap() - mean_all).abs() < 1e-9);
     let cmp = std::fs::read_to_string(dir.join("summary/comparisons.csv")).unwrap();
-    assert!(cmp.lines().skip(1).all(|l| !l.ends_with(",,,,,")), "every pair involves SAC: all-runs columns filled\n{cmp}");
+    assert!(
+        cmp.lines().skip(1).all(|l| !l.ends_with(",,,,,")),
+        "every pair involves SAC: all-runs columns filled\n{cmp}"
+    );
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert!(html.contains("Counting failed runs") && html.contains("final-returns-all"), "the report shows both");
 

@@ -191,7 +191,11 @@ pub fn of_summary(summary: &Summary, options: &Options) -> Baseline {
                 let completed = r.final_return.is_some();
                 if let Some(score) = r.score {
                     let run = BaselineRun { run_id: r.planned.id.clone(), seed: r.planned.seed, final_return: score };
-                    if completed { runs.push(run) } else { failed_runs.push(run) }
+                    if completed {
+                        runs.push(run)
+                    } else {
+                        failed_runs.push(run)
+                    }
                 }
             }
             // Per-episode aggregates are sorted by episode: the first is the first test phase.
@@ -241,7 +245,10 @@ pub fn of_summary(summary: &Summary, options: &Options) -> Baseline {
 pub fn weakness(label: &str, c: &BaselineConfig, options: &Options) -> Option<String> {
     let n = c.scores().len();
     let (Some(drop), Some(span)) = (c.min_detectable_drop, c.learning_span) else {
-        return Some(format!("`{label}`: no minimum detectable drop or learning span ({n} run(s), first test phase {:?})", c.first_test));
+        return Some(format!(
+            "`{label}`: no minimum detectable drop or learning span ({n} run(s), first test phase {})",
+            c.first_test.map_or("none".to_owned(), |f| format!("{f:.1}"))
+        ));
     };
     if span <= 0.0 {
         return Some(format!(

@@ -169,7 +169,14 @@ pub fn welch(x: &[f64], y: &[f64]) -> Option<Welch> {
 /// D ≥ c + t_{power,ν}·se, c = max(margin, t_{1−α,ν}·se); ν is Welch's
 /// degrees of freedom for equal σ. `None` with fewer than two runs on a side
 /// or no σ.
-pub fn min_detectable_drop(sigma: f64, n_base: usize, n_new: usize, alpha: f64, power: f64, margin: f64) -> Option<f64> {
+pub fn min_detectable_drop(
+    sigma: f64,
+    n_base: usize,
+    n_new: usize,
+    alpha: f64,
+    power: f64,
+    margin: f64,
+) -> Option<f64> {
     if n_base < 2 || n_new < 2 || !sigma.is_finite() {
         return None;
     }

@@ -34,9 +34,14 @@ fn sabotage(sweep: &str) -> Result<String> {
 /// Runs `rlsweep ARGS` in `root`; its exit status.
 fn rlsweep(root: &Path, args: &[&str]) -> Result<std::process::ExitStatus> {
     eprintln!("xtask: rlsweep {}", args.join(" "));
-    Command::new(root.join("target/release/rlsweep")).args(args).current_dir(root).status().context("cannot run rlsweep")
+    Command::new(root.join("target/release/rlsweep"))
+        .args(args)
+        .current_dir(root)
+        .status()
+        .context("cannot run rlsweep")
 }
 
+/// Removes `dir` if it is there; its path as text, for a command line.
 fn fresh(dir: &Path) -> Result<String> {
     if dir.exists() {
         std::fs::remove_dir_all(dir).with_context(|| format!("cannot remove {}", dir.display()))?;
@@ -61,7 +66,9 @@ pub fn run(root: &Path) -> Result<ExitCode> {
         }
     }
     partial_regression(root, Path::new(&out))?;
-    eprintln!("xtask: gate passed (sweep, report, check against {BASELINE}, verify, the planted partial regression caught)");
+    eprintln!(
+        "xtask: gate passed (sweep, report, check against {BASELINE}, verify, the planted partial regression caught)"
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -119,7 +126,8 @@ pub type Verdict = (String, String, Option<f64>);
 /// The rows of a check.json.
 pub fn verdicts(check_json: &Path) -> Result<Vec<Verdict>> {
     let text = std::fs::read_to_string(check_json).with_context(|| format!("cannot read {}", check_json.display()))?;
-    let json: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{} is not JSON", check_json.display()))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", check_json.display()))?;
     let rows = json["rows"].as_array().with_context(|| format!("{} has no rows", check_json.display()))?;
     Ok(rows
         .iter()

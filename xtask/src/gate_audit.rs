@@ -67,19 +67,21 @@ pub fn run(root: &Path, args: &[String]) -> Result<ExitCode> {
     copy_tree(root, &tree)?;
     let mut outcomes = Vec::new();
     for patch in std::iter::once(None).chain(patches.iter().map(Some)) {
+        // `control` names the unpatched tree's binary and run folders.
+        let key = patch.map_or("control".to_owned(), |p| name(p));
         let bug = patch.map_or("(none: the control)".to_owned(), |p| name(p));
         eprintln!("xtask: gate-audit: {bug}");
         if let Some(p) = patch {
             git_apply(&tree, p, false)?;
         }
-        let built = build(root, &tree, &work.join("bin").join(patch.map_or("control".to_owned(), |p| name(p))));
+        let built = build(root, &tree, &work.join("bin").join(&key));
         if let Some(p) = patch {
             git_apply(&tree, p, true)?;
         }
         let binary = built?;
         let mut gates = Vec::new();
         for g in &GATES {
-            let out = work.join("runs").join(g.name).join(patch.map_or("control".to_owned(), |p| name(p)));
+            let out = work.join("runs").join(g.name).join(&key);
             if out.exists() {
                 std::fs::remove_dir_all(&out)?;
             }
@@ -89,10 +91,8 @@ pub fn run(root: &Path, args: &[String]) -> Result<ExitCode> {
             if !out.join("plan.json").exists() {
                 bail!("`rlsweep sweep {}` wrote no plan (exit {:?})", g.sweep, sweep.code());
             }
-            let check = Command::new(&binary)
-                .args(["check", &out_s, "--baseline", g.baseline])
-                .current_dir(root)
-                .status()?;
+            let check =
+                Command::new(&binary).args(["check", &out_s, "--baseline", g.baseline]).current_dir(root).status()?;
             if !matches!(check.code(), Some(0 | 1)) {
                 bail!("`rlsweep check` of {} failed (exit {:?})", out.display(), check.code());
             }
@@ -152,7 +152,11 @@ fn tables(outcomes: &[Outcome]) -> String {
         let configs: Vec<String> =
             outcomes.first().map(|o| o.gates[g].1.iter().map(|(c, _, _)| c.clone()).collect()).unwrap_or_default();
         let short: Vec<String> = configs.iter().map(|c| short_label(c)).collect();
-        let _ = writeln!(out, "\n{} ({} against {}): verdict, Δ of the mean final return\n", gate.name, gate.sweep, gate.baseline);
+        let _ = writeln!(
+            out,
+            "\n{} ({} against {}): verdict, Δ of the mean final return\n",
+            gate.name, gate.sweep, gate.baseline
+        );
         let _ = writeln!(out, "| bug | {} | caught |", short.join(" | "));
         let _ = writeln!(out, "|---|{}---|", "---|".repeat(configs.len()));
         for o in outcomes {
@@ -162,7 +166,9 @@ fn tables(outcomes: &[Outcome]) -> String {
             let cells: Vec<String> = configs
                 .iter()
                 .map(|c| match by_config.get(c.as_str()) {
-                    Some((v, Some(d))) if *v != "identical" => format!("{} {d:+.0}", if *v == "regressed" { "**regressed**" } else { v }),
+                    Some((v, Some(d))) if *v != "identical" => {
+                        format!("{} {d:+.0}", if *v == "regressed" { "**regressed**" } else { v })
+                    }
                     Some((v, _)) => (*v).to_owned(),
                     None => "—".to_owned(),
                 })

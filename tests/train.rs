@@ -45,6 +45,22 @@ fn same_spec_twice_gives_identical_csv_bytes() {
     }
 }
 
+/// The training loop hands every batch's TD errors back to a prioritized
+/// buffer. With α = 0 every priority stays 1 (uniform sampling, unit
+/// weights) — exactly what a buffer that never hears of its TD errors does —
+/// so with the default α the trajectory must differ from it.
+#[test]
+fn td_errors_reach_the_prioritized_buffer() {
+    rlsweep::runtime::init();
+    let returns = |alpha: f64| {
+        let mut spec = tiny(4, ReplayKind::Prioritized);
+        spec.prioritized.alpha = alpha;
+        let result = rlsweep::train::train(&spec, |_| {}).unwrap();
+        result.episodes.iter().map(|e| e.ret).collect::<Vec<f64>>()
+    };
+    assert_ne!(returns(0.6), returns(0.0), "the priorities never changed sampling");
+}
+
 #[test]
 fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
     rlsweep::runtime::init();

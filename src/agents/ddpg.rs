@@ -206,6 +206,23 @@ mod tests {
     }
 
     #[test]
+    fn every_episode_starts_its_exploration_noise_afresh() {
+        // After 50 noisy steps and `start_episode`, exploring draws what a fresh
+        // agent's first step draws: the OU state does not leak into the next episode.
+        let spec = RunSpec { hidden: vec![8], ..RunSpec::default() };
+        let (mut used, mut fresh) = (small_agent(&spec, 3), small_agent(&spec, 3));
+        let obs = [0.1f32, -0.2, 0.3];
+        let mut rng = rng::seeded(1);
+        used.start_episode();
+        for _ in 0..50 {
+            used.explore(&obs, 11, &mut rng);
+        }
+        used.start_episode();
+        fresh.start_episode();
+        assert_eq!(used.explore(&obs, 11, &mut rng::seeded(9)), fresh.explore(&obs, 11, &mut rng::seeded(9)));
+    }
+
+    #[test]
     fn init_comes_from_the_run_generator_only() {
         let spec = RunSpec { hidden: vec![8], ..RunSpec::default() };
         tch::manual_seed(1);

@@ -161,7 +161,8 @@ mod tests {
     fn losses_and_td_errors_match_the_equations() {
         // lr 0: the update computes everything but moves nothing, so the
         // networks read afterwards are the ones the losses were computed with.
-        let spec = RunSpec { hidden: vec![5, 4], actor_lr: 0.0, critic_lr: 0.0, discount: 0.9, ..RunSpec::default() };
+        // γ = 0.95, no common default (0.9, 0.99): a discount hard-coded in the target shows.
+        let spec = RunSpec { hidden: vec![5, 4], actor_lr: 0.0, critic_lr: 0.0, discount: 0.95, ..RunSpec::default() };
         let mut agent = small_agent(&spec, 1);
         let batch = fixed_batch();
         let mut update = Update::default();
@@ -175,7 +176,7 @@ mod tests {
         for i in 0..3 {
             let (s, s2) = (row(&batch.obs, 3, i), row(&batch.next_obs, 3, i));
             let y = f64::from(batch.rewards[i])
-                + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
+                + 0.95 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
             let delta = q(&critic, &s, f64::from(batch.actions[i])) - y;
             assert!(
                 (f64::from(update.td_errors[i]) - delta).abs() < 1e-5,

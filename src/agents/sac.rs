@@ -453,7 +453,7 @@ mod tests {
             critic_lr: 0.0,
             alpha_lr: 0.0,
             alpha: 0.3,
-            discount: 0.9,
+            discount: 0.95,
             ..RunSpec::default()
         };
         let mut sac = agent(&spec);
@@ -481,7 +481,7 @@ mod tests {
             let (s, s2) = (row(&batch.obs, 3, i), row(&batch.next_obs, 3, i));
             let (a2, logp2) = sample(&s2, f64::from(xi_next[i]));
             let y = f64::from(batch.rewards[i])
-                + 0.9 * (1.0 - f64::from(batch.dones[i])) * (q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2)) - alpha * logp2);
+                + 0.95 * (1.0 - f64::from(batch.dones[i])) * (q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2)) - alpha * logp2);
             let a = f64::from(batch.actions[i]);
             let w = f64::from(batch.weights[i]);
             critic_loss += 0.5 * w * (q(&q1, &s, a) - y).powi(2) / 3.0 + 0.5 * w * (q(&q2, &s, a) - y).powi(2) / 3.0;

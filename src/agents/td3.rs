@@ -193,7 +193,8 @@ mod tests {
 
     #[test]
     fn target_uses_smoothed_clipped_actions_and_the_smaller_critic() {
-        let spec = RunSpec { hidden: vec![5, 4], discount: 0.9, ..RunSpec::default() };
+        // γ = 0.95, no common default (0.9, 0.99): a discount hard-coded in the target shows.
+        let spec = RunSpec { hidden: vec![5, 4], discount: 0.95, ..RunSpec::default() };
         let agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
@@ -206,7 +207,7 @@ mod tests {
             let eps = (0.2 * f64::from(xi[i])).clamp(-0.5, 0.5) * 2.0;
             let a2 = (2.0 * forward(&actor_t, &s2)[0].tanh() + eps).clamp(-2.0, 2.0);
             let expected = f64::from(batch.rewards[i])
-                + 0.9 * (1.0 - f64::from(batch.dones[i])) * q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2));
+                + 0.95 * (1.0 - f64::from(batch.dones[i])) * q(&q1_t, &s2, a2).min(q(&q2_t, &s2, a2));
             assert!((f64::from(y[i]) - expected).abs() < 1e-5, "y[{i}] = {} vs {expected}", y[i]);
         }
     }

@@ -99,7 +99,7 @@ mod tests {
         // policy: actor fwd 66,816 + 2 critics fwd/weights/all inputs 2 · 200,448
         //         + actor weights 66,816 + actor inner inputs 66,048       = 600,576
         // Total 1,199,872 as usually written; the critics' weight gradients in the
-        // policy loss (2 · 66,816) are not computed here: 1,066,240 (issue 7's figure).
+        // policy loss (2 · 66,816) are not computed here: 1,066,240.
         assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1), 1_066_240.0);
         assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1), 1_066_240.0);
     }

@@ -349,7 +349,7 @@ mod tests {
         }
         let rate = caught as f64 / trials as f64;
         assert!((0.875..=0.925).contains(&rate), "detected {rate} of drops of {drop}");
-        // Half the drop is mostly missed.
+        // With 4 runs a side, the same σ needs a drop half as large again, or more.
         assert!(min_detectable_drop(sigma, 4, 4, alpha, 0.9, 0.0).unwrap() > 3.0 * drop / 2.0);
         assert!(min_detectable_drop(sigma, 1, 24, alpha, 0.9, 0.0).is_none());
     }

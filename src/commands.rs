@@ -30,14 +30,39 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
 }
 
 /// Trains `spec` and writes its folder under `out`; failures are written too.
+/// Resumes from the run's checkpoint there; a signal stops it at the end of
+/// the current episode with a checkpoint ([`Error::Stopped`]), and SIGUSR1 in
+/// a task of rlsweep's Slurm script also requeues the task.
 pub fn train_and_store(
     spec: &RunSpec,
     out: &Path,
     existing: store::Existing,
     progress: impl FnMut(Progress),
 ) -> Result<PathBuf, Error> {
+    let id = spec::run_id(spec);
+    let in_flight = match store::begin_run(out, &id)? {
+        store::Begun::Mine(in_flight) => in_flight,
+        store::Begun::Busy(owner) => return Err(Error::RunBusy { id, owner }),
+    };
+    let resume = in_flight.resume(&id);
+    if let Some(Ok((header, _))) = resume.as_ref().map(|r| crate::checkpoint::decode(&r.bytes)) {
+        eprintln!("rlsweep: resuming run {id} after episode {}", header.episode);
+    }
+    crate::signals::install();
     let started = SystemTime::now();
-    let result = train::train(spec, progress)?;
+    let control = train::Control { stop: crate::signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
+    let result = match train::train_with(spec, progress, control)? {
+        train::Ended::Finished(result) => result,
+        train::Ended::Stopped { episode, checkpoint } => {
+            if let Some(path) = &checkpoint {
+                eprintln!("rlsweep: stopped after episode {episode}; checkpoint {}", path.display());
+                if crate::signals::warned_of_time_limit() {
+                    crate::slurm::requeue_this_task();
+                }
+            }
+            return Err(Error::Stopped { done: 0, checkpointed: usize::from(checkpoint.is_some()) });
+        }
+    };
     let times = Times { started, finished: SystemTime::now() };
     let dir = store::write_run(out, spec, &result, times, existing)?;
     match result.failure {
@@ -79,7 +104,7 @@ pub fn status(out: &Path) -> Result<(), Error> {
 fn print_states(sweep: &Sweep, out: &Path) {
     let width = sweep.runs.iter().map(|r| r.config.len()).max().unwrap_or(0).max("configuration".len());
     println!("{:<12}  {:<width$}  {:>6}  state", "id", "configuration", "seed");
-    let mut counts = [0usize; 5];
+    let mut counts = [0usize; 6];
     for run in &sweep.runs {
         let state = store::run_state(out, &run.id);
         let (i, name) = match state {
@@ -88,6 +113,7 @@ fn print_states(sweep: &Sweep, out: &Path) {
             RunState::Running => (2, "running"),
             RunState::Todo => (3, "todo"),
             RunState::Corrupt => (4, "corrupt"),
+            RunState::Abandoned { .. } => (5, "abandoned"),
         };
         counts[i] += 1;
         let reason = match state {
@@ -96,6 +122,13 @@ fn print_states(sweep: &Sweep, out: &Path) {
                 Stored::Corrupt(reason) => Some(format!(" ({reason})")),
                 _ => None,
             },
+            RunState::Abandoned { checkpoint: Some(episode) } => {
+                Some(format!(" (checkpoint after episode {episode}: the next sweep resumes it)"))
+            }
+            RunState::Abandoned { checkpoint: None } => Some(" (no checkpoint: the next sweep restarts it)".into()),
+            RunState::Done => store::stale(out, &run.id).map(|v| {
+                format!(" (trajectory version {v}, this rlsweep computes {}: --rerun-stale redoes it)", spec::TRAJECTORY_VERSION)
+            }),
             _ => None,
         };
         println!(
@@ -107,24 +140,31 @@ fn print_states(sweep: &Sweep, out: &Path) {
         );
     }
     println!(
-        "total: {} runs — {} done, {} failed, {} running, {} to do{}",
+        "total: {} runs — {} done, {} failed, {} running, {} to do{}{}",
         sweep.runs.len(),
         counts[0],
         counts[1],
         counts[2],
         counts[3],
+        if counts[5] > 0 { format!(", {} abandoned", counts[5]) } else { String::new() },
         if counts[4] > 0 { format!(", {} corrupt", counts[4]) } else { String::new() }
     );
 }
 
-/// `rlsweep sweep FILE [--jobs N] [--force] [--out DIR]`: runs what is missing,
-/// then prints the output folder on stdout (unless interrupted).
-pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: bool) -> Result<(), Error> {
+/// `rlsweep sweep FILE [--jobs N] [--force] [--rerun-stale] [--out DIR]`: runs
+/// what is missing, then prints the output folder on stdout (unless stopped).
+pub fn sweep(
+    sweep_path: &Path,
+    out: Option<&Path>,
+    jobs: Option<usize>,
+    force: bool,
+    rerun_stale: bool,
+) -> Result<(), Error> {
     let source = std::fs::read_to_string(sweep_path)
         .map_err(|source| Error::ReadInput { path: sweep_path.to_owned(), source })?;
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
-    let options = exec::Options { jobs: jobs.unwrap_or_else(exec::default_jobs), force };
+    let options = exec::Options { jobs: jobs.unwrap_or_else(exec::default_jobs), force, rerun_stale };
     eprintln!(
         "rlsweep: sweep {}: {} runs into {} ({} jobs)",
         sweep.name,
@@ -133,6 +173,14 @@ pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: 
         options.jobs
     );
     let summary = exec::run_sweep(&sweep, &source, &out, &options)?;
+    if let Some((_, version)) = summary.stale.first() {
+        eprintln!(
+            "rlsweep: {} complete run(s) were trained by trajectory version {version}, this rlsweep computes {}: \
+             kept as they are (their bytes may differ from a re-run); --rerun-stale redoes them",
+            summary.stale.len(),
+            spec::TRAJECTORY_VERSION
+        );
+    }
     eprintln!(
         "rlsweep: {} run(s) completed now, {} already complete, {} failed; {:.1} s wall, {:.1} s of training",
         summary.completed,
@@ -142,7 +190,7 @@ pub fn sweep(sweep_path: &Path, out: Option<&Path>, jobs: Option<usize>, force: 
         summary.run_seconds
     );
     if summary.interrupted {
-        return Err(Error::Interrupted { done: summary.completed });
+        return Err(Error::Stopped { done: summary.completed, checkpointed: summary.checkpointed });
     }
     // The folder goes to stdout even when runs failed: it has a report to make.
     println!("{}", out.display());
@@ -214,7 +262,6 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
         return Ok(store::run_dir(&out, &run.id));
     }
     eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
-    store::begin_run(&out, &run.id)?;
     train_and_store(&run.spec, &out, store::Existing::from_force(force), print_progress)
 }
 

@@ -28,6 +28,10 @@ impl fmt::Display for Listing<'_> {
     }
 }
 
+/// Exit status of a command stopped by a signal after checkpointing its runs
+/// (BSD's EX_TEMPFAIL: "try again later"); the Slurm script requeues on it.
+pub const STOPPED_EXIT: u8 = 75;
+
 /// Everything a command can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -43,9 +47,16 @@ pub enum Error {
     /// A run id (or prefix) that names no run of the plan.
     #[error("{}: no run has id `{given}`{}", path.display(), if *ambiguous { " as a unique prefix" } else { "" })]
     UnknownRun { path: PathBuf, given: String, ambiguous: bool },
-    /// The sweep was interrupted (Ctrl-C); runs in flight were abandoned.
-    #[error("interrupted: {done} run(s) finished this time; run the same command again to resume")]
-    Interrupted { done: usize },
+    /// Stopped by a signal (SIGINT, SIGTERM, SIGUSR1): runs in flight were
+    /// checkpointed at the end of their current episode.
+    #[error("stopped: {done} run(s) finished this time, {checkpointed} checkpointed; run the same command again to continue")]
+    Stopped { done: usize, checkpointed: usize },
+    /// Another live process writes this sweep folder.
+    #[error("{} is in use by another rlsweep ({owner}); wait for it, or stop it (Ctrl-C checkpoints its runs) and run again", dir.display())]
+    SweepBusy { dir: PathBuf, owner: String },
+    /// Another live process trains this run.
+    #[error("run {id} is being trained by another process ({owner})")]
+    RunBusy { id: String, owner: String },
     /// Some runs of a sweep failed (each is recorded in its run.json).
     #[error("{} run(s) failed:\n{}", failed.len(), failed.join("\n"))]
     RunsFailed { failed: Vec<String> },
@@ -100,7 +111,8 @@ pub enum Error {
 }
 
 impl Error {
-    /// Exit code: 2 for bad input, 1 otherwise (130 when interrupted).
+    /// Exit code: 2 for bad input, [`STOPPED_EXIT`] when stopped and
+    /// checkpointed, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::UnknownEnv { .. }
@@ -112,11 +124,13 @@ impl Error {
             | Error::BadSweep { .. }
             | Error::UnknownRun { .. }
             | Error::WeakBaseline { .. }
+            | Error::SweepBusy { .. }
             | Error::BadData { .. } => 2,
-            Error::Interrupted { .. } => 130,
+            Error::Stopped { .. } => STOPPED_EXIT,
             Error::Io { .. }
             | Error::Torch(_)
             | Error::RunFailed { .. }
+            | Error::RunBusy { .. }
             | Error::RunsFailed { .. }
             | Error::Corrupt { .. }
             | Error::Regressed { .. }

@@ -3,26 +3,25 @@
 //!
 //! Each worker takes the next run in plan order. A run that fails — diverges,
 //! or panics — is written with status `failed` and its reason; the others go
-//! on. Ctrl-C stops the workers at the end of their current episode; runs in
-//! flight are abandoned (nothing written but their `.partial` marker, which
-//! the next start removes). Because run folders appear only by an atomic
-//! rename, a killed sweep loses at most its runs in flight, and running it
-//! again does only what is missing.
+//! on. Ctrl-C (or SIGTERM, SIGUSR1) stops the workers at the end of their
+//! current episode and checkpoints the runs in flight; the next start resumes
+//! them there. Because run folders appear only by an atomic rename, a killed
+//! sweep loses at most the episodes since its runs' last checkpoints, and
+//! running it again does only what is missing. The sweep holds the folder's
+//! lock: a second sweep on it is refused while the first lives.
 
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, Times};
-use crate::train::{self, Progress, RunResult};
+use crate::signals;
+use crate::train::{self, Control, Ended, Progress, RunResult};
 use crate::Error;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::panic::AssertUnwindSafe;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
-
-/// Set by Ctrl-C: workers stop at the end of their current episode.
-static STOP: AtomicBool = AtomicBool::new(false);
 
 /// How to run a sweep.
 #[derive(Debug, Clone)]
@@ -31,6 +30,8 @@ pub struct Options {
     pub jobs: usize,
     /// Redo runs that are already complete.
     pub force: bool,
+    /// Redo complete runs made by another trajectory version.
+    pub rerun_stale: bool,
 }
 
 /// What a sweep did.
@@ -44,11 +45,15 @@ pub struct Summary {
     pub completed: usize,
     /// Runs that failed now: (run, reason).
     pub failed: Vec<(PlannedRun, String)>,
+    /// Runs stopped by a signal and checkpointed.
+    pub checkpointed: usize,
+    /// Complete runs made by another trajectory version, kept (not `--rerun-stale`).
+    pub stale: Vec<(String, u32)>,
     /// Sum of the wall-clock durations of the runs trained now, in seconds.
     pub run_seconds: f64,
     /// Wall-clock time of the whole sweep, in seconds.
     pub wall_seconds: f64,
-    /// Whether Ctrl-C cut the sweep short.
+    /// Whether a signal cut the sweep short.
     pub interrupted: bool,
 }
 
@@ -59,16 +64,24 @@ pub fn default_jobs() -> usize {
 
 /// Writes the plan into `out` and trains every run that is not complete there.
 pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Summary, Error> {
+    let _lock = store::lock_sweep(out)?;
     store::prepare_sweep_dir(out, sweep, source)?;
-    let todo: Vec<&PlannedRun> =
-        sweep.runs.iter().filter(|r| options.force || !store::is_complete(out, &r.id)).collect();
-    let mut summary = Summary { total: sweep.runs.len(), skipped: sweep.runs.len() - todo.len(), ..Summary::default() };
+    let stale: Vec<(String, u32)> =
+        sweep.runs.iter().filter_map(|r| store::stale(out, &r.id).map(|v| (r.id.clone(), v))).collect();
+    let redo = |r: &&PlannedRun| {
+        options.force || !store::is_complete(out, &r.id) || (options.rerun_stale && store::stale(out, &r.id).is_some())
+    };
+    let todo: Vec<&PlannedRun> = sweep.runs.iter().filter(redo).collect();
+    let mut summary = Summary {
+        total: sweep.runs.len(),
+        skipped: sweep.runs.len() - todo.len(),
+        stale: if options.rerun_stale { Vec::new() } else { stale },
+        ..Summary::default()
+    };
     if todo.is_empty() {
         return Ok(summary);
     }
-    // Ctrl-C: stop cleanly (a handler may already be installed by an earlier sweep in this process).
-    STOP.store(false, Ordering::SeqCst);
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    signals::install();
 
     let jobs = options.jobs.clamp(1, todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
@@ -84,13 +97,14 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         for worker in 0..jobs {
             let (todo, next, outcomes, display) = (&todo, &next, &outcomes, &display);
             scope.spawn(move |_| loop {
-                if STOP.load(Ordering::SeqCst) {
+                if signals::stop_requested() {
                     break;
                 }
                 let Some(run) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     break;
                 };
-                let outcome = run_one(run, out, store::Existing::from_force(options.force), worker, display);
+                let replace = options.force || options.rerun_stale;
+                let outcome = run_one(run, out, store::Existing::from_force(replace), worker, display);
                 display.finished(worker, run, &outcome);
                 outcomes.lock().expect("no worker panics while holding the lock").push(((*run).clone(), outcome));
             });
@@ -108,11 +122,15 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
                 summary.run_seconds += seconds;
                 summary.failed.push((run, reason));
             }
-            Outcome::Abandoned => summary.interrupted = true,
+            Outcome::Stopped { checkpointed } => {
+                summary.interrupted = true;
+                summary.checkpointed += usize::from(checkpointed);
+            }
+            Outcome::Busy(_) => summary.skipped += 1,
             Outcome::Error(err) => summary.failed.push((run, err)),
         }
     }
-    summary.interrupted |= STOP.load(Ordering::SeqCst);
+    summary.interrupted |= signals::stop_requested();
     summary.failed.sort_by_key(|(run, _)| sweep.runs.iter().position(|r| r.id == run.id));
     Ok(summary)
 }
@@ -127,24 +145,34 @@ enum Outcome {
         seconds: f64,
         reason: String,
     },
-    Abandoned,
+    /// Stopped by a signal at an episode boundary (and checkpointed there,
+    /// unless the checkpoint could not be written).
+    Stopped {
+        checkpointed: bool,
+    },
+    /// Another process trains it (its lock holder).
+    Busy(String),
     /// The run could not even be recorded (e.g. the disk is full).
     Error(String),
 }
 
 /// Trains one run in isolation: a panic becomes a failed run, not a dead sweep.
 fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usize, display: &Display) -> Outcome {
-    if let Err(e) = store::begin_run(out, &run.id) {
-        return Outcome::Error(e.to_string());
-    }
-    display.started(worker, run);
+    let in_flight = match store::begin_run(out, &run.id) {
+        Ok(store::Begun::Mine(in_flight)) => in_flight,
+        Ok(store::Begun::Busy(owner)) => return Outcome::Busy(owner),
+        Err(e) => return Outcome::Error(e.to_string()),
+    };
+    let resume = in_flight.resume(&run.id);
+    display.started(worker, run, resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode));
     let started = SystemTime::now();
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        train::train_until(&run.spec, |p| display.progress(worker, run, p), &STOP)
+        let control = Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
+        train::train_with(&run.spec, |p| display.progress(worker, run, p), control)
     }));
     let result = match trained {
-        Ok(Ok(Some(result))) => result,
-        Ok(Ok(None)) => return Outcome::Abandoned,
+        Ok(Ok(Ended::Finished(result))) => result,
+        Ok(Ok(Ended::Stopped { checkpoint, .. })) => return Outcome::Stopped { checkpointed: checkpoint.is_some() },
         Ok(Err(e)) => failed_result(e.to_string()),
         Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
     };
@@ -206,12 +234,16 @@ impl Display {
         Display { bars, done: AtomicUsize::new(0), todo }
     }
 
-    fn started(&self, worker: usize, run: &PlannedRun) {
+    fn started(&self, worker: usize, run: &PlannedRun, resumed_at: Option<usize>) {
+        let what = match resumed_at {
+            Some(episode) => format!("resuming after episode {episode}"),
+            None => "starting".to_owned(),
+        };
         match &self.bars {
             Some((_, _, workers)) => {
-                workers[worker].set_message(format!("{}  {} seed {}: starting", short(&run.id), run.config, run.seed))
+                workers[worker].set_message(format!("{}  {} seed {}: {what}", short(&run.id), run.config, run.seed))
             }
-            None => eprintln!("rlsweep: start {}  {} seed {}", short(&run.id), run.config, run.seed),
+            None => eprintln!("rlsweep: {what} {}  {} seed {}", short(&run.id), run.config, run.seed),
         }
     }
 
@@ -234,7 +266,9 @@ impl Display {
         let what = match outcome {
             Outcome::Completed { seconds } => format!("done in {seconds:.1} s"),
             Outcome::Failed { reason, .. } => format!("FAILED: {reason}"),
-            Outcome::Abandoned => "abandoned (interrupted)".into(),
+            Outcome::Stopped { checkpointed: true } => "stopped, checkpointed".into(),
+            Outcome::Stopped { checkpointed: false } => "stopped (no checkpoint written)".into(),
+            Outcome::Busy(owner) => format!("skipped: trained by {owner}"),
             Outcome::Error(e) => format!("FAILED to record: {e}"),
         };
         let line = format!("[{done}/{}] {}  {} seed {}: {what}", self.todo, short(&run.id), run.config, run.seed);

@@ -7,16 +7,19 @@
 
 pub mod agents;
 pub mod check;
+pub mod checkpoint;
 pub mod commands;
 pub mod envs;
 pub mod error;
 pub mod exec;
 pub mod integrity;
+pub mod lock;
 pub mod provenance;
 pub mod replay;
 pub mod report;
 pub mod rng;
 pub mod runtime;
+pub mod signals;
 pub mod slurm;
 pub mod spec;
 pub mod stats;

@@ -1,5 +1,6 @@
 //! The `rlsweep` command line: parse, call the library, map errors to exit codes
-//! (0 ok, 1 regression or verification failure, 2 bad input).
+//! (0 ok, 1 regression or verification failure, 2 bad input, 75 stopped by a
+//! signal with the runs in flight checkpointed).
 
 use clap::{Parser, Subcommand};
 use rlsweep::{commands, Error};
@@ -46,6 +47,9 @@ enum Command {
         /// Redo runs that are already complete (local backend)
         #[arg(long)]
         force: bool,
+        /// Redo complete runs trained by another trajectory version (local backend)
+        #[arg(long)]
+        rerun_stale: bool,
         /// Output folder (default: reports/<sweep name>/); for Slurm, on a filesystem the nodes share
         #[arg(long)]
         out: Option<PathBuf>,
@@ -184,8 +188,8 @@ fn dispatch(command: Command) -> Result<(), Error> {
             println!("{}", dir.display());
         }
         Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
-        Command::Sweep { sweep, jobs, force, out, backend: Backend::Local, .. } => {
-            commands::sweep(&sweep, out.as_deref(), jobs, force)?;
+        Command::Sweep { sweep, jobs, force, rerun_stale, out, backend: Backend::Local, .. } => {
+            commands::sweep(&sweep, out.as_deref(), jobs, force, rerun_stale)?;
         }
         Command::Sweep {
             sweep,

@@ -120,6 +120,27 @@ pub fn script(sweep: &Sweep, out: &Path, rlsweep: &Path, indices: &[usize], opti
     s
 }
 
+/// In a task of rlsweep's sbatch script (`RLSWEEP_REQUEUE=1`), asks Slurm to
+/// requeue this array task (`scontrol requeue <array>_<index>`): called after
+/// the time-limit warning made the run checkpoint, so the task continues there.
+pub fn requeue_this_task() {
+    if std::env::var_os("RLSWEEP_REQUEUE").is_none_or(|v| v != "1") {
+        return;
+    }
+    let task = match (std::env::var("SLURM_ARRAY_JOB_ID"), std::env::var("SLURM_ARRAY_TASK_ID")) {
+        (Ok(array), Ok(index)) => format!("{array}_{index}"),
+        _ => match std::env::var("SLURM_JOB_ID") {
+            Ok(job) => job,
+            Err(_) => return,
+        },
+    };
+    match slurm_command("scontrol", &["requeue", &task]) {
+        Ok(o) if o.status.success() => eprintln!("rlsweep: requeued Slurm task {task}"),
+        Ok(o) => eprintln!("rlsweep: `scontrol requeue {task}` failed: {}", String::from_utf8_lossy(&o.stderr).trim()),
+        Err(e) => eprintln!("rlsweep: cannot requeue {task}: {e}"),
+    }
+}
+
 fn slurm_command(program: &str, args: &[&str]) -> Result<std::process::Output, Error> {
     Command::new(program).args(args).output().map_err(|source| match source.kind() {
         std::io::ErrorKind::NotFound => Error::Slurm {
@@ -255,7 +276,12 @@ pub fn incomplete(sweep: &Sweep, out: &Path) -> Vec<String> {
                     .and_then(|i| i.reason)
                     .map_or("failed".to_owned(), |reason| format!("failed: {reason}")),
                 RunState::Corrupt => "corrupt".to_owned(),
-                RunState::Running | RunState::Todo => "not complete (task cancelled or killed?)".to_owned(),
+                RunState::Abandoned { checkpoint: Some(e) } => {
+                    format!("not complete: checkpoint after episode {e} (task cancelled or killed? the next sweep resumes it)")
+                }
+                RunState::Abandoned { checkpoint: None } | RunState::Running | RunState::Todo => {
+                    "not complete (task cancelled or killed?)".to_owned()
+                }
             };
             Some(format!("  {}  {} seed {}: {state}", short(&r.id), r.config, r.seed))
         })

@@ -1,12 +1,17 @@
 //! Run folders: `runs/<id>/{spec.json, episodes.csv, tests.csv, run.json}`.
 //!
-//! A run is written into `runs/<id>.partial/` and renamed into place when all
-//! its files are on disk, so a killed process leaves either no folder or a
-//! `.partial` one that never counts. episodes.csv and tests.csv hold no
+//! While a run trains, `runs/<id>.partial/` holds its lock (the trainer's
+//! pid and host; see [`crate::lock`]) and its checkpoints. The finished run is
+//! written into `runs/<id>.partial.<host>-<pid>/` and renamed to `runs/<id>/`
+//! when all its files are on disk, then the `.partial` folder is removed: a
+//! killed process leaves either no run folder or `.partial` ones that never
+//! count, and a later start resumes from the checkpoint there. episodes.csv and tests.csv hold no
 //! wall-clock time: they are byte-identical when a run is repeated. Times,
 //! versions and the CPU go to run.json, with the SHA-256 of both CSVs.
 
+use crate::checkpoint;
 use crate::integrity::{self, Stored};
+use crate::lock::{self, Lock};
 use crate::provenance::{self, Cpu};
 use crate::spec::{self, RunSpec};
 use crate::train::RunResult;
@@ -48,6 +53,14 @@ pub struct Versions {
     pub libtorch: String,
     /// The stored format version (also hashed into the run id).
     pub format: u32,
+    /// [`spec::TRAJECTORY_VERSION`] of the binary that trained the run (runs
+    /// stored before it was recorded computed version 1).
+    #[serde(default = "first_trajectory")]
+    pub trajectory: u32,
+}
+
+fn first_trajectory() -> u32 {
+    1
 }
 
 /// The contents of run.json.
@@ -94,6 +107,17 @@ pub fn run_dir(out: &Path, id: &str) -> PathBuf {
 pub fn read_info(out: &Path, id: &str) -> Option<RunInfo> {
     let text = fs::read_to_string(run_dir(out, id).join(RUN_JSON)).ok()?;
     serde_json::from_str(&text).ok()
+}
+
+/// Whether `<out>/runs/<id>` holds a completed run made by another trajectory
+/// version than this binary's (the number it was made with).
+pub fn stale(out: &Path, id: &str) -> Option<u32> {
+    match integrity::inspect(out, id) {
+        Stored::Intact(info) if info.status == Status::Completed && info.versions.trajectory != spec::TRAJECTORY_VERSION => {
+            Some(info.versions.trajectory)
+        }
+        _ => None,
+    }
 }
 
 /// Whether `<out>/runs/<id>` holds a completed run whose files match its run.json.
@@ -183,7 +207,7 @@ pub fn write_run(
     let id = spec::run_id(spec);
     let runs = out.join("runs");
     fs::create_dir_all(&runs).map_err(io_err(&runs))?;
-    let partial = runs.join(format!("{id}.partial.{}-{}", hostname(), std::process::id()));
+    let partial = runs.join(format!("{id}.partial.{}-{}", lock::hostname(), std::process::id()));
     if partial.exists() {
         fs::remove_dir_all(&partial).map_err(io_err(&partial))?;
     }
@@ -217,6 +241,7 @@ pub fn write_run(
             rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
             libtorch: provenance::LIBTORCH_VERSION.to_owned(),
             format: spec::FORMAT_VERSION,
+            trajectory: spec::TRAJECTORY_VERSION,
         },
         cpu: provenance::cpu(),
     };
@@ -237,18 +262,13 @@ pub fn write_run(
             fs::remove_dir_all(&old).map_err(io_err(&old))?;
         }
     }
-    // The in-flight marker of begin_run has done its work.
-    let _ = fs::remove_dir(runs.join(format!("{id}.partial")));
+    // The in-flight folder (lock, checkpoints) of begin_run has done its work.
+    let _ = fs::remove_dir_all(partial_dir(out, &id));
     // Make the rename itself durable.
     if let Ok(d) = File::open(&runs) {
         let _ = d.sync_all();
     }
     Ok(dir)
-}
-
-/// This machine's host name (for names of temporary folders on shared filesystems).
-fn hostname() -> String {
-    fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_owned()).unwrap_or_else(|_| "host".into())
 }
 
 /// The copy of the sweep file in a sweep folder.
@@ -265,7 +285,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
 }
 
 /// Makes `out` a sweep folder: writes sweep.yaml and plan.json, and removes
-/// what killed runs left behind (`runs/*.partial`, `runs/*.replaced-*`).
+/// what killed runs left behind — `.partial` folders of runs nobody trains
+/// (kept when they hold a checkpoint: the run resumes from it), half-written
+/// run folders, folders a replacement moved aside.
 pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: &str) -> Result<(), Error> {
     let runs = out.join("runs");
     fs::create_dir_all(&runs).map_err(io_err(&runs))?;
@@ -275,10 +297,18 @@ pub fn prepare_sweep_dir(out: &Path, sweep: &crate::spec::sweep::Sweep, source: 
     write_atomic(&out.join(PLAN_JSON), plan.as_bytes())?;
     for entry in fs::read_dir(&runs).map_err(io_err(&runs))?.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        if name.contains(".partial") || name.contains(".replaced-") {
-            let path = entry.path();
-            fs::remove_dir_all(&path).map_err(io_err(&path))?;
+        if !(name.contains(".partial") || name.contains(".replaced-")) {
+            continue;
         }
+        let id = name.split('.').next().unwrap_or_default();
+        if lock::is_held(&partial_dir(out, id).join(RUN_LOCK)) {
+            continue; // trained right now (another process, another node)
+        }
+        let path = entry.path();
+        if name.ends_with(".partial") && checkpoint::episode_in(&path).is_some() {
+            continue;
+        }
+        fs::remove_dir_all(&path).map_err(io_err(&path))?;
     }
     Ok(())
 }
@@ -298,11 +328,72 @@ pub fn read_plan(out: &Path) -> Result<crate::spec::sweep::Sweep, Error> {
     })
 }
 
-/// Marks a run as in flight: creates `runs/<id>.partial/` (removed again by
-/// [`write_run`]'s rename, or by the next [`prepare_sweep_dir`]).
-pub fn begin_run(out: &Path, id: &str) -> Result<(), Error> {
-    let partial = out.join("runs").join(format!("{id}.partial"));
-    fs::create_dir_all(&partial).map_err(io_err(&partial))
+/// The lock file in a run's `.partial` folder.
+pub const RUN_LOCK: &str = "lock";
+
+/// `<out>/runs/<id>.partial`: the in-flight folder of a run (lock, checkpoints).
+pub fn partial_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(format!("{id}.partial"))
+}
+
+/// A run this process trains: its `.partial` folder, locked until dropped.
+#[derive(Debug)]
+pub struct InFlight {
+    dir: PathBuf,
+    _lock: Lock,
+}
+
+impl InFlight {
+    /// The `.partial` folder, where checkpoints go.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The newest usable checkpoint of run `id` here; each unusable one is
+    /// reported on stderr (and the one before it, or a fresh start, is used).
+    pub fn resume(&self, id: &str) -> Option<crate::train::Resume> {
+        let (_, bytes) = checkpoint::newest(&self.dir, id, spec::TRAJECTORY_VERSION, |path, why| {
+            eprintln!("rlsweep: ignoring checkpoint {}: {why}", path.display());
+        })?;
+        let path = self.dir.join(checkpoint::FILE);
+        Some(crate::train::Resume { path, bytes })
+    }
+}
+
+/// What [`begin_run`] found.
+#[derive(Debug)]
+pub enum Begun {
+    /// The run is this process's to train.
+    Mine(InFlight),
+    /// Another live process trains it (the lock's holder, as it wrote itself).
+    Busy(String),
+}
+
+/// Marks a run as in flight: creates `runs/<id>.partial/` and takes its lock
+/// (the folder goes with [`write_run`]; an abandoned one is cleaned, or
+/// resumed from, by the next start).
+pub fn begin_run(out: &Path, id: &str) -> Result<Begun, Error> {
+    let partial = partial_dir(out, id);
+    fs::create_dir_all(&partial).map_err(io_err(&partial))?;
+    let path = partial.join(RUN_LOCK);
+    Ok(match lock::try_lock(&path).map_err(io_err(&path))? {
+        Ok(lock) => Begun::Mine(InFlight { dir: partial, _lock: lock }),
+        Err(owner) => Begun::Busy(owner),
+    })
+}
+
+/// The sweep folder's writer lock.
+pub const SWEEP_LOCK: &str = "sweep.lock";
+
+/// Takes `out`'s writer lock (creating `out`): one `rlsweep sweep` per folder.
+/// [`Error::SweepBusy`] names the live holder; a killed holder leaves no lock.
+pub fn lock_sweep(out: &Path) -> Result<Lock, Error> {
+    fs::create_dir_all(out).map_err(io_err(out))?;
+    let path = out.join(SWEEP_LOCK);
+    match lock::try_lock(&path).map_err(io_err(&path))? {
+        Ok(lock) => Ok(lock),
+        Err(owner) => Err(Error::SweepBusy { dir: out.to_owned(), owner }),
+    }
 }
 
 /// Where a run of a sweep folder stands.
@@ -314,8 +405,14 @@ pub enum RunState {
     Failed,
     /// A run folder whose files do not match its run.json (see [`integrity`]).
     Corrupt,
-    /// In flight (or interrupted: a `.partial` folder without a complete run).
+    /// Being trained: its `.partial` folder is locked by a live process.
     Running,
+    /// Started and left: a `.partial` folder nobody holds, with the episode of
+    /// its newest checkpoint (the next start resumes there) or none.
+    Abandoned {
+        /// Episodes done in the newest checkpoint.
+        checkpoint: Option<usize>,
+    },
     /// Not started.
     Todo,
 }
@@ -324,7 +421,10 @@ pub enum RunState {
 pub fn run_state(out: &Path, id: &str) -> RunState {
     match integrity::inspect(out, id) {
         Stored::Intact(info) if info.status == Status::Completed => RunState::Done,
-        _ if out.join("runs").join(format!("{id}.partial")).is_dir() => RunState::Running,
+        _ if lock::is_held(&partial_dir(out, id).join(RUN_LOCK)) => RunState::Running,
+        _ if partial_dir(out, id).is_dir() => {
+            RunState::Abandoned { checkpoint: checkpoint::episode_in(&partial_dir(out, id)) }
+        }
         Stored::Intact(_) => RunState::Failed,
         Stored::Corrupt(_) => RunState::Corrupt,
         Stored::Absent => RunState::Todo,
@@ -347,7 +447,7 @@ pub fn write_manifest(out: &Path) -> Result<(), Error> {
                 if !name.ends_with(".partial") {
                     stack.push(path);
                 }
-            } else if path != out.join(MANIFEST_JSON) && !name.contains(".tmp-") {
+            } else if path != out.join(MANIFEST_JSON) && path != out.join(SWEEP_LOCK) && !name.contains(".tmp-") {
                 let bytes = fs::read(&path).map_err(io_err(&path))?;
                 let rel = path.strip_prefix(out).unwrap_or(&path).to_string_lossy().into_owned();
                 files.insert(rel, sha256_hex(&bytes));

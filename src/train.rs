@@ -9,15 +9,20 @@
 //! episodes, a test phase runs `test.n_tests` episodes with the deterministic
 //! policy on separate environments, all in lockstep (one batched forward pass
 //! per step).
+//!
+//! A run can be stopped and checkpointed at any episode boundary and resumed
+//! from there ([`train_with`]); the resumed run writes the same bytes.
 
 use crate::agents::{self, ActionBounds, Agent, Update};
+use crate::checkpoint::{self, Corrupt, Header, StateReader, StateWriter};
 use crate::envs::{self, Env};
-use crate::replay::{self, Batch, Transition};
+use crate::replay::{self, Batch, ReplayBuffer, Transition};
 use crate::rng::{self, Rng, Stream};
-use crate::spec::RunSpec;
+use crate::spec::{self, RunSpec};
 use crate::Error;
 use rand::Rng as _;
 use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One training episode, a row of episodes.csv.
@@ -82,49 +87,192 @@ pub struct Progress {
 /// `failure` set; only set-up errors (libtorch refusing to build the agent) are `Err`.
 pub fn train(spec: &RunSpec, progress: impl FnMut(Progress)) -> Result<RunResult, Error> {
     let never = AtomicBool::new(false);
-    Ok(train_until(spec, progress, &never)?.expect("never stopped"))
+    match train_with(spec, progress, Control { stop: &never, checkpoints: None, resume: None })? {
+        Ended::Finished(result) => Ok(result),
+        Ended::Stopped { .. } => unreachable!("never stopped"),
+    }
 }
 
-/// [`train`], abandoned (`Ok(None)`) at the end of the first episode after `stop` is set.
-pub fn train_until(
-    spec: &RunSpec,
-    mut progress: impl FnMut(Progress),
-    stop: &AtomicBool,
-) -> Result<Option<RunResult>, Error> {
+/// How a run is driven from outside: stop requests, checkpoints, resumption.
+pub struct Control<'a> {
+    /// Set (by a signal handler) to stop at the end of the current episode.
+    pub stop: &'a AtomicBool,
+    /// Folder for checkpoints (the run's `.partial` folder): written every
+    /// `spec.checkpoint.every_n_episodes` episodes and when stopped. `None`: never.
+    pub checkpoints: Option<&'a Path>,
+    /// A checkpoint (the file's bytes) to continue from.
+    pub resume: Option<Resume>,
+}
+
+/// A checkpoint to continue a run from.
+pub struct Resume {
+    /// Where it was read (for messages).
+    pub path: PathBuf,
+    /// The whole file, as [`checkpoint::decode`] takes it.
+    pub bytes: Vec<u8>,
+}
+
+/// How [`train_with`] ended.
+#[derive(Debug)]
+pub enum Ended {
+    /// Every episode ran, or the run failed (see [`RunResult::failure`]).
+    Finished(RunResult),
+    /// Stopped at the end of episode `episode` on request; `checkpoint` is the
+    /// file written there (`None` without a checkpoint folder).
+    Stopped { episode: usize, checkpoint: Option<PathBuf> },
+}
+
+/// Everything a run carries from one episode to the next.
+struct State {
+    env_rng: Rng,
+    explore_rng: Rng,
+    replay_rng: Rng,
+    test_rng: Rng,
+    update_rng: Rng,
+    agent: Box<dyn Agent>,
+    buffer: Box<dyn ReplayBuffer>,
+    result: RunResult,
+}
+
+impl State {
+    fn fresh(spec: &RunSpec, obs_dim: usize, act_dim: usize, bounds: &ActionBounds) -> Result<State, Error> {
+        let agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init))?;
+        let metric_names = agent.metric_names().to_vec();
+        Ok(State {
+            env_rng: rng::stream(spec.seed, Stream::Env),
+            explore_rng: rng::stream(spec.seed, Stream::Explore),
+            replay_rng: rng::stream(spec.seed, Stream::Replay),
+            test_rng: rng::stream(spec.seed, Stream::Test),
+            update_rng: rng::stream(spec.seed, Stream::Update),
+            agent,
+            buffer: replay::make(spec, obs_dim, act_dim),
+            result: RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None },
+        })
+    }
+
+    fn rngs(&self) -> [&Rng; 5] {
+        [&self.env_rng, &self.explore_rng, &self.replay_rng, &self.test_rng, &self.update_rng]
+    }
+
+    fn save(&self) -> StateWriter {
+        let mut w = StateWriter::default();
+        w.section("generators");
+        self.rngs().into_iter().for_each(|r| w.rng(r));
+        w.section("agent");
+        self.agent.save(&mut w);
+        w.section("replay");
+        self.buffer.save(&mut w);
+        w.section("episodes");
+        w.u64(self.result.episodes.len() as u64);
+        for e in &self.result.episodes {
+            w.u64(e.episode as u64);
+            w.u64(e.steps as u64);
+            w.f64(e.ret);
+            w.f64(e.running_mean_100);
+            let metrics: Vec<f64> = e.metrics.iter().map(|m| m.unwrap_or(f64::NAN)).collect();
+            let present: Vec<f64> = e.metrics.iter().map(|m| if m.is_some() { 1.0 } else { 0.0 }).collect();
+            w.f64s(&metrics);
+            w.f64s(&present);
+        }
+        w.section("tests");
+        w.u64(self.result.tests.len() as u64);
+        for t in &self.result.tests {
+            w.u64(t.episode as u64);
+            w.f64s(&[t.mean, t.std, t.min, t.max, t.mean_steps]);
+        }
+        w
+    }
+
+    /// Restores a fresh state from `r`, which must hold exactly `episode` episodes.
+    fn restore(&mut self, r: &mut StateReader<'_>, episode: usize) -> Result<(), Corrupt> {
+        r.section("generators")?;
+        self.env_rng = r.rng()?;
+        self.explore_rng = r.rng()?;
+        self.replay_rng = r.rng()?;
+        self.test_rng = r.rng()?;
+        self.update_rng = r.rng()?;
+        r.section("agent")?;
+        self.agent.restore(r)?;
+        r.section("replay")?;
+        self.buffer.restore(r)?;
+        r.section("episodes")?;
+        let n = r.usize()?;
+        if n != episode {
+            return Err(Corrupt(format!("{n} episodes recorded, the header says {episode}")));
+        }
+        let width = self.result.metric_names.len();
+        for _ in 0..n {
+            let (episode, steps, ret, running_mean_100) = (r.usize()?, r.usize()?, r.f64()?, r.f64()?);
+            let (values, present) = (r.f64s()?, r.f64s()?);
+            if values.len() != width || present.len() != width {
+                return Err(Corrupt(format!("an episode with {} metrics, expected {width}", values.len())));
+            }
+            let metrics = values.iter().zip(&present).map(|(&v, &p)| (p == 1.0).then_some(v)).collect();
+            self.result.episodes.push(EpisodeRecord { episode, steps, ret, running_mean_100, metrics });
+        }
+        r.section("tests")?;
+        for _ in 0..r.usize()? {
+            let episode = r.usize()?;
+            let v = r.f64s()?;
+            let [mean, std, min, max, mean_steps] = v[..] else {
+                return Err(Corrupt(format!("a test phase of {} values, expected 5", v.len())));
+            };
+            self.result.tests.push(TestRecord { episode, mean, std, min, max, mean_steps });
+        }
+        Ok(())
+    }
+}
+
+/// [`train`], driven by `control`: resumed from its checkpoint, checkpointed
+/// periodically, stopped at the end of the first episode after `stop` is set.
+/// A checkpoint that cannot be restored is reported on stderr and the run
+/// starts afresh.
+pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: Control<'_>) -> Result<Ended, Error> {
     crate::runtime::flush_denormals();
     let mut env = envs::make(spec.env, spec.episode_max_len);
     let mut test_envs: Vec<Box<dyn Env>> =
         (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();
     let (obs_dim, act_dim) = (env.observation_dim(), env.action_dim());
     let bounds = ActionBounds { low: env.action_low().to_vec(), high: env.action_high().to_vec() };
+    let run_id = spec::run_id(spec);
 
-    let mut env_rng = rng::stream(spec.seed, Stream::Env);
-    let mut explore_rng = rng::stream(spec.seed, Stream::Explore);
-    let mut replay_rng = rng::stream(spec.seed, Stream::Replay);
-    let mut test_rng = rng::stream(spec.seed, Stream::Test);
-    let mut update_rng = rng::stream(spec.seed, Stream::Update);
-    let mut agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init))?;
-    let mut buffer = replay::make(spec, obs_dim, act_dim);
-
-    let metric_names = agent.metric_names().to_vec();
-    let mut result = RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None };
-    let mut last_100: VecDeque<f64> = VecDeque::with_capacity(100);
+    let mut state = State::fresh(spec, obs_dim, act_dim, &bounds)?;
+    let mut done = 0;
+    if let Some(resume) = &control.resume {
+        let restored = checkpoint::decode(&resume.bytes).and_then(|(header, bytes)| {
+            if header.run_id != run_id || header.episode > spec.episodes {
+                return Err(Corrupt(format!("it is of run {} at episode {}", header.run_id, header.episode)));
+            }
+            let mut r = checkpoint::reader(bytes);
+            state.restore(&mut r, header.episode)?;
+            r.finish()?;
+            Ok(header.episode)
+        });
+        match restored {
+            Ok(episode) => done = episode,
+            Err(why) => {
+                eprintln!("rlsweep: ignoring checkpoint {}: {why}; the run starts afresh", resume.path.display());
+                state = State::fresh(spec, obs_dim, act_dim, &bounds)?;
+            }
+        }
+    }
+    let mut last_100: VecDeque<f64> = state.result.episodes.iter().rev().take(100).rev().map(|e| e.ret).collect();
     let mut batch = Batch::default();
     let mut update = Update::default();
 
-    for episode in 1..=spec.episodes {
-        let mut obs = env.reset(&mut env_rng);
-        agent.start_episode();
+    for episode in done + 1..=spec.episodes {
+        let mut obs = env.reset(&mut state.env_rng);
+        state.agent.start_episode();
         let (mut ret, mut steps) = (0.0, 0);
-        let mut metric_sums = vec![(0.0, 0usize); result.metric_names.len()];
+        let mut metric_sums = vec![(0.0, 0usize); state.result.metric_names.len()];
         loop {
             let action = if episode <= spec.random_episodes {
-                uniform_action(&bounds, &mut explore_rng)
+                uniform_action(&bounds, &mut state.explore_rng)
             } else {
-                agent.explore(&obs, episode, &mut explore_rng)
+                state.agent.explore(&obs, episode, &mut state.explore_rng)
             };
             let step = env.step(&action);
-            buffer.push(Transition {
+            state.buffer.push(Transition {
                 obs: &obs,
                 action: &action,
                 reward: step.reward as f32,
@@ -133,11 +281,11 @@ pub fn train_until(
             });
             ret += step.reward;
             steps += 1;
-            if buffer.len() >= spec.replay_min_size {
+            if state.buffer.len() >= spec.replay_min_size {
                 for _ in 0..spec.n_updates_per_step {
-                    buffer.sample(spec.batch_size, &mut replay_rng, &mut batch);
-                    agent.update(&batch, &mut update_rng, &mut update);
-                    buffer.update_priorities(&batch.indices, &update.td_errors);
+                    state.buffer.sample(spec.batch_size, &mut state.replay_rng, &mut batch);
+                    state.agent.update(&batch, &mut state.update_rng, &mut update);
+                    state.buffer.update_priorities(&batch.indices, &update.td_errors);
                     for ((sum, count), m) in metric_sums.iter_mut().zip(&update.metrics) {
                         if let Some(m) = m {
                             *sum += m;
@@ -159,7 +307,7 @@ pub fn train_until(
         let metrics: Vec<Option<f64>> =
             metric_sums.iter().map(|&(sum, count)| (count > 0).then(|| sum / count as f64)).collect();
         let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
-        result.episodes.push(EpisodeRecord {
+        state.result.episodes.push(EpisodeRecord {
             episode,
             steps,
             ret,
@@ -167,27 +315,38 @@ pub fn train_until(
             metrics,
         });
         if non_finite {
-            result.failure = Some(format!("non-finite return or loss in episode {episode}: the run diverged"));
-            return Ok(Some(result));
+            state.result.failure = Some(format!("non-finite return or loss in episode {episode}: the run diverged"));
+            return Ok(Ended::Finished(state.result));
         }
 
         let mut test_mean = None;
         if episode % spec.test.every_n_episode == 0 {
-            let record = test_phase(agent.as_ref(), &mut test_envs, &mut test_rng, episode);
+            let record = test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode);
             test_mean = Some(record.mean);
             let finite = record.mean.is_finite();
-            result.tests.push(record);
+            state.result.tests.push(record);
             if !finite {
-                result.failure = Some(format!("non-finite test return after episode {episode}: the run diverged"));
-                return Ok(Some(result));
+                state.result.failure = Some(format!("non-finite test return after episode {episode}: the run diverged"));
+                return Ok(Ended::Finished(state.result));
             }
         }
         progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean });
-        if stop.load(Ordering::Relaxed) {
-            return Ok(None);
+        if episode == spec.episodes {
+            break;
+        }
+        let stop = control.stop.load(Ordering::SeqCst);
+        let every = spec.checkpoint.every_n_episodes;
+        let due = every > 0 && episode % every == 0;
+        let mut written = None;
+        if let Some(dir) = control.checkpoints.filter(|_| stop || due) {
+            let header = Header { run_id: run_id.clone(), trajectory: spec::TRAJECTORY_VERSION, episode };
+            written = Some(checkpoint::write(dir, &checkpoint::encode(&header, state.save()))?);
+        }
+        if stop {
+            return Ok(Ended::Stopped { episode, checkpoint: written });
         }
     }
-    Ok(Some(result))
+    Ok(Ended::Finished(state.result))
 }
 
 /// A uniformly random action within the bounds.

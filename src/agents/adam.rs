@@ -13,6 +13,7 @@
 //! gradients by hand (written-out backward passes, no autograd) and hand them
 //! to [`Adam::step_with`] as plain numbers.
 
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use tch::{Kind, Tensor};
 
 /// β₁, β₂, ε: PyTorch's defaults (and the study's).
@@ -87,6 +88,28 @@ impl Adam {
             let theta = unsafe { std::slice::from_raw_parts_mut(param.data_ptr() as *mut f32, n) };
             constants.update(theta, grad, m, v);
         }
+    }
+}
+
+/// The moments and the step count (the parameters are saved with their networks).
+impl Persist for Adam {
+    fn save(&self, w: &mut StateWriter) {
+        w.section("adam");
+        w.u64(self.step as u64);
+        for Moments { m, v, .. } in &self.params {
+            w.f32s(m);
+            w.f32s(v);
+        }
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        r.section("adam")?;
+        self.step = i32::try_from(r.u64()?).map_err(|_| Corrupt("Adam step count out of range".into()))?;
+        for Moments { m, v, .. } in &mut self.params {
+            r.f32s_into("Adam m", m)?;
+            r.f32s_into("Adam v", v)?;
+        }
+        Ok(())
     }
 }
 

@@ -20,6 +20,7 @@ use super::adam::Adam;
 use super::nets::{self, Mlp, QNetwork, SoftUpdate};
 use super::noise::{self, OrnsteinUhlenbeck};
 use super::{ActionBounds, Agent, Update};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, RunSpec};
@@ -39,7 +40,7 @@ pub struct Ddpg {
     actor_soft: SoftUpdate,
     critic_soft: SoftUpdate,
     // The stores own the variables; kept alive with the agent.
-    _stores: [VarStore; 4],
+    stores: [VarStore; 4],
     bounds: ActionBounds,
     action_scale: Vec<f32>,
     action_bias: Vec<f32>,
@@ -79,7 +80,7 @@ impl Ddpg {
             critic_target,
             actor_opt,
             critic_opt,
-            _stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
+            stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
             bounds,
@@ -94,6 +95,23 @@ impl Ddpg {
     /// μ(s) for `rows` observations: tanh output scaled to the action bounds.
     fn policy(&self, net: &Mlp, s: &[f32], rows: usize) -> Vec<f32> {
         nets::squash(&net.forward(s, rows), &self.action_scale, &self.action_bias)
+    }
+}
+
+/// Networks and targets, both optimisers, the noise process.
+impl Persist for Ddpg {
+    fn save(&self, w: &mut StateWriter) {
+        nets::save_stores(&self.stores, w);
+        self.actor_opt.save(w);
+        self.critic_opt.save(w);
+        self.noise.save(w);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        nets::restore_stores(&self.stores, r)?;
+        self.actor_opt.restore(r)?;
+        self.critic_opt.restore(r)?;
+        self.noise.restore(r)
     }
 }
 

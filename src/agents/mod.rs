@@ -15,6 +15,7 @@ pub use ddpg::Ddpg;
 pub use sac::Sac;
 pub use td3::Td3;
 
+use crate::checkpoint::Persist;
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
@@ -50,8 +51,9 @@ pub struct Update {
     pub metrics: Vec<Option<f64>>,
 }
 
-/// A learning agent, as the training loop drives it.
-pub trait Agent: Send {
+/// A learning agent, as the training loop drives it; its whole learning
+/// state goes into checkpoints ([`Persist`]).
+pub trait Agent: Send + Persist {
     /// Names of the per-update metrics (losses, α …), the extra columns of episodes.csv.
     fn metric_names(&self) -> &'static [&'static str];
     /// The deterministic (test-phase) action for each observation of a batch

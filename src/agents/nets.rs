@@ -10,6 +10,7 @@
 //! ∂L/∂b = Σ_rows g, g ← (g W) ⊙ 1[h > 0]) and checked against autograd.
 
 use super::blas::gemm;
+use crate::checkpoint::{Corrupt, StateReader, StateWriter};
 use crate::rng::Rng;
 use rand::Rng as _;
 use tch::nn::{self, VarStore};
@@ -788,6 +789,37 @@ pub fn to_vec(t: &Tensor) -> Vec<f32> {
         return values(t, n).to_vec();
     }
     Vec::<f32>::try_from(t.to_kind(Kind::Float).flatten(0, -1)).expect("a float tensor converts to Vec<f32>")
+}
+
+/// Appends every variable of `stores`, store by store, by name.
+pub fn save_stores(stores: &[VarStore], w: &mut StateWriter) {
+    for (i, store) in stores.iter().enumerate() {
+        w.section(&format!("store {i}"));
+        for (name, t) in sorted_variables(store) {
+            w.section(&name);
+            w.f32s(&to_vec(&t));
+        }
+    }
+}
+
+/// Restores what [`save_stores`] wrote into stores of the same shapes.
+pub fn restore_stores(stores: &[VarStore], r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+    for (i, store) in stores.iter().enumerate() {
+        r.section(&format!("store {i}"))?;
+        for (name, mut t) in sorted_variables(store) {
+            r.section(&name)?;
+            let mut values = vec![0.0f32; t.numel()];
+            r.f32s_into(&name, &mut values)?;
+            tch::no_grad(|| t.copy_(&Tensor::from_slice(&values).view_as(&t)));
+        }
+    }
+    Ok(())
+}
+
+fn sorted_variables(store: &VarStore) -> Vec<(String, Tensor)> {
+    let mut vars: Vec<(String, Tensor)> = store.variables().into_iter().collect();
+    vars.sort_by(|a, b| a.0.cmp(&b.0));
+    vars
 }
 
 /// A fresh variable store on the CPU.

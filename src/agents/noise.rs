@@ -2,6 +2,7 @@
 //!
 //! All draws come from the generator passed in (the run's own).
 
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, OuSpec};
 use rand::Rng as _;
@@ -35,6 +36,23 @@ impl OrnsteinUhlenbeck {
             *x += self.theta * (self.mu - *x) + self.sigma * n;
         }
         &self.state
+    }
+}
+
+impl Persist for OrnsteinUhlenbeck {
+    fn save(&self, w: &mut StateWriter) {
+        w.section("ou");
+        w.f64s(&self.state);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        r.section("ou")?;
+        let state = r.f64s()?;
+        if state.len() != self.state.len() {
+            return Err(Corrupt(format!("OU noise of {} components, expected {}", state.len(), self.state.len())));
+        }
+        self.state = state;
+        Ok(())
     }
 }
 

@@ -28,6 +28,7 @@
 use super::adam::Adam;
 use super::nets::{self, default_bound, Mlp, SoftUpdate, Trace, TwinQ};
 use super::{ActionBounds, Agent, Update};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
@@ -49,7 +50,7 @@ pub struct Sac {
     log_alpha: Tensor,
     alpha_opt: Option<Adam>,
     target_entropy: f64,
-    _stores: [VarStore; 4],
+    stores: [VarStore; 4],
     /// (high − low)/2 and (high + low)/2 per action component.
     scale: Vec<f32>,
     bias: Vec<f32>,
@@ -113,7 +114,7 @@ impl Sac {
             log_alpha,
             alpha_opt,
             target_entropy: spec.target_entropy.unwrap_or(-(act_dim as f64)),
-            _stores: [actor_vs, critic_vs, critic_target_vs, alpha_vs],
+            stores: [actor_vs, critic_vs, critic_target_vs, alpha_vs],
             bias: bounds.bias(),
             scale: bounds.scale(),
             obs_dim,
@@ -247,6 +248,33 @@ fn alpha_loss(log_alpha: &Tensor, log_prob: &Tensor, target_entropy: f64) -> Ten
 fn alpha_grad(log_probs: &[f64], target_entropy: f64) -> Vec<f32> {
     let per_sample = -1.0f32 / log_probs.len() as f32;
     vec![log_probs.iter().map(|&l| per_sample * (l as f32 + target_entropy as f32)).fold(0.0, |s, x| s + x)]
+}
+
+/// Networks, target critics and log α (all in the stores), the optimisers,
+/// the update count (the target interval's phase).
+impl Persist for Sac {
+    fn save(&self, w: &mut StateWriter) {
+        nets::save_stores(&self.stores, w);
+        self.actor_opt.save(w);
+        self.critic_opt.save(w);
+        if let Some(opt) = &self.alpha_opt {
+            opt.save(w);
+        }
+        w.section("sac");
+        w.u64(self.updates as u64);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        nets::restore_stores(&self.stores, r)?;
+        self.actor_opt.restore(r)?;
+        self.critic_opt.restore(r)?;
+        if let Some(opt) = &mut self.alpha_opt {
+            opt.restore(r)?;
+        }
+        r.section("sac")?;
+        self.updates = r.usize()?;
+        Ok(())
+    }
 }
 
 impl Agent for Sac {

@@ -23,6 +23,7 @@ use super::ddpg::FINAL_LAYER_INIT;
 use super::nets::{self, Mlp, SoftUpdate, TwinQ};
 use super::noise::Gaussian;
 use super::{ActionBounds, Agent, Update};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::RunSpec;
@@ -38,7 +39,7 @@ pub struct Td3 {
     critic_opt: Adam,
     actor_soft: SoftUpdate,
     critic_soft: SoftUpdate,
-    _stores: [VarStore; 4],
+    stores: [VarStore; 4],
     bounds: ActionBounds,
     action_scale: Vec<f32>,
     action_bias: Vec<f32>,
@@ -79,7 +80,7 @@ impl Td3 {
             actor_target,
             critic,
             critic_target,
-            _stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
+            stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
             action_scale: bounds.scale(),
             action_bias: bounds.bias(),
             bounds,
@@ -115,6 +116,26 @@ impl Td3 {
             .map(|(i, (pi, eps))| (pi + eps).max(low[i % k]).min(high[i % k]))
             .collect();
         nets::bellman_target(batch, &self.critic_target.min_q(s2, &a2, n), self.discount)
+    }
+}
+
+/// Networks and targets, both optimisers, the update count (the policy delay's phase).
+impl Persist for Td3 {
+    fn save(&self, w: &mut StateWriter) {
+        nets::save_stores(&self.stores, w);
+        self.actor_opt.save(w);
+        self.critic_opt.save(w);
+        w.section("td3");
+        w.u64(self.updates as u64);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        nets::restore_stores(&self.stores, r)?;
+        self.actor_opt.restore(r)?;
+        self.critic_opt.restore(r)?;
+        r.section("td3")?;
+        self.updates = r.usize()?;
+        Ok(())
     }
 }
 

@@ -10,6 +10,7 @@ pub use ring::Ring;
 pub use sum_tree::SumTree;
 pub use uniform::UniformReplay;
 
+use crate::checkpoint::Persist;
 use crate::rng::Rng;
 use crate::spec::{ReplayKind, RunSpec};
 
@@ -61,7 +62,7 @@ impl Batch {
 }
 
 /// A store of transitions that training samples batches from.
-pub trait ReplayBuffer: Send {
+pub trait ReplayBuffer: Send + Persist {
     /// Stores a transition, overwriting the oldest once full.
     fn push(&mut self, t: Transition<'_>);
     /// Transitions stored.

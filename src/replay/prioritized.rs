@@ -10,6 +10,7 @@
 //! segments of the total priority mass.
 
 use super::{Batch, ReplayBuffer, Ring, SumTree, Transition};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::rng::Rng;
 use crate::spec::PrioritizedSpec;
 use rand::Rng as _;
@@ -99,5 +100,30 @@ impl ReplayBuffer for PrioritizedReplay {
             self.tree.set(i, p);
             self.max_priority = self.max_priority.max(p);
         }
+    }
+}
+
+/// The transitions, their priorities (the tree is rebuilt from its leaves),
+/// the largest priority so far and the frame count of the β schedule.
+impl Persist for PrioritizedReplay {
+    fn save(&self, w: &mut StateWriter) {
+        self.ring.save(w);
+        w.section("priorities");
+        w.f64s(self.tree.leaves(self.ring.len()));
+        w.f64(self.max_priority);
+        w.u64(self.frames);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        self.ring.restore(r)?;
+        r.section("priorities")?;
+        let leaves = r.f64s()?;
+        if leaves.len() != self.ring.len() || leaves.iter().any(|p| !(p.is_finite() && *p >= 0.0)) {
+            return Err(Corrupt(format!("{} priorities for {} transitions, or a bad one", leaves.len(), self.ring.len())));
+        }
+        self.tree.rebuild(&leaves);
+        self.max_priority = r.f64()?;
+        self.frames = r.u64()?;
+        Ok(())
     }
 }

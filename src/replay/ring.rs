@@ -4,6 +4,7 @@
 //! to `capacity` transitions, then the oldest is overwritten.
 
 use super::{Batch, Transition};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 
 /// Transitions (s, a, r, s', done) in flat f32 arrays.
 #[derive(Debug, Clone)]
@@ -99,5 +100,39 @@ impl Ring {
             batch.next_obs.extend_from_slice(&self.next_obs[o..o + self.obs_dim]);
             batch.dones.push(self.dones[i]);
         }
+    }
+}
+
+/// The stored transitions (only the filled part) and the write position.
+impl Persist for Ring {
+    fn save(&self, w: &mut StateWriter) {
+        w.section("ring");
+        w.u64(self.len as u64);
+        w.u64(self.next as u64);
+        for field in [&self.obs, &self.actions, &self.rewards, &self.next_obs, &self.dones] {
+            w.f32s(field);
+        }
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        r.section("ring")?;
+        let (len, next) = (r.usize()?, r.usize()?);
+        if len > self.capacity || next >= self.capacity || (len < self.capacity && next != len) {
+            return Err(Corrupt(format!("replay ring of {len} transitions at {next}, capacity {}", self.capacity)));
+        }
+        let widths = [self.obs_dim, self.action_dim, 1, self.obs_dim, 1];
+        let mut fields: Vec<Vec<f32>> = Vec::with_capacity(5);
+        for width in widths {
+            let field = r.f32s()?;
+            if field.len() != len * width {
+                return Err(Corrupt(format!("replay field of {} values, expected {}", field.len(), len * width)));
+            }
+            fields.push(field);
+        }
+        let mut fields = fields.into_iter();
+        let mut take = || fields.next().expect("five fields");
+        (self.obs, self.actions, self.rewards, self.next_obs, self.dones) = (take(), take(), take(), take(), take());
+        (self.len, self.next) = (len, next);
+        Ok(())
     }
 }

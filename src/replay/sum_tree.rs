@@ -66,6 +66,30 @@ impl SumTree {
     }
 }
 
+impl SumTree {
+    /// The first `n` leaves (the slots written so far).
+    pub fn leaves(&self, n: usize) -> &[f64] {
+        &self.sum[self.leaves..self.leaves + n]
+    }
+
+    /// Sets the first leaves to `values` (the rest unset) and rebuilds every
+    /// inner node from its children — the same numbers [`set`](Self::set)
+    /// leaves there, since each node is always recomputed from its children.
+    pub fn rebuild(&mut self, values: &[f64]) {
+        assert!(values.len() <= self.leaves, "more values than leaves");
+        self.sum.fill(0.0);
+        self.min.fill(f64::INFINITY);
+        for (i, &v) in values.iter().enumerate() {
+            self.sum[self.leaves + i] = v;
+            self.min[self.leaves + i] = v;
+        }
+        for node in (1..self.leaves).rev() {
+            self.sum[node] = self.sum[2 * node] + self.sum[2 * node + 1];
+            self.min[node] = self.min[2 * node].min(self.min[2 * node + 1]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,6 +115,19 @@ mod tests {
                 assert_eq!(tree.get(i), v);
             }
         }
+    }
+
+    #[test]
+    fn a_rebuilt_tree_is_the_updated_tree_bit_for_bit() {
+        let mut rng = rng::seeded(3);
+        let mut tree = SumTree::new(100);
+        for _ in 0..2000 {
+            tree.set(rng.random_range(0..60), rng.random_range(0.0..10.0));
+        }
+        let mut rebuilt = SumTree::new(100);
+        rebuilt.rebuild(tree.leaves(60));
+        assert_eq!(rebuilt.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), tree.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(rebuilt.min, tree.min);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Uniform experience replay: every stored transition equally likely.
 
 use super::{Batch, ReplayBuffer, Ring, Transition};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::rng::Rng;
 use rand::Rng as _;
 
@@ -40,4 +41,14 @@ impl ReplayBuffer for UniformReplay {
     }
 
     fn update_priorities(&mut self, _indices: &[usize], _td_errors: &[f32]) {}
+}
+
+impl Persist for UniformReplay {
+    fn save(&self, w: &mut StateWriter) {
+        self.ring.save(w);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        self.ring.restore(r)
+    }
 }

@@ -5,7 +5,7 @@ mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
-pub use run_spec::{Algorithm, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec};
+pub use run_spec::{Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec};
 
 use crate::Error;
 use serde_json::Value;
@@ -17,11 +17,23 @@ use std::path::Path;
 /// are not mistaken for new ones.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// Version of what a run computes: bump it whenever the same RunSpec would
+/// give different bytes in episodes.csv or tests.csv (a changed update rule,
+/// summation order, generator use or initialisation) — and only then. It is
+/// recorded in every run.json and checkpoint but not hashed into run ids: a
+/// sweep keeps runs of another trajectory version, says so, and redoes them
+/// with `--rerun-stale`; a checkpoint of another version is never resumed.
+pub const TRAJECTORY_VERSION: u32 = 1;
+
 /// The canonical JSON of a spec: keys sorted at every level, no whitespace,
 /// numbers as serde_json prints them (shortest round-trip form), so two files
 /// that resolve to the same run give the same bytes.
+///
+/// `checkpoint` is left out: it says when state is saved, not what the run
+/// computes (a resumed run writes the same bytes), so it is not part of the id.
 pub fn canonical_json(spec: &RunSpec) -> String {
-    let value = serde_json::to_value(spec).expect("a RunSpec always serialises");
+    let mut value = serde_json::to_value(spec).expect("a RunSpec always serialises");
+    value.as_object_mut().expect("a RunSpec is an object").remove("checkpoint");
     let mut out = String::new();
     write_canonical(&value, &mut out);
     out

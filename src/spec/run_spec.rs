@@ -251,6 +251,24 @@ pub struct RunSpec {
     pub target_noise_clip: f64,
     /// TD3: std of the Gaussian exploration noise, in units of the action scale.
     pub exploration_noise: f64,
+    /// When the run saves its state (not part of the run id).
+    pub checkpoint: CheckpointSpec,
+}
+
+/// Periodic checkpoints of a run (see [`crate::checkpoint`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CheckpointSpec {
+    /// Write a checkpoint after every this many training episodes; 0: only
+    /// when the process is asked to stop (SIGINT, SIGTERM, SIGUSR1).
+    #[serde(deserialize_with = "count")]
+    pub every_n_episodes: usize,
+}
+
+impl Default for CheckpointSpec {
+    fn default() -> Self {
+        CheckpointSpec { every_n_episodes: 0 }
+    }
 }
 
 impl Default for RunSpec {
@@ -285,6 +303,7 @@ impl Default for RunSpec {
             target_noise: 0.2,
             target_noise_clip: 0.5,
             exploration_noise: 0.1,
+            checkpoint: CheckpointSpec::default(),
         }
     }
 }

@@ -499,7 +499,7 @@ impl Validator {
 }
 
 /// RunSpec fields that are themselves structs (may be written nested).
-const STRUCT_FIELDS: [&str; 4] = ["test", "epsilon", "ou", "prioritized"];
+const STRUCT_FIELDS: [&str; 5] = ["test", "epsilon", "ou", "prioritized", "checkpoint"];
 
 /// Every settable leaf field of a RunSpec, as a dotted path.
 fn leaf_fields() -> Vec<String> {

@@ -1,0 +1,46 @@
+//! Stop requests: SIGINT (Ctrl-C), SIGTERM (a scheduler's kill) and SIGUSR1
+//! (Slurm's warning before a time limit) all ask the runs in flight to stop at
+//! the end of their current episode and checkpoint there.
+
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
+static STOP: AtomicBool = AtomicBool::new(false);
+static LAST: AtomicI32 = AtomicI32::new(0);
+
+extern "C" fn on_signal(signal: libc::c_int) {
+    // Only atomic stores: all a signal handler may safely do.
+    LAST.store(signal, Ordering::SeqCst);
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Installs the handlers (idempotent) and clears any earlier request.
+pub fn install() {
+    STOP.store(false, Ordering::SeqCst);
+    LAST.store(0, Ordering::SeqCst);
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGUSR1] {
+        // SAFETY: the handler only stores to atomics (async-signal-safe);
+        // sigaction is given a zeroed, then filled, struct of its own type.
+        unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            action.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(signal, &action, std::ptr::null_mut());
+        }
+    }
+}
+
+/// The flag the training loops poll at episode boundaries.
+pub fn stop_flag() -> &'static AtomicBool {
+    &STOP
+}
+
+/// Whether a stop was requested.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
+/// Whether the last stop request was SIGUSR1 (a time-limit warning).
+pub fn warned_of_time_limit() -> bool {
+    LAST.load(Ordering::SeqCst) == libc::SIGUSR1
+}

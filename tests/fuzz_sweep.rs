@@ -1,6 +1,11 @@
 //! The sweep parser and planner never panic, whatever the input: proptest over
 //! random YAML documents built from the schema's vocabulary, over mutations of
-//! the shipped sweep files, and over arbitrary text.
+//! the shipped sweep files, and over arbitrary text. Structure-aware mutations
+//! (tabs, null and empty keys, keys of other types, duplicate keys across flow
+//! and block style, stray document markers) check more: a file either plans
+//! exactly what it says — libyaml (serde_norway) reads it as valid YAML with
+//! the same keys, nesting and list lengths, and the plan has seeds × grid
+//! runs — or is refused with problems located inside the file.
 //!
 //! The default suite runs a few hundred cases of each. For a long run, set a
 //! time budget: `cargo xtask fuzz 600` (= `RLSWEEP_FUZZ_SECONDS=600 cargo test
@@ -10,6 +15,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use rlsweep::spec::sweep::parse_sweep;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// A YAML value tree to render.
@@ -121,13 +127,16 @@ fn plan(text: &str) {
     let _ = parse_sweep(text, Path::new("fuzz.yaml"));
 }
 
+/// The tests of this file that share a time budget.
+const TESTS: u64 = 4;
+
 /// Runs `strategy` for `cases` cases, or repeatedly until the time budget is spent.
 fn run<S: Strategy>(name: &str, strategy: S, check: impl Fn(S::Value) + Copy)
 where
     S::Value: std::fmt::Debug,
 {
     let budget: u64 = std::env::var("RLSWEEP_FUZZ_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
-    let deadline = Instant::now() + Duration::from_secs(budget / 3);
+    let deadline = Instant::now() + Duration::from_secs(budget / TESTS);
     let mut total = 0u64;
     // Small batches when timed, so the deadline is kept even when a mutation plans a huge grid.
     let batch = if budget > 0 { 20 } else { 300 };
@@ -189,4 +198,159 @@ fn mutated_shipped_sweeps_never_panic() {
 #[test]
 fn arbitrary_text_never_panics() {
     run("arbitrary text", "\\PC{0,200}", |s: String| plan(&s));
+}
+
+/// The shape of a YAML tree: keys (as text), nesting, list lengths; scalars
+/// only as "a scalar" (the two parsers may type `0x10` differently, and the
+/// validator decides what a scalar must be).
+fn shape(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => Value::Object(m.iter().map(|(k, v)| (k.clone(), shape(v))).collect()),
+        Value::Array(items) => Value::Array(items.iter().map(shape).collect()),
+        _ => Value::Null,
+    }
+}
+
+/// libyaml's reading of `text` as JSON, or why it refuses it (None when a
+/// key is not a scalar that converts).
+fn libyaml(text: &str) -> Result<Option<serde_json::Value>, String> {
+    let value: serde_norway::Value = serde_norway::from_str(text).map_err(|e| e.to_string())?;
+    fn convert(v: &serde_norway::Value) -> Option<serde_json::Value> {
+        use serde_norway::Value as Y;
+        Some(match v {
+            Y::Mapping(m) => {
+                let mut out = serde_json::Map::new();
+                for (k, v) in m {
+                    let key = match k {
+                        Y::String(s) => s.clone(),
+                        _ => return None,
+                    };
+                    out.insert(key, convert(v)?);
+                }
+                serde_json::Value::Object(out)
+            }
+            Y::Sequence(items) => serde_json::Value::Array(items.iter().map(convert).collect::<Option<_>>()?),
+            Y::Tagged(t) => convert(&t.value)?,
+            _ => serde_json::Value::Null,
+        })
+    }
+    Ok(convert(&value))
+}
+
+/// Runs in the plan of a tree libyaml read: seeds (a count or a list) × the grid's axis lengths.
+fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
+    let seeds = match serde_norway::from_str::<serde_norway::Value>(text).ok()?.get("seeds") {
+        None => 1,
+        Some(serde_norway::Value::Number(n)) => n.as_u64()? as usize,
+        Some(serde_norway::Value::Sequence(s)) => s.len(),
+        Some(_) => return None,
+    };
+    let grid = tree.get("grid").and_then(|g| g.as_object()).map_or(1, |g| {
+        g.values().map(|axis| axis.as_array().map_or(1, Vec::len)).product::<usize>()
+    });
+    Some(seeds * grid)
+}
+
+/// Files planned and refused by [`plans_what_it_says_or_is_located`].
+static PLANNED: AtomicUsize = AtomicUsize::new(0);
+static REFUSED: AtomicUsize = AtomicUsize::new(0);
+
+/// The property: planned exactly as libyaml reads it, or refused with located problems.
+fn plans_what_it_says_or_is_located(text: &str) {
+    match parse_sweep(text, Path::new("fuzz.yaml")) {
+        Ok(sweep) => {
+            PLANNED.fetch_add(1, Ordering::Relaxed);
+            let ours = rlsweep::spec::yaml::parse(text).unwrap().expect("a planned file is not empty").to_json();
+            let theirs = match libyaml(text) {
+                Ok(Some(v)) => v,
+                Ok(None) => panic!("planned a file with a non-name key:\n{text}"),
+                Err(e) => panic!("planned a file libyaml refuses ({e}):\n{text}"),
+            };
+            assert_eq!(shape(&ours), shape(&theirs), "read differently from libyaml:\n{text}");
+            if let Some(n) = runs_said(&theirs, text) {
+                assert_eq!(sweep.runs.len(), n, "planned {} runs, the file says {n}:\n{text}", sweep.runs.len());
+            }
+        }
+        Err(rlsweep::Error::BadSweep { problems, .. }) => {
+            REFUSED.fetch_add(1, Ordering::Relaxed);
+            assert!(!problems.is_empty(), "refused without a problem:\n{text}");
+            let lines = text.lines().count() + 1;
+            for p in &problems {
+                assert!(
+                    (1..=lines).contains(&p.mark.line) && p.mark.column >= 1 && !p.message.is_empty(),
+                    "a problem outside the file ({}:{}: {}):\n{text}",
+                    p.mark.line,
+                    p.mark.column,
+                    p.message
+                );
+            }
+        }
+        Err(other) => panic!("refused without a location: {other}\n{text}"),
+    }
+}
+
+/// One structure-aware edit of a sweep file's lines.
+fn mutate(lines: &mut Vec<String>, at: usize, op: u8, pick: usize) {
+    const NULL_KEYS: [&str; 6] = [": : :", ": x", "~: 1", "'': 2", "null: 3", "\"\": [1]"];
+    const OTHER_KEYS: [&str; 5] = ["1: 2", "true: x", "3.5: a", "-1: [1, 2]", "[a, b]: 1"];
+    const MARKERS: [&str; 6] = ["---", "...", "--- !tag", "%YAML 1.2", "--- # comment", "... # end"];
+    let at = at % (lines.len() + 1);
+    let indent_of = |l: &str| l.len() - l.trim_start_matches(' ').len();
+    let near = lines.get(at.min(lines.len().saturating_sub(1))).map_or(0, |l| indent_of(l));
+    match op {
+        // A tab in the indentation: leading spaces replaced, or a tab put before the text.
+        0 if at < lines.len() => {
+            let line = &lines[at];
+            let n = indent_of(line);
+            lines[at] = if n > 0 && pick % 2 == 0 {
+                format!("{}\t{}", " ".repeat(n.saturating_sub(2)), &line[n..])
+            } else {
+                format!("\t{line}")
+            };
+        }
+        1 => lines.insert(at, format!("{}{}", " ".repeat(near), NULL_KEYS[pick % NULL_KEYS.len()])),
+        2 => lines.insert(at, format!("{}{}", " ".repeat(near), OTHER_KEYS[pick % OTHER_KEYS.len()])),
+        3 => lines.insert(at, MARKERS[pick % MARKERS.len()].to_owned()),
+        // A block key repeated inside a flow mapping on the same line, or a
+        // flow mapping's first key repeated as a block key below it.
+        _ => {
+            let Some(i) = (0..lines.len()).map(|k| (at + k) % lines.len()).find(|&k| lines[k].contains(": {")) else {
+                return;
+            };
+            let line = lines[i].clone();
+            let (head, flow) = line.split_once(": {").expect("found above");
+            let inner = flow.split([',', ':']).next().unwrap_or("").trim().to_owned();
+            if inner.is_empty() {
+                return;
+            }
+            if pick % 2 == 0 {
+                lines[i] = format!("{head}: {{{inner}: 0, {flow}");
+            } else {
+                let n = indent_of(head);
+                lines.insert(i + 1, format!("{}{}:", " ".repeat(n), head.trim()));
+                lines.insert(i + 2, format!("{}{inner}: 1", " ".repeat(n + 2)));
+            }
+        }
+    }
+}
+
+#[test]
+fn structure_mutated_sweeps_plan_what_they_say_or_are_refused_with_a_location() {
+    // The shipped files themselves hold the property.
+    for text in shipped() {
+        plans_what_it_says_or_is_located(&text);
+    }
+    let n = shipped().len();
+    let strategy = (0..n, prop::collection::vec((any::<usize>(), 0u8..5, any::<usize>()), 1..4));
+    run("structure mutations", strategy, |(which, edits)| {
+        let mut lines: Vec<String> = shipped()[which].lines().map(str::to_owned).collect();
+        for (at, op, pick) in edits {
+            mutate(&mut lines, at, op, pick);
+        }
+        plans_what_it_says_or_is_located(&(lines.join("\n") + "\n"));
+    });
+    let (planned, refused) = (PLANNED.load(Ordering::Relaxed), REFUSED.load(Ordering::Relaxed));
+    println!("structure mutations: {planned} planned as libyaml reads them, {refused} refused with a location");
+    assert!(planned > 0 && refused > 0, "both outcomes occur: {planned} planned, {refused} refused");
 }

@@ -4,7 +4,11 @@
 //! Built from yaml-rust2's event parser. Plain scalars are typed with the YAML
 //! 1.2 core schema (null, bool, int, float, else string); quoted scalars are
 //! strings. Anchors and aliases are rejected (a sweep file has no use for them
-//! and they would make locations ambiguous); so are duplicate keys.
+//! and they would make locations ambiguous); so are duplicate keys, keys that
+//! are not names (null or empty, numbers, booleans), tabs in indentation and
+//! a second document. yaml-rust2 alone lets some of these through: it reads a
+//! tab before a top-level key as indentation, and its single-document load
+//! stops at the first document's end without looking at what follows.
 
 use serde_json::Value;
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
@@ -74,15 +78,57 @@ impl Node {
 
 /// Parses one YAML document; `Ok(None)` for an empty file.
 pub fn parse(text: &str) -> Result<Option<Node>, (Mark, String)> {
+    tab_indentation(text)?;
+    document_markers(text)?;
     let mut builder = Builder::default();
     let mut parser = Parser::new_from_str(text);
+    // Every document, so that anything after the first is seen (and refused).
     parser
-        .load(&mut builder, false)
+        .load(&mut builder, true)
         .map_err(|e| (Mark::of(*e.marker()), format!("YAML syntax error: {}", e.info())))?;
     if let Some(err) = builder.error {
         return Err(err);
     }
     Ok(builder.root)
+}
+
+/// Refuses a tab in the leading whitespace of any line: YAML indents with
+/// spaces only, and a tab there makes the structure ambiguous (parsers differ
+/// on which such lines they accept; a sweep file needs none).
+fn tab_indentation(text: &str) -> Result<(), (Mark, String)> {
+    for (i, line) in text.lines().enumerate() {
+        let content = line.trim_start_matches([' ', '\t']);
+        if let Some(col) = line[..line.len() - content.len()].find('\t') {
+            let mark = Mark { line: i + 1, column: col + 1 };
+            return Err((mark, "a tab in the indentation: YAML indents with spaces only".into()));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a document marker inside the document: `---` after content, or
+/// `...` before content. Parsers disagree on such streams (yaml-rust2 reads a
+/// leading `...` as nothing, libyaml refuses it), and a sweep file is one
+/// document: `---` may open it and `...` close it.
+fn document_markers(text: &str) -> Result<(), (Mark, String)> {
+    let marker = |line: &str, m: &str| line.strip_prefix(m).is_some_and(|rest| rest.is_empty() || rest.starts_with([' ', '\t']));
+    let content = |line: &str| {
+        let t = line.trim();
+        !(t.is_empty() || t.starts_with('#') || line.starts_with('%') || marker(line, "---") || marker(line, "..."))
+    };
+    let lines: Vec<&str> = text.lines().collect();
+    for (i, line) in lines.iter().enumerate() {
+        let misplaced = (marker(line, "---") && lines[..i].iter().any(|l| content(l)))
+            || (marker(line, "...") && lines[i + 1..].iter().any(|l| content(l)));
+        if misplaced {
+            let m = if marker(line, "---") { "---" } else { "..." };
+            let message = format!(
+                "a document marker `{m}` inside the file: a sweep file is one YAML document (`---` may open it, `...` end it)"
+            );
+            return Err((Mark { line: i + 1, column: 1 }, message));
+        }
+    }
+    Ok(())
 }
 
 /// Containers being built: a sequence, or a mapping with a pending key.
@@ -114,8 +160,16 @@ impl Builder {
                 None => match node.kind {
                     Kind::Scalar(key) => {
                         let key = match key {
-                            Value::String(s) => s,
-                            other => other.to_string(),
+                            Value::String(s) if !s.trim().is_empty() => s,
+                            Value::String(_) | Value::Null => {
+                                let msg = "a key is missing (an empty or null key, e.g. a line starting with `:`)";
+                                return self.fail(node.mark, msg.into());
+                            }
+                            other => {
+                                let kind = if other.is_boolean() { "a boolean" } else { "a number" };
+                                let msg = format!("mapping keys must be names, not {kind} (`{other}`)");
+                                return self.fail(node.mark, msg);
+                            }
                         };
                         if entries.iter().any(|(k, _, _)| *k == key) {
                             let msg = format!("duplicate key `{key}`");
@@ -248,5 +302,34 @@ mod tests {
         let (mark, _) = parse("a: [1, 2\nb: 3\n").unwrap_err();
         assert!(mark.line >= 1);
         assert_eq!(parse("").unwrap(), None);
+    }
+
+    #[test]
+    fn tabs_null_keys_odd_keys_and_second_documents_are_located() {
+        let cases: [(&str, (usize, usize), &str); 11] = [
+            ("\tname: t\n: : :\n", (1, 1), "a tab in the indentation"),
+            ("name: t\n  \tseeds: 2\n", (2, 3), "a tab in the indentation"),
+            (": : :\n", (1, 1), "a key is missing"),
+            ("name: t\n: x\n", (2, 1), "a key is missing"),
+            ("'': 1\n", (1, 1), "a key is missing"),
+            ("~: 3\n", (1, 1), "a key is missing"),
+            ("1: 2\n", (1, 1), "not a number"),
+            ("true: 2\n", (1, 1), "not a boolean"),
+            ("a: 1\n---\nb: 2\n", (2, 1), "one YAML document"),
+            ("... # end\nname: t\n", (1, 1), "a document marker `...`"),
+            ("name: t\n...\nseeds: 2\n", (2, 1), "a document marker `...`"),
+        ];
+        for (text, (line, column), message) in cases {
+            let (mark, got) = parse(text).unwrap_err();
+            assert_eq!((mark.line, mark.column), (line, column), "{text:?}: {got}");
+            assert!(got.contains(message), "{text:?}: {got}");
+        }
+        // A tab after content is fine.
+        let ok = parse("name: t\t# a comment\nseeds: 2\n").unwrap().unwrap();
+        assert_eq!(ok.to_json(), serde_json::json!({"name": "t", "seeds": 2}));
+        // A quoted name is a name.
+        assert_eq!(parse("'1': 2\n").unwrap().unwrap().to_json(), serde_json::json!({"1": 2}));
+        assert_eq!(parse("a: 1\n...\n").unwrap().unwrap().to_json(), serde_json::json!({"a": 1}));
+        assert_eq!(parse("# c\n--- # c\na: 1\n... # end\n").unwrap().unwrap().to_json(), serde_json::json!({"a": 1}));
     }
 }

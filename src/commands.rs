@@ -214,12 +214,13 @@ pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
     match crate::slurm::sweep(&sweep, &source, &out, options)? {
-        crate::slurm::Submitted::DryRun(path) => {
-            eprintln!("rlsweep: dry run: the script is {} (nothing submitted)", path.display());
+        crate::slurm::Submitted::DryRun(paths) => {
+            let paths: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+            eprintln!("rlsweep: dry run: the script(s) {} (nothing submitted)", paths.join(", "));
             return Ok(());
         }
-        crate::slurm::Submitted::Job { id, followed: false, .. } => {
-            println!("{id}");
+        crate::slurm::Submitted::Job { ids, followed: false, .. } => {
+            println!("{}", ids.join(","));
             return Ok(());
         }
         crate::slurm::Submitted::NothingToDo => {

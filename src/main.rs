@@ -77,9 +77,15 @@ enum Command {
         /// Slurm: submit, print the job id and return
         #[arg(long, help_heading = "Slurm backend")]
         no_wait: bool,
-        /// Slurm: write and print the sbatch script, submit nothing
+        /// Slurm: write and print the sbatch script(s), submit nothing
         #[arg(long, help_heading = "Slurm backend")]
         dry_run: bool,
+        /// Slurm: seconds before the time limit at which a task checkpoints and requeues itself
+        #[arg(long, value_name = "SECONDS", default_value_t = rlsweep::slurm::SIGNAL_BEFORE, help_heading = "Slurm backend")]
+        signal_before: u32,
+        /// Slurm: largest array index + 1 (default: the cluster's MaxArraySize)
+        #[arg(long, value_name = "N", help_heading = "Slurm backend")]
+        max_array_size: Option<usize>,
     },
     /// Train one run, from a RunSpec (JSON) or one run of a sweep file
     Run {
@@ -166,6 +172,8 @@ fn non_negative(s: &str) -> Result<f64, String> {
 }
 
 fn main() -> ExitCode {
+    // First: a stop request (e.g. Slurm's time-limit warning) from here on is heard.
+    rlsweep::signals::install();
     let cli = Cli::parse();
     rlsweep::runtime::init();
     match dispatch(cli.command) {
@@ -203,6 +211,8 @@ fn dispatch(command: Command) -> Result<(), Error> {
             sbatch_arg,
             no_wait,
             dry_run,
+            signal_before,
+            max_array_size,
             ..
         } => {
             let options = rlsweep::slurm::Options {
@@ -214,6 +224,8 @@ fn dispatch(command: Command) -> Result<(), Error> {
                 sbatch_args: sbatch_arg,
                 no_wait,
                 dry_run,
+                signal_before,
+                max_array_size,
             };
             commands::sweep_slurm(&sweep, out.as_deref(), &options)?;
         }

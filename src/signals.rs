@@ -13,10 +13,10 @@ extern "C" fn on_signal(signal: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
 }
 
-/// Installs the handlers (idempotent) and clears any earlier request.
+/// Installs the handlers (idempotent; `main` calls it first thing, so a
+/// request that comes early is heard). A request stays set for the rest of
+/// the process: the command it stopped ends.
 pub fn install() {
-    STOP.store(false, Ordering::SeqCst);
-    LAST.store(0, Ordering::SeqCst);
     for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGUSR1] {
         // SAFETY: the handler only stores to atomics (async-signal-safe);
         // sigaction is given a zeroed, then filled, struct of its own type.

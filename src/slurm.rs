@@ -5,8 +5,21 @@
 //! indices are the runs' positions in plan.json; each task runs
 //! `rlsweep run <out>/plan.json --run <id> --out <out>`. Slurm schedules;
 //! rlsweep only submits (`sbatch`), follows (`squeue`) and cancels nothing. A
-//! task that fails or is cancelled leaves its run incomplete, so submitting
-//! the same sweep again sends exactly the missing runs.
+//! task that fails or is cancelled leaves its run incomplete (with its last
+//! checkpoint), so submitting the same sweep again sends exactly the missing
+//! runs, and they resume.
+//!
+//! Time limits: the script asks for SIGUSR1 `signal_before` seconds before a
+//! task's limit (`--signal=B:USR1@…`; rlsweep is the batch shell, by `exec`).
+//! Slurm checks limits every 30 s and sends the warning once the end is
+//! within `signal_before` + 30 s, so give at least an episode's time more than
+//! that is needed; a warning lost before rlsweep listens leaves the task to
+//! be ended at its limit (SIGTERM: it checkpoints) and resumed by the next sweep.
+//! The run checkpoints at the end of its episode and requeues its own task
+//! (`scontrol requeue <array>_<index>`, allowed by `--requeue`), which
+//! continues from the checkpoint. A plan with more runs than the cluster's
+//! `MaxArraySize` allows goes out as several arrays (`<name>-<n>-<part>.sbatch`),
+//! each indexed from 0 by position minus its first position.
 
 use crate::exec::short;
 use crate::spec::sweep::{PlannedRun, Sweep};
@@ -36,17 +49,62 @@ pub struct Options {
     pub no_wait: bool,
     /// Write and print the script, submit nothing.
     pub dry_run: bool,
+    /// Seconds before the time limit at which Slurm warns a task (SIGUSR1) so
+    /// it checkpoints and requeues itself.
+    pub signal_before: u32,
+    /// Largest array index + 1 (Slurm's `MaxArraySize`); `None`: ask `scontrol`.
+    pub max_array_size: Option<usize>,
 }
+
+/// Default of [`Options::signal_before`]: two minutes, more than an episode
+/// of the study's runs takes plus Slurm's up-to-a-minute signal resolution.
+pub const SIGNAL_BEFORE: u32 = 120;
 
 /// What a Slurm sweep did.
 #[derive(Debug, Clone)]
 pub enum Submitted {
     /// Nothing was missing.
     NothingToDo,
-    /// `--dry-run`: the script's path.
-    DryRun(PathBuf),
-    /// Submitted; with `--no-wait` the array was not followed.
-    Job { id: String, runs: usize, followed: bool },
+    /// `--dry-run`: the scripts' paths (one per array).
+    DryRun(Vec<PathBuf>),
+    /// Submitted (job ids, one per array); with `--no-wait` they were not followed.
+    Job { ids: Vec<String>, runs: usize, followed: bool },
+}
+
+/// One job array of a sweep: plan positions `offset + i` for each array index `i`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Array {
+    /// The plan position of array index 0.
+    pub offset: usize,
+    /// Array indices (positions minus `offset`), sorted.
+    pub indices: Vec<usize>,
+}
+
+/// Splits sorted plan positions into arrays whose indices stay below `max_array_size`.
+pub fn arrays(positions: &[usize], max_array_size: usize) -> Vec<Array> {
+    let max = max_array_size.max(1);
+    let mut out: Vec<Array> = Vec::new();
+    for &p in positions {
+        let offset = p / max * max;
+        match out.last_mut() {
+            Some(a) if a.offset == offset => a.indices.push(p - offset),
+            _ => out.push(Array { offset, indices: vec![p - offset] }),
+        }
+    }
+    out
+}
+
+/// The cluster's `MaxArraySize` (`scontrol show config`; Slurm's default 1001 if unreadable).
+pub fn max_array_size() -> usize {
+    const DEFAULT: usize = 1001;
+    let Ok(o) = slurm_command("scontrol", &["show", "config"]) else { return DEFAULT };
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .find_map(|l| {
+            let (key, value) = l.split_once('=')?;
+            (key.trim() == "MaxArraySize").then(|| value.trim().parse().ok())?
+        })
+        .unwrap_or(DEFAULT)
 }
 
 /// Array indices (positions in the plan) of the runs to submit.
@@ -78,24 +136,37 @@ fn quote(word: &str) -> String {
     }
 }
 
-/// The sbatch script for `indices` of the plan in `out` (an absolute path).
-pub fn script(sweep: &Sweep, out: &Path, rlsweep: &Path, indices: &[usize], options: &Options) -> String {
+/// The sbatch script for one array of the plan in `out` (an absolute path).
+pub fn script(sweep: &Sweep, out: &Path, rlsweep: &Path, array: &Array, options: &Options) -> String {
     let mut s = String::new();
     let out_s = out.display().to_string();
+    let indices = &array.indices;
     let _ = writeln!(s, "#!/bin/bash");
     let _ = writeln!(s, "# rlsweep sweep `{}`: {} run(s) as one Slurm job array.", sweep.name, indices.len());
-    let _ = writeln!(s, "# Array index = the run's position in {out_s}/plan.json; each task trains that one run");
+    let _ = writeln!(
+        s,
+        "# Array index + {} = the run's position in {out_s}/plan.json; each task trains that one run",
+        array.offset
+    );
     let _ = writeln!(s, "# into {out_s}/runs/<id>/ (a run already complete there is not redone).");
     let _ = writeln!(s, "# Submit it by hand with `sbatch <this file>`: runs already complete exit at once.");
-    let mut array = array_spec(indices);
+    let _ = writeln!(
+        s,
+        "# {}s before the time limit Slurm sends SIGUSR1: the run checkpoints and requeues its task.",
+        options.signal_before
+    );
+    let mut array_text = array_spec(indices);
     if let Some(k) = options.max_parallel {
-        let _ = write!(array, "%{k}");
+        let _ = write!(array_text, "%{k}");
     }
     let _ = writeln!(s, "#SBATCH --job-name=rlsweep-{}", sweep.name);
-    let _ = writeln!(s, "#SBATCH --array={array}");
+    let _ = writeln!(s, "#SBATCH --array={array_text}");
+    let _ = writeln!(s, "#SBATCH --requeue");
+    let _ = writeln!(s, "#SBATCH --signal=B:USR1@{}", options.signal_before);
     let _ = writeln!(s, "#SBATCH --cpus-per-task={}", options.cpus_per_task.max(1));
     let _ = writeln!(s, "#SBATCH --ntasks=1");
     let _ = writeln!(s, "#SBATCH --output={out_s}/slurm/%A_%a.log");
+    let _ = writeln!(s, "#SBATCH --open-mode=append");
     for (flag, value) in [("partition", &options.partition), ("time", &options.time), ("mem", &options.mem)] {
         if let Some(v) = value {
             let _ = writeln!(s, "#SBATCH --{flag}={v}");
@@ -107,9 +178,13 @@ pub fn script(sweep: &Sweep, out: &Path, rlsweep: &Path, indices: &[usize], opti
     let _ = writeln!(s, "set -euo pipefail");
     let _ = writeln!(s, "RLSWEEP={}", quote(&rlsweep.display().to_string()));
     let _ = writeln!(s, "OUT={}", quote(&out_s));
+    let _ = writeln!(s, "export RLSWEEP_REQUEUE=1");
+    // Until rlsweep installs its handler, an early warning must not kill the task
+    // (SIGUSR1's default action); an ignored signal stays ignored across exec.
+    let _ = writeln!(s, "trap '' USR1");
     let _ = writeln!(s, "RUN_IDS=(");
     for &i in indices {
-        let run: &PlannedRun = &sweep.runs[i];
+        let run: &PlannedRun = &sweep.runs[array.offset + i];
         let _ = writeln!(s, "  [{i}]={}  # {} seed {}", run.id, run.config.replace('\n', " "), run.seed);
     }
     let _ = writeln!(s, ")");
@@ -158,6 +233,7 @@ fn slurm_command(program: &str, args: &[&str]) -> Result<std::process::Output, E
 pub fn sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Submitted, Error> {
     std::fs::create_dir_all(out).map_err(|e| not_writable(out, e))?;
     let out = std::fs::canonicalize(out).map_err(|e| not_writable(out, e))?;
+    let _lock = store::lock_sweep(&out)?;
     store::prepare_sweep_dir(&out, sweep, source).map_err(|e| match e {
         Error::Io { path, source } => not_writable(&path, source),
         other => other,
@@ -171,37 +247,74 @@ pub fn sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Resu
     let dir = out.join("slurm");
     std::fs::create_dir_all(&dir).map_err(|e| not_writable(&dir, e))?;
     let n = std::fs::read_dir(&dir)
-        .map(|d| d.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "sbatch")).count())
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.path().extension().is_some_and(|x| x == "sbatch"))
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    let rest = name.strip_prefix(&format!("{}-", sweep.name))?;
+                    rest.split(['-', '.']).next()?.parse::<usize>().ok()
+                })
+                .max()
+                .unwrap_or(0)
+        })
         .unwrap_or(0);
-    let path = dir.join(format!("{}-{}.sbatch", sweep.name, n + 1));
-    let text = script(sweep, &out, &rlsweep, &indices, options);
-    store::write_atomic(&path, text.as_bytes()).map_err(|e| match e {
-        Error::Io { path, source } => not_writable(&path, source),
-        other => other,
-    })?;
+    let max = options.max_array_size.unwrap_or_else(max_array_size);
+    let parts = arrays(&indices, max);
+    let mut scripts = Vec::new();
+    for (k, array) in parts.iter().enumerate() {
+        let name = if parts.len() == 1 {
+            format!("{}-{}.sbatch", sweep.name, n + 1)
+        } else {
+            format!("{}-{}-{}.sbatch", sweep.name, n + 1, k + 1)
+        };
+        let path = dir.join(name);
+        let text = script(sweep, &out, &rlsweep, array, options);
+        store::write_atomic(&path, text.as_bytes()).map_err(|e| match e {
+            Error::Io { path, source } => not_writable(&path, source),
+            other => other,
+        })?;
+        scripts.push((path, text));
+    }
     if options.dry_run {
-        print!("{text}");
-        return Ok(Submitted::DryRun(path));
+        if scripts.len() > 1 {
+            eprintln!(
+                "rlsweep: {} runs exceed MaxArraySize {max}: {} job arrays",
+                indices.len(),
+                scripts.len()
+            );
+        }
+        for (path, text) in &scripts {
+            if scripts.len() > 1 {
+                println!("# ---- {}", path.display());
+            }
+            print!("{text}");
+        }
+        return Ok(Submitted::DryRun(scripts.into_iter().map(|(p, _)| p).collect()));
     }
-    let path_s = path.display().to_string();
-    let submitted = slurm_command("sbatch", &["--parsable", &path_s])?;
-    if !submitted.status.success() {
-        return Err(Error::Slurm {
-            message: format!(
-                "sbatch rejected the job array ({}): {}. The script is {path_s}; check --partition, --time and --mem against `sinfo`.",
-                submitted.status,
-                String::from_utf8_lossy(&submitted.stderr).trim()
-            ),
-        });
+    let mut ids = Vec::new();
+    for ((path, _), array) in scripts.iter().zip(&parts) {
+        let path_s = path.display().to_string();
+        let submitted = slurm_command("sbatch", &["--parsable", &path_s])?;
+        if !submitted.status.success() {
+            return Err(Error::Slurm {
+                message: format!(
+                    "sbatch rejected the job array ({}): {}. The script is {path_s}; check --partition, --time and --mem against `sinfo`.",
+                    submitted.status,
+                    String::from_utf8_lossy(&submitted.stderr).trim()
+                ),
+            });
+        }
+        let stdout = String::from_utf8_lossy(&submitted.stdout);
+        let id = stdout.trim().split(';').next().unwrap_or("").to_owned();
+        eprintln!("rlsweep: submitted Slurm job array {id}: {} run(s), script {path_s}", array.indices.len());
+        ids.push(id);
     }
-    let stdout = String::from_utf8_lossy(&submitted.stdout);
-    let id = stdout.trim().split(';').next().unwrap_or("").to_owned();
-    eprintln!("rlsweep: submitted Slurm job array {id}: {} run(s), script {path_s}", indices.len());
     if options.no_wait {
-        return Ok(Submitted::Job { id, runs: indices.len(), followed: false });
+        return Ok(Submitted::Job { ids, runs: indices.len(), followed: false });
     }
-    follow(sweep, &out, &id, &indices)?;
-    Ok(Submitted::Job { id, runs: indices.len(), followed: true })
+    follow(sweep, &out, &ids, &indices)?;
+    Ok(Submitted::Job { ids, runs: indices.len(), followed: true })
 }
 
 fn not_writable(path: &Path, source: std::io::Error) -> Error {
@@ -213,36 +326,39 @@ fn not_writable(path: &Path, source: std::io::Error) -> Error {
     }
 }
 
-/// Tasks of array `job` that squeue still lists (pending or running), or
-/// `None` once the job has left the queue.
-fn queued(job: &str) -> Result<Option<(usize, usize)>, Error> {
-    let o = slurm_command("squeue", &["--noheader", "--array", "--jobs", job, "--format=%i %t"])?;
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        // squeue fails on a job id it no longer knows: the array is over.
-        if err.contains("Invalid job id") {
-            return Ok(None);
-        }
-        return Err(Error::Slurm { message: format!("squeue failed: {}", err.trim()) });
-    }
-    let text = String::from_utf8_lossy(&o.stdout);
+/// Tasks of the arrays `jobs` that squeue still lists (pending, running),
+/// or `None` once they have all left the queue.
+fn queued(jobs: &[String]) -> Result<Option<(usize, usize)>, Error> {
     let (mut pending, mut running) = (0, 0);
-    for line in text.lines() {
-        match line.split_whitespace().nth(1) {
-            Some("PD") => pending += 1,
-            Some(_) => running += 1,
-            None => {}
+    // One query per array: squeue refuses a whole list if one id has expired.
+    for job in jobs {
+        let o = slurm_command("squeue", &["--noheader", "--array", "--jobs", job, "--format=%i %t"])?;
+        if !o.status.success() {
+            let err = String::from_utf8_lossy(&o.stderr);
+            // squeue fails on a job id it no longer knows: that array is over.
+            if err.contains("Invalid job id") {
+                continue;
+            }
+            return Err(Error::Slurm { message: format!("squeue failed: {}", err.trim()) });
+        }
+        for line in String::from_utf8_lossy(&o.stdout).lines() {
+            match line.split_whitespace().nth(1) {
+                Some("PD") => pending += 1,
+                Some(_) => running += 1,
+                None => {}
+            }
         }
     }
     Ok((pending + running > 0).then_some((pending, running)))
 }
 
-/// Polls squeue until the array has left the queue, printing progress when it changes.
-fn follow(sweep: &Sweep, out: &Path, job: &str, indices: &[usize]) -> Result<(), Error> {
+/// Polls squeue until the arrays have left the queue, printing progress when it changes.
+fn follow(sweep: &Sweep, out: &Path, jobs: &[String], indices: &[usize]) -> Result<(), Error> {
     let started = Instant::now();
     let mut last = String::new();
+    let job = jobs.join(",");
     loop {
-        let queue = queued(job)?;
+        let queue = queued(jobs)?;
         let states: Vec<RunState> = indices.iter().map(|&i| store::run_state(out, &sweep.runs[i].id)).collect();
         let done = states.iter().filter(|s| **s == RunState::Done).count();
         let failed = states.iter().filter(|s| **s == RunState::Failed).count();
@@ -305,17 +421,43 @@ mod tests {
             crate::spec::sweep::parse_sweep("name: t\nseeds: 4\nparams: {episodes: 1}\n", Path::new("t.yaml")).unwrap();
         let options = Options {
             cpus_per_task: 1,
+            signal_before: SIGNAL_BEFORE,
             max_parallel: Some(2),
             partition: Some("debug".into()),
             sbatch_args: vec!["--account=lab".into()],
             ..Options::default()
         };
-        let s = script(&sweep, Path::new("/shared/out dir"), Path::new("/opt/rlsweep"), &[1, 3], &options);
+        let array = Array { offset: 0, indices: vec![1, 3] };
+        let s = script(&sweep, Path::new("/shared/out dir"), Path::new("/opt/rlsweep"), &array, &options);
         assert!(s.starts_with("#!/bin/bash\n"));
         assert!(s.contains("#SBATCH --array=1,3%2\n"), "{s}");
         assert!(s.contains("#SBATCH --partition=debug\n") && s.contains("#SBATCH --account=lab\n"), "{s}");
         assert!(s.contains(&format!("  [3]={}  # t seed 3\n", sweep.runs[3].id)), "{s}");
         assert!(!s.contains(&sweep.runs[0].id), "only the missing runs");
         assert!(s.contains("OUT='/shared/out dir'\n"), "{s}");
+        assert!(s.contains("#SBATCH --requeue\n") && s.contains("#SBATCH --signal=B:USR1@120\n"), "{s}");
+        assert!(s.contains("\nexport RLSWEEP_REQUEUE=1\n") && s.contains("\nexec \"$RLSWEEP\" run "), "{s}");
+    }
+
+    #[test]
+    fn plans_beyond_max_array_size_split_into_arrays_indexed_from_zero() {
+        let parts = arrays(&[0, 3, 9, 10, 11, 25], 10);
+        assert_eq!(
+            parts,
+            [
+                Array { offset: 0, indices: vec![0, 3, 9] },
+                Array { offset: 10, indices: vec![0, 1] },
+                Array { offset: 20, indices: vec![5] },
+            ]
+        );
+        assert_eq!(arrays(&[0, 1, 2], 1001), [Array { offset: 0, indices: vec![0, 1, 2] }]);
+        // Each array's script maps its own indices to the right runs.
+        let sweep =
+            crate::spec::sweep::parse_sweep("name: t\nseeds: 12\nparams: {episodes: 1}\n", Path::new("t.yaml")).unwrap();
+        let options = Options { cpus_per_task: 1, signal_before: SIGNAL_BEFORE, ..Options::default() };
+        let s = script(&sweep, Path::new("/o"), Path::new("/r"), &parts[1], &options);
+        assert!(s.contains("#SBATCH --array=0-1\n"), "{s}");
+        assert!(s.contains(&format!("  [0]={}  # t seed 10\n", sweep.runs[10].id)), "{s}");
+        assert!(s.contains(&format!("  [1]={}  # t seed 11\n", sweep.runs[11].id)), "{s}");
     }
 }

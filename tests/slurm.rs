@@ -79,14 +79,22 @@ fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
     let tmp = tempfile::tempdir().unwrap();
     let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
 
-    // --dry-run: the script, stored in the folder, and nothing submitted.
+    // --dry-run: the scripts, stored in the folder, and nothing submitted. The
+    // test cluster's MaxArraySize is 10: 16 runs go out as two arrays.
     let dry = tmp.path().join("dry");
     let o = rlsweep(&["sweep", s(&smoke), "--backend", "slurm", "--out", s(&dry), "--dry-run", "--max-parallel", "2"]);
     assert!(o.status.success(), "{}", text(&o));
-    let script = String::from_utf8_lossy(&o.stdout).into_owned();
-    assert!(script.starts_with("#!/bin/bash") && script.contains("#SBATCH --array=0-15%2"), "{script}");
-    let stored = std::fs::read_dir(dry.join("slurm")).unwrap().flatten().next().unwrap().path();
-    assert_eq!(std::fs::read_to_string(&stored).unwrap(), script);
+    let printed = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(text(&o).contains("16 runs exceed MaxArraySize 10: 2 job arrays"), "{}", text(&o));
+    let mut stored: Vec<PathBuf> = std::fs::read_dir(dry.join("slurm")).unwrap().flatten().map(|e| e.path()).collect();
+    stored.sort();
+    assert_eq!(stored.len(), 2, "{stored:?}");
+    let scripts: Vec<String> = stored.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect();
+    assert!(scripts[0].contains("#SBATCH --array=0-9%2\n") && scripts[1].contains("#SBATCH --array=0-5%2\n"));
+    assert!(scripts[1].contains("# Array index + 10 = the run's position"), "{}", scripts[1]);
+    for (path, script) in stored.iter().zip(&scripts) {
+        assert!(printed.contains(&format!("# ---- {}\n{script}", path.display())), "printed as stored");
+    }
     assert!(!dry.join("runs").read_dir().unwrap().any(|_| true), "no run trained");
 
     let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
@@ -94,7 +102,7 @@ fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
     assert!(o.status.success(), "{}", text(&o));
     let o = rlsweep(&["sweep", s(&smoke), "--backend", "slurm", "--out", s(&slurm)]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("submitted Slurm job array"), "{}", text(&o));
+    assert_eq!(text(&o).matches("submitted Slurm job array").count(), 2, "{}", text(&o));
     assert!(slurm.join("index.html").exists(), "the report follows the array");
     let (a, b) = (csvs(&local), csvs(&slurm));
     assert_eq!(a.len(), 16);
@@ -199,4 +207,54 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
         rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&tmp.path().join("b")), "--partition", "nope"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("sbatch rejected the job array") && text(&o).contains("partition"), "{}", text(&o));
+}
+
+/// A run of the study's MountainCar table at full length (300 episodes of up
+/// to 1000 steps, batch 100, 256 × 256): about three minutes here, three of
+/// the 1-minute time limits below.
+const LONG: &str = "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  episodes: 300\n  \
+episode_max_len: 1000\n  batch_size: 100\n  replay_min_size: 1e4\n  test: {every_n_episode: 10, n_tests: 100}\n  \
+checkpoint: {every_n_episodes: 10}\n";
+
+#[test]
+fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_bytes() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("long.yaml");
+    std::fs::write(&file, LONG).unwrap();
+    let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
+    // The uninterrupted run trains on the other core meanwhile.
+    let reference = {
+        let (file, local) = (file.clone(), local.clone());
+        std::thread::spawn(move || rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "1"]))
+    };
+    // A 1-minute limit, the warning 10 s before it: Slurm, checking every 30 s,
+    // sends it 20–50 s into each slot.
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--time", "1", "--signal-before", "10"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o_local = reference.join().unwrap();
+    assert!(o_local.status.success(), "{}", text(&o_local));
+    let logs: String = std::fs::read_dir(slurm.join("slurm"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "log"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .collect();
+    let requeues = logs.matches("requeued Slurm task").count();
+    assert!(requeues >= 2, "the run needed at least three slots of one minute ({requeues} requeues):\n{logs}");
+    assert!(logs.matches("resuming run").count() >= requeues, "each requeued task resumed:\n{logs}");
+    let duration = |out: &Path| -> f64 {
+        let id = csvs(out).into_keys().next().unwrap();
+        let info: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("runs").join(id).join("run.json")).unwrap()).unwrap();
+        info["duration_s"].as_f64().unwrap()
+    };
+    eprintln!(
+        "time-limited run: {requeues} requeues; uninterrupted run {:.0} s against a 60 s limit",
+        duration(&local)
+    );
+    assert!(csvs(&local) == csvs(&slurm), "the requeued run's CSVs differ from the uninterrupted run's");
 }

@@ -6,6 +6,12 @@
 //! root, with apt-get), writes the configuration, starts munged, slurmctld
 //! and slurmd, and waits until the node is idle; `down` stops them by their
 //! pid files. Clients find the cluster through `SLURM_CONF`.
+//!
+//! Two settings make the backend's harder paths testable in minutes: a
+//! `MaxArraySize` of 10 (the 16-run smoke sweep goes out as two arrays) and a
+//! credential lifetime of 10 s (how long a requeued task waits before it
+//! starts again; Slurm's default is 120 s), with the backfill scheduler,
+//! which starts it then, looking every 5 s instead of 30.
 
 use crate::{apt, found};
 use anyhow::{bail, Context, Result};
@@ -144,7 +150,7 @@ SlurmUser=root\n\
 SlurmdUser=root\n\
 AuthType=auth/munge\n\
 CredType=cred/munge\n\
-AuthInfo=socket={socket}\n\
+AuthInfo=socket={socket},cred_expire=10\n\
 CommunicationParameters=NoCtldInAddrAny,NoInAddrAny\n\
 SlurmctldPort=16817\n\
 SlurmdPort=16818\n\
@@ -161,9 +167,11 @@ AccountingStorageType=accounting_storage/none\n\
 SelectType=select/cons_tres\n\
 SelectTypeParameters=CR_Core\n\
 SchedulerType=sched/backfill\n\
+SchedulerParameters=bf_interval=5\n\
 MpiDefault=none\n\
 ReturnToService=2\n\
 MinJobAge=300\n\
+MaxArraySize=10\n\
 NodeName={host} NodeAddr=127.0.0.1 CPUs={cpus} Sockets=1 CoresPerSocket={cpus} ThreadsPerCore=1 RealMemory={mem} State=UNKNOWN\n\
 PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP\n",
         socket = socket.display(),

@@ -374,9 +374,17 @@ pub enum Begun {
 /// resumed from, by the next start).
 pub fn begin_run(out: &Path, id: &str) -> Result<Begun, Error> {
     let partial = partial_dir(out, id);
-    fs::create_dir_all(&partial).map_err(io_err(&partial))?;
     let path = partial.join(RUN_LOCK);
-    Ok(match lock::try_lock(&path).map_err(io_err(&path))? {
+    let mut attempts = 0;
+    let locked = loop {
+        fs::create_dir_all(&partial).map_err(io_err(&partial))?;
+        match lock::try_lock(&path) {
+            // Another process's clean-up removed the folder between the two calls: again.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && attempts < 3 => attempts += 1,
+            other => break other.map_err(io_err(&path))?,
+        }
+    };
+    Ok(match locked {
         Ok(lock) => Begun::Mine(InFlight { dir: partial, _lock: lock }),
         Err(owner) => Begun::Busy(owner),
     })

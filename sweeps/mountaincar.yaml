@@ -1,6 +1,8 @@
 # The study's MountainCarContinuous-v0 comparison: DDPG, uniform vs
 # prioritized replay, 20 runs each. Differences from the Pendulum table:
-# batch 100, replay_min_size 1e4, episode_max_len 1000.
+# batch 100, replay_min_size 1e4, episode_max_len 1000. Runs take ≈ 3–6
+# minutes, so each writes a checkpoint every 10 episodes: a killed sweep
+# resumes them there (the interval is not part of the run ids).
 name: mountaincar
 description: DDPG, uniform vs prioritized replay, on MountainCarContinuous-v0 (the study's table)
 env: MountainCarContinuous-v0
@@ -23,5 +25,6 @@ params:
   test: {every_n_episode: 10, n_tests: 100}
   epsilon: {start: 0.9, end: 0.2, decay: 300}
   ou: {mu: 0, sigma: 0.3, theta: 0.15}
+  checkpoint: {every_n_episodes: 10}
 report:
   final_return: {last_tests: 3}

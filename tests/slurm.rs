@@ -151,12 +151,21 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
     let done = csvs(&slurm);
     assert_eq!(done.len(), 3, "the cancelled run is not complete; the others are");
     let status = text(&rlsweep(&["status", s(&slurm)]));
-    assert!(status.contains("3 done"), "{status}");
+    // scancel's SIGTERM made the run checkpoint at the end of its episode.
+    assert!(status.contains("3 done") && status.contains("1 abandoned"), "{status}");
+    assert!(status.contains("abandoned (checkpoint after episode"), "{status}");
 
     // The same command again submits exactly the missing run and ends identical.
     let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(": 1 run(s), script"), "{}", text(&o));
+    let log: String = std::fs::read_dir(slurm.join("slurm"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "log"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .collect();
+    assert!(log.contains("resuming run"), "the resubmitted task resumed from the checkpoint:\n{log}");
     assert!(csvs(&local) == csvs(&slurm), "resubmitted sweep differs from the local one");
 }
 

@@ -1,6 +1,7 @@
 //! Sweeps: grid expansion and ids, located validation of malformed files,
 //! parallel execution (byte-identical across --jobs), failure isolation,
-//! and resume after SIGKILL.
+//! resume after SIGKILL and after Ctrl-C (from checkpoints), and runs of
+//! another trajectory version.
 
 use rlsweep::spec::sweep::{config_key, load_sweep, parse_sweep};
 use rlsweep::spec::{run_id, Algorithm, ReplayKind, RunSpec};
@@ -311,11 +312,12 @@ fn run_by_id_trains_one_run_of_a_plan() {
 }
 
 #[test]
-fn ctrl_c_stops_cleanly_and_the_next_start_finishes() {
+fn ctrl_c_checkpoints_the_runs_in_flight_and_the_next_start_finishes_them_identically() {
     use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
     let sweep = TINY.replace("seeds: 2", "seeds: 4").replace("episodes: 4", "episodes: 30");
     std::fs::write(dir.path().join("tiny.yaml"), &sweep).unwrap();
+    assert!(rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "ref"], dir.path()).status.success());
     let child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
         .args(["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"])
         .current_dir(dir.path())
@@ -335,12 +337,50 @@ fn ctrl_c_stops_cleanly_and_the_next_start_finishes() {
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{stderr}");
-    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert_eq!(out.status.code(), Some(75), "{stderr}");
+    assert!(stderr.contains("stopped, checkpointed") && stderr.contains("checkpointed; run the same command"), "{stderr}");
     let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
     assert!(!status.contains("12 done"), "stopped before the end: {status}");
+    assert!(status.contains("abandoned (checkpoint after episode"), "{status}");
     let resumed = rlsweep(&["sweep", "tiny.yaml", "--jobs", "2", "--out", "out"], dir.path());
-    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let stderr = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{stderr}");
+    assert!(stderr.contains("resuming after episode"), "{stderr}");
     let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
     assert!(status.contains("12 runs — 12 done"), "{status}");
+    assert_eq!(all_csvs(&dir.path().join("out")), all_csvs(&dir.path().join("ref")));
+}
+
+#[test]
+fn runs_of_another_trajectory_version_are_named_kept_and_redone_with_rerun_stale() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tiny.yaml"), TINY).unwrap();
+    assert!(rlsweep(&["sweep", "tiny.yaml", "--out", "out"], dir.path()).status.success());
+    let before = all_csvs(&dir.path().join("out"));
+    // An older binary's run: its run.json records another trajectory version.
+    let id = before.keys().next().unwrap().clone();
+    let info_path = dir.path().join("out/runs").join(&id).join("run.json");
+    let info = std::fs::read_to_string(&info_path).unwrap();
+    let version = format!("\"trajectory\": {}", rlsweep::spec::TRAJECTORY_VERSION);
+    assert!(info.contains(&version), "{info}");
+    std::fs::write(&info_path, info.replace(&version, "\"trajectory\": 0")).unwrap();
+
+    let again = rlsweep(&["sweep", "tiny.yaml", "--out", "out"], dir.path());
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(again.status.success(), "{stderr}");
+    let line = format!("1 complete run(s) were trained by trajectory version 0, this rlsweep computes {}", rlsweep::spec::TRAJECTORY_VERSION);
+    assert!(stderr.contains(&line) && stderr.contains("--rerun-stale redoes them"), "{stderr}");
+    assert!(stderr.contains("0 run(s) completed now"), "kept, not redone: {stderr}");
+    assert!(rlsweep(&["report", "out"], dir.path()).status.success());
+    let page = std::fs::read_to_string(dir.path().join("out/index.html")).unwrap();
+    assert!(page.contains("id=\"stale-runs\"") && page.contains("1 by trajectory version 0"), "the report says so");
+    let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
+    assert!(status.contains("(trajectory version 0"), "{status}");
+
+    let redone = rlsweep(&["sweep", "tiny.yaml", "--out", "out", "--rerun-stale"], dir.path());
+    let stderr = String::from_utf8_lossy(&redone.stderr);
+    assert!(redone.status.success(), "{stderr}");
+    assert!(stderr.contains("1 run(s) completed now, 5 already complete"), "{stderr}");
+    assert!(std::fs::read_to_string(&info_path).unwrap().contains(&version));
+    assert_eq!(all_csvs(&dir.path().join("out")), before, "the same code gives the same bytes");
 }

@@ -13,7 +13,7 @@ const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em 
 h1{margin-bottom:.2em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}\
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right}th{background:#f2f2f2}td.l,th.l{text-align:left}\
 td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{font-size:.9em;color:#444}\
-.muted{color:#777}code{background:#f4f4f4;padding:0 .2em}svg{max-width:100%;height:auto}";
+.muted{color:#777}.warn{background:#fff3cd;padding:.4em}code{background:#f4f4f4;padding:0 .2em}svg{max-width:100%;height:auto}";
 
 /// Escapes text for HTML.
 pub fn esc(s: &str) -> String {
@@ -50,6 +50,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
         s.sweep.report.last_tests
     );
 
+    stale_note(&mut h, s);
     final_table(&mut h, s);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
@@ -296,6 +297,28 @@ fn run_list(h: &mut String, s: &Summary) {
         );
     }
     h.push_str("</table>\n");
+}
+
+/// A warning when some completed runs were trained by another trajectory
+/// version than this rlsweep computes (their bytes may differ from a re-run).
+fn stale_note(h: &mut String, s: &Summary) {
+    let mut stale: BTreeMap<u32, usize> = BTreeMap::new();
+    for info in s.runs.iter().filter_map(|r| r.info.as_ref()) {
+        if info.status == Status::Completed && info.versions.trajectory != crate::spec::TRAJECTORY_VERSION {
+            *stale.entry(info.versions.trajectory).or_default() += 1;
+        }
+    }
+    if stale.is_empty() {
+        return;
+    }
+    let list: Vec<String> = stale.iter().map(|(v, n)| format!("{n} by trajectory version {v}")).collect();
+    let _ = writeln!(
+        h,
+        "<p class=\"warn\" id=\"stale-runs\"><b>Mixed binaries:</b> of the complete runs, {} — this rlsweep computes version {}. \
+Those runs are reported as stored, but re-running them gives other bytes; <code>rlsweep sweep FILE --rerun-stale</code> redoes them.</p>",
+        list.join(", "),
+        crate::spec::TRAJECTORY_VERSION
+    );
 }
 
 fn provenance_section(h: &mut String, p: &Provenance) {

@@ -1,0 +1,3 @@
+...
+name: t
+# expect: 1:1: a document marker `...` inside the file

@@ -182,7 +182,7 @@ fn sweep_efficiency() {
     println!("|---|---|---|---|---|---|---|");
     for jobs in [1, 2] {
         let out = std::env::temp_dir().join(format!("rlsweep-bench-sweep-{}-{jobs}", std::process::id()));
-        let options = rlsweep::exec::Options { jobs, force: true };
+        let options = rlsweep::exec::Options { jobs, force: true, rerun_stale: false };
         let s = rlsweep::exec::run_sweep(&sweep, &source, &out, &options).unwrap();
         let _ = std::fs::remove_dir_all(&out);
         let efficiency = s.run_seconds / jobs as f64 / s.wall_seconds;
@@ -214,15 +214,55 @@ fn report_time() {
     println!("| report_time | 120 | 300 | {:.2} |", best.as_secs_f64());
 }
 
+/// Writing one checkpoint of a full-length MountainCar run (the study's table:
+/// DDPG, 256 × 256, prioritized replay) at the end: the agent, 300,000
+/// transitions with their priorities, encoded, hashed, written and synced.
+fn checkpoint_write() {
+    use rlsweep::checkpoint::{self, Header, StateWriter};
+    let spec = RunSpec {
+        env: EnvId::MountainCarContinuousV0,
+        replay: ReplayKind::Prioritized,
+        batch_size: 100,
+        episode_max_len: 1000,
+        ..RunSpec::default()
+    };
+    let bounds = ActionBounds { low: vec![-1.0], high: vec![1.0] };
+    let agent = agents::make(&spec, 2, bounds, &mut rng::seeded(0)).unwrap();
+    let mut buffer = replay::make(&spec, 2, 1);
+    let mut r = rng::seeded(1);
+    for _ in 0..300_000 {
+        let (obs, next): ([f32; 2], [f32; 2]) = ([r.random(), r.random()], [r.random(), r.random()]);
+        buffer.push(Transition { obs: &obs, action: &[r.random()], reward: r.random(), next_obs: &next, done: false });
+    }
+    let indices: Vec<usize> = (0..300_000).step_by(7).collect();
+    let deltas: Vec<f32> = indices.iter().map(|_| r.random()).collect();
+    buffer.update_priorities(&indices, &deltas);
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = 0;
+    let rate = best_rate(1, || {
+        let mut w = StateWriter::default();
+        agent.save(&mut w);
+        buffer.save(&mut w);
+        let header = Header { run_id: "0".repeat(64), trajectory: rlsweep::spec::TRAJECTORY_VERSION, episode: 300 };
+        let encoded = checkpoint::encode(&header, w);
+        bytes = encoded.len();
+        checkpoint::write(dir.path(), &encoded).unwrap();
+    });
+    println!("| checkpoint_write | transitions | MB | ms per checkpoint |");
+    println!("|---|---|---|---|");
+    println!("| checkpoint_write | 300000 | {:.1} | {:.1} |", bytes as f64 / 1e6, 1e3 / rate);
+}
+
 fn main() {
     rlsweep::runtime::init();
     let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let benches: [(&str, fn()); 5] = [
+    let benches: [(&str, fn()); 6] = [
         ("env_throughput", env_throughput),
         ("update_throughput", update_throughput),
         ("training_throughput", training_throughput),
         ("sweep_efficiency", sweep_efficiency),
         ("report_time", report_time),
+        ("checkpoint_write", checkpoint_write),
     ];
     for (name, bench) in benches {
         if only.as_deref().is_none_or(|o| name.contains(o)) {

@@ -331,7 +331,10 @@ mod tests {
         assert_eq!(r.u64().unwrap(), 42);
         assert_eq!(r.f64().unwrap().to_bits(), (-0.1f64).to_bits());
         let f = r.f32s().unwrap();
-        assert_eq!(f.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), [1.5f32, f32::MIN_POSITIVE, -0.0].map(f32::to_bits));
+        assert_eq!(
+            f.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            [1.5f32, f32::MIN_POSITIVE, -0.0].map(f32::to_bits)
+        );
         assert_eq!(r.f64s().unwrap(), [f64::INFINITY]);
         r.finish().unwrap();
     }

@@ -127,7 +127,10 @@ fn print_states(sweep: &Sweep, out: &Path) {
             }
             RunState::Abandoned { checkpoint: None } => Some(" (no checkpoint: the next sweep restarts it)".into()),
             RunState::Done => store::stale(out, &run.id).map(|v| {
-                format!(" (trajectory version {v}, this rlsweep computes {}: --rerun-stale redoes it)", spec::TRAJECTORY_VERSION)
+                format!(
+                    " (trajectory version {v}, this rlsweep computes {}: --rerun-stale redoes it)",
+                    spec::TRAJECTORY_VERSION
+                )
             }),
             _ => None,
         };

@@ -10,9 +10,9 @@
 //! running it again does only what is missing. The sweep holds the folder's
 //! lock: a second sweep on it is refused while the first lives.
 
+use crate::signals;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, Times};
-use crate::signals;
 use crate::train::{self, Control, Ended, Progress, RunResult};
 use crate::Error;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -164,7 +164,11 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
         Err(e) => return Outcome::Error(e.to_string()),
     };
     let resume = in_flight.resume(&run.id);
-    display.started(worker, run, resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode));
+    display.started(
+        worker,
+        run,
+        resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode),
+    );
     let started = SystemTime::now();
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
         let control = Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };

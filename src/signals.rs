@@ -1,6 +1,7 @@
 //! Stop requests: SIGINT (Ctrl-C), SIGTERM (a scheduler's kill) and SIGUSR1
 //! (Slurm's warning before a time limit) all ask the runs in flight to stop at
-//! the end of their current episode and checkpoint there.
+//! the end of their current episode and checkpoint there. A second Ctrl-C
+//! exits at once (status 130), leaving the runs at their last checkpoints.
 
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
@@ -8,7 +9,12 @@ static STOP: AtomicBool = AtomicBool::new(false);
 static LAST: AtomicI32 = AtomicI32::new(0);
 
 extern "C" fn on_signal(signal: libc::c_int) {
-    // Only atomic stores: all a signal handler may safely do.
+    // Only atomics and _exit: what a signal handler may safely do.
+    if signal == libc::SIGINT && STOP.load(Ordering::SeqCst) {
+        // A second Ctrl-C: leave now, without the checkpoints of this episode.
+        // SAFETY: _exit is async-signal-safe.
+        unsafe { libc::_exit(130) };
+    }
     LAST.store(signal, Ordering::SeqCst);
     STOP.store(true, Ordering::SeqCst);
 }

@@ -278,11 +278,7 @@ pub fn sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Resu
     }
     if options.dry_run {
         if scripts.len() > 1 {
-            eprintln!(
-                "rlsweep: {} runs exceed MaxArraySize {max}: {} job arrays",
-                indices.len(),
-                scripts.len()
-            );
+            eprintln!("rlsweep: {} runs exceed MaxArraySize {max}: {} job arrays", indices.len(), scripts.len());
         }
         for (path, text) in &scripts {
             if scripts.len() > 1 {
@@ -452,8 +448,8 @@ mod tests {
         );
         assert_eq!(arrays(&[0, 1, 2], 1001), [Array { offset: 0, indices: vec![0, 1, 2] }]);
         // Each array's script maps its own indices to the right runs.
-        let sweep =
-            crate::spec::sweep::parse_sweep("name: t\nseeds: 12\nparams: {episodes: 1}\n", Path::new("t.yaml")).unwrap();
+        let sweep = crate::spec::sweep::parse_sweep("name: t\nseeds: 12\nparams: {episodes: 1}\n", Path::new("t.yaml"))
+            .unwrap();
         let options = Options { cpus_per_task: 1, signal_before: SIGNAL_BEFORE, ..Options::default() };
         let s = script(&sweep, Path::new("/o"), Path::new("/r"), &parts[1], &options);
         assert!(s.contains("#SBATCH --array=0-1\n"), "{s}");

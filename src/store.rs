@@ -5,9 +5,10 @@
 //! written into `runs/<id>.partial.<host>-<pid>/` and renamed to `runs/<id>/`
 //! when all its files are on disk, then the `.partial` folder is removed: a
 //! killed process leaves either no run folder or `.partial` ones that never
-//! count, and a later start resumes from the checkpoint there. episodes.csv and tests.csv hold no
-//! wall-clock time: they are byte-identical when a run is repeated. Times,
-//! versions and the CPU go to run.json, with the SHA-256 of both CSVs.
+//! count, and a later start resumes from the checkpoint there. episodes.csv
+//! and tests.csv hold no wall-clock time: they are byte-identical when a run
+//! is repeated. Times, versions and the CPU go to run.json, with the SHA-256
+//! of both CSVs.
 
 use crate::checkpoint;
 use crate::integrity::{self, Stored};
@@ -113,7 +114,9 @@ pub fn read_info(out: &Path, id: &str) -> Option<RunInfo> {
 /// version than this binary's (the number it was made with).
 pub fn stale(out: &Path, id: &str) -> Option<u32> {
     match integrity::inspect(out, id) {
-        Stored::Intact(info) if info.status == Status::Completed && info.versions.trajectory != spec::TRAJECTORY_VERSION => {
+        Stored::Intact(info)
+            if info.status == Status::Completed && info.versions.trajectory != spec::TRAJECTORY_VERSION =>
+        {
             Some(info.versions.trajectory)
         }
         _ => None,

@@ -326,7 +326,8 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             let finite = record.mean.is_finite();
             state.result.tests.push(record);
             if !finite {
-                state.result.failure = Some(format!("non-finite test return after episode {episode}: the run diverged"));
+                state.result.failure =
+                    Some(format!("non-finite test return after episode {episode}: the run diverged"));
                 return Ok(Ended::Finished(state.result));
             }
         }

@@ -246,9 +246,10 @@ fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
         Some(serde_norway::Value::Sequence(s)) => s.len(),
         Some(_) => return None,
     };
-    let grid = tree.get("grid").and_then(|g| g.as_object()).map_or(1, |g| {
-        g.values().map(|axis| axis.as_array().map_or(1, Vec::len)).product::<usize>()
-    });
+    let grid = tree
+        .get("grid")
+        .and_then(|g| g.as_object())
+        .map_or(1, |g| g.values().map(|axis| axis.as_array().map_or(1, Vec::len)).product::<usize>());
     Some(seeds * grid)
 }
 

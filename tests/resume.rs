@@ -114,10 +114,8 @@ fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed:
         }
         assert!(checkpoint_episode(&resumed).is_some_and(|e| e >= target));
     }
-    let last = Command::new(BIN)
-        .args(["run", every.to_str().unwrap(), "--out", resumed.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let last =
+        Command::new(BIN).args(["run", every.to_str().unwrap(), "--out", resumed.to_str().unwrap()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&last.stderr);
     assert!(last.status.success(), "{stderr}");
     assert!(stderr.contains("resuming run"), "the last start resumes: {stderr}");
@@ -181,7 +179,10 @@ fn a_second_sweep_on_a_live_folder_is_refused_and_nothing_is_corrupted() {
     let second = sweep(&[]).output().unwrap();
     let stderr = String::from_utf8_lossy(&second.stderr);
     assert_eq!(second.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("in use by another rlsweep") && stderr.contains(&format!("pid {}", first.id())), "{stderr}");
+    assert!(
+        stderr.contains("in use by another rlsweep") && stderr.contains(&format!("pid {}", first.id())),
+        "{stderr}"
+    );
     // status still reads the folder while it is in use.
     let status = Command::new(BIN).args(["status", out.to_str().unwrap()]).output().unwrap();
     assert!(status.status.success() && String::from_utf8_lossy(&status.stdout).contains("running"));

@@ -242,7 +242,8 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
     };
     // A 1-minute limit, the warning 10 s before it: Slurm, checking every 30 s,
     // sends it 20–50 s into each slot.
-    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--time", "1", "--signal-before", "10"]);
+    let o =
+        rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--time", "1", "--signal-before", "10"]);
     assert!(o.status.success(), "{}", text(&o));
     let o_local = reference.join().unwrap();
     assert!(o_local.status.success(), "{}", text(&o_local));
@@ -258,7 +259,8 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
     let duration = |out: &Path| -> f64 {
         let id = csvs(out).into_keys().next().unwrap();
         let info: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("runs").join(id).join("run.json")).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(out.join("runs").join(id).join("run.json")).unwrap())
+                .unwrap();
         info["duration_s"].as_f64().unwrap()
     };
     eprintln!(

@@ -338,7 +338,10 @@ fn ctrl_c_checkpoints_the_runs_in_flight_and_the_next_start_finishes_them_identi
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(75), "{stderr}");
-    assert!(stderr.contains("stopped, checkpointed") && stderr.contains("checkpointed; run the same command"), "{stderr}");
+    assert!(
+        stderr.contains("stopped, checkpointed") && stderr.contains("checkpointed; run the same command"),
+        "{stderr}"
+    );
     let status = String::from_utf8_lossy(&rlsweep(&["status", "out"], dir.path()).stdout).into_owned();
     assert!(!status.contains("12 done"), "stopped before the end: {status}");
     assert!(status.contains("abandoned (checkpoint after episode"), "{status}");
@@ -368,7 +371,10 @@ fn runs_of_another_trajectory_version_are_named_kept_and_redone_with_rerun_stale
     let again = rlsweep(&["sweep", "tiny.yaml", "--out", "out"], dir.path());
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert!(again.status.success(), "{stderr}");
-    let line = format!("1 complete run(s) were trained by trajectory version 0, this rlsweep computes {}", rlsweep::spec::TRAJECTORY_VERSION);
+    let line = format!(
+        "1 complete run(s) were trained by trajectory version 0, this rlsweep computes {}",
+        rlsweep::spec::TRAJECTORY_VERSION
+    );
     assert!(stderr.contains(&line) && stderr.contains("--rerun-stale redoes them"), "{stderr}");
     assert!(stderr.contains("0 run(s) completed now"), "kept, not redone: {stderr}");
     assert!(rlsweep(&["report", "out"], dir.path()).status.success());

@@ -119,7 +119,11 @@ impl Persist for PrioritizedReplay {
         r.section("priorities")?;
         let leaves = r.f64s()?;
         if leaves.len() != self.ring.len() || leaves.iter().any(|p| !(p.is_finite() && *p >= 0.0)) {
-            return Err(Corrupt(format!("{} priorities for {} transitions, or a bad one", leaves.len(), self.ring.len())));
+            return Err(Corrupt(format!(
+                "{} priorities for {} transitions, or a bad one",
+                leaves.len(),
+                self.ring.len()
+            )));
         }
         self.tree.rebuild(&leaves);
         self.max_priority = r.f64()?;

@@ -126,7 +126,10 @@ mod tests {
         }
         let mut rebuilt = SumTree::new(100);
         rebuilt.rebuild(tree.leaves(60));
-        assert_eq!(rebuilt.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), tree.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            rebuilt.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            tree.sum.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
         assert_eq!(rebuilt.min, tree.min);
     }
 

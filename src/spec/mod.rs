@@ -5,7 +5,9 @@ mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
-pub use run_spec::{Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec};
+pub use run_spec::{
+    Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,
+};
 
 use crate::Error;
 use serde_json::Value;

@@ -83,9 +83,7 @@ pub fn parse(text: &str) -> Result<Option<Node>, (Mark, String)> {
     let mut builder = Builder::default();
     let mut parser = Parser::new_from_str(text);
     // Every document, so that anything after the first is seen (and refused).
-    parser
-        .load(&mut builder, true)
-        .map_err(|e| (Mark::of(*e.marker()), format!("YAML syntax error: {}", e.info())))?;
+    parser.load(&mut builder, true).map_err(|e| (Mark::of(*e.marker()), format!("YAML syntax error: {}", e.info())))?;
     if let Some(err) = builder.error {
         return Err(err);
     }
@@ -111,7 +109,8 @@ fn tab_indentation(text: &str) -> Result<(), (Mark, String)> {
 /// leading `...` as nothing, libyaml refuses it), and a sweep file is one
 /// document: `---` may open it and `...` close it.
 fn document_markers(text: &str) -> Result<(), (Mark, String)> {
-    let marker = |line: &str, m: &str| line.strip_prefix(m).is_some_and(|rest| rest.is_empty() || rest.starts_with([' ', '\t']));
+    let marker =
+        |line: &str, m: &str| line.strip_prefix(m).is_some_and(|rest| rest.is_empty() || rest.starts_with([' ', '\t']));
     let content = |line: &str| {
         let t = line.trim();
         !(t.is_empty() || t.starts_with('#') || line.starts_with('%') || marker(line, "---") || marker(line, "..."))

@@ -8,6 +8,9 @@ use std::io::{Read as _, Seek as _, SeekFrom, Write as _};
 use std::os::unix::io::AsRawFd;
 use std::path::{Path, PathBuf};
 
+/// Attempts of [`try_lock`], 5 ms apart, before it reports the lock taken.
+const PROBE_TRIES: usize = 20;
+
 /// A held lock; released when dropped.
 #[derive(Debug)]
 pub struct Lock {
@@ -15,15 +18,24 @@ pub struct Lock {
     _file: File,
 }
 
-/// Takes the lock on `path` (creating the file) without waiting. `Ok(Err(owner))`
-/// when another process holds it, `owner` being what the holder wrote there.
+/// Takes the lock on `path` (creating the file) without waiting for a holder
+/// (0.1 s at most). `Ok(Err(owner))` when another process holds it, `owner`
+/// being what the holder wrote there.
 pub fn try_lock(path: &Path) -> std::io::Result<Result<Lock, String>> {
     let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(path)?;
+    // A few tries: `is_held` (a `status`, the Slurm backend following its
+    // array) holds the lock for a moment while it looks; a holder does not let go.
+    let mut tries = 0;
     // SAFETY: flock on a file descriptor this function owns; no memory is involved.
-    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+    while unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
         let err = std::io::Error::last_os_error();
         if err.raw_os_error() != Some(libc::EWOULDBLOCK) {
             return Err(err);
+        }
+        tries += 1;
+        if tries < PROBE_TRIES {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            continue;
         }
         let mut owner = String::new();
         let _ = file.read_to_string(&mut owner);

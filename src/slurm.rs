@@ -11,15 +11,17 @@
 //!
 //! Time limits: the script asks for SIGUSR1 `signal_before` seconds before a
 //! task's limit (`--signal=B:USR1@…`; rlsweep is the batch shell, by `exec`).
-//! Slurm checks limits every 30 s and sends the warning once the end is
-//! within `signal_before` + 30 s, so give at least an episode's time more than
-//! that is needed; a warning lost before rlsweep listens leaves the task to
-//! be ended at its limit (SIGTERM: it checkpoints) and resumed by the next sweep.
 //! The run checkpoints at the end of its episode and requeues its own task
 //! (`scontrol requeue <array>_<index>`, allowed by `--requeue`), which
-//! continues from the checkpoint. A plan with more runs than the cluster's
-//! `MaxArraySize` allows goes out as several arrays (`<name>-<n>-<part>.sbatch`),
-//! each indexed from 0 by position minus its first position.
+//! continues from the checkpoint. Slurm checks limits every 30 s and sends the
+//! warning once the end is within `signal_before` + 30 s, so `signal_before`
+//! only has to exceed an episode's duration; a warning lost before rlsweep
+//! listens leaves the task to be ended at its limit (SIGTERM: it checkpoints)
+//! and resumed by the next sweep.
+//!
+//! A plan with more runs than the cluster's `MaxArraySize` allows goes out as
+//! several arrays (`<name>-<n>-<part>.sbatch`), each indexed from 0 by position
+//! minus its first position.
 
 use crate::exec::short;
 use crate::spec::sweep::{PlannedRun, Sweep};

@@ -219,9 +219,10 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
 }
 
 /// A run of the study's MountainCar table at full length (300 episodes of up
-/// to 1000 steps, batch 100, 256 × 256): about three minutes here, three of
-/// the 1-minute time limits below.
-const LONG: &str = "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  episodes: 300\n  \
+/// to 1000 steps, batch 100, 256 × 256, prioritized replay): seed 0 never
+/// reaches the goal, so every episode is 999 steps long — about six minutes
+/// here, six of the 1-minute time limits below.
+const LONG: &str = "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  replay: prioritized\n  episodes: 300\n  \
 episode_max_len: 1000\n  batch_size: 100\n  replay_min_size: 1e4\n  test: {every_n_episode: 10, n_tests: 100}\n  \
 checkpoint: {every_n_episodes: 10}\n";
 
@@ -240,10 +241,11 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
         let (file, local) = (file.clone(), local.clone());
         std::thread::spawn(move || rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "1"]))
     };
-    // A 1-minute limit, the warning 10 s before it: Slurm, checking every 30 s,
-    // sends it 20–50 s into each slot.
+    // A 1-minute limit, the warning 2 s before it: Slurm, checking limits every
+    // 30 s, sends it once the end is within 32 s — 28–58 s into each slot —
+    // and ends the task at its first check after the limit, ≥ 30 s later.
     let o =
-        rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--time", "1", "--signal-before", "10"]);
+        rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm), "--time", "1", "--signal-before", "2"]);
     assert!(o.status.success(), "{}", text(&o));
     let o_local = reference.join().unwrap();
     assert!(o_local.status.success(), "{}", text(&o_local));

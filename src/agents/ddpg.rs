@@ -101,16 +101,12 @@ impl Ddpg {
 /// Networks and targets, both optimisers, the noise process.
 impl Persist for Ddpg {
     fn save(&self, w: &mut StateWriter) {
-        nets::save_stores(&self.stores, w);
-        self.actor_opt.save(w);
-        self.critic_opt.save(w);
+        super::save_learned(&self.stores, &[&self.actor_opt, &self.critic_opt], w);
         self.noise.save(w);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        nets::restore_stores(&self.stores, r)?;
-        self.actor_opt.restore(r)?;
-        self.critic_opt.restore(r)?;
+        super::restore_learned(&self.stores, &mut [&mut self.actor_opt, &mut self.critic_opt], r)?;
         self.noise.restore(r)
     }
 }

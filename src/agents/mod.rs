@@ -15,7 +15,7 @@ pub use ddpg::Ddpg;
 pub use sac::Sac;
 pub use td3::Td3;
 
-use crate::checkpoint::Persist;
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
@@ -65,6 +65,23 @@ pub trait Agent: Send + Persist {
     fn explore(&mut self, obs: &[f32], episode: usize, rng: &mut Rng) -> Vec<f32>;
     /// One gradient update on `batch`; any randomness comes from `rng`.
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update);
+}
+
+/// Saves what every agent learns: the variables of its stores (networks,
+/// targets, SAC's log α), then each optimiser's moments and step count.
+fn save_learned(stores: &[tch::nn::VarStore], optimisers: &[&adam::Adam], w: &mut StateWriter) {
+    nets::save_stores(stores, w);
+    optimisers.iter().for_each(|opt| opt.save(w));
+}
+
+/// Restores what [`save_learned`] wrote, in the same order.
+fn restore_learned(
+    stores: &[tch::nn::VarStore],
+    optimisers: &mut [&mut adam::Adam],
+    r: &mut StateReader<'_>,
+) -> Result<(), Corrupt> {
+    nets::restore_stores(stores, r)?;
+    optimisers.iter_mut().try_for_each(|opt| opt.restore(r))
 }
 
 /// The agent a RunSpec asks for, its networks drawn from `init_rng`.

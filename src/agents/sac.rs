@@ -254,23 +254,17 @@ fn alpha_grad(log_probs: &[f64], target_entropy: f64) -> Vec<f32> {
 /// the update count (the target interval's phase).
 impl Persist for Sac {
     fn save(&self, w: &mut StateWriter) {
-        nets::save_stores(&self.stores, w);
-        self.actor_opt.save(w);
-        self.critic_opt.save(w);
-        if let Some(opt) = &self.alpha_opt {
-            opt.save(w);
-        }
+        let mut optimisers = vec![&self.actor_opt, &self.critic_opt];
+        optimisers.extend(&self.alpha_opt);
+        super::save_learned(&self.stores, &optimisers, w);
         w.section("sac");
         w.u64(self.updates as u64);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        nets::restore_stores(&self.stores, r)?;
-        self.actor_opt.restore(r)?;
-        self.critic_opt.restore(r)?;
-        if let Some(opt) = &mut self.alpha_opt {
-            opt.restore(r)?;
-        }
+        let mut optimisers = vec![&mut self.actor_opt, &mut self.critic_opt];
+        optimisers.extend(&mut self.alpha_opt);
+        super::restore_learned(&self.stores, &mut optimisers, r)?;
         r.section("sac")?;
         self.updates = r.usize()?;
         Ok(())

@@ -122,17 +122,13 @@ impl Td3 {
 /// Networks and targets, both optimisers, the update count (the policy delay's phase).
 impl Persist for Td3 {
     fn save(&self, w: &mut StateWriter) {
-        nets::save_stores(&self.stores, w);
-        self.actor_opt.save(w);
-        self.critic_opt.save(w);
+        super::save_learned(&self.stores, &[&self.actor_opt, &self.critic_opt], w);
         w.section("td3");
         w.u64(self.updates as u64);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        nets::restore_stores(&self.stores, r)?;
-        self.actor_opt.restore(r)?;
-        self.critic_opt.restore(r)?;
+        super::restore_learned(&self.stores, &mut [&mut self.actor_opt, &mut self.critic_opt], r)?;
         r.section("td3")?;
         self.updates = r.usize()?;
         Ok(())

@@ -9,9 +9,9 @@
 //!
 //! Two settings make the backend's harder paths testable in minutes: a
 //! `MaxArraySize` of 10 (the 16-run smoke sweep goes out as two arrays) and a
-//! credential lifetime of 10 s (how long a requeued task waits before it
-//! starts again; Slurm's default is 120 s), with the backfill scheduler,
-//! which starts it then, looking every 5 s instead of 30.
+//! credential lifetime of 5 s, Slurm's minimum (how long a requeued task
+//! waits before it starts again; the default is 120 s), with the backfill
+//! scheduler, which starts it then, looking every 2 s instead of 30.
 
 use crate::{apt, found};
 use anyhow::{bail, Context, Result};
@@ -150,7 +150,7 @@ SlurmUser=root\n\
 SlurmdUser=root\n\
 AuthType=auth/munge\n\
 CredType=cred/munge\n\
-AuthInfo=socket={socket},cred_expire=10\n\
+AuthInfo=socket={socket},cred_expire=5\n\
 CommunicationParameters=NoCtldInAddrAny,NoInAddrAny\n\
 SlurmctldPort=16817\n\
 SlurmdPort=16818\n\
@@ -167,7 +167,7 @@ AccountingStorageType=accounting_storage/none\n\
 SelectType=select/cons_tres\n\
 SelectTypeParameters=CR_Core\n\
 SchedulerType=sched/backfill\n\
-SchedulerParameters=bf_interval=5\n\
+SchedulerParameters=bf_interval=2\n\
 MpiDefault=none\n\
 ReturnToService=2\n\
 MinJobAge=300\n\

@@ -222,7 +222,8 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
 /// to 1000 steps, batch 100, 256 × 256, prioritized replay): seed 0 never
 /// reaches the goal, so every episode is 999 steps long — about six minutes
 /// here, six of the 1-minute time limits below.
-const LONG: &str = "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  replay: prioritized\n  episodes: 300\n  \
+const LONG: &str =
+    "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  replay: prioritized\n  episodes: 300\n  \
 episode_max_len: 1000\n  batch_size: 100\n  replay_min_size: 1e4\n  test: {every_n_episode: 10, n_tests: 100}\n  \
 checkpoint: {every_n_episodes: 10}\n";
 

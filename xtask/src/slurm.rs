@@ -10,8 +10,8 @@
 //! Two settings make the backend's harder paths testable in minutes: a
 //! `MaxArraySize` of 10 (the 16-run smoke sweep goes out as two arrays) and a
 //! credential lifetime of 5 s, Slurm's minimum (how long a requeued task
-//! waits before it starts again; the default is 120 s), with the backfill
-//! scheduler, which starts it then, looking every 2 s instead of 30.
+//! waits before it starts again; the default is 120 s), with both schedulers
+//! looking every 2 s (their defaults: 60 s and 30 s).
 
 use crate::{apt, found};
 use anyhow::{bail, Context, Result};
@@ -167,7 +167,7 @@ AccountingStorageType=accounting_storage/none\n\
 SelectType=select/cons_tres\n\
 SelectTypeParameters=CR_Core\n\
 SchedulerType=sched/backfill\n\
-SchedulerParameters=bf_interval=2\n\
+SchedulerParameters=bf_interval=2,sched_interval=2\n\
 MpiDefault=none\n\
 ReturnToService=2\n\
 MinJobAge=300\n\

@@ -54,6 +54,16 @@ fn csvs(out: &Path) -> BTreeMap<String, (Vec<u8>, Vec<u8>)> {
         .collect()
 }
 
+/// Every task log of a Slurm sweep folder, concatenated.
+fn task_logs(out: &Path) -> String {
+    std::fs::read_dir(out.join("slurm"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "log"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap())
+        .collect()
+}
+
 fn wait_until(what: &str, seconds: u64, mut done: impl FnMut() -> bool) {
     let deadline = Instant::now() + Duration::from_secs(seconds);
     while !done() {
@@ -159,12 +169,7 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
     let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(": 1 run(s), script"), "{}", text(&o));
-    let log: String = std::fs::read_dir(slurm.join("slurm"))
-        .unwrap()
-        .flatten()
-        .filter(|e| e.path().extension().is_some_and(|x| x == "log"))
-        .map(|e| std::fs::read_to_string(e.path()).unwrap())
-        .collect();
+    let log = task_logs(&slurm);
     assert!(log.contains("resuming run"), "the resubmitted task resumed from the checkpoint:\n{log}");
     assert!(csvs(&local) == csvs(&slurm), "resubmitted sweep differs from the local one");
 }
@@ -250,12 +255,7 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
     assert!(o.status.success(), "{}", text(&o));
     let o_local = reference.join().unwrap();
     assert!(o_local.status.success(), "{}", text(&o_local));
-    let logs: String = std::fs::read_dir(slurm.join("slurm"))
-        .unwrap()
-        .flatten()
-        .filter(|e| e.path().extension().is_some_and(|x| x == "log"))
-        .map(|e| std::fs::read_to_string(e.path()).unwrap())
-        .collect();
+    let logs = task_logs(&slurm);
     let requeues = logs.matches("requeued Slurm task").count();
     assert!(requeues >= 2, "the run needed at least three slots of one minute ({requeues} requeues):\n{logs}");
     assert!(logs.matches("resuming run").count() >= requeues, "each requeued task resumed:\n{logs}");

@@ -71,8 +71,9 @@ fn wait_for_checkpoint(child: &mut Child, out: &Path, target: usize) -> bool {
 }
 
 /// Trains `algorithm` × `replay` once uninterrupted (checkpoints off) and once
-/// killed with SIGKILL at three random episodes and stopped with SIGTERM once,
-/// and compares the CSVs byte for byte.
+/// killed with SIGKILL at three random episodes, stopped with SIGTERM once and
+/// resumed from the checkpoint before a torn newest one, and compares the CSVs
+/// byte for byte.
 fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed: u64) {
     let tmp = tempfile::tempdir().unwrap();
     let (plain, every) = (tmp.path().join("plain.json"), tmp.path().join("every.json"));
@@ -114,11 +115,22 @@ fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed:
         }
         assert!(checkpoint_episode(&resumed).is_some_and(|e| e >= target));
     }
+    // The newest checkpoint torn (as by a crash mid-write where renames are not
+    // atomic): skipped with a message naming why, and the previous one is used.
+    let partial = std::fs::read_dir(resumed.join("runs"))
+        .unwrap()
+        .flatten()
+        .find(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .unwrap()
+        .path();
+    let newest = std::fs::read(partial.join(checkpoint::FILE)).unwrap();
+    std::fs::write(partial.join(checkpoint::FILE), &newest[..newest.len() / 2]).unwrap();
     let last =
         Command::new(BIN).args(["run", every.to_str().unwrap(), "--out", resumed.to_str().unwrap()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&last.stderr);
     assert!(last.status.success(), "{stderr}");
-    assert!(stderr.contains("resuming run"), "the last start resumes: {stderr}");
+    assert!(stderr.contains("ignoring checkpoint") && stderr.contains("SHA-256"), "the torn one is named: {stderr}");
+    assert!(stderr.contains("resuming run"), "the last start resumes from the previous one: {stderr}");
     assert_eq!(kills, 3);
     let (want, got) = (csvs(&run_folder(&reference)), csvs(&run_folder(&resumed)));
     assert!(want.0 == got.0, "{algorithm} {replay}: episodes.csv differs after kills at {targets:?}");

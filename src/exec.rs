@@ -66,12 +66,23 @@ pub fn default_jobs() -> usize {
 pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Summary, Error> {
     let _lock = store::lock_sweep(out)?;
     store::prepare_sweep_dir(out, sweep, source)?;
-    let stale: Vec<(String, u32)> =
-        sweep.runs.iter().filter_map(|r| store::stale(out, &r.id).map(|v| (r.id.clone(), v))).collect();
-    let redo = |r: &&PlannedRun| {
-        options.force || !store::is_complete(out, &r.id) || (options.rerun_stale && store::stale(out, &r.id).is_some())
-    };
-    let todo: Vec<&PlannedRun> = sweep.runs.iter().filter(redo).collect();
+    // One look at each stored run (its hashes are checked): complete? of another trajectory version?
+    let mut stale: Vec<(String, u32)> = Vec::new();
+    let mut todo: Vec<&PlannedRun> = Vec::new();
+    for run in &sweep.runs {
+        let (complete, version) = match crate::integrity::inspect(out, &run.id) {
+            crate::integrity::Stored::Intact(info) if info.status == store::Status::Completed => {
+                (true, Some(info.versions.trajectory).filter(|&v| v != crate::spec::TRAJECTORY_VERSION))
+            }
+            _ => (false, None),
+        };
+        if let Some(v) = version {
+            stale.push((run.id.clone(), v));
+        }
+        if options.force || !complete || (options.rerun_stale && version.is_some()) {
+            todo.push(run);
+        }
+    }
     let mut summary = Summary {
         total: sweep.runs.len(),
         skipped: sweep.runs.len() - todo.len(),

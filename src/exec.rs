@@ -100,7 +100,8 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         .thread_name(|i| format!("rlsweep-worker-{i}"))
         .build()
         .map_err(|e| Error::Io { path: out.to_owned(), source: std::io::Error::other(e) })?;
-    let display = Display::new(jobs, todo.len(), summary.skipped);
+    let episodes: u64 = todo.iter().map(|r| r.spec.episodes as u64).sum();
+    let display = Display::new(jobs, todo.len(), episodes, summary.skipped);
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(Vec::new());
     let started = Instant::now();
@@ -218,25 +219,31 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
 }
 
 /// Progress: bars on a terminal, plain log lines otherwise.
+///
+/// The main bar counts episodes, not runs, so its ETA moves with every episode
+/// and does not jump when a long run ends.
 struct Display {
     bars: Option<(MultiProgress, ProgressBar, Vec<ProgressBar>)>,
     done: AtomicUsize,
     todo: usize,
+    /// Episodes counted on the main bar for each worker's current run.
+    counted: Mutex<Vec<u64>>,
 }
 
 impl Display {
-    fn new(workers: usize, todo: usize, skipped: usize) -> Self {
+    fn new(workers: usize, todo: usize, episodes: u64, skipped: usize) -> Self {
         let tty = std::io::stderr().is_terminal();
         if skipped > 0 {
             eprintln!("rlsweep: {skipped} run(s) already complete, {todo} to run");
         }
         let bars = tty.then(|| {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
-            let main = multi.add(ProgressBar::new(todo as u64));
+            let main = multi.add(ProgressBar::new(episodes));
             main.set_style(
-                ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta}")
+                ProgressStyle::with_template("{bar:40} {msg} runs, {pos}/{len} episodes  {elapsed_precise} elapsed, ETA {eta}")
                     .expect("valid template"),
             );
+            main.set_message(format!("0/{todo}"));
             let workers = (0..workers)
                 .map(|_| {
                     let bar = multi.add(ProgressBar::new_spinner());
@@ -246,7 +253,16 @@ impl Display {
                 .collect();
             (multi, main, workers)
         });
-        Display { bars, done: AtomicUsize::new(0), todo }
+        Display { bars, done: AtomicUsize::new(0), todo, counted: Mutex::new(vec![0; workers]) }
+    }
+
+    /// Moves the main bar by the episodes `worker`'s run has done since last seen.
+    fn count(&self, worker: usize, episode: u64) {
+        if let Some((_, main, _)) = &self.bars {
+            let mut counted = self.counted.lock().expect("no panic while counting");
+            main.inc(episode.saturating_sub(counted[worker]));
+            counted[worker] = counted[worker].max(episode);
+        }
     }
 
     fn started(&self, worker: usize, run: &PlannedRun, resumed_at: Option<usize>) {
@@ -254,6 +270,8 @@ impl Display {
             Some(episode) => format!("resuming after episode {episode}"),
             None => "starting".to_owned(),
         };
+        self.counted.lock().expect("no panic while counting")[worker] = 0;
+        self.count(worker, resumed_at.unwrap_or(0) as u64);
         match &self.bars {
             Some((_, _, workers)) => {
                 workers[worker].set_message(format!("{}  {} seed {}: {what}", short(&run.id), run.config, run.seed))
@@ -263,6 +281,7 @@ impl Display {
     }
 
     fn progress(&self, worker: usize, run: &PlannedRun, p: Progress) {
+        self.count(worker, p.episode as u64);
         if let Some((_, _, workers)) = &self.bars {
             workers[worker].set_message(format!(
                 "{}  {} seed {}: episode {}/{}, return {:.1}",
@@ -289,7 +308,9 @@ impl Display {
         let line = format!("[{done}/{}] {}  {} seed {}: {what}", self.todo, short(&run.id), run.config, run.seed);
         match &self.bars {
             Some((multi, main, workers)) => {
-                main.inc(1);
+                // A run that ended early (failed, stopped) leaves the ETA to the runs still to come.
+                self.count(worker, run.spec.episodes as u64);
+                main.set_message(format!("{done}/{}", self.todo));
                 workers[worker].set_message("idle");
                 if !matches!(outcome, Outcome::Completed { .. }) {
                     let _ = multi.println(line);

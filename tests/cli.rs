@@ -99,3 +99,32 @@ fn a_failed_run_exits_1_and_keeps_its_folder() {
     let info = std::fs::read_to_string(runs[0].path().join("run.json")).unwrap();
     assert!(info.contains("\"status\": \"failed\""), "{info}");
 }
+
+#[test]
+fn on_a_terminal_the_sweep_draws_its_progress_bars_while_it_trains() {
+    // A pseudo-terminal from util-linux `script`, as a user at a terminal has.
+    let dir = tempfile::tempdir().unwrap();
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
+    let out = dir.path().join("out");
+    let log = dir.path().join("typescript");
+    let inner = format!("{} sweep {} --out {} --jobs 2", env!("CARGO_BIN_EXE_rlsweep"), smoke.display(), out.display());
+    let status = Command::new("script")
+        .args(["-qfec", &inner])
+        .arg(&log)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("util-linux `script` runs");
+    let typescript = String::from_utf8_lossy(&std::fs::read(&log).unwrap()).into_owned();
+    assert!(status.success(), "{typescript}");
+    // The main bar counts episodes (16 runs × 20); it is redrawn as they finish.
+    let frames: std::collections::BTreeSet<u64> = typescript
+        .split(" episodes")
+        .filter_map(|before| before.rsplit(", ").next()?.strip_suffix("/320")?.parse().ok())
+        .collect();
+    assert!(frames.len() >= 5, "too few progress frames {frames:?}:\n{typescript}");
+    assert!(frames.iter().any(|&n| n > 0 && n < 320), "no frame mid-sweep: {frames:?}");
+    assert!(typescript.contains("ETA"), "no ETA shown");
+    assert!(typescript.contains(" seed "), "no per-worker line");
+    assert!(out.join("runs").read_dir().unwrap().count() >= 16, "every run is stored");
+}

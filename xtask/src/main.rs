@@ -9,6 +9,7 @@ mod gate;
 mod gate_audit;
 mod libtorch;
 mod slurm;
+mod sweep;
 
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -103,25 +104,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 bail!("`cargo xtask sweep` needs a sweep file, e.g. `cargo xtask sweep sweeps/pendulum.yaml`");
             }
             libtorch::provision(&root)?;
-            let built = cargo(&root, &["build", "--quiet", "--release", "--bin", "rlsweep"])?;
+            let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
             if built != ExitCode::SUCCESS {
                 return Ok(built);
             }
-            let rlsweep = root.join("target/release/rlsweep");
-            // The output folder: what `rlsweep sweep` prints on stdout.
-            let out = Command::new(&rlsweep).arg("sweep").args(&args[1..]).output().context("cannot run rlsweep")?;
-            std::io::Write::write_all(&mut std::io::stderr(), &out.stderr)?;
-            let dir = String::from_utf8_lossy(&out.stdout).trim().to_owned();
-            if dir.is_empty() {
-                // Bad input or an interrupted sweep: nothing to report; pass the code on.
-                return Ok(exit_code(out.status));
-            }
-            // Report even when some runs failed: the report lists them.
-            let report = Command::new(&rlsweep).args(["report", &dir]).status().context("cannot run rlsweep report")?;
-            if !report.success() {
-                return Ok(exit_code(report));
-            }
-            Ok(exit_code(out.status))
+            sweep::sweep_and_report(&root.join("target/release/rlsweep"), &args[1..])
         }
         "slurm" => match args.get(1).map(String::as_str) {
             Some("up") => {

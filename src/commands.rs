@@ -51,7 +51,13 @@ pub fn train_and_store(
     crate::signals::install();
     let started = SystemTime::now();
     let control = train::Control { stop: crate::signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
-    let result = match train::train_with(spec, progress, control)? {
+    let mut episode_ends = Vec::new();
+    let mut progress = progress;
+    let timed = |p: train::Progress| {
+        episode_ends.push((p.episode, SystemTime::now()));
+        progress(p)
+    };
+    let result = match train::train_with(spec, timed, control)? {
         train::Ended::Finished(result) => result,
         train::Ended::Stopped { episode, checkpoint } => {
             if let Some(path) = &checkpoint {
@@ -63,7 +69,7 @@ pub fn train_and_store(
             return Err(Error::Stopped { done: 0, checkpointed: usize::from(checkpoint.is_some()) });
         }
     };
-    let times = Times { started, finished: SystemTime::now() };
+    let times = Times { started, finished: SystemTime::now(), episode_ends };
     let dir = store::write_run(out, spec, &result, times, existing)?;
     match result.failure {
         None => Ok(dir),

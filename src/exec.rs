@@ -182,9 +182,14 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
         resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode),
     );
     let started = SystemTime::now();
+    let mut episode_ends = Vec::new();
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
         let control = Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
-        train::train_with(&run.spec, |p| display.progress(worker, run, p), control)
+        let progress = |p: Progress| {
+            episode_ends.push((p.episode, SystemTime::now()));
+            display.progress(worker, run, p)
+        };
+        train::train_with(&run.spec, progress, control)
     }));
     let result = match trained {
         Ok(Ok(Ended::Finished(result))) => result,
@@ -192,7 +197,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
         Ok(Err(e)) => failed_result(e.to_string()),
         Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
     };
-    let times = Times { started, finished: SystemTime::now() };
+    let times = Times { started, finished: SystemTime::now(), episode_ends };
     let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
     let failure = result.failure.clone();
     match store::write_run(out, &run.spec, &result, times, existing) {

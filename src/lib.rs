@@ -24,6 +24,7 @@ pub mod slurm;
 pub mod spec;
 pub mod stats;
 pub mod store;
+pub mod tensorboard;
 pub mod train;
 pub mod verify;
 

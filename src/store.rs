@@ -32,6 +32,8 @@ pub const SPEC_JSON: &str = "spec.json";
 pub const EPISODES_CSV: &str = "episodes.csv";
 /// Per-test-phase records.
 pub const TESTS_CSV: &str = "tests.csv";
+/// TensorBoard event files of a run, under `runs/<id>/`.
+pub const TENSORBOARD_DIR: &str = "tb";
 /// Status, times, hashes, provenance.
 pub const RUN_JSON: &str = "run.json";
 
@@ -91,12 +93,14 @@ pub struct RunInfo {
 }
 
 /// Wall-clock span of a run.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Times {
     /// When training started.
     pub started: SystemTime,
     /// When it ended.
     pub finished: SystemTime,
+    /// When each episode trained by this process ended (for TensorBoard's wall time).
+    pub episode_ends: Vec<(usize, SystemTime)>,
 }
 
 /// `<out>/runs/<id>`.
@@ -226,6 +230,10 @@ pub fn write_run(
     let tests = tests_csv(result);
     write_synced(&partial.join(EPISODES_CSV), episodes.as_bytes())?;
     write_synced(&partial.join(TESTS_CSV), tests.as_bytes())?;
+    let tb = partial.join(TENSORBOARD_DIR);
+    fs::create_dir(&tb).map_err(io_err(&tb))?;
+    let events = crate::tensorboard::run_events(result, times.started, &times.episode_ends);
+    write_synced(&tb.join(crate::tensorboard::file_name(times.started)), &events)?;
 
     let elapsed = times.finished.duration_since(times.started).unwrap_or_default();
     let info = RunInfo {

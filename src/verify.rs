@@ -92,8 +92,9 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
 
 fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
     let started = SystemTime::now();
-    let result = train::train(&run.spec, |_| {})?;
-    let times = Times { started, finished: SystemTime::now() };
+    let mut episode_ends = Vec::new();
+    let result = train::train(&run.spec, |p| episode_ends.push((p.episode, SystemTime::now())))?;
+    let times = Times { started, finished: SystemTime::now(), episode_ends };
     let new_dir = store::write_run(tmp, &run.spec, &result, times, store::Existing::Replace)?;
     let stored_dir = store::run_dir(dir, &run.id);
     for file in [store::EPISODES_CSV, store::TESTS_CSV] {

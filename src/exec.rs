@@ -245,8 +245,10 @@ impl Display {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
             let main = multi.add(ProgressBar::new(episodes));
             main.set_style(
-                ProgressStyle::with_template("{bar:40} {msg} runs, {pos}/{len} episodes  {elapsed_precise} elapsed, ETA {eta}")
-                    .expect("valid template"),
+                ProgressStyle::with_template(
+                    "{bar:40} {msg} runs, {pos}/{len} episodes  {elapsed_precise} elapsed, ETA {eta}",
+                )
+                .expect("valid template"),
             );
             main.set_message(format!("0/{todo}"));
             let workers = (0..workers)

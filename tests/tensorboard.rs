@@ -48,7 +48,11 @@ fn records(bytes: &[u8]) -> Vec<Event> {
         let len = u64::from_le_bytes(len_bytes.try_into().unwrap()) as usize;
         assert_eq!(u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap()), masked(len_bytes), "length CRC");
         let data = &bytes[at + 12..at + 12 + len];
-        assert_eq!(u32::from_le_bytes(bytes[at + 12 + len..at + 16 + len].try_into().unwrap()), masked(data), "data CRC");
+        assert_eq!(
+            u32::from_le_bytes(bytes[at + 12 + len..at + 16 + len].try_into().unwrap()),
+            masked(data),
+            "data CRC"
+        );
         events.push(<Event as prost::Message>::decode(data).expect("an Event protobuf"));
         at += 16 + len;
     }

@@ -13,11 +13,12 @@
 //! overrides:                  # applied, in order, to the grid points they match
 //!   - match: {algorithm: sac}
 //!     set: {alpha: 0.2}
-//! report: {final_return: {last_tests: 3}}
+//! report: {final_return: {last_tests: 3}, normalize: {Pendulum-v0: {min: -1600, max: -150}}}
 //! ```
 
 use super::yaml::{self, Kind, Mark, Node};
 use super::{run_id, RunSpec};
+use crate::envs::EnvId;
 use crate::error::{Error, Located};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -32,15 +33,28 @@ pub const MAX_RUNS: usize = 100_000;
 const TOP_KEYS: [&str; 8] = ["name", "description", "env", "seeds", "grid", "params", "overrides", "report"];
 
 /// What the report computes (the sweep's `report:` section).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReportSpec {
     /// Final return of a run = mean of its last `last_tests` test phases.
     pub last_tests: usize,
+    /// Reference scores per environment name: a score s becomes
+    /// (s − min) / (max − min), so 0 = `min`, 1 = `max`, and environments aggregate.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub normalize: BTreeMap<String, ScoreRange>,
+}
+
+/// The reference scores of one environment (returns).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScoreRange {
+    /// The score that normalises to 0 (e.g. a random policy's).
+    pub min: f64,
+    /// The score that normalises to 1 (e.g. a solved task's).
+    pub max: f64,
 }
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec { last_tests: 3 }
+        ReportSpec { last_tests: 3, normalize: BTreeMap::new() }
     }
 }
 
@@ -341,26 +355,71 @@ impl Validator {
             return None;
         };
         for (key, mark, value) in entries {
-            if key != "final_return" {
-                self.unknown(*mark, key, "report setting", &["final_return"]);
-                continue;
-            }
-            let Kind::Map(inner) = &value.kind else {
-                self.err(value.mark, "`final_return` must be a mapping, e.g. {last_tests: 3}");
-                continue;
-            };
-            for (key, mark, value) in inner {
-                if key != "last_tests" {
-                    self.unknown(*mark, key, "final_return setting", &["last_tests"]);
-                    continue;
-                }
-                match value.to_json().as_u64() {
-                    Some(k @ 1..) => report.last_tests = k as usize,
-                    _ => self.err(value.mark, "`last_tests` must be a whole number ≥ 1 (test phases averaged per run)"),
-                }
+            match key.as_str() {
+                "final_return" => self.final_return(value, &mut report),
+                "normalize" => self.normalize(value, &mut report),
+                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize"]),
             }
         }
         Some(report)
+    }
+
+    fn final_return(&mut self, value: &Node, report: &mut ReportSpec) {
+        let Kind::Map(inner) = &value.kind else {
+            self.err(value.mark, "`final_return` must be a mapping, e.g. {last_tests: 3}");
+            return;
+        };
+        for (key, mark, value) in inner {
+            if key != "last_tests" {
+                self.unknown(*mark, key, "final_return setting", &["last_tests"]);
+                continue;
+            }
+            match value.to_json().as_u64() {
+                Some(k @ 1..) => report.last_tests = k as usize,
+                _ => self.err(value.mark, "`last_tests` must be a whole number ≥ 1 (test phases averaged per run)"),
+            }
+        }
+    }
+
+    /// `normalize: {Pendulum-v0: {min: -1600, max: -150}, …}`.
+    fn normalize(&mut self, value: &Node, report: &mut ReportSpec) {
+        const EXAMPLE: &str = "e.g. {Pendulum-v0: {min: -1600, max: -150}}";
+        let Kind::Map(envs) = &value.kind else {
+            self.err(value.mark, format!("`normalize` must map environment names to reference scores, {EXAMPLE}"));
+            return;
+        };
+        for (env, mark, range) in envs {
+            if !EnvId::NAMES.contains(&env.as_str()) {
+                self.unknown(*mark, env, "environment", &EnvId::NAMES);
+                continue;
+            }
+            let Kind::Map(bounds) = &range.kind else {
+                self.err(range.mark, format!("`normalize.{env}` must be a mapping {{min: …, max: …}}, {EXAMPLE}"));
+                continue;
+            };
+            let (mut min, mut max) = (None, None);
+            for (key, mark, v) in bounds {
+                let slot = match key.as_str() {
+                    "min" => &mut min,
+                    "max" => &mut max,
+                    _ => {
+                        self.unknown(*mark, key, "reference score", &["min", "max"]);
+                        continue;
+                    }
+                };
+                match v.to_json().as_f64().filter(|x| x.is_finite()) {
+                    Some(x) => *slot = Some(x),
+                    None => self.err(v.mark, format!("`normalize.{env}.{key}` must be a number (a return)")),
+                }
+            }
+            match (min, max) {
+                (Some(min), Some(max)) if max > min => {
+                    report.normalize.insert(env.clone(), ScoreRange { min, max });
+                }
+                (Some(_), Some(_)) => self.err(range.mark, format!("`normalize.{env}`: `max` must be above `min`")),
+                _ => self.err(range.mark, format!("`normalize.{env}` needs both `min` and `max`, {EXAMPLE}")),
+            }
+        }
     }
 
     fn grid(&mut self, node: &Node) -> Vec<(Setting, Vec<(Value, Mark)>)> {

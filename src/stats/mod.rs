@@ -3,6 +3,7 @@
 //! `summary/` CSVs that hold them.
 
 pub mod aggregate;
+pub mod efficiency;
 pub mod robust;
 
 use crate::error::Error;
@@ -23,6 +24,8 @@ pub const BOOTSTRAP_SEED: u64 = 0;
 /// Seed of the bootstrap of the all-runs statistics (only drawn where a
 /// configuration has failed runs, so the completed-runs numbers never move).
 pub const BOOTSTRAP_SEED_ALL_RUNS: u64 = 1;
+/// Seed of the bootstraps of the IQM curves and the final-return aggregates (their own, so the numbers above never move).
+pub const BOOTSTRAP_SEED_EFFICIENCY: u64 = 2;
 
 /// How a failed run enters the statistics, as the report and the check say it.
 pub const FAILED_RUN_SCORE: &str = "a failed (diverged) run scores the lowest test-phase mean that any run of the \
@@ -186,6 +189,12 @@ pub struct Summary {
     pub comparisons: Vec<Comparison>,
     /// Durations per environment × replay × algorithm.
     pub durations: Vec<Durations>,
+    /// Per-episode values of every complete run, by run id (the interactive figures' data).
+    pub curves: BTreeMap<String, efficiency::RunCurves>,
+    /// IQM of the test return at each test phase, per configuration.
+    pub iqm_curves: Vec<efficiency::IqmPoint>,
+    /// Median / IQM / mean / optimality gap of final returns, per group.
+    pub final_aggregates: Vec<efficiency::FinalAggregate>,
     /// Sweep wall time: first run start to last run end, in seconds (across resumes).
     pub wall_s: f64,
     /// Sum of all run durations, in seconds.
@@ -221,6 +230,10 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     for (episodes, tests) in &paths {
         integrity::check_csv(episodes, &["episode", "steps", "return", "running_mean_100"], "episode")?;
         integrity::check_csv(tests, &["episode", "mean", "std", "min", "max", "mean_steps"], "episode")?;
+    }
+    let mut curves = BTreeMap::new();
+    for (run, (episodes, tests)) in complete.iter().zip(&paths) {
+        curves.insert(run.planned.id.clone(), efficiency::read_curves(episodes, tests)?);
     }
     let sources = |tests: bool| -> Vec<Source<'_>> {
         complete
@@ -310,8 +323,33 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             }
         }
     }
+    let mut boot = rng::seeded(BOOTSTRAP_SEED_EFFICIENCY);
+    let mut iqm_curves = Vec::new();
+    for c in &configs {
+        let of_config: Vec<&[(i64, f64)]> = runs
+            .iter()
+            .filter(|r| r.planned.config_key == c.config_key)
+            .filter_map(|r| curves.get(&r.planned.id).map(|c: &efficiency::RunCurves| c.tests.as_slice()))
+            .collect();
+        for (episode, n, iqm) in efficiency::iqm_curve(&of_config, &mut boot) {
+            iqm_curves.push(efficiency::IqmPoint { config_key: c.config_key.clone(), episode, n, iqm });
+        }
+    }
+    let final_aggregates = efficiency::final_aggregates(&runs, &sweep.report, &mut boot);
     let (durations, wall_s, total_s) = durations(&runs);
-    Ok(Summary { sweep, runs, configs, per_episode, comparisons, durations, wall_s, total_s })
+    Ok(Summary {
+        sweep,
+        runs,
+        configs,
+        per_episode,
+        comparisons,
+        durations,
+        curves,
+        iqm_curves,
+        final_aggregates,
+        wall_s,
+        total_s,
+    })
 }
 
 impl ConfigStats {
@@ -517,6 +555,33 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         );
     }
     out.push(("final_stats.csv", stats));
+    let mut iqm = String::from("config_key,config,episode,n,iqm,ci95_low,ci95_high\n");
+    for p in &s.iqm_curves {
+        let config = text(label.get(p.config_key.as_str()).copied().unwrap_or(""));
+        let (v, lo, hi) = (num(p.iqm.value), num(p.iqm.low), num(p.iqm.high));
+        let _ = writeln!(iqm, "{},{config},{},{},{v},{lo},{hi}", p.config_key, p.episode, p.n);
+    }
+    out.push(("iqm_curves.csv", iqm));
+    let mut agg = String::from(
+        "group,environments,n,normalized,median,median_ci95_low,median_ci95_high,iqm,iqm_ci95_low,iqm_ci95_high,\
+         mean,mean_ci95_low,mean_ci95_high,optimality_gap,optimality_gap_ci95_low,optimality_gap_ci95_high\n",
+    );
+    for a in &s.final_aggregates {
+        let e = |e: &Estimate| format!("{},{},{}", num(e.value), num(e.low), num(e.high));
+        let gap = a.optimality_gap.as_ref().map_or(",,".to_owned(), e);
+        let _ = writeln!(
+            agg,
+            "{},{},{},{},{},{},{},{gap}",
+            text(&a.label),
+            text(&a.envs.join(" ")),
+            a.n,
+            a.normalized,
+            e(&a.median),
+            e(&a.iqm),
+            e(&a.mean)
+        );
+    }
+    out.push(("final_aggregates.csv", agg));
     let mut cmp = String::from(
         "x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p,\
          p_improvement_all,p_all_ci95_low,p_all_ci95_high,welch_t_all,welch_dof_all,welch_p_all\n",

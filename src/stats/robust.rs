@@ -109,6 +109,51 @@ pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng:
     Estimate { value: statistic(x), low, high }
 }
 
+/// rliable's aggregate IQM over strata (environments) of scores: the IQM of them all pooled.
+pub fn aggregate_iqm(strata: &[Vec<f64>]) -> f64 {
+    iqm(&strata.concat())
+}
+
+/// rliable's aggregate mean: the mean over strata of each stratum's mean.
+pub fn aggregate_mean(strata: &[Vec<f64>]) -> f64 {
+    mean(&strata.iter().map(|s| mean(s)).collect::<Vec<_>>())
+}
+
+/// rliable's aggregate median: the median over strata of each stratum's mean
+/// (with one environment, the mean of its runs).
+pub fn aggregate_median(strata: &[Vec<f64>]) -> f64 {
+    median(&strata.iter().map(|s| mean(s)).collect::<Vec<_>>())
+}
+
+/// rliable's optimality gap: how far the pooled scores fall short of 1 (a
+/// normalised "solved"), on average; scores above 1 count as 1. Lower is better.
+pub fn aggregate_optimality_gap(strata: &[Vec<f64>]) -> f64 {
+    let pooled = strata.concat();
+    1.0 - mean(&pooled.iter().map(|x| x.min(1.0)).collect::<Vec<_>>())
+}
+
+/// `statistic(strata)` with a 95% percentile interval from the stratified
+/// bootstrap (rliable's `StratifiedBootstrap`): each resample draws, within
+/// every stratum, as many of its runs with replacement as it has.
+pub fn stratified_bootstrap(
+    strata: &[Vec<f64>],
+    statistic: impl Fn(&[Vec<f64>]) -> f64,
+    reps: usize,
+    rng: &mut Rng,
+) -> Estimate {
+    let mut sample: Vec<Vec<f64>> = strata.iter().map(|s| Vec::with_capacity(s.len())).collect();
+    let values = (0..reps)
+        .map(|_| {
+            for (stratum, out) in strata.iter().zip(&mut sample) {
+                resample(stratum, rng, out);
+            }
+            statistic(&sample)
+        })
+        .collect();
+    let (low, high) = percentile_interval(values);
+    Estimate { value: statistic(strata), low, high }
+}
+
 /// P(X > Y) with a 95% bootstrap interval (X and Y resampled independently).
 pub fn bootstrap_improvement(x: &[f64], y: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
     let (mut sx, mut sy) = (Vec::with_capacity(x.len()), Vec::with_capacity(y.len()));

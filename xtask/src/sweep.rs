@@ -90,8 +90,7 @@ mod tests {
             me.display()
         );
         let started = Instant::now();
-        let status =
-            Command::new("script")
+        let status = Command::new("script")
             .args(["-qfec", &inner])
             .arg(&log)
             .stdin(Stdio::null())

@@ -1,6 +1,10 @@
 //! The report in a real browser: headless Chromium opens index.html from a
-//! file:// URL; the DOM must hold every figure (non-empty inline SVG) and every
-//! table with its rows. A screenshot is kept in target/test-artifacts/.
+//! file:// URL with every network request sent to a dead proxy; the DOM must
+//! hold every figure (non-empty inline SVG, the interactive ones drawn by the
+//! page's script) and every table with its rows. A copy of the page with a
+//! driver script appended clicks a legend entry, changes the group-by, hovers,
+//! drags to zoom and shows the runs, and writes what the page did into the DOM.
+//! A screenshot is kept in target/test-artifacts/.
 //!
 //! `cargo xtask test` installs Debian's chromium when absent and sets
 //! RLSWEEP_REQUIRE_BROWSER=1, so there the test cannot be skipped; under a
@@ -33,6 +37,8 @@ fn headless(browser: &Path, profile: &Path, extra: &[&str], url: &str) -> std::p
     Command::new(browser)
         .args(["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking"])
         .args(["--disable-component-update", "--disable-sync", "--disable-quic"])
+        // Network off: every request goes to a proxy nobody listens on.
+        .args(["--proxy-server=127.0.0.1:9", "--proxy-bypass-list=<-loopback>"])
         .arg(format!("--user-data-dir={}", profile.display()))
         .args(extra)
         .arg(url)
@@ -66,8 +72,10 @@ fn the_report_renders_in_headless_chromium() {
 
     // Every figure is there, with a non-empty SVG.
     let figures: Vec<&str> = dom.split("<figure").skip(1).collect();
-    // 4 configurations × 3 metrics, 3 overlays, the IQM plot and the performance profile.
-    assert_eq!(figures.len(), 4 * 3 + 3 + 2, "figures in the DOM");
+    // 4 configurations × 3 metrics, 3 interactive overlays, the IQM curves, the
+    // final-return aggregates and the performance profile.
+    assert_eq!(figures.len(), 4 * 3 + 3 + 3, "figures in the DOM");
+    assert_eq!(dom.matches("class=\"figure interactive\"").count(), 3, "interactive overlays");
     for f in &figures {
         let svg = &f[f.find("<svg").expect("an inline SVG")..f.find("</svg>").expect("a closed SVG")];
         assert!(svg.matches("<polyline").count() + svg.matches("<rect").count() >= 2, "an empty figure");
@@ -84,9 +92,20 @@ fn the_report_renders_in_headless_chromium() {
     assert_eq!(table_rows("durations-table"), 4);
     assert!(table_rows("hyperparameters-table") > 20);
     assert_eq!(table_rows("runs-table"), 16);
+    assert_eq!(table_rows("aggregates-table"), 4);
+    assert!(dom.contains("DDPG · prioritized"), "labels read as grid values");
+    assert!(dom.contains("id=\"toc\""), "a table of contents");
+    // Self-contained: nothing is loaded from anywhere.
+    let html = std::fs::read_to_string(&written.index).unwrap();
+    assert!(
+        !html.contains(" src=") && !html.contains("href=\"http") && !html.contains("@import"),
+        "an external reference"
+    );
     assert_eq!(table_rows("provenance-table") + 1, 5, "provenance has no header row");
     assert!(dom.contains("Browser test &lt;of&gt; the report &amp; its tables"), "text is escaped");
     assert!(dom.contains("failed: non-finite"), "failed runs are listed");
+
+    interactions(&browser, profile.path(), &written.index);
 
     // A screenshot, as a test artifact.
     let artifacts = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-artifacts");
@@ -102,4 +121,82 @@ fn the_report_renders_in_headless_chromium() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let png = std::fs::read(&shot).expect("a screenshot");
     assert!(png.len() > 10_000 && png.starts_with(b"\x89PNG"), "screenshot of {} bytes", png.len());
+}
+
+/// Drives the first interactive chart (train return) through the page's own
+/// event handlers and returns what it recorded.
+const DRIVER: &str = r#"<script>
+(function () {
+  var r = {}, chart = document.querySelector('div.ichart[data-metric="return"]');
+  var visible = function () { return chart.querySelectorAll("polyline.mean").length; };
+  var firstTick = function () { return chart.querySelector("svg.plot text").textContent; };
+  r.initial = visible();
+  chart.querySelector(".legend-item").click();
+  r.afterToggle = visible();
+  r.offClass = chart.querySelector(".legend-item").className;
+  chart.querySelector(".legend-item").click();
+  r.afterToggleBack = visible();
+  var svg = chart.querySelector("svg.plot"), box = svg.getBoundingClientRect();
+  var at = function (fx) { return { clientX: box.left + box.width * fx, clientY: box.top + box.height * 0.5, bubbles: true }; };
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.5)));
+  var tip = chart.querySelector(".tooltip");
+  r.tooltipShown = !tip.hidden;
+  r.tooltip = tip.textContent;
+  r.ticksBefore = firstTick();
+  svg.dispatchEvent(new MouseEvent("mousedown", at(0.3)));
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.6)));
+  svg.dispatchEvent(new MouseEvent("mouseup", at(0.6)));
+  r.ticksZoomed = firstTick();
+  svg.dispatchEvent(new MouseEvent("dblclick", at(0.5)));
+  r.ticksReset = firstTick();
+  var replay = chart.querySelector('input.groupby[data-axis="replay"]');
+  replay.checked = false;
+  replay.dispatchEvent(new Event("change"));
+  r.afterGroupBy = visible();
+  r.groups = Array.prototype.map.call(chart.querySelectorAll(".legend-item"), function (e) { return e.getAttribute("data-label"); });
+  var runs = chart.querySelector("input.show-runs");
+  runs.checked = true;
+  runs.dispatchEvent(new Event("change"));
+  r.runCurves = chart.querySelectorAll("polyline.run").length;
+  var steps = chart.querySelector("select.xaxis");
+  steps.value = "steps";
+  steps.dispatchEvent(new Event("change"));
+  r.xLabel = Array.prototype.map.call(chart.querySelectorAll("svg.plot text"), function (t) { return t.textContent; }).filter(function (t) { return t === "environment steps"; }).length;
+  var pre = document.createElement("pre");
+  pre.id = "driver";
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+})();
+</script></body>"#;
+
+fn interactions(browser: &Path, profile: &Path, index: &Path) {
+    let page = std::fs::read_to_string(index).unwrap();
+    let driven = index.with_file_name("driven.html");
+    std::fs::write(&driven, page.replace("</body>", DRIVER)).unwrap();
+    let out =
+        headless(browser, profile, &["--dump-dom", "--window-size=1200,2400"], &format!("file://{}", driven.display()));
+    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
+    let json = dom[start..start + dom[start..].find("</pre>").unwrap()]
+        .replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">");
+    let r: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert_eq!(r["initial"], 4, "one series per configuration: {r}");
+    assert_eq!(r["afterToggle"], 3, "clicking a legend entry hides its series: {r}");
+    assert!(r["offClass"].as_str().unwrap().contains("off"), "{r}");
+    assert_eq!(r["afterToggleBack"], 4, "a second click shows it again: {r}");
+    assert_eq!(r["tooltipShown"], true, "hovering shows the tooltip: {r}");
+    let tip = r["tooltip"].as_str().unwrap();
+    assert!(
+        tip.starts_with("episode ") && tip.matches("n=").count() == 4 && tip.contains("σ") && tip.contains("max"),
+        "{tip}"
+    );
+    assert_ne!(r["ticksZoomed"], r["ticksBefore"], "dragging zooms: {r}");
+    assert_eq!(r["ticksReset"], r["ticksBefore"], "a double click zooms out: {r}");
+    assert_eq!(r["afterGroupBy"], 2, "without replay in the group-by, one series per algorithm: {r}");
+    assert_eq!(r["groups"], serde_json::json!(["DDPG", "SAC"]), "{r}");
+    // 15 stored runs, one failed: 14 complete runs' curves.
+    assert_eq!(r["runCurves"], 14, "every complete run's own curve: {r}");
+    assert_eq!(r["xLabel"], 1, "x by environment steps: {r}");
 }

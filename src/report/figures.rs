@@ -4,6 +4,7 @@
 //! reproducible. Colours (Okabe–Ito) differ in lightness and every series also
 //! has its own marker shape, so figures stay readable in grey-scale print.
 
+use super::labels::{config_label, legend_title, tick};
 use crate::error::Error;
 use crate::stats::{Metric, Summary, METRICS};
 use plotters::coord::Shift;
@@ -63,11 +64,11 @@ enum Plot {
         series: Vec<Series>,
         legend: bool,
     },
-    /// Horizontal intervals per category: (label, point, low, high).
+    /// Side-by-side panels of horizontal intervals per category: each panel
+    /// has an x label and rows (label, point, low, high).
     Intervals {
         title: String,
-        x_label: String,
-        rows: Vec<(String, f64, f64, f64)>,
+        panels: Vec<(String, Vec<(String, f64, f64, f64)>)>,
     },
 }
 
@@ -93,7 +94,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             }
             let n = agg.iter().map(|a| a.n).max().unwrap_or(0);
             let series = Series {
-                label: c.config.clone(),
+                label: config_label(&c.config),
                 color: color(0),
                 marker: usize::MAX,
                 line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
@@ -102,7 +103,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
                 ),
                 range: Some(agg.iter().map(|a| (a.episode as f64, a.min, a.max)).collect()),
             };
-            let title = format!("{}: {} (mean, ±σ, min–max over {n} runs)", c.config, metric.label());
+            let title = format!("{}: {} (mean, ±σ, min–max over {n} runs)", config_label(&c.config), metric.label());
             plots.push((
                 format!("{}_{}", metric.name(), i),
                 metric.name(),
@@ -123,7 +124,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             .filter_map(|(i, c)| {
                 let agg: Vec<_> = rows.iter().filter(|a| a.config_key == c.config_key).collect();
                 (!agg.is_empty()).then(|| Series {
-                    label: format!("{} (n={})", c.config, agg.iter().map(|a| a.n).max().unwrap_or(0)),
+                    label: format!("{} (n={})", config_label(&c.config), agg.iter().map(|a| a.n).max().unwrap_or(0)),
                     color: color(i),
                     marker: i,
                     line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
@@ -137,7 +138,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             })
             .collect();
         if !series.is_empty() {
-            let title = format!("All configurations: {} (mean and ±σ across runs)", metric.label());
+            let title = format!("{}: {} (mean and ±σ across runs)", legend_title(&summary.sweep.axes), metric.label());
             plots.push((
                 format!("{}_all", metric.name()),
                 metric.name(),
@@ -145,20 +146,60 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             ));
         }
     }
+    // rliable's sample-efficiency curve: IQM of the test return at each test phase, 95% bootstrap band.
+    let series: Vec<Series> = summary
+        .configs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let points: Vec<_> = summary.iqm_curves.iter().filter(|p| p.config_key == c.config_key).collect();
+            (!points.is_empty()).then(|| Series {
+                label: format!("{} (n={})", config_label(&c.config), c.n),
+                color: color(i),
+                marker: i,
+                line: points.iter().map(|p| (p.episode as f64, p.iqm.value)).collect(),
+                sigma: Some(points.iter().map(|p| (p.episode as f64, p.iqm.low, p.iqm.high)).collect()),
+                range: None,
+            })
+        })
+        .collect();
+    if !series.is_empty() {
+        plots.push((
+            "iqm_curves".into(),
+            "efficiency",
+            Plot::Lines {
+                title: "IQM of the test-phase return across runs, with 95% bootstrap CI".into(),
+                x_label: "episode".into(),
+                y_label: "IQM of test-phase mean return".into(),
+                series,
+                legend: true,
+            },
+        ));
+    }
     let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(_, c)| c.n > 0).collect();
     if !with_runs.is_empty() {
         let k = summary.sweep.report.last_tests;
-        let rows = with_runs
-            .iter()
-            .map(|(_, c)| (format!("{} (n={})", c.config, c.n), c.iqm.value, c.iqm.low, c.iqm.high))
-            .collect();
+        let aggs = &summary.final_aggregates;
+        let normalized = aggs.iter().any(|a| a.normalized);
+        let row = |a: &crate::stats::efficiency::FinalAggregate, e: &crate::stats::robust::Estimate| {
+            (format!("{} (n={})", config_label(&a.label), a.n), e.value, e.low, e.high)
+        };
+        let mut panels = vec![
+            ("Median".to_owned(), aggs.iter().map(|a| row(a, &a.median)).collect()),
+            ("IQM".to_owned(), aggs.iter().map(|a| row(a, &a.iqm)).collect()),
+            ("Mean".to_owned(), aggs.iter().map(|a| row(a, &a.mean)).collect::<Vec<_>>()),
+        ];
+        if normalized {
+            let gaps = aggs.iter().filter_map(|a| a.optimality_gap.as_ref().map(|g| row(a, g))).collect();
+            panels.push(("Optimality gap (lower is better)".to_owned(), gaps));
+        }
+        let scale = if normalized { "Normalised final score" } else { "Final return" };
         plots.push((
-            "final_iqm".into(),
+            "final_aggregates".into(),
             "final",
             Plot::Intervals {
-                title: format!("Final return (mean of the last {k} test phases): IQM with 95% bootstrap CI"),
-                x_label: "final return".into(),
-                rows,
+                title: format!("{scale} (mean of the last {k} test phases) with 95% stratified-bootstrap CIs"),
+                panels,
             },
         ));
         // Performance profile: fraction of runs whose final return exceeds τ.
@@ -169,7 +210,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
         let series = with_runs
             .iter()
             .map(|(i, c)| Series {
-                label: format!("{} (n={})", c.config, c.n),
+                label: format!("{} (n={})", config_label(&c.config), c.n),
                 color: color(*i),
                 marker: *i,
                 line: taus
@@ -244,6 +285,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawR
                 .configure_mesh()
                 .x_desc(x_label.as_str())
                 .y_desc(y_label.as_str())
+                .x_label_formatter(&|x| tick(*x))
+                .y_label_formatter(&|y| tick(*y))
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -291,47 +334,68 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawR
                     .draw()?;
             }
         }
-        Plot::Intervals { title, x_label, rows } => {
-            let (lo, hi) = rows
-                .iter()
-                .flat_map(|r| [r.2, r.3, r.1])
-                .filter(|v| v.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-            let n = rows.len();
-            let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
-            let mut chart = ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 17))
-                .margin(14)
-                .x_label_area_size(44)
-                .y_label_area_size(280)
-                .build_cartesian_2d(padded(lo, hi), -0.5..(n as f64 - 0.5))?;
-            chart
-                .configure_mesh()
-                .x_desc(x_label.as_str())
-                .y_labels(n)
-                .y_label_formatter(&|y| {
-                    let i = y.round();
-                    if (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
-                        labels[i as usize].clone()
-                    } else {
-                        String::new()
-                    }
-                })
-                .label_style(("sans-serif", 13))
-                .axis_desc_style(("sans-serif", 14))
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()?;
-            for (i, (_, point, low, high)) in rows.iter().enumerate() {
-                let (y, c) = (i as f64, color(i));
-                chart.draw_series(std::iter::once(Rectangle::new(
-                    [(*low, y - 0.18), (*high, y + 0.18)],
-                    c.mix(0.45).filled(),
-                )))?;
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(*point, y - 0.3), (*point, y + 0.3)],
-                    BLACK.stroke_width(3),
-                )))?;
+        Plot::Intervals { title, panels } => {
+            let root = root.titled(title, ("sans-serif", 17))?;
+            let (left, rest) = root.split_horizontally(280);
+            let areas = rest.split_evenly((1, panels.len().max(1)));
+            for (p, ((x_label, rows), area)) in panels.iter().zip(&areas).enumerate() {
+                // Category names once, left of the first panel.
+                let labels = if p == 0 { Some(&left) } else { None };
+                intervals(area, labels, x_label, rows)?;
             }
+        }
+    }
+    Ok(())
+}
+
+/// One panel of horizontal intervals; `labels`, when given, is the area left
+/// of it where the category names are written.
+fn intervals<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    labels: Option<&DrawingArea<DB, Shift>>,
+    x_label: &str,
+    rows: &[(String, f64, f64, f64)],
+) -> DrawResult<DB> {
+    let (lo, hi) = rows
+        .iter()
+        .flat_map(|r| [r.2, r.3, r.1])
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let n = rows.len();
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .x_label_area_size(44)
+        .y_label_area_size(8)
+        .build_cartesian_2d(padded(lo, hi), -0.5..(n as f64 - 0.5))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .x_labels(4)
+        .x_label_formatter(&|x| tick(*x))
+        .y_labels(0)
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for (i, (_, point, low, high)) in rows.iter().enumerate() {
+        let (y, c) = (i as f64, color(i));
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(*low, y - 0.18), (*high, y + 0.18)],
+            c.mix(0.45).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(*point, y - 0.3), (*point, y + 0.3)],
+            BLACK.stroke_width(3),
+        )))?;
+    }
+    if let Some(left) = labels {
+        // Row i sits at the same height as in the plotting area beside it.
+        let (top, bottom) =
+            (chart.plotting_area().get_pixel_range().1.start, chart.plotting_area().get_pixel_range().1.end);
+        let left_top = left.get_base_pixel().1;
+        for (i, (label, ..)) in rows.iter().enumerate() {
+            let y = bottom - ((i as f64 + 0.5) / n as f64 * f64::from(bottom - top)) as i32 - left_top;
+            left.draw(&Text::new(label.clone(), (8, y - 7), ("sans-serif", 13).into_font().color(&BLACK)))?;
         }
     }
     Ok(())

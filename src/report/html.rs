@@ -1,7 +1,10 @@
-//! index.html: one self-contained page (figures inline as SVG, styles inline,
-//! no scripts, nothing from the network), readable from a file:// URL.
+//! index.html: one self-contained page, readable from a file:// URL with no
+//! network: figures inline as SVG, styles inline, and the interactive overlay
+//! charts drawn by an embedded script (assets/report.js) from the runs' curves
+//! embedded once as JSON.
 
 use super::figures::{metric_sections, Figure};
+use super::labels::{config_label, grid_values};
 use super::Provenance;
 use crate::exec::short;
 use crate::stats::Summary;
@@ -13,7 +16,14 @@ const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em 
 h1{margin-bottom:.2em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}\
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right}th{background:#f2f2f2}td.l,th.l{text-align:left}\
 td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{font-size:.9em;color:#444}\
-.muted{color:#777}.warn{background:#fff3cd;padding:.4em}code{background:#f4f4f4;padding:0 .2em}svg{max-width:100%;height:auto}";
+.muted{color:#777}.warn{background:#fff3cd;padding:.4em}code{background:#f4f4f4;padding:0 .2em}svg{max-width:100%;height:auto}\
+.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:.8em}.grid figure{margin:0}\
+nav.toc{columns:2;font-size:.95em}.ichart{position:relative;margin:1em 0}.controls{font-size:.9em;margin:.3em 0}\
+.controls label{margin-right:.6em}.legend{font-size:.9em;margin:.3em 0}.legend-item{cursor:pointer;margin-right:1em;white-space:nowrap}\
+.legend-item.off{opacity:.35;text-decoration:line-through}.swatch{display:inline-block;width:.9em;height:.9em;margin-right:.3em;vertical-align:-.1em}\
+.tooltip{position:absolute;top:4.5em;right:1em;background:#fffe;border:1px solid #aaa;padding:.3em .5em;font-size:.85em;pointer-events:none}";
+
+const SCRIPT: &str = include_str!("../../assets/report.js");
 
 /// Escapes text for HTML.
 pub fn esc(s: &str) -> String {
@@ -50,15 +60,40 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
         s.sweep.report.last_tests
     );
 
+    toc(&mut h, s);
     stale_note(&mut h, s);
     final_table(&mut h, s);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
-        for f in figures.iter().filter(|f| f.section == metric.name()) {
+        // The overlay, interactive; its static PNG/SVG stay for papers.
+        for f in figures.iter().filter(|f| f.section == metric.name() && f.name.ends_with("_all")) {
+            let _ = writeln!(
+                h,
+                "<figure id=\"fig-{}\" class=\"figure interactive\"><div class=\"ichart\" data-metric=\"{}\" data-y-label=\"{}\"></div><figcaption>{} — static <a href=\"figures/{}.png\">PNG</a>, <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
+                f.name,
+                metric.name(),
+                esc(metric.label()),
+                esc(&f.title),
+                f.name,
+                f.name
+            );
+        }
+        h.push_str("<div class=\"grid\">\n");
+        for f in figures.iter().filter(|f| f.section == metric.name() && !f.name.ends_with("_all")) {
             figure(&mut h, f);
         }
+        h.push_str("</div>\n");
+    }
+    let _ = writeln!(
+        h,
+        "<h2 id=\"efficiency\">Sample efficiency</h2>\n<p>As rliable draws it: the interquartile mean (IQM) of the test-phase return across runs at every test phase, with a 95% bootstrap interval ({} resamples).</p>",
+        crate::stats::BOOTSTRAP_REPS
+    );
+    for f in figures.iter().filter(|f| f.section == "efficiency") {
+        figure(&mut h, f);
     }
     let _ = writeln!(h, "<h2 id=\"final\">Final returns</h2>");
+    aggregates_table(&mut h, s);
     for f in figures.iter().filter(|f| f.section == "final") {
         figure(&mut h, f);
     }
@@ -67,8 +102,106 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     hyperparameters(&mut h, s);
     run_list(&mut h, s);
     provenance_section(&mut h, provenance);
+    let _ = write!(
+        h,
+        "<script type=\"application/json\" id=\"rlsweep-data\">{}</script>\n<script>{SCRIPT}</script>\n",
+        chart_data(s)
+    );
     h.push_str("</body></html>\n");
     h
+}
+
+/// The table of contents.
+fn toc(h: &mut String, s: &Summary) {
+    let mut entries: Vec<(&str, &str)> = vec![("summary", "Final returns per configuration")];
+    entries.extend(metric_sections().iter().map(|(m, heading)| (m.name(), *heading)));
+    entries.extend([
+        ("efficiency", "Sample efficiency (IQM curves)"),
+        ("final", "Final returns: median, IQM, mean, performance profile"),
+        ("comparisons", "Pairwise comparisons"),
+        ("durations", "Durations"),
+        ("hyperparameters", "Hyperparameters"),
+        ("runs", "Runs"),
+        ("provenance", "Provenance"),
+    ]);
+    h.push_str("<nav class=\"toc\" id=\"toc\"><ol>");
+    for (id, text) in entries {
+        let _ = write!(h, "<li><a href=\"#{id}\">{text}</a></li>");
+    }
+    let _ = writeln!(h, "</ol></nav>\n<p class=\"muted\">Grid axes: {}.</p>", esc(&s.sweep.axes.join(", ")));
+}
+
+/// The data of the interactive charts: every configuration with its grid
+/// values and runs, every complete run's curves (returns to 0.1).
+fn chart_data(s: &Summary) -> String {
+    use serde_json::{json, Map, Value};
+    let round = |x: f64| (x * 10.0).round() / 10.0;
+    let configs: Vec<Value> = s
+        .configs
+        .iter()
+        .map(|c| {
+            let values: Map<String, Value> =
+                grid_values(&c.config).into_iter().map(|(a, v)| (a, Value::String(v))).collect();
+            let runs: Vec<&str> = s
+                .runs
+                .iter()
+                .filter(|r| r.planned.config_key == c.config_key && s.curves.contains_key(&r.planned.id))
+                .map(|r| r.planned.id.as_str())
+                .collect();
+            json!({ "label": config_label(&c.config), "values": values, "runs": runs })
+        })
+        .collect();
+    let runs: Map<String, Value> = s
+        .curves
+        .iter()
+        .map(|(id, c)| {
+            let tests: Vec<Value> = c.tests.iter().map(|(e, v)| json!([e, round(*v)])).collect();
+            let run = json!({
+                "episode": c.episode,
+                "steps": c.env_steps,
+                "ret": c.ret.iter().map(|x| round(*x)).collect::<Vec<_>>(),
+                "rm": c.running_mean.iter().map(|x| round(*x)).collect::<Vec<_>>(),
+                "tests": tests,
+            });
+            (id.clone(), run)
+        })
+        .collect();
+    let axes: Vec<&String> = s.sweep.axes.iter().collect();
+    // `</` cannot end the script element early.
+    json!({ "axes": axes, "configs": configs, "runs": runs }).to_string().replace("</", "<\\/")
+}
+
+/// Median, IQM, mean and optimality gap of final returns, as rliable aggregates them.
+fn aggregates_table(h: &mut String, s: &Summary) {
+    if s.final_aggregates.is_empty() {
+        return;
+    }
+    let normalized = s.final_aggregates.iter().any(|a| a.normalized);
+    let _ = writeln!(
+        h,
+        "<p>rliable's aggregates of final returns{}, each with a 95% stratified-bootstrap interval (runs resampled within each environment): median and mean of per-environment means, IQM of all runs pooled{}.</p>",
+        if normalized { ", normalised per environment by <code>report.normalize</code> (0 = min, 1 = max)" } else { " (raw returns; with one environment the median of per-environment means is the mean)" },
+        if normalized { ", optimality gap = 1 − mean(min(score, 1))" } else { "; the optimality gap needs <code>report.normalize</code>" }
+    );
+    h.push_str("<table id=\"aggregates-table\"><tr><th class=\"l\">group</th><th class=\"l\">environments</th><th>runs</th><th>median [95% CI]</th><th>IQM [95% CI]</th><th>mean [95% CI]</th><th>optimality gap [95% CI]</th></tr>\n");
+    let est = |e: &crate::stats::robust::Estimate| {
+        let d = if normalized { 3 } else { 1 };
+        format!("{:.d$} [{:.d$}, {:.d$}]", e.value, e.low, e.high)
+    };
+    for a in &s.final_aggregates {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&config_label(&a.label)),
+            esc(&a.envs.join(", ")),
+            a.n,
+            est(&a.median),
+            est(&a.iqm),
+            est(&a.mean),
+            a.optimality_gap.as_ref().map_or("—".to_owned(), est)
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 fn figure(h: &mut String, f: &Figure) {
@@ -89,8 +222,9 @@ fn final_table(h: &mut String, s: &Summary) {
     for c in &s.configs {
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} ± {}</td><td>{} [{}, {}]</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td class=\"l\" title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{} ± {}</td><td>{} [{}, {}]</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&c.config),
+            esc(&config_label(&c.config)),
             c.n,
             c.failed,
             n1(c.mean),
@@ -162,8 +296,8 @@ fn comparisons(h: &mut String, s: &Summary) {
         let _ = writeln!(
             h,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.2} [{:.2}, {:.2}]</td><td>{t}</td><td>{dof}</td><td>{p}</td>{all}</tr>",
-            esc(&s.configs[c.x].config),
-            esc(&s.configs[c.y].config),
+            esc(&config_label(&s.configs[c.x].config)),
+            esc(&config_label(&s.configs[c.y].config)),
             c.p_improvement.value,
             c.p_improvement.low,
             c.p_improvement.high

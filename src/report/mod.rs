@@ -3,6 +3,7 @@
 
 mod figures;
 mod html;
+mod labels;
 
 pub use figures::Figure;
 

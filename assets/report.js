@@ -1,0 +1,227 @@
+// The report's interactive figures: plain JavaScript, no libraries, no network.
+// Reads the JSON in <script id="rlsweep-data"> and draws one chart into every
+// <div class="ichart" data-metric="…">. Per chart: click a legend entry to hide
+// or show it; hover for mean / σ / min / max / n at an episode; drag across the
+// plot to zoom on x, double-click (or "reset zoom") to zoom out; "runs" shows
+// every run's own curve; the group-by boxes pick which grid axes keep series
+// apart (unticked axes are pooled); x is the episode or the environment steps.
+(function () {
+  "use strict";
+  var data = JSON.parse(document.getElementById("rlsweep-data").textContent);
+  var NS = "http://www.w3.org/2000/svg";
+  var W = 900, H = 440, M = { l: 72, r: 16, t: 12, b: 44 };
+  var PALETTE = ["#0072b2", "#e69f00", "#000000", "#56b4e9", "#d55e00", "#009e73", "#cc79a7", "#f0e442"];
+
+  function el(name, attrs, parent) {
+    var e = document.createElementNS(NS, name);
+    for (var k in attrs) e.setAttribute(k, attrs[k]);
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  function html(tag, attrs, parent, text) {
+    var e = document.createElement(tag);
+    for (var k in attrs) e.setAttribute(k, attrs[k]);
+    if (text !== undefined) e.textContent = text;
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  function tick(x) {
+    if (Math.abs(x - Math.round(x)) < 1e-9 * Math.max(1, Math.abs(x))) return String(Math.round(x));
+    return String(parseFloat(x.toFixed(3)));
+  }
+  function fmt(x) { return isFinite(x) ? x.toFixed(1) : "—"; }
+  // Round-number ticks covering [lo, hi].
+  function ticks(lo, hi, n) {
+    var span = hi - lo || 1, step = Math.pow(10, Math.floor(Math.log10(span / n)));
+    [1, 2, 5, 10].some(function (m) { if (span / (step * m) <= n) { step *= m; return true; } return false; });
+    var out = [];
+    for (var v = Math.ceil(lo / step) * step; v <= hi + step * 1e-9; v += step) out.push(v);
+    return out;
+  }
+
+  // One run's (x, y) points for a metric: x = episode or env steps.
+  function points(run, metric, xAxis) {
+    var xs = xAxis === "steps" ? run.steps : run.episode, out = [];
+    if (metric === "test_return") {
+      run.tests.forEach(function (t) {
+        var i = run.episode.indexOf(t[0]);
+        out.push([t[0], xAxis === "steps" ? (i >= 0 ? run.steps[i] : 0) : t[0], t[1]]);
+      });
+    } else {
+      var ys = metric === "return" ? run.ret : run.rm;
+      for (var i = 0; i < ys.length; i++) out.push([run.episode[i], xs[i], ys[i]]);
+    }
+    return out; // [episode, x, y]
+  }
+
+  // Series for the chosen axes: runs of configurations that agree on them pool.
+  function series(metric, keep, xAxis) {
+    var groups = [], byKey = {};
+    data.configs.forEach(function (c) {
+      var key = keep.map(function (a) { return c.values[a]; }).join(" · ") || "all runs";
+      if (!(key in byKey)) { byKey[key] = groups.length; groups.push({ label: key, runs: [] }); }
+      c.runs.forEach(function (id) { if (data.runs[id]) groups[byKey[key]].runs.push(data.runs[id]); });
+    });
+    return groups.filter(function (g) { return g.runs.length > 0; }).map(function (g, gi) {
+      var at = {}; // episode → {x: [...], y: [...]}
+      var runs = g.runs.map(function (r) { return points(r, metric, xAxis); });
+      runs.forEach(function (pts) {
+        pts.forEach(function (p) { (at[p[0]] = at[p[0]] || { x: [], y: [] }).x.push(p[1]); at[p[0]].y.push(p[2]); });
+      });
+      var stats = Object.keys(at).map(Number).sort(function (a, b) { return a - b; }).map(function (e) {
+        var ys = at[e].y, n = ys.length, mean = ys.reduce(function (s, v) { return s + v; }, 0) / n;
+        var sd = n > 1 ? Math.sqrt(ys.reduce(function (s, v) { return s + (v - mean) * (v - mean); }, 0) / (n - 1)) : 0;
+        var x = at[e].x.reduce(function (s, v) { return s + v; }, 0) / n;
+        return { episode: e, x: x, n: n, mean: mean, sd: sd, min: Math.min.apply(null, ys), max: Math.max.apply(null, ys) };
+      });
+      return { label: g.label, color: PALETTE[gi % PALETTE.length], stats: stats, runs: runs, hidden: false };
+    });
+  }
+
+  function chart(div) {
+    var metric = div.getAttribute("data-metric");
+    var state = { keep: data.axes.slice(), xAxis: "episode", showRuns: false, zoom: null, hidden: {} };
+    var controls = html("div", { class: "controls" }, div);
+    if (data.axes.length > 0) {
+      html("span", {}, controls, "group by: ");
+      data.axes.forEach(function (a) {
+        var label = html("label", {}, controls);
+        var box = html("input", { type: "checkbox", class: "groupby", "data-axis": a }, label);
+        box.checked = true;
+        label.appendChild(document.createTextNode(" " + a + " "));
+        box.addEventListener("change", function () {
+          state.keep = data.axes.filter(function (x) {
+            return controls.querySelector('input.groupby[data-axis="' + x + '"]').checked;
+          });
+          state.hidden = {};
+          draw();
+        });
+      });
+    }
+    html("span", {}, controls, " x: ");
+    var xSel = html("select", { class: "xaxis" }, controls);
+    [["episode", "episode"], ["steps", "environment steps"]].forEach(function (o) { html("option", { value: o[0] }, xSel, o[1]); });
+    xSel.addEventListener("change", function () { state.xAxis = xSel.value; state.zoom = null; draw(); });
+    var runsLabel = html("label", {}, controls);
+    var runsBox = html("input", { type: "checkbox", class: "show-runs" }, runsLabel);
+    runsLabel.appendChild(document.createTextNode(" runs "));
+    runsBox.addEventListener("change", function () { state.showRuns = runsBox.checked; draw(); });
+    var reset = html("button", { type: "button", class: "reset-zoom" }, controls, "reset zoom");
+    reset.addEventListener("click", function () { state.zoom = null; draw(); });
+
+    var legend = html("div", { class: "legend" }, div);
+    var svg = el("svg", { viewBox: "0 0 " + W + " " + H, width: W, height: H, class: "plot" }, div);
+    var tip = html("div", { class: "tooltip", hidden: "" }, div);
+    var current = [], sx, sy;
+
+    function draw() {
+      current = series(metric, state.keep, state.xAxis);
+      legend.textContent = "";
+      html("span", { class: "legend-title" }, legend, (state.keep.join(" · ") || "pooled") + ": ");
+      current.forEach(function (s) {
+        s.hidden = !!state.hidden[s.label];
+        var item = html("span", { class: "legend-item" + (s.hidden ? " off" : ""), "data-label": s.label }, legend);
+        html("span", { class: "swatch", style: "background:" + s.color }, item);
+        item.appendChild(document.createTextNode(s.label + " (n=" + s.runs.length + ")"));
+        item.addEventListener("click", function () { state.hidden[s.label] = !state.hidden[s.label]; draw(); });
+      });
+      while (svg.firstChild) svg.removeChild(svg.firstChild);
+      var shown = current.filter(function (s) { return !s.hidden; });
+      var all = [];
+      shown.forEach(function (s) { s.stats.forEach(function (p) { all.push(p); }); });
+      var x0 = Infinity, x1 = -Infinity;
+      all.forEach(function (p) { x0 = Math.min(x0, p.x); x1 = Math.max(x1, p.x); });
+      if (state.zoom) { x0 = state.zoom[0]; x1 = state.zoom[1]; }
+      if (!(x1 > x0)) { x0 -= 1; x1 += 1; }
+      var y0 = Infinity, y1 = -Infinity;
+      all.forEach(function (p) {
+        if (p.x < x0 || p.x > x1) return;
+        var lo = state.showRuns ? p.min : p.mean - p.sd, hi = state.showRuns ? p.max : p.mean + p.sd;
+        y0 = Math.min(y0, lo); y1 = Math.max(y1, hi);
+      });
+      if (!(y1 > y0)) { y0 -= 1; y1 += 1; }
+      var pad = (y1 - y0) * 0.05; y0 -= pad; y1 += pad;
+      sx = function (x) { return M.l + (x - x0) / (x1 - x0) * (W - M.l - M.r); };
+      sy = function (y) { return H - M.b - (y - y0) / (y1 - y0) * (H - M.t - M.b); };
+      el("rect", { x: M.l, y: M.t, width: W - M.l - M.r, height: H - M.t - M.b, fill: "#fff", stroke: "#999" }, svg);
+      ticks(x0, x1, 8).forEach(function (v) {
+        el("line", { x1: sx(v), x2: sx(v), y1: M.t, y2: H - M.b, stroke: "#eee" }, svg);
+        el("text", { x: sx(v), y: H - M.b + 16, "text-anchor": "middle", "font-size": 12 }, svg).textContent = tick(v);
+      });
+      ticks(y0, y1, 6).forEach(function (v) {
+        el("line", { x1: M.l, x2: W - M.r, y1: sy(v), y2: sy(v), stroke: "#eee" }, svg);
+        el("text", { x: M.l - 6, y: sy(v) + 4, "text-anchor": "end", "font-size": 12 }, svg).textContent = tick(v);
+      });
+      el("text", { x: (M.l + W - M.r) / 2, y: H - 6, "text-anchor": "middle", "font-size": 13 }, svg).textContent =
+        state.xAxis === "steps" ? "environment steps" : "episode";
+      el("text", { x: 14, y: (M.t + H - M.b) / 2, "text-anchor": "middle", "font-size": 13,
+        transform: "rotate(-90 14 " + (M.t + H - M.b) / 2 + ")" }, svg).textContent = div.getAttribute("data-y-label");
+      var clip = "clip-" + metric;
+      el("rect", { x: M.l, y: M.t, width: W - M.l - M.r, height: H - M.t - M.b }, el("clipPath", { id: clip }, el("defs", {}, svg)));
+      var g = el("g", { "clip-path": "url(#" + clip + ")" }, svg);
+      shown.forEach(function (s) {
+        var upper = s.stats.map(function (p) { return sx(p.x) + "," + sy(p.mean + p.sd); });
+        var lower = s.stats.slice().reverse().map(function (p) { return sx(p.x) + "," + sy(p.mean - p.sd); });
+        el("polygon", { points: upper.concat(lower).join(" "), fill: s.color, "fill-opacity": 0.18, class: "band" }, g);
+        if (state.showRuns) {
+          s.runs.forEach(function (pts) {
+            el("polyline", { points: pts.map(function (p) { return sx(p[1]) + "," + sy(p[2]); }).join(" "), fill: "none",
+              stroke: s.color, "stroke-opacity": 0.35, "stroke-width": 1, class: "run" }, g);
+          });
+        }
+        el("polyline", { points: s.stats.map(function (p) { return sx(p.x) + "," + sy(p.mean); }).join(" "), fill: "none",
+          stroke: s.color, "stroke-width": 2, class: "mean", "data-label": s.label }, g);
+      });
+      el("line", { class: "cursor", x1: 0, x2: 0, y1: M.t, y2: H - M.b, stroke: "#888", visibility: "hidden" }, svg);
+      el("rect", { class: "zoom-box", x: 0, y: M.t, width: 0, height: H - M.t - M.b, fill: "#888", "fill-opacity": 0.15, visibility: "hidden" }, svg);
+    }
+
+    // Mouse position in the SVG's own units.
+    function at(ev) {
+      var r = svg.getBoundingClientRect();
+      return { x: (ev.clientX - r.left) * W / r.width, y: (ev.clientY - r.top) * H / r.height };
+    }
+    function invert(px) {
+      var shown = current.filter(function (s) { return !s.hidden; }), best = null;
+      shown.forEach(function (s) {
+        s.stats.forEach(function (p) { if (!best || Math.abs(sx(p.x) - px) < Math.abs(sx(best.x) - px)) best = p; });
+      });
+      return best;
+    }
+    var dragFrom = null;
+    svg.addEventListener("mousedown", function (ev) { dragFrom = at(ev).x; });
+    svg.addEventListener("mousemove", function (ev) {
+      var p = at(ev), near = invert(p.x), cursor = svg.querySelector(".cursor");
+      if (dragFrom !== null) {
+        var box = svg.querySelector(".zoom-box");
+        box.setAttribute("x", Math.min(dragFrom, p.x)); box.setAttribute("width", Math.abs(p.x - dragFrom));
+        box.setAttribute("visibility", "visible");
+      }
+      if (!near) { tip.hidden = true; return; }
+      cursor.setAttribute("x1", sx(near.x)); cursor.setAttribute("x2", sx(near.x)); cursor.setAttribute("visibility", "visible");
+      tip.textContent = "";
+      html("b", {}, tip, "episode " + near.episode + (state.xAxis === "steps" ? " (≈" + Math.round(near.x) + " steps)" : ""));
+      current.filter(function (s) { return !s.hidden; }).forEach(function (s) {
+        var q = s.stats.filter(function (p) { return p.episode === near.episode; })[0];
+        if (!q) return;
+        html("div", { style: "color:" + s.color }, tip,
+          s.label + ": mean " + fmt(q.mean) + ", σ " + fmt(q.sd) + ", min " + fmt(q.min) + ", max " + fmt(q.max) + ", n=" + q.n);
+      });
+      tip.hidden = false;
+    });
+    svg.addEventListener("mouseleave", function () { tip.hidden = true; dragFrom = null; });
+    svg.addEventListener("mouseup", function (ev) {
+      var to = at(ev).x;
+      if (dragFrom !== null && Math.abs(to - dragFrom) > 5) {
+        var inv = function (px) { var a = sx(0), b = sx(1); return (px - a) / (b - a); };
+        state.zoom = [inv(Math.min(dragFrom, to)), inv(Math.max(dragFrom, to))];
+        draw();
+      }
+      dragFrom = null;
+    });
+    svg.addEventListener("dblclick", function () { state.zoom = null; draw(); });
+    draw();
+  }
+
+  Array.prototype.forEach.call(document.querySelectorAll("div.ichart"), chart);
+})();

@@ -146,15 +146,17 @@ fn the_report_is_reproducible_and_complete() {
     assert!(second.contains_key("index.html") && second.contains_key("plan.json"));
     assert!(second.keys().any(|k| k.starts_with("runs/") && k.ends_with("/episodes.csv")));
     // Figures: three per configuration and metric … PNG files are real PNGs.
-    for name in ["return_0", "running_mean_100_1", "test_return_all", "final_iqm", "performance_profile"] {
+    for name in
+        ["return_0", "running_mean_100_1", "test_return_all", "iqm_curves", "final_aggregates", "performance_profile"]
+    {
         let png = std::fs::read(dir.path().join("figures").join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
         let svg = std::fs::read_to_string(dir.path().join("figures").join(format!("{name}.svg"))).unwrap();
         assert!(svg.contains("<svg") && (svg.contains("<polyline") || svg.contains("<rect")), "{name}");
     }
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
-    // Self-contained: nothing fetched (inline SVGs name their XML namespace, which is not a fetch).
-    for fetch in ["src=\"http", "href=\"http", "<link", "<script", "@import", "url(http"] {
+    // Self-contained: nothing fetched (inline SVGs and the chart script name the SVG namespace, which is not a fetch).
+    for fetch in [" src=", "href=\"http", "<link", "@import", "url(http", "fetch(", "XMLHttpRequest"] {
         assert!(!html.contains(fetch), "index.html fetches something: {fetch}");
     }
     assert!(html.contains("over 3 runs") && html.contains("over 2 runs"), "captions say how many runs");

@@ -100,8 +100,8 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         .thread_name(|i| format!("rlsweep-worker-{i}"))
         .build()
         .map_err(|e| Error::Io { path: out.to_owned(), source: std::io::Error::other(e) })?;
-    let episodes: u64 = todo.iter().map(|r| r.spec.episodes as u64).sum();
-    let display = Display::new(jobs, todo.len(), episodes, summary.skipped);
+    let work: u64 = todo.iter().map(|r| work_through(&r.spec, r.spec.episodes)).sum();
+    let display = Display::new(jobs, todo.len(), work, summary.skipped);
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(Vec::new());
     let started = Instant::now();
@@ -223,32 +223,62 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
+/// The expected work of a run's first `episodes` episodes, in thousands of
+/// multiply-accumulates: each step's updates (the matrix products of
+/// [`crate::agents::flops::update_macs`] times the batch) plus a fixed cost per
+/// environment step; warm-up episodes do no updates. The progress bar counts
+/// this, not episodes or runs, so its ETA holds when a sweep moves from cheap
+/// runs (DDPG, small networks) to costly ones (SAC, big batches).
+fn work_through(spec: &crate::spec::RunSpec, episodes: usize) -> u64 {
+    const STEP_MACS: f64 = 50_000.0;
+    let env = crate::envs::make(spec.env, spec.episode_max_len);
+    let (obs, act) = (env.observation_dim(), env.action_dim());
+    let update = crate::agents::flops::update_macs(spec.algorithm, obs, act, &spec.hidden, spec.policy_delay.max(1))
+        * spec.batch_size as f64
+        * spec.n_updates_per_step as f64;
+    let learning = episodes.saturating_sub(spec.random_episodes) as f64;
+    let steps = spec.episode_max_len as f64;
+    ((episodes as f64 * steps * STEP_MACS + learning * steps * update) / 1000.0) as u64
+}
+
 /// Progress: bars on a terminal, plain log lines otherwise.
 ///
-/// The main bar counts episodes, not runs, so its ETA moves with every episode
-/// and does not jump when a long run ends.
+/// The main bar counts expected work ([`work_through`]), not runs, so its ETA
+/// moves with every episode and does not jump when a long run ends.
 struct Display {
     bars: Option<(MultiProgress, ProgressBar, Vec<ProgressBar>)>,
     done: AtomicUsize,
     todo: usize,
-    /// Episodes counted on the main bar for each worker's current run.
+    /// Work counted on the main bar for each worker's current run.
     counted: Mutex<Vec<u64>>,
 }
 
 impl Display {
-    fn new(workers: usize, todo: usize, episodes: u64, skipped: usize) -> Self {
+    fn new(workers: usize, todo: usize, work: u64, skipped: usize) -> Self {
         let tty = std::io::stderr().is_terminal();
         if skipped > 0 {
             eprintln!("rlsweep: {skipped} run(s) already complete, {todo} to run");
         }
         let bars = tty.then(|| {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
-            let main = multi.add(ProgressBar::new(episodes));
+            let main = multi.add(ProgressBar::new(work));
             main.set_style(
                 ProgressStyle::with_template(
-                    "{bar:40} {msg} runs, {pos}/{len} episodes  {elapsed_precise} elapsed, ETA {eta}",
+                    "{bar:40} {percent}%  {msg} runs  {elapsed_precise} elapsed, ETA {eta_fine}",
                 )
-                .expect("valid template"),
+                .expect("valid template")
+                // Tenths of a second under a minute: a short sweep's ETA is not a jumpy "3s".
+                .with_key(
+                    "eta_fine",
+                    |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let eta = state.eta();
+                        let _ = if eta.as_secs() < 60 {
+                            write!(w, "{:.1}s", eta.as_secs_f64())
+                        } else {
+                            write!(w, "{:#}", indicatif::HumanDuration(eta))
+                        };
+                    },
+                ),
             );
             main.set_message(format!("0/{todo}"));
             let workers = (0..workers)
@@ -263,12 +293,13 @@ impl Display {
         Display { bars, done: AtomicUsize::new(0), todo, counted: Mutex::new(vec![0; workers]) }
     }
 
-    /// Moves the main bar by the episodes `worker`'s run has done since last seen.
-    fn count(&self, worker: usize, episode: u64) {
+    /// Moves the main bar by the work `worker`'s run has done since last seen.
+    fn count(&self, worker: usize, run: &PlannedRun, episode: usize) {
         if let Some((_, main, _)) = &self.bars {
+            let work = work_through(&run.spec, episode);
             let mut counted = self.counted.lock().expect("no panic while counting");
-            main.inc(episode.saturating_sub(counted[worker]));
-            counted[worker] = counted[worker].max(episode);
+            main.inc(work.saturating_sub(counted[worker]));
+            counted[worker] = counted[worker].max(work);
         }
     }
 
@@ -278,7 +309,7 @@ impl Display {
             None => "starting".to_owned(),
         };
         self.counted.lock().expect("no panic while counting")[worker] = 0;
-        self.count(worker, resumed_at.unwrap_or(0) as u64);
+        self.count(worker, run, resumed_at.unwrap_or(0));
         match &self.bars {
             Some((_, _, workers)) => {
                 workers[worker].set_message(format!("{}  {} seed {}: {what}", short(&run.id), run.config, run.seed))
@@ -288,7 +319,7 @@ impl Display {
     }
 
     fn progress(&self, worker: usize, run: &PlannedRun, p: Progress) {
-        self.count(worker, p.episode as u64);
+        self.count(worker, run, p.episode);
         if let Some((_, _, workers)) = &self.bars {
             workers[worker].set_message(format!(
                 "{}  {} seed {}: episode {}/{}, return {:.1}",
@@ -316,7 +347,7 @@ impl Display {
         match &self.bars {
             Some((multi, main, workers)) => {
                 // A run that ended early (failed, stopped) leaves the ETA to the runs still to come.
-                self.count(worker, run.spec.episodes as u64);
+                self.count(worker, run, run.spec.episodes);
                 main.set_message(format!("{done}/{}", self.todo));
                 workers[worker].set_message("idle");
                 if !matches!(outcome, Outcome::Completed { .. }) {

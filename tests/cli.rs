@@ -117,13 +117,12 @@ fn on_a_terminal_the_sweep_draws_its_progress_bars_while_it_trains() {
         .expect("util-linux `script` runs");
     let typescript = String::from_utf8_lossy(&std::fs::read(&log).unwrap()).into_owned();
     assert!(status.success(), "{typescript}");
-    // The main bar counts episodes (16 runs × 20); it is redrawn as they finish.
-    let frames: std::collections::BTreeSet<u64> = typescript
-        .split(" episodes")
-        .filter_map(|before| before.rsplit(", ").next()?.strip_suffix("/320")?.parse().ok())
-        .collect();
+    // The main bar (expected work done, in percent) is redrawn as episodes finish.
+    let frames: std::collections::BTreeSet<u64> =
+        typescript.split("%  ").filter_map(|before| before.rsplit(' ').next()?.parse().ok()).collect();
     assert!(frames.len() >= 5, "too few progress frames {frames:?}:\n{typescript}");
-    assert!(frames.iter().any(|&n| n > 0 && n < 320), "no frame mid-sweep: {frames:?}");
+    assert!(frames.iter().any(|&n| n > 0 && n < 100), "no frame mid-sweep: {frames:?}");
+    assert!(typescript.contains("/16 runs"), "no run count");
     assert!(typescript.contains("ETA"), "no ETA shown");
     assert!(typescript.contains(" seed "), "no per-worker line");
     assert!(out.join("runs").read_dir().unwrap().count() >= 16, "every run is stored");

@@ -4,7 +4,8 @@
 // or show it; hover for mean / σ / min / max / n at an episode; drag across the
 // plot to zoom on x, double-click (or "reset zoom") to zoom out; "runs" shows
 // every run's own curve; the group-by boxes pick which grid axes keep series
-// apart (unticked axes are pooled); x is the episode or the environment steps.
+// apart (unticked axes are pooled); x is the episode, the environment steps, or
+// the wall-clock time since the run started (runs without times are left out).
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("rlsweep-data").textContent);
@@ -39,13 +40,14 @@
     return out;
   }
 
-  // One run's (x, y) points for a metric: x = episode or env steps.
+  // One run's (x, y) points for a metric: x = episode, env steps or seconds.
   function points(run, metric, xAxis) {
-    var xs = xAxis === "steps" ? run.steps : run.episode, out = [];
+    var xs = xAxis === "steps" ? run.steps : xAxis === "time" ? run.time : run.episode, out = [];
+    if (!xs) return out;
     if (metric === "test_return") {
       run.tests.forEach(function (t) {
         var i = run.episode.indexOf(t[0]);
-        out.push([t[0], xAxis === "steps" ? (i >= 0 ? run.steps[i] : 0) : t[0], t[1]]);
+        out.push([t[0], xAxis === "episode" ? t[0] : (i >= 0 ? xs[i] : 0), t[1]]);
       });
     } else {
       var ys = metric === "return" ? run.ret : run.rm;
@@ -64,7 +66,7 @@
     });
     return groups.filter(function (g) { return g.runs.length > 0; }).map(function (g, gi) {
       var at = {}; // episode → {x: [...], y: [...]}
-      var runs = g.runs.map(function (r) { return points(r, metric, xAxis); });
+      var runs = g.runs.map(function (r) { return points(r, metric, xAxis); }).filter(function (p) { return p.length; });
       runs.forEach(function (pts) {
         pts.forEach(function (p) { (at[p[0]] = at[p[0]] || { x: [], y: [] }).x.push(p[1]); at[p[0]].y.push(p[2]); });
       });
@@ -100,7 +102,9 @@
     }
     html("span", {}, controls, " x: ");
     var xSel = html("select", { class: "xaxis" }, controls);
-    [["episode", "episode"], ["steps", "environment steps"]].forEach(function (o) { html("option", { value: o[0] }, xSel, o[1]); });
+    var timed = Object.keys(data.runs).some(function (id) { return data.runs[id].time; });
+    [["episode", "episode"], ["steps", "environment steps"]].concat(timed ? [["time", "wall-clock time (s)"]] : [])
+      .forEach(function (o) { html("option", { value: o[0] }, xSel, o[1]); });
     xSel.addEventListener("change", function () { state.xAxis = xSel.value; state.zoom = null; draw(); });
     var runsLabel = html("label", {}, controls);
     var runsBox = html("input", { type: "checkbox", class: "show-runs" }, runsLabel);
@@ -146,14 +150,14 @@
       el("rect", { x: M.l, y: M.t, width: W - M.l - M.r, height: H - M.t - M.b, fill: "#fff", stroke: "#999" }, svg);
       ticks(x0, x1, 8).forEach(function (v) {
         el("line", { x1: sx(v), x2: sx(v), y1: M.t, y2: H - M.b, stroke: "#eee" }, svg);
-        el("text", { x: sx(v), y: H - M.b + 16, "text-anchor": "middle", "font-size": 12 }, svg).textContent = tick(v);
+        el("text", { x: sx(v), y: H - M.b + 16, "text-anchor": "middle", "font-size": 12, class: "xtick" }, svg).textContent = tick(v);
       });
       ticks(y0, y1, 6).forEach(function (v) {
         el("line", { x1: M.l, x2: W - M.r, y1: sy(v), y2: sy(v), stroke: "#eee" }, svg);
         el("text", { x: M.l - 6, y: sy(v) + 4, "text-anchor": "end", "font-size": 12 }, svg).textContent = tick(v);
       });
       el("text", { x: (M.l + W - M.r) / 2, y: H - 6, "text-anchor": "middle", "font-size": 13 }, svg).textContent =
-        state.xAxis === "steps" ? "environment steps" : "episode";
+        { steps: "environment steps", time: "wall-clock time since the run started (s)" }[state.xAxis] || "episode";
       el("text", { x: 14, y: (M.t + H - M.b) / 2, "text-anchor": "middle", "font-size": 13,
         transform: "rotate(-90 14 " + (M.t + H - M.b) / 2 + ")" }, svg).textContent = div.getAttribute("data-y-label");
       var clip = "clip-" + metric;
@@ -200,7 +204,8 @@
       if (!near) { tip.hidden = true; return; }
       cursor.setAttribute("x1", sx(near.x)); cursor.setAttribute("x2", sx(near.x)); cursor.setAttribute("visibility", "visible");
       tip.textContent = "";
-      html("b", {}, tip, "episode " + near.episode + (state.xAxis === "steps" ? " (≈" + Math.round(near.x) + " steps)" : ""));
+      var unit = { steps: " steps", time: " s" }[state.xAxis];
+      html("b", {}, tip, "episode " + near.episode + (unit ? " (≈" + tick(Math.round(near.x * 10) / 10) + unit + ")" : ""));
       current.filter(function (s) { return !s.hidden; }).forEach(function (s) {
         var q = s.stats.filter(function (p) { return p.episode === near.episode; })[0];
         if (!q) return;

@@ -32,6 +32,8 @@ pub const SPEC_JSON: &str = "spec.json";
 pub const EPISODES_CSV: &str = "episodes.csv";
 /// Per-test-phase records.
 pub const TESTS_CSV: &str = "tests.csv";
+/// When each episode ended, in seconds since the run started (wall-clock: not hashed, not reproducible).
+pub const TIMES_CSV: &str = "times.csv";
 /// TensorBoard event files of a run, under `runs/<id>/`.
 pub const TENSORBOARD_DIR: &str = "tb";
 /// Status, times, hashes, provenance.
@@ -154,6 +156,17 @@ pub fn episodes_csv(result: &RunResult) -> String {
     out
 }
 
+/// times.csv: `episode,elapsed_s`, for the episodes this process trained
+/// (a resumed run has none for the episodes before its checkpoint).
+pub fn times_csv(times: &Times) -> String {
+    let mut out = String::from("episode,elapsed_s\n");
+    for (episode, t) in &times.episode_ends {
+        let elapsed = t.duration_since(times.started).unwrap_or_default().as_secs_f64();
+        let _ = writeln!(out, "{episode},{elapsed:.3}");
+    }
+    out
+}
+
 /// tests.csv: `episode,mean,std,min,max,mean_steps`, one row per test phase.
 pub fn tests_csv(result: &RunResult) -> String {
     let mut out = String::from("episode,mean,std,min,max,mean_steps\n");
@@ -230,6 +243,7 @@ pub fn write_run(
     let tests = tests_csv(result);
     write_synced(&partial.join(EPISODES_CSV), episodes.as_bytes())?;
     write_synced(&partial.join(TESTS_CSV), tests.as_bytes())?;
+    write_synced(&partial.join(TIMES_CSV), times_csv(&times).as_bytes())?;
     let tb = partial.join(TENSORBOARD_DIR);
     fs::create_dir(&tb).map_err(io_err(&tb))?;
     let events = crate::tensorboard::run_events(result, times.started, &times.episode_ends);

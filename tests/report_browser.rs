@@ -129,7 +129,7 @@ const DRIVER: &str = r#"<script>
 (function () {
   var r = {}, chart = document.querySelector('div.ichart[data-metric="return"]');
   var visible = function () { return chart.querySelectorAll("polyline.mean").length; };
-  var firstTick = function () { return chart.querySelector("svg.plot text").textContent; };
+  var firstTick = function () { return chart.querySelector("svg.plot text.xtick").textContent; };
   r.initial = visible();
   chart.querySelector(".legend-item").click();
   r.afterToggle = visible();
@@ -161,7 +161,13 @@ const DRIVER: &str = r#"<script>
   var steps = chart.querySelector("select.xaxis");
   steps.value = "steps";
   steps.dispatchEvent(new Event("change"));
-  r.xLabel = Array.prototype.map.call(chart.querySelectorAll("svg.plot text"), function (t) { return t.textContent; }).filter(function (t) { return t === "environment steps"; }).length;
+  var labels = function () { return Array.prototype.map.call(chart.querySelectorAll("svg.plot text"), function (t) { return t.textContent; }); };
+  r.xLabel = labels().filter(function (t) { return t === "environment steps"; }).length;
+  steps.value = "time";
+  steps.dispatchEvent(new Event("change"));
+  r.timeLabel = labels().filter(function (t) { return t.indexOf("wall-clock") === 0; }).length;
+  var xticks = chart.querySelectorAll("svg.plot text.xtick");
+  r.lastTimeTick = xticks[xticks.length - 1].textContent;
   var pre = document.createElement("pre");
   pre.id = "driver";
   pre.textContent = JSON.stringify(r);
@@ -199,4 +205,7 @@ fn interactions(browser: &Path, profile: &Path, index: &Path) {
     // 15 stored runs, one failed: 14 complete runs' curves.
     assert_eq!(r["runCurves"], 14, "every complete run's own curve: {r}");
     assert_eq!(r["xLabel"], 1, "x by environment steps: {r}");
+    assert_eq!(r["timeLabel"], 1, "x by wall-clock time: {r}");
+    // 60 episodes, each ending 0.5 s after the last: the time axis ends at 30 s.
+    assert_eq!(r["lastTimeTick"], "30", "{r}");
 }

@@ -156,8 +156,10 @@ fn chart_data(s: &Summary) -> String {
         .iter()
         .map(|(id, c)| {
             let tests: Vec<Value> = c.tests.iter().map(|(e, v)| json!([e, round(*v)])).collect();
+            let elapsed = c.elapsed.as_ref().map(|t| t.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
             let run = json!({
                 "episode": c.episode,
+                "time": elapsed,
                 "steps": c.env_steps,
                 "ret": c.ret.iter().map(|x| round(*x)).collect::<Vec<_>>(),
                 "rm": c.running_mean.iter().map(|x| round(*x)).collect::<Vec<_>>(),
@@ -366,7 +368,7 @@ fn hyperparameters(h: &mut String, s: &Summary) {
         let mut flat = BTreeMap::new();
         flatten("", &serde_json::to_value(&run.planned.spec).expect("a RunSpec serialises"), &mut flat);
         flat.remove("seed");
-        columns.push((c.config.clone(), flat));
+        columns.push((config_label(&c.config), flat));
     }
     h.push_str("<h2 id=\"hyperparameters\">Hyperparameters</h2>\n<p>Resolved parameters of each configuration (seeds aside); highlighted rows differ between configurations.</p>\n<table id=\"hyperparameters-table\"><tr><th class=\"l\">parameter</th>");
     for (label, _) in &columns {
@@ -424,7 +426,7 @@ fn run_list(h: &mut String, s: &Summary) {
             h,
             "<tr><td class=\"l\"><code title=\"{id}\">{}</code></td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{duration}</td><td>{}</td><td class=\"l\">{files}</td></tr>",
             short(id),
-            esc(&r.planned.config),
+            esc(&config_label(&r.planned.config)),
             r.planned.seed,
             esc(&status),
             r.final_return.map_or("—".into(), n1)

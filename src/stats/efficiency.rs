@@ -25,6 +25,9 @@ pub struct RunCurves {
     pub running_mean: Vec<f64>,
     /// Test phases: (episode after which it ran, mean return).
     pub tests: Vec<(i64, f64)>,
+    /// Seconds from the run's start to the end of each episode, when every
+    /// episode has one in times.csv (not for a resumed run, nor a folder without the file).
+    pub elapsed: Option<Vec<f64>>,
 }
 
 /// Reads a run's curves from its (already validated) episodes.csv and tests.csv.
@@ -39,6 +42,12 @@ pub fn read_curves(episodes: &Path, tests: &Path) -> Result<RunCurves, Error> {
         curves.running_mean.push(row[3]);
     }
     curves.tests = rows(tests, &["episode", "mean"])?.into_iter().map(|r| (r[0] as i64, r[1])).collect();
+    // Wall-clock times are a view, not data: a missing or odd times.csv only takes that view away.
+    let times = episodes.with_file_name(crate::store::TIMES_CSV);
+    if let Ok(times) = rows(&times, &["episode", "elapsed_s"]) {
+        let by_episode: BTreeMap<i64, f64> = times.into_iter().map(|r| (r[0] as i64, r[1])).collect();
+        curves.elapsed = curves.episode.iter().map(|e| by_episode.get(e).copied()).collect();
+    }
     Ok(curves)
 }
 

@@ -58,7 +58,10 @@ pub fn synthetic_folder(out: &Path, yaml: &str, runs: &[Synthetic]) {
             failure: run.failed.then(|| "non-finite return or loss in episode 3: the run diverged".to_owned()),
         };
         let started = t0 + Duration::from_secs(i as u64);
-        let times = Times { started, finished: started + Duration::from_secs(10 + i as u64), episode_ends: vec![] };
+        // Episode e ends e × 0.5 s after the start.
+        let episode_ends =
+            (1..=run.returns.len()).map(|e| (e, started + Duration::from_millis(500 * e as u64))).collect();
+        let times = Times { started, finished: started + Duration::from_secs(10 + i as u64), episode_ends };
         store::write_run(out, &planned.spec, &result, times, store::Existing::Replace).unwrap();
     }
 }

@@ -161,3 +161,26 @@ fn the_report_is_reproducible_and_complete() {
     }
     assert!(html.contains("over 3 runs") && html.contains("over 2 runs"), "captions say how many runs");
 }
+
+#[test]
+fn a_study_sized_page_stays_small() {
+    // The study's shape: 3 algorithms × 2 replays × 20 seeds, 300 episodes, tests every 10.
+    let yaml = "
+name: study-sized
+seeds: 20
+grid:
+  algorithm: [ddpg, sac, sac_autotune]
+  replay: [uniform, prioritized]
+params:
+  episodes: 300
+";
+    let dir = tempfile::tempdir().unwrap();
+    let runs: Vec<Synthetic> = (0..6).flat_map(|c| common::learning_curves(20, 300, 30.0 * c as f64)).collect();
+    synthetic_folder(dir.path(), yaml, &runs);
+    let written = rlsweep::report::report(dir.path()).unwrap();
+    assert_eq!(written.runs, 120);
+    let bytes = std::fs::metadata(&written.index).unwrap().len();
+    eprintln!("index.html of 120 runs × 300 episodes: {:.2} MB", bytes as f64 / 1e6);
+    // Every run's curves are embedded once: about 36,000 episodes of data, plus the inline SVGs.
+    assert!(bytes < 5_000_000, "index.html is {bytes} bytes");
+}

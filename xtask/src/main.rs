@@ -19,7 +19,8 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...`
+  sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...` and `rlsweep report`
+                        ($RLSWEEP_BIN: use that rlsweep binary instead of building one)
   test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
@@ -69,6 +70,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
             if tested != ExitCode::SUCCESS {
                 return Ok(tested);
             }
+            sweep::check_under_a_terminal(&root)?;
             gate::run(&root)
         }
         "gate-audit" => {
@@ -103,12 +105,19 @@ fn run(args: &[String]) -> Result<ExitCode> {
             if args.len() < 2 {
                 bail!("`cargo xtask sweep` needs a sweep file, e.g. `cargo xtask sweep sweeps/pendulum.yaml`");
             }
-            libtorch::provision(&root)?;
-            let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
-            if built != ExitCode::SUCCESS {
-                return Ok(built);
-            }
-            sweep::sweep_and_report(&root.join("target/release/rlsweep"), &args[1..])
+            let rlsweep = match std::env::var_os("RLSWEEP_BIN") {
+                // An rlsweep already built (or installed): no provisioning, no build.
+                Some(bin) => PathBuf::from(bin),
+                None => {
+                    libtorch::provision(&root)?;
+                    let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
+                    if built != ExitCode::SUCCESS {
+                        return Ok(built);
+                    }
+                    root.join("target/release/rlsweep")
+                }
+            };
+            sweep::sweep_and_report(&rlsweep, &args[1..])
         }
         "slurm" => match args.get(1).map(String::as_str) {
             Some("up") => {

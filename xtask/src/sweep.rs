@@ -45,6 +45,52 @@ pub fn sweep_and_report(rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
     Ok(crate::exit_code(status))
 }
 
+/// `cargo xtask sweep sweeps/smoke.yaml` under a pseudo-terminal (util-linux
+/// `script`), as a user at a terminal runs it, with the rlsweep that `cargo
+/// test` just built: its progress bars must be drawn while it trains, and the
+/// report written at the end.
+pub fn check_under_a_terminal(root: &Path) -> Result<()> {
+    let out = root.join("target/tty-check");
+    let log = root.join("target/tty-check.typescript");
+    let _ = std::fs::remove_dir_all(&out);
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let command = format!(
+        "RLSWEEP_BIN={} {cargo} xtask sweep sweeps/smoke.yaml --out {}",
+        root.join("target/release/rlsweep").display(),
+        out.display()
+    );
+    let status = Command::new("script")
+        .args(["-qfec", &command])
+        .arg(&log)
+        .current_dir(root)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .status()
+        .context("cannot run util-linux `script`")?;
+    let typescript = String::from_utf8_lossy(&std::fs::read(&log)?).into_owned();
+    let frames = progress_frames(&typescript);
+    if !status.success() || frames < 5 || !typescript.contains("ETA") || !out.join("index.html").is_file() {
+        anyhow::bail!(
+            "`cargo xtask sweep sweeps/smoke.yaml` under a pseudo-terminal: exit {status}, {frames} progress frames \
+             drawn, report {}; its terminal output is in {}",
+            if out.join("index.html").is_file() { "written" } else { "missing" },
+            log.display()
+        );
+    }
+    eprintln!("xtask: `cargo xtask sweep sweeps/smoke.yaml` under a pseudo-terminal drew {frames} progress frames and wrote its report");
+    Ok(())
+}
+
+/// How many distinct positions of the main bar (`NN%  k/n runs`) a terminal showed.
+fn progress_frames(typescript: &str) -> usize {
+    let frames: std::collections::BTreeSet<&str> = typescript
+        .split("%  ")
+        .filter_map(|before| before.rsplit(' ').next())
+        .filter(|p| p.parse::<u8>().is_ok())
+        .collect();
+    frames.len()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -59,6 +59,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
         "test" => {
             libtorch::provision(&root)?;
             ensure_chromium()?;
+            ensure_script()?;
             // The browser test of the report may not skip here.
             std::env::set_var("RLSWEEP_REQUIRE_BROWSER", "1");
             // A one-node Slurm for the Slurm backend's tests, stopped however the tests end.
@@ -155,6 +156,20 @@ fn ensure_chromium() -> Result<()> {
             "the report's browser test needs Debian's `chromium`, and `apt-get install chromium` failed. \
              Install it (as root: `apt-get update && apt-get install chromium`), then run `cargo xtask test` again."
         );
+    }
+    Ok(())
+}
+
+/// Installs util-linux's `script` (Debian's `bsdutils`, the terminal tests' pseudo-terminal) when it is absent.
+fn ensure_script() -> Result<()> {
+    if found("script") {
+        return Ok(());
+    }
+    eprintln!("xtask: installing Debian's bsdutils (util-linux `script`) for the terminal tests (once)");
+    if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "bsdutils"])?)
+        || !found("script")
+    {
+        bail!("the terminal tests need util-linux `script` (Debian's `bsdutils`), and `apt-get install bsdutils` failed");
     }
     Ok(())
 }

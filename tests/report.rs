@@ -184,3 +184,47 @@ params:
     // Every run's curves are embedded once: about 36,000 episodes of data, plus the inline SVGs.
     assert!(bytes < 5_000_000, "index.html is {bytes} bytes");
 }
+
+#[test]
+fn normalized_scores_pool_environments_into_one_group_per_algorithm() {
+    let yaml = "
+name: pooled
+seeds: 2
+grid:
+  env: [Pendulum-v0, MountainCarContinuous-v0]
+  algorithm: [ddpg, sac]
+params:
+  episodes: 5
+report:
+  final_return: {last_tests: 1}
+  normalize:
+    Pendulum-v0: {min: -1600, max: -150}
+    MountainCarContinuous-v0: {min: -100, max: 95}
+";
+    // Plan order: env, then algorithm, then seed. Final returns (last test phase):
+    // DDPG normalises to 1, 0.5 on Pendulum and 1, 0.8 on MountainCar.
+    let finals = [-150.0, -875.0, -1600.0, -1600.0, 95.0, 56.0, -100.0, -100.0];
+    let runs: Vec<Synthetic> = finals
+        .iter()
+        .map(|&f| Synthetic { returns: vec![-1000.0; 5], tests: vec![(2, -1000.0), (4, f)], failed: false })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    synthetic_folder(dir.path(), yaml, &runs);
+    rlsweep::report::report(dir.path()).unwrap();
+    let rows = rows(&dir.path().join("summary/final_aggregates.csv"));
+    assert_eq!(rows.len(), 2, "one group per algorithm: {rows:?}");
+    let ddpg = &rows[0];
+    assert_eq!(ddpg["group"], "algorithm=ddpg");
+    assert_eq!(ddpg["environments"], "Pendulum-v0 MountainCarContinuous-v0");
+    assert_eq!((ddpg["n"].as_str(), ddpg["normalized"].as_str()), ("4", "true"));
+    let f = |k: &str| ddpg[k].parse::<f64>().unwrap();
+    // Per-environment means 0.75 and 0.9; pooled [0.5, 0.8, 1, 1].
+    for (k, want) in [("mean", 0.825), ("median", 0.825), ("iqm", 0.9), ("optimality_gap", 0.175)] {
+        assert!((f(k) - want).abs() < 1e-12, "{k}: {} vs {want}", f(k));
+    }
+    assert!(f("optimality_gap_ci95_low") <= 0.175 && f("optimality_gap_ci95_high") >= 0.175);
+    let sac = &rows[1];
+    assert_eq!(sac["iqm"].parse::<f64>().unwrap(), 0.0, "both environments' minimum");
+    let figure = std::fs::read_to_string(dir.path().join("figures/final_aggregates.svg")).unwrap();
+    assert!(figure.contains("Optimality gap") && figure.contains("Normalised final score"), "the gap panel is drawn");
+}

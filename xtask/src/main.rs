@@ -169,7 +169,9 @@ fn ensure_script() -> Result<()> {
     if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "bsdutils"])?)
         || !found("script")
     {
-        bail!("the terminal tests need util-linux `script` (Debian's `bsdutils`), and `apt-get install bsdutils` failed");
+        bail!(
+            "the terminal tests need util-linux `script` (Debian's `bsdutils`), and `apt-get install bsdutils` failed"
+        );
     }
     Ok(())
 }

@@ -58,8 +58,8 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "test" => {
             libtorch::provision(&root)?;
-            ensure_chromium()?;
-            ensure_script()?;
+            ensure_installed("chromium", "chromium", "the report's browser test")?;
+            ensure_installed("script", "bsdutils", "the terminal tests (util-linux `script`)")?;
             // The browser test of the report may not skip here.
             std::env::set_var("RLSWEEP_REQUIRE_BROWSER", "1");
             // A one-node Slurm for the Slurm backend's tests, stopped however the tests end.
@@ -143,34 +143,18 @@ fn run(args: &[String]) -> Result<ExitCode> {
     }
 }
 
-/// Installs Debian's chromium (for the report's browser test) when it is absent.
-fn ensure_chromium() -> Result<()> {
-    if found("chromium") {
+/// Installs Debian's `package` (which provides `program`, needed by `what`) when `program` is absent.
+fn ensure_installed(program: &str, package: &str, what: &str) -> Result<()> {
+    if found(program) {
         return Ok(());
     }
-    eprintln!("xtask: installing Debian's chromium for the report's browser test (once)");
-    if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "chromium"])?)
-        || !found("chromium")
+    eprintln!("xtask: installing Debian's {package} for {what} (once)");
+    if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", package])?)
+        || !found(program)
     {
         bail!(
-            "the report's browser test needs Debian's `chromium`, and `apt-get install chromium` failed. \
-             Install it (as root: `apt-get update && apt-get install chromium`), then run `cargo xtask test` again."
-        );
-    }
-    Ok(())
-}
-
-/// Installs util-linux's `script` (Debian's `bsdutils`, the terminal tests' pseudo-terminal) when it is absent.
-fn ensure_script() -> Result<()> {
-    if found("script") {
-        return Ok(());
-    }
-    eprintln!("xtask: installing Debian's bsdutils (util-linux `script`) for the terminal tests (once)");
-    if !(apt(&["update", "-qq"])? && apt(&["install", "-y", "-qq", "--no-install-recommends", "bsdutils"])?)
-        || !found("script")
-    {
-        bail!(
-            "the terminal tests need util-linux `script` (Debian's `bsdutils`), and `apt-get install bsdutils` failed"
+            "{what} needs `{program}` (Debian's `{package}`), and `apt-get install {package}` failed. \
+             Install it (as root: `apt-get update && apt-get install {package}`), then run `cargo xtask test` again."
         );
     }
     Ok(())

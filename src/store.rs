@@ -101,7 +101,7 @@ pub struct Times {
     pub started: SystemTime,
     /// When it ended.
     pub finished: SystemTime,
-    /// When each episode trained by this process ended (for TensorBoard's wall time).
+    /// When each episode trained by this process ended (times.csv, TensorBoard's wall time).
     pub episode_ends: Vec<(usize, SystemTime)>,
 }
 

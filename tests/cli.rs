@@ -127,3 +127,36 @@ fn on_a_terminal_the_sweep_draws_its_progress_bars_while_it_trains() {
     assert!(typescript.contains(" seed "), "no per-worker line");
     assert!(out.join("runs").read_dir().unwrap().count() >= 16, "every run is stored");
 }
+
+#[test]
+fn in_a_pipe_each_run_is_a_line_written_when_it_happens() {
+    use std::io::BufRead;
+    use std::time::Instant;
+    let dir = tempfile::tempdir().unwrap();
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["sweep", smoke.to_str().unwrap(), "--jobs", "2", "--out"])
+        .arg(dir.path().join("out"))
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let mut lines = Vec::new();
+    for line in std::io::BufReader::new(child.stderr.take().unwrap()).lines() {
+        lines.push((started.elapsed(), line.unwrap()));
+    }
+    assert!(child.wait().unwrap().success());
+    let end = started.elapsed();
+    let first_done = lines.iter().find(|(_, l)| l.contains("[1/16]")).expect("a line per finished run");
+    let last_done = lines.iter().find(|(_, l)| l.contains("[16/16]")).expect("the last run's line");
+    assert_eq!(lines.iter().filter(|(_, l)| l.contains(": starting ")).count(), 16, "a line per started run");
+    // Two workers, 16 runs of ≈ 0.5–2 s: the first run's line comes long before the last's, not all at the end.
+    assert!(
+        last_done.0 - first_done.0 > (end / 2),
+        "lines were not streamed: first at {:?}, last at {:?}, exit at {end:?}",
+        first_done.0,
+        last_done.0
+    );
+    assert!(!lines.iter().any(|(_, l)| l.contains('\u{1b}')), "no terminal escapes in a pipe");
+}

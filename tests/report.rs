@@ -228,3 +228,59 @@ report:
     let figure = std::fs::read_to_string(dir.path().join("figures/final_aggregates.svg")).unwrap();
     assert!(figure.contains("Optimality gap") && figure.contains("Normalised final score"), "the gap panel is drawn");
 }
+
+#[test]
+fn a_reference_curve_is_drawn_and_compared_where_both_have_an_episode() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("study_ddpg_test.csv");
+    std::fs::write(
+        &reference,
+        "episode,mean,min,max,std\n2,-480,-520,-440,25\n3,-400,-450,-350,30\n4,-250,-290,-210,20\n",
+    )
+    .unwrap();
+    let yaml = format!(
+        "
+name: referenced
+seeds: 3
+grid:
+  algorithm: [ddpg, sac]
+params:
+  episodes: 5
+report:
+  final_return: {{last_tests: 1}}
+  references:
+    - {{label: study, file: {}, metric: test_return, config: {{algorithm: ddpg}}, runs: 10}}
+",
+        reference.display()
+    );
+    // DDPG's test means: −470, −500, −530 at episode 2 (mean −500, σ 30); −200, −210, −220 at 4 (−210, σ 10).
+    let tests =
+        [[-470.0, -200.0], [-500.0, -210.0], [-530.0, -220.0], [-900.0, -800.0], [-900.0, -800.0], [-900.0, -800.0]];
+    let runs: Vec<Synthetic> = tests
+        .iter()
+        .map(|t| Synthetic { returns: vec![-1000.0; 5], tests: vec![(2, t[0]), (4, t[1])], failed: false })
+        .collect();
+    let out = dir.path().join("out");
+    synthetic_folder(&out, &yaml, &runs);
+    rlsweep::report::report(&out).unwrap();
+    let rows = rows(&out.join("summary/references.csv"));
+    // Episode 3 has no test phase of ours; SAC has no reference.
+    assert_eq!(rows.iter().map(|r| r["episode"].as_str()).collect::<Vec<_>>(), ["2", "4"]);
+    assert!(rows.iter().all(|r| r["reference"] == "study" && r["config"] == "algorithm=ddpg" && r["n"] == "3"));
+    close(f(&rows[0], "mean"), -500.0, "ours at 2");
+    close(f(&rows[0], "std"), 30.0, "our σ at 2");
+    close(f(&rows[0], "difference"), -20.0, "difference at 2");
+    close(f(&rows[1], "difference"), 40.0, "difference at 4");
+    // scipy.stats.ttest_ind_from_stats(ours, reference, equal_var=False).
+    close(f(&rows[0], "welch_t"), -1.0504514628777804, "Welch t at 2");
+    close(f(&rows[0], "welch_p"), 0.37324787192121994, "Welch p at 2");
+    close(f(&rows[1], "welch_t"), 4.670993664969137, "Welch t at 4");
+    close(f(&rows[1], "welch_p"), 0.0020190771652687308, "Welch p at 4");
+    // The DDPG test-return figure holds the reference: a dashed line in the legend and the plot.
+    let svg = std::fs::read_to_string(out.join("figures/test_return_0.svg")).unwrap();
+    assert!(svg.contains("study (n=10)") && svg.contains("rlsweep (n=3)"), "the legend names both");
+    let sac = std::fs::read_to_string(out.join("figures/test_return_1.svg")).unwrap();
+    assert!(!sac.contains("study"), "SAC has no reference");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("id=\"references\"") && html.contains("<td>-480.0 ± 25.0</td>"), "the table");
+}

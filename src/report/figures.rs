@@ -49,6 +49,8 @@ pub struct Figure {
 struct Series {
     label: String,
     color: RGBColor,
+    /// A dashed line (reference curves), not a solid one.
+    dashed: bool,
     marker: usize,
     line: Vec<(f64, f64)>,
     sigma: Option<Vec<(f64, f64, f64)>>,
@@ -94,8 +96,9 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             }
             let n = agg.iter().map(|a| a.n).max().unwrap_or(0);
             let series = Series {
-                label: config_label(&c.config),
+                label: format!("rlsweep (n={n})"),
                 color: color(0),
+                dashed: false,
                 marker: usize::MAX,
                 line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
                 sigma: Some(
@@ -104,16 +107,29 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
                 range: Some(agg.iter().map(|a| (a.episode as f64, a.min, a.max)).collect()),
             };
             let title = format!("{}: {} (mean, ±σ, min–max over {n} runs)", config_label(&c.config), metric.label());
+            let mut series = vec![series];
+            // Reference curves of this configuration: dashed grey mean, grey ±σ band.
+            for r in
+                summary.sweep.report.references.iter().filter(|r| r.metric == metric.name() && r.matches(&c.config))
+            {
+                series.push(Series {
+                    label: match r.runs {
+                        Some(k) => format!("{} (n={k})", r.label),
+                        None => r.label.clone(),
+                    },
+                    color: RGBColor(110, 110, 110),
+                    dashed: true,
+                    marker: usize::MAX,
+                    line: r.rows.iter().map(|q| (q.episode as f64, q.mean)).collect(),
+                    sigma: Some(r.rows.iter().map(|q| (q.episode as f64, q.mean - q.std, q.mean + q.std)).collect()),
+                    range: None,
+                });
+            }
+            let legend = series.len() > 1;
             plots.push((
                 format!("{}_{}", metric.name(), i),
                 metric.name(),
-                Plot::Lines {
-                    title,
-                    x_label: "episode".into(),
-                    y_label: metric.label().into(),
-                    series: vec![series],
-                    legend: false,
-                },
+                Plot::Lines { title, x_label: "episode".into(), y_label: metric.label().into(), series, legend },
             ));
         }
         // All configurations overlaid: mean and ±σ.
@@ -126,6 +142,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
                 (!agg.is_empty()).then(|| Series {
                     label: format!("{} (n={})", config_label(&c.config), agg.iter().map(|a| a.n).max().unwrap_or(0)),
                     color: color(i),
+                    dashed: false,
                     marker: i,
                     line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
                     sigma: Some(
@@ -156,6 +173,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             (!points.is_empty()).then(|| Series {
                 label: format!("{} (n={})", config_label(&c.config), c.n),
                 color: color(i),
+                dashed: false,
                 marker: i,
                 line: points.iter().map(|p| (p.episode as f64, p.iqm.value)).collect(),
                 sigma: Some(points.iter().map(|p| (p.episode as f64, p.iqm.low, p.iqm.high)).collect()),
@@ -212,6 +230,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             .map(|(i, c)| Series {
                 label: format!("{} (n={})", config_label(&c.config), c.n),
                 color: color(*i),
+                dashed: false,
                 marker: *i,
                 line: taus
                     .iter()
@@ -314,12 +333,23 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &Plot) -> DrawR
                         _ => chart.draw_series(points.map(|p| Circle::new(p, 4, c.stroke_width(2))))?,
                     };
                 }
-                let drawn = chart.draw_series(LineSeries::new(s.line.iter().copied(), s.color.stroke_width(2)))?;
+                let drawn = if s.dashed {
+                    chart.draw_series(DashedLineSeries::new(s.line.iter().copied(), 7, 5, s.color.stroke_width(2)))?
+                } else {
+                    chart.draw_series(LineSeries::new(s.line.iter().copied(), s.color.stroke_width(2)))?
+                };
                 if *legend {
-                    let glyph = marker_glyph(m);
+                    let glyph = if m == usize::MAX { "" } else { marker_glyph(m) };
+                    // A dashed series shows two dashes in the legend, a solid one a line.
+                    let (first, second) = if s.dashed {
+                        (vec![(-10, 0), (-2, 0)], vec![(3, 0), (10, 0)])
+                    } else {
+                        (vec![(-10, 0), (10, 0)], vec![(-10, 0), (10, 0)])
+                    };
                     drawn.label(s.label.as_str()).legend(move |(x, y)| {
                         EmptyElement::at((x, y))
-                            + PathElement::new(vec![(-10, 0), (10, 0)], c.stroke_width(2))
+                            + PathElement::new(first.clone(), c.stroke_width(2))
+                            + PathElement::new(second.clone(), c.stroke_width(2))
                             + Text::new(glyph, (-4, -6), ("sans-serif", 12).into_font().color(&c))
                     });
                 }

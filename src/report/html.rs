@@ -63,6 +63,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     toc(&mut h, s);
     stale_note(&mut h, s);
     final_table(&mut h, s);
+    reference_tables(&mut h, s);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
         // The overlay, interactive; its static PNG/SVG stay for papers.
@@ -114,6 +115,9 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
 /// The table of contents.
 fn toc(h: &mut String, s: &Summary) {
     let mut entries: Vec<(&str, &str)> = vec![("summary", "Final returns per configuration")];
+    if !s.references.is_empty() {
+        entries.push(("references", "Beside the reference curves"));
+    }
     entries.extend(metric_sections().iter().map(|(m, heading)| (m.name(), *heading)));
     entries.extend([
         ("efficiency", "Sample efficiency (IQM curves)"),
@@ -171,6 +175,53 @@ fn chart_data(s: &Summary) -> String {
     let axes: Vec<&String> = s.sweep.axes.iter().collect();
     // `</` cannot end the script element early.
     json!({ "axes": axes, "configs": configs, "runs": runs }).to_string().replace("</", "<\\/")
+}
+
+/// Each reference curve beside its configuration, at every episode where both have a value.
+fn reference_tables(h: &mut String, s: &Summary) {
+    if s.references.is_empty() {
+        return;
+    }
+    h.push_str("<h2 id=\"references\">Beside the reference curves</h2>\n<p>Each reference (from the sweep file's <code>report.references</code>) is drawn in its configuration's figures as a dashed grey mean with a grey ±σ band. Below, at every episode where both have a value: mean ± σ and min–max of each side, our mean minus the reference's, and Welch's two-sided p where the reference's run count is known.</p>\n");
+    for (k, c) in s.references.iter().enumerate() {
+        let r = &s.sweep.report.references[c.reference];
+        let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
+        let runs = r.runs.map_or("run count not given".to_owned(), |n| format!("{n} runs"));
+        let _ = writeln!(
+            h,
+            "<h3>{} vs rlsweep: {}, {}</h3>\n<p class=\"muted\">{} ({runs}), file <code>{}</code>.</p>",
+            esc(&r.label),
+            esc(&config_label(config)),
+            esc(c.metric.label()),
+            esc(&r.label),
+            esc(&r.file)
+        );
+        let _ = writeln!(
+            h,
+            "<table id=\"reference-{k}\" class=\"reference-table\"><tr><th>episode</th><th>{0}: mean ± σ</th><th>{0}: min–max</th><th>rlsweep: mean ± σ (n)</th><th>rlsweep: min–max</th><th>difference</th><th>Welch p</th></tr>",
+            esc(&r.label)
+        );
+        for row in &c.rows {
+            let (q, a) = (&row.reference, &row.ours);
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td>{} ± {}</td><td>{}–{}</td><td>{} ± {} ({})</td><td>{}–{}</td><td>{}</td><td>{}</td></tr>",
+                q.episode,
+                n1(q.mean),
+                n1(q.std),
+                n1(q.min),
+                n1(q.max),
+                n1(a.mean),
+                n1(a.std),
+                a.n,
+                n1(a.min),
+                n1(a.max),
+                n1(row.difference),
+                row.welch.map_or("—".into(), |w| p_value(w.p_two_sided))
+            );
+        }
+        h.push_str("</table>\n");
+    }
 }
 
 /// Median, IQM, mean and optimality gap of final returns, as rliable aggregates them.

@@ -1,6 +1,7 @@
 //! Run specifications: the `RunSpec` schema, its canonical JSON, run ids, and
 //! loading from files.
 
+pub mod reference;
 mod run_spec;
 pub mod sweep;
 pub mod yaml;

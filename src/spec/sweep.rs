@@ -16,6 +16,7 @@
 //! report: {final_return: {last_tests: 3}, normalize: {Pendulum-v0: {min: -1600, max: -150}}}
 //! ```
 
+use super::reference::{self, Reference};
 use super::yaml::{self, Kind, Mark, Node};
 use super::{run_id, RunSpec};
 use crate::envs::EnvId;
@@ -41,6 +42,9 @@ pub struct ReportSpec {
     /// (s − min) / (max − min), so 0 = `min`, 1 = `max`, and environments aggregate.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub normalize: BTreeMap<String, ScoreRange>,
+    /// Reference curves drawn beside the configurations they belong to.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub references: Vec<Reference>,
 }
 
 /// The reference scores of one environment (returns).
@@ -54,7 +58,7 @@ pub struct ScoreRange {
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec { last_tests: 3, normalize: BTreeMap::new() }
+        ReportSpec { last_tests: 3, normalize: BTreeMap::new(), references: Vec::new() }
     }
 }
 
@@ -97,7 +101,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, Error> {
 
 /// [`load_sweep`] on text already read; `path` is only used in messages.
 pub fn parse_sweep(text: &str, path: &Path) -> Result<Sweep, Error> {
-    let mut v = Validator::default();
+    let mut v = Validator { base: path.parent().map(Path::to_path_buf).unwrap_or_default(), ..Validator::default() };
     let sweep = v.sweep(text);
     match sweep {
         Some(sweep) if v.problems.is_empty() => Ok(sweep),
@@ -132,6 +136,10 @@ struct Override {
 #[derive(Default)]
 struct Validator {
     problems: BTreeSet<Located>,
+    /// The sweep file's folder: reference files are named relative to it.
+    base: std::path::PathBuf,
+    /// Where each reference's `config` was written, to locate a match that fails.
+    reference_marks: Vec<Mark>,
 }
 
 impl Validator {
@@ -202,7 +210,9 @@ impl Validator {
             }
         }
         // Expand even with problems above: value problems (batch_size 0 …) are reported in the same pass.
-        self.expand(name, description, seeds, settings, axes, overrides, report)
+        let sweep = self.expand(name, description, seeds, settings, axes, overrides, report)?;
+        self.check_references(&sweep);
+        Some(sweep)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -358,7 +368,8 @@ impl Validator {
             match key.as_str() {
                 "final_return" => self.final_return(value, &mut report),
                 "normalize" => self.normalize(value, &mut report),
-                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize"]),
+                "references" => self.references(value, &mut report),
+                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize", "references"]),
             }
         }
         Some(report)
@@ -418,6 +429,103 @@ impl Validator {
                 }
                 (Some(_), Some(_)) => self.err(range.mark, format!("`normalize.{env}`: `max` must be above `min`")),
                 _ => self.err(range.mark, format!("`normalize.{env}` needs both `min` and `max`, {EXAMPLE}")),
+            }
+        }
+    }
+
+    /// `references: [{label: study, file: curves.csv, metric: test_return, config: {algorithm: ddpg}, runs: 10}, …]`.
+    fn references(&mut self, value: &Node, report: &mut ReportSpec) {
+        const KEYS: [&str; 5] = ["label", "file", "metric", "config", "runs"];
+        let Kind::Seq(items) = &value.kind else {
+            self.err(value.mark, "`references` must be a list of {label, file, metric, config, runs}");
+            return;
+        };
+        for item in items {
+            let Kind::Map(entries) = &item.kind else {
+                self.err(item.mark, "a reference must be a mapping {label, file, metric, config, runs}");
+                continue;
+            };
+            let get = |k: &str| entries.iter().find(|(key, ..)| key == k).map(|(_, _, n)| n);
+            for (key, mark, _) in entries {
+                if !KEYS.contains(&key.as_str()) {
+                    self.unknown(*mark, key, "reference setting", &KEYS);
+                }
+            }
+            let text = |v: &mut Self, k: &str| match get(k).map(Node::to_json) {
+                Some(Value::String(s)) if !s.is_empty() => Some(s),
+                Some(_) => {
+                    v.err(get(k).expect("present").mark, format!("reference `{k}` must be a non-empty string"));
+                    None
+                }
+                None => {
+                    v.err(item.mark, format!("a reference needs `{k}`"));
+                    None
+                }
+            };
+            let (label, file, metric) = (text(self, "label"), text(self, "file"), text(self, "metric"));
+            if let Some(m) = &metric {
+                if !reference::METRICS.contains(&m.as_str()) {
+                    self.unknown(get("metric").expect("present").mark, m, "reference metric", &reference::METRICS);
+                }
+            }
+            let runs = match get("runs") {
+                None => None,
+                Some(n) => match n.to_json().as_u64() {
+                    Some(k @ 1..) => Some(k as usize),
+                    _ => {
+                        self.err(
+                            n.mark,
+                            "reference `runs` must be a whole number ≥ 1 (the runs its statistics are over)",
+                        );
+                        None
+                    }
+                },
+            };
+            let mut config = BTreeMap::new();
+            let mut config_mark = None;
+            match get("config") {
+                Some(node @ Node { kind: Kind::Map(pairs), .. }) => {
+                    for (axis, _, v) in pairs {
+                        config.insert(axis.clone(), display(&v.to_json()));
+                    }
+                    config_mark = Some(node.mark);
+                }
+                Some(node) => {
+                    self.err(node.mark, "reference `config` must map grid axes to values, e.g. {algorithm: ddpg}")
+                }
+                None => self.err(item.mark, "a reference needs `config` (the grid values of its configuration)"),
+            }
+            let rows = file.as_ref().and_then(|f| match reference::read_rows(&self.base.join(f)) {
+                Ok(rows) => Some(rows),
+                Err(message) => {
+                    self.err(get("file").expect("present").mark, format!("bad reference file: {message}"));
+                    None
+                }
+            });
+            if let (Some(label), Some(file), Some(metric), Some(rows), Some(mark)) =
+                (label, file, metric, rows, config_mark)
+            {
+                report.references.push(Reference { label, file, metric, config, runs, rows });
+                self.reference_marks.push(mark);
+            }
+        }
+    }
+
+    /// Every reference must belong to a configuration of the grid.
+    fn check_references(&mut self, sweep: &Sweep) {
+        for (r, mark) in sweep.report.references.iter().zip(self.reference_marks.clone()) {
+            for axis in r.config.keys() {
+                if !sweep.axes.contains(axis) {
+                    let axes: Vec<&str> = sweep.axes.iter().map(String::as_str).collect();
+                    self.unknown(mark, axis, "grid axis", &axes);
+                }
+            }
+            if r.config.keys().all(|a| sweep.axes.contains(a)) && !sweep.runs.iter().any(|run| r.matches(&run.config)) {
+                let wanted: Vec<String> = r.config.iter().map(|(a, v)| format!("{a}={v}")).collect();
+                self.err(
+                    mark,
+                    format!("reference `{}`: no configuration of the grid is {}", r.label, wanted.join(" ")),
+                );
             }
         }
     }

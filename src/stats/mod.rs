@@ -4,6 +4,7 @@
 
 pub mod aggregate;
 pub mod efficiency;
+pub mod references;
 pub mod robust;
 
 use crate::error::Error;
@@ -195,6 +196,8 @@ pub struct Summary {
     pub iqm_curves: Vec<efficiency::IqmPoint>,
     /// Median / IQM / mean / optimality gap of final returns, per group.
     pub final_aggregates: Vec<efficiency::FinalAggregate>,
+    /// Each reference curve beside the configurations it belongs to.
+    pub references: Vec<references::ReferenceComparison>,
     /// Sweep wall time: first run start to last run end, in seconds (across resumes).
     pub wall_s: f64,
     /// Sum of all run durations, in seconds.
@@ -336,6 +339,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         }
     }
     let final_aggregates = efficiency::final_aggregates(&runs, &sweep.report, &mut boot);
+    let references = references::compare(&sweep.report.references, &configs, &per_episode);
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary {
         sweep,
@@ -347,6 +351,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         curves,
         iqm_curves,
         final_aggregates,
+        references,
         wall_s,
         total_s,
     })
@@ -582,6 +587,39 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         );
     }
     out.push(("final_aggregates.csv", agg));
+    let mut refs = String::from(
+        "reference,config_key,config,metric,episode,ref_runs,ref_mean,ref_std,ref_min,ref_max,\
+         n,mean,std,min,max,difference,welch_t,welch_dof,welch_p\n",
+    );
+    for c in &s.references {
+        let r = &s.sweep.report.references[c.reference];
+        let config = text(label.get(c.config_key.as_str()).copied().unwrap_or(""));
+        for row in &c.rows {
+            let (q, a) = (&row.reference, &row.ours);
+            let welch =
+                row.welch.map_or(",,".to_owned(), |w| format!("{},{},{}", num(w.t), num(w.dof), num(w.p_two_sided)));
+            let _ = writeln!(
+                refs,
+                "{},{},{config},{},{},{},{},{},{},{},{},{},{},{},{},{},{welch}",
+                text(&r.label),
+                c.config_key,
+                c.metric.name(),
+                q.episode,
+                r.runs.map(|n| n.to_string()).unwrap_or_default(),
+                num(q.mean),
+                num(q.std),
+                num(q.min),
+                num(q.max),
+                a.n,
+                num(a.mean),
+                num(a.std),
+                num(a.min),
+                num(a.max),
+                num(row.difference)
+            );
+        }
+    }
+    out.push(("references.csv", refs));
     let mut cmp = String::from(
         "x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p,\
          p_improvement_all,p_all_ci95_low,p_all_ci95_high,welch_t_all,welch_dof_all,welch_p_all\n",

@@ -187,9 +187,18 @@ pub fn welch(x: &[f64], y: &[f64]) -> Option<Welch> {
     if x.len() < 2 || y.len() < 2 {
         return None;
     }
-    let (nx, ny) = (x.len() as f64, y.len() as f64);
-    let (vx, vy) = (std_dev(x).powi(2) / nx, std_dev(y).powi(2) / ny);
-    let diff = mean(x) - mean(y);
+    welch_from_moments((mean(x), std_dev(x), x.len()), (mean(y), std_dev(y), y.len()))
+}
+
+/// Welch's t-test from each side's (mean, sample standard deviation, count),
+/// as published curves give them; `None` with a count below two.
+pub fn welch_from_moments((mx, sx, nx): (f64, f64, usize), (my, sy, ny): (f64, f64, usize)) -> Option<Welch> {
+    if nx < 2 || ny < 2 {
+        return None;
+    }
+    let (nx, ny) = (nx as f64, ny as f64);
+    let (vx, vy) = (sx.powi(2) / nx, sy.powi(2) / ny);
+    let diff = mx - my;
     let se2 = vx + vy;
     if se2 == 0.0 {
         let t = if diff == 0.0 { 0.0 } else { diff.signum() * f64::INFINITY };

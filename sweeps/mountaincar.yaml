@@ -28,3 +28,12 @@ params:
   checkpoint: {every_n_episodes: 10}
 report:
   final_return: {last_tests: 3}
+  # The study's own curves (reports/study/), drawn beside each configuration it plotted.
+  # No `runs`: its text says 20 runs, its figure captions 10, so no Welch's p is given.
+  references:
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_uniform_return.csv, metric: return, config: {replay: uniform}}
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_uniform_running_mean_100.csv, metric: running_mean_100, config: {replay: uniform}}
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_uniform_test.csv, metric: test_return, config: {replay: uniform}}
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_prioritized_return.csv, metric: return, config: {replay: prioritized}}
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_prioritized_running_mean_100.csv, metric: running_mean_100, config: {replay: prioritized}}
+    - {label: study, file: ../reports/study/mountaincarcontinuous-v0_ddpg_prioritized_test.csv, metric: test_return, config: {replay: prioritized}}

@@ -30,3 +30,18 @@ overrides:
     set: {alpha: 0.2}
 report:
   final_return: {last_tests: 3}
+  # The study's own curves (reports/study/), drawn beside each configuration it plotted.
+  # No `runs`: its text says 20 runs, its figure captions 10, so no Welch's p is given.
+  references:
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_uniform_return.csv, metric: return, config: {algorithm: ddpg, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_uniform_running_mean_100.csv, metric: running_mean_100, config: {algorithm: ddpg, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_uniform_test.csv, metric: test_return, config: {algorithm: ddpg, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_prioritized_return.csv, metric: return, config: {algorithm: ddpg, replay: prioritized}}
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_prioritized_running_mean_100.csv, metric: running_mean_100, config: {algorithm: ddpg, replay: prioritized}}
+    - {label: study, file: ../reports/study/pendulum-v0_ddpg_prioritized_test.csv, metric: test_return, config: {algorithm: ddpg, replay: prioritized}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_uniform_return.csv, metric: return, config: {algorithm: sac, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_uniform_running_mean_100.csv, metric: running_mean_100, config: {algorithm: sac, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_uniform_test.csv, metric: test_return, config: {algorithm: sac, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_autotune_uniform_return.csv, metric: return, config: {algorithm: sac_autotune, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_autotune_uniform_running_mean_100.csv, metric: running_mean_100, config: {algorithm: sac_autotune, replay: uniform}}
+    - {label: study, file: ../reports/study/pendulum-v0_sac_autotune_uniform_test.csv, metric: test_return, config: {algorithm: sac_autotune, replay: uniform}}

@@ -108,10 +108,12 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             };
             let title = format!("{}: {} (mean, ±σ, min–max over {n} runs)", config_label(&c.config), metric.label());
             let mut series = vec![series];
-            // Reference curves of this configuration: dashed grey mean, grey ±σ band.
+            // Reference curves of this configuration: dashed grey mean, grey ±σ band, over our episodes.
+            let last = agg.iter().map(|a| a.episode).max().unwrap_or(0);
             for r in
                 summary.sweep.report.references.iter().filter(|r| r.metric == metric.name() && r.matches(&c.config))
             {
+                let rows: Vec<_> = r.rows.iter().filter(|q| q.episode <= last).collect();
                 series.push(Series {
                     label: match r.runs {
                         Some(k) => format!("{} (n={k})", r.label),
@@ -120,8 +122,8 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
                     color: RGBColor(110, 110, 110),
                     dashed: true,
                     marker: usize::MAX,
-                    line: r.rows.iter().map(|q| (q.episode as f64, q.mean)).collect(),
-                    sigma: Some(r.rows.iter().map(|q| (q.episode as f64, q.mean - q.std, q.mean + q.std)).collect()),
+                    line: rows.iter().map(|q| (q.episode as f64, q.mean)).collect(),
+                    sigma: Some(rows.iter().map(|q| (q.episode as f64, q.mean - q.std, q.mean + q.std)).collect()),
                     range: None,
                 });
             }

@@ -72,6 +72,21 @@ pub fn run(root: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Copies the folder `from` into `to`, sub-folders (a run's `tb/`) included.
+fn copy_tree(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let dest = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_tree(&entry.path(), &dest)?;
+        } else {
+            std::fs::copy(entry.path(), &dest).with_context(|| format!("cannot copy {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// The gate sweep again with [`SABOTAGED`]'s learning rates divided by 3: only
 /// its runs train (the others are copied from `gate`, same ids), and the check
 /// must exit 1 with that configuration *regressed* and every other *identical*.
@@ -80,15 +95,7 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     let out = fresh(&dir)?;
     let runs = dir.join("runs");
     std::fs::create_dir_all(&runs)?;
-    for entry in std::fs::read_dir(gate.join("runs"))? {
-        let entry = entry?;
-        let to = runs.join(entry.file_name());
-        std::fs::create_dir_all(&to)?;
-        for file in std::fs::read_dir(entry.path())? {
-            let file = file?;
-            std::fs::copy(file.path(), to.join(file.file_name()))?;
-        }
-    }
+    copy_tree(&gate.join("runs"), &runs)?;
     let text = std::fs::read_to_string(root.join(SWEEP)).with_context(|| format!("cannot read {SWEEP}"))?;
     if text.lines().any(|l| l.starts_with("overrides:")) {
         bail!("{SWEEP} has its own `overrides:`; the planted regression appends one and needs it absent");

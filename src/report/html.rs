@@ -4,7 +4,7 @@
 //! embedded once as JSON.
 
 use super::figures::{metric_sections, Figure};
-use super::labels::{config_label, grid_values};
+use super::labels::{config_label, shown_values};
 use super::Provenance;
 use crate::exec::short;
 use crate::stats::Summary;
@@ -145,7 +145,7 @@ fn chart_data(s: &Summary) -> String {
         .iter()
         .map(|c| {
             let values: Map<String, Value> =
-                grid_values(&c.config).into_iter().map(|(a, v)| (a, Value::String(v))).collect();
+                shown_values(&c.config).into_iter().map(|(a, v)| (a, Value::String(v))).collect();
             let runs: Vec<&str> = s
                 .runs
                 .iter()

@@ -14,7 +14,7 @@ fn value(axis: &str, v: &str) -> String {
 }
 
 /// The (axis, value) pairs of a configuration label `a=x b=y`.
-pub fn grid_values(config: &str) -> Vec<(String, String)> {
+fn grid_values(config: &str) -> Vec<(String, String)> {
     config
         .split(' ')
         .filter_map(|part| part.split_once('='))
@@ -22,10 +22,24 @@ pub fn grid_values(config: &str) -> Vec<(String, String)> {
         .collect()
 }
 
-/// `algorithm=ddpg replay=prioritized` → `DDPG · prioritized`; a label
-/// without grid values (a one-configuration sweep) stays as it is.
+/// Each grid value of a configuration as shown: names as they are (`DDPG`,
+/// `prioritized`), a number or list with its axis (`batch_size=256`).
+pub fn shown_values(config: &str) -> Vec<(String, String)> {
+    grid_values(config)
+        .into_iter()
+        .map(|(axis, v)| {
+            let bare = v.parse::<f64>().is_err() && !v.starts_with('[') && v != "true" && v != "false";
+            let shown = if bare { v } else { format!("{axis}={v}") };
+            (axis, shown)
+        })
+        .collect()
+}
+
+/// `algorithm=ddpg replay=prioritized` → `DDPG · prioritized`,
+/// `algorithm=sac batch_size=256` → `SAC · batch_size=256`; a label without grid
+/// values (a one-configuration sweep) stays as it is.
 pub fn config_label(config: &str) -> String {
-    let values = grid_values(config);
+    let values = shown_values(config);
     if values.is_empty() {
         return config.to_owned();
     }
@@ -59,6 +73,10 @@ mod tests {
         assert_eq!(config_label("algorithm=ddpg replay=prioritized"), "DDPG · prioritized");
         assert_eq!(config_label("algorithm=sac_autotune"), "SAC-autotune");
         assert_eq!(config_label("gate"), "gate");
+        assert_eq!(
+            config_label("algorithm=sac batch_size=256 hidden=[64,64]"),
+            "SAC · batch_size=256 · hidden=[64,64]"
+        );
         assert_eq!(legend_title(&["algorithm".into(), "replay".into()]), "algorithm · replay");
     }
 

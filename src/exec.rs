@@ -100,7 +100,7 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
         .thread_name(|i| format!("rlsweep-worker-{i}"))
         .build()
         .map_err(|e| Error::Io { path: out.to_owned(), source: std::io::Error::other(e) })?;
-    let work: u64 = todo.iter().map(|r| work_through(&r.spec, r.spec.episodes)).sum();
+    let work: u64 = todo.iter().map(|r| RunWork::of(&r.spec).through(r.spec.episodes)).sum();
     let display = Display::new(jobs, todo.len(), work, summary.skipped);
     let next = AtomicUsize::new(0);
     let outcomes = Mutex::new(Vec::new());
@@ -223,34 +223,56 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
-/// The expected work of a run's first `episodes` episodes, in thousands of
-/// multiply-accumulates: each step's updates (the matrix products of
+/// The expected work of a run, in thousands of multiply-accumulates per
+/// episode: each step's updates (the matrix products of
 /// [`crate::agents::flops::update_macs`] times the batch) plus a fixed cost per
 /// environment step; warm-up episodes do no updates. The progress bar counts
 /// this, not episodes or runs, so its ETA holds when a sweep moves from cheap
 /// runs (DDPG, small networks) to costly ones (SAC, big batches).
-fn work_through(spec: &crate::spec::RunSpec, episodes: usize) -> u64 {
-    const STEP_MACS: f64 = 50_000.0;
-    let env = crate::envs::make(spec.env, spec.episode_max_len);
-    let (obs, act) = (env.observation_dim(), env.action_dim());
-    let update = crate::agents::flops::update_macs(spec.algorithm, obs, act, &spec.hidden, spec.policy_delay.max(1))
-        * spec.batch_size as f64
-        * spec.n_updates_per_step as f64;
-    let learning = episodes.saturating_sub(spec.random_episodes) as f64;
-    let steps = spec.episode_max_len as f64;
-    ((episodes as f64 * steps * STEP_MACS + learning * steps * update) / 1000.0) as u64
+#[derive(Debug, Clone, Copy, Default)]
+struct RunWork {
+    /// Every episode's environment steps.
+    per_episode: f64,
+    /// A learning episode's updates, on top.
+    per_learning_episode: f64,
+    /// Episodes without updates.
+    random_episodes: usize,
+}
+
+impl RunWork {
+    fn of(spec: &crate::spec::RunSpec) -> Self {
+        const STEP_MACS: f64 = 50_000.0;
+        let env = crate::envs::make(spec.env, spec.episode_max_len);
+        let (obs, act) = (env.observation_dim(), env.action_dim());
+        let update =
+            crate::agents::flops::update_macs(spec.algorithm, obs, act, &spec.hidden, spec.policy_delay.max(1))
+                * spec.batch_size as f64
+                * spec.n_updates_per_step as f64;
+        let steps = spec.episode_max_len as f64;
+        RunWork {
+            per_episode: steps * STEP_MACS / 1000.0,
+            per_learning_episode: steps * update / 1000.0,
+            random_episodes: spec.random_episodes,
+        }
+    }
+
+    /// The work of the first `episodes` episodes.
+    fn through(self, episodes: usize) -> u64 {
+        let learning = episodes.saturating_sub(self.random_episodes) as f64;
+        (episodes as f64 * self.per_episode + learning * self.per_learning_episode) as u64
+    }
 }
 
 /// Progress: bars on a terminal, plain log lines otherwise.
 ///
-/// The main bar counts expected work ([`work_through`]), not runs, so its ETA
+/// The main bar counts expected work ([`RunWork`]), not runs, so its ETA
 /// moves with every episode and does not jump when a long run ends.
 struct Display {
     bars: Option<(MultiProgress, ProgressBar, Vec<ProgressBar>)>,
     done: AtomicUsize,
     todo: usize,
-    /// Work counted on the main bar for each worker's current run.
-    counted: Mutex<Vec<u64>>,
+    /// For each worker: its current run's work model and the work counted on the main bar.
+    counted: Mutex<Vec<(RunWork, u64)>>,
 }
 
 impl Display {
@@ -290,16 +312,17 @@ impl Display {
                 .collect();
             (multi, main, workers)
         });
-        Display { bars, done: AtomicUsize::new(0), todo, counted: Mutex::new(vec![0; workers]) }
+        Display { bars, done: AtomicUsize::new(0), todo, counted: Mutex::new(vec![(RunWork::default(), 0); workers]) }
     }
 
     /// Moves the main bar by the work `worker`'s run has done since last seen.
-    fn count(&self, worker: usize, run: &PlannedRun, episode: usize) {
+    fn count(&self, worker: usize, episode: usize) {
         if let Some((_, main, _)) = &self.bars {
-            let work = work_through(&run.spec, episode);
             let mut counted = self.counted.lock().expect("no panic while counting");
-            main.inc(work.saturating_sub(counted[worker]));
-            counted[worker] = counted[worker].max(work);
+            let (model, done) = &mut counted[worker];
+            let work = model.through(episode);
+            main.inc(work.saturating_sub(*done));
+            *done = (*done).max(work);
         }
     }
 
@@ -308,8 +331,9 @@ impl Display {
             Some(episode) => format!("resuming after episode {episode}"),
             None => "starting".to_owned(),
         };
-        self.counted.lock().expect("no panic while counting")[worker] = 0;
-        self.count(worker, run, resumed_at.unwrap_or(0));
+        // The run's work model, once per run rather than per episode.
+        self.counted.lock().expect("no panic while counting")[worker] = (RunWork::of(&run.spec), 0);
+        self.count(worker, resumed_at.unwrap_or(0));
         match &self.bars {
             Some((_, _, workers)) => {
                 workers[worker].set_message(format!("{}  {} seed {}: {what}", short(&run.id), run.config, run.seed))
@@ -319,7 +343,7 @@ impl Display {
     }
 
     fn progress(&self, worker: usize, run: &PlannedRun, p: Progress) {
-        self.count(worker, run, p.episode);
+        self.count(worker, p.episode);
         if let Some((_, _, workers)) = &self.bars {
             workers[worker].set_message(format!(
                 "{}  {} seed {}: episode {}/{}, return {:.1}",
@@ -347,7 +371,7 @@ impl Display {
         match &self.bars {
             Some((multi, main, workers)) => {
                 // A run that ended early (failed, stopped) leaves the ETA to the runs still to come.
-                self.count(worker, run, run.spec.episodes);
+                self.count(worker, run.spec.episodes);
                 main.set_message(format!("{done}/{}", self.todo));
                 workers[worker].set_message("idle");
                 if !matches!(outcome, Outcome::Completed { .. }) {

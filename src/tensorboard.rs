@@ -108,10 +108,8 @@ pub fn file_name(started: SystemTime) -> String {
 /// when the episode ended (`episode_ends`, Unix time; episodes without one,
 /// such as those restored from a checkpoint, get `started`).
 pub fn run_events(result: &RunResult, started: SystemTime, episode_ends: &[(usize, SystemTime)]) -> Vec<u8> {
-    let ended = |episode: usize| {
-        let at = episode_ends.iter().find(|(e, _)| *e == episode).map_or(started, |(_, t)| *t);
-        unix_seconds(at)
-    };
+    let ends: std::collections::BTreeMap<usize, SystemTime> = episode_ends.iter().copied().collect();
+    let ended = |episode: usize| unix_seconds(ends.get(&episode).copied().unwrap_or(started));
     let mut out = Vec::new();
     record(&mut out, &event(unix_seconds(started), 0, Some("brain.Event:2"), &[]));
     let mut tests = result.tests.iter().peekable();

@@ -102,8 +102,8 @@ pub fn iqm_curve(runs: &[&[(i64, f64)]], rng: &mut Rng) -> Vec<(i64, usize, Esti
     by_episode
         .into_iter()
         .map(|(episode, values)| {
-            let iqm = robust::stratified_bootstrap(&[values.clone()], robust::aggregate_iqm, BOOTSTRAP_REPS, rng);
-            (episode, values.len(), iqm)
+            let n = values.len();
+            (episode, n, robust::stratified_bootstrap(&[values], robust::aggregate_iqm, BOOTSTRAP_REPS, rng))
         })
         .collect()
 }

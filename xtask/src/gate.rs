@@ -73,7 +73,7 @@ pub fn run(root: &Path) -> Result<ExitCode> {
 }
 
 /// Copies the folder `from` into `to`, sub-folders (a run's `tb/`) included.
-fn copy_tree(from: &Path, to: &Path) -> Result<()> {
+pub(crate) fn copy_tree(from: &Path, to: &Path) -> Result<()> {
     std::fs::create_dir_all(to)?;
     for entry in std::fs::read_dir(from)? {
         let entry = entry?;

@@ -5,6 +5,7 @@
 //! at `target/libtorch`, and rlsweep's build script bakes an rpath into every
 //! binary and test.
 
+mod committed;
 mod gate;
 mod gate_audit;
 mod libtorch;
@@ -23,6 +24,8 @@ commands:
                         ($RLSWEEP_BIN: use that rlsweep binary instead of building one)
   test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
+  reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
+                        re-run), with the rlsweep `cargo build --release` built
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
@@ -72,11 +75,17 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 return Ok(tested);
             }
             sweep::check_under_a_terminal(&root)?;
+            committed::check(&root)?;
             gate::run(&root)
         }
         "gate-audit" => {
             libtorch::provision(&root)?;
             gate_audit::run(&root, &args[1..])
+        }
+        "reports" => {
+            libtorch::provision(&root)?;
+            committed::check(&root)?;
+            Ok(ExitCode::SUCCESS)
         }
         "bench" => {
             libtorch::provision(&root)?;

@@ -175,6 +175,9 @@ fn main() -> ExitCode {
     // First: a stop request (e.g. Slurm's time-limit warning) from here on is heard.
     rlsweep::signals::install();
     let cli = Cli::parse();
+    if matches!(cli.command, Command::Plan { .. } | Command::Status { .. }) {
+        rlsweep::signals::quiet_on_closed_pipe();
+    }
     rlsweep::runtime::init();
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,

@@ -36,6 +36,17 @@ pub fn install() {
     }
 }
 
+/// Restores the default SIGPIPE action (the process ends quietly), for the
+/// commands that only print: `rlsweep plan … | head` stops at the pipe's end
+/// instead of failing on the write. Commands that train keep Rust's default
+/// (a failed write is an error, the runs are not killed).
+pub fn quiet_on_closed_pipe() {
+    // SAFETY: setting a signal's disposition to SIG_DFL has no preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// The flag the training loops poll at episode boundaries.
 pub fn stop_flag() -> &'static AtomicBool {
     &STOP

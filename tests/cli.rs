@@ -160,3 +160,21 @@ fn in_a_pipe_each_run_is_a_line_written_when_it_happens() {
     );
     assert!(!lines.iter().any(|(_, l)| l.contains('\u{1b}')), "no terminal escapes in a pipe");
 }
+
+#[test]
+fn plan_into_a_pipe_closed_early_ends_quietly() {
+    // `rlsweep plan sweeps/pendulum.yaml | head -3`: 120 lines into a pipe whose reader is gone.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["plan", "sweeps/pendulum.yaml", "--out", "target/nonexistent-plan-out"])
+        .current_dir(root)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.is_empty(), "nothing on stderr: {err}");
+}

@@ -284,3 +284,29 @@ report:
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(html.contains("id=\"references\"") && html.contains("<td>-480.0 ± 25.0</td>"), "the table");
 }
+
+#[test]
+fn the_sweep_files_notes_are_a_section_of_the_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = format!(
+        "{FIXTURE}  notes:\n    - >-\n      SAC's lr <3e-4> came from its code,\n      the rest from its table.\n    - Second & last.\n"
+    );
+    fixture(&dir.path().join("out"));
+    rlsweep::report::report(&dir.path().join("out")).unwrap();
+    let out = dir.path().join("noted");
+    let runs: Vec<Synthetic> = (0..6)
+        .map(|_| Synthetic { returns: vec![-1.0; 5], tests: vec![(2, -1.0), (4, -1.0)], failed: false })
+        .collect();
+    synthetic_folder(&out, &yaml, &runs);
+    rlsweep::report::report(&out).unwrap();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("<a href=\"#notes\">Notes</a>"), "in the table of contents");
+    let at = html.find("<h2 id=\"notes\">Notes</h2>").expect("a Notes section");
+    assert!(at < html.find("id=\"summary\"").unwrap(), "before the tables");
+    // A folded paragraph is one line of text, escaped.
+    assert!(html.contains("<p class=\"note\">SAC's lr &lt;3e-4&gt; came from its code, the rest from its table.</p>"));
+    assert!(html.contains("<p class=\"note\">Second &amp; last.</p>"));
+    // Without notes, no section.
+    let plain = std::fs::read_to_string(dir.path().join("out/index.html")).unwrap();
+    assert!(!plain.contains("id=\"notes\""));
+}

@@ -86,6 +86,17 @@ fn a_grid_with_overrides_expands_to_the_expected_runs_in_order() {
 }
 
 #[test]
+fn a_boolean_field_is_a_grid_axis_and_its_default_keeps_the_run_ids() {
+    let sweep = "name: b\ngrid:\n  clip_exploration: [true, false]\n";
+    let sweep = parse_sweep(sweep, Path::new("b.yaml")).unwrap();
+    let flags: Vec<bool> = sweep.runs.iter().map(|r| r.spec.clip_exploration).collect();
+    assert_eq!(flags, [true, false]);
+    // `true` is the default: the same run as a file that never names the field.
+    assert_eq!(sweep.runs[0].id, parse_sweep("name: d\n", Path::new("d.yaml")).unwrap().runs[0].id);
+    assert_ne!(sweep.runs[0].id, sweep.runs[1].id);
+}
+
+#[test]
 fn ids_do_not_depend_on_key_order_or_number_formatting() {
     let reordered = "
 overrides:
@@ -132,13 +143,23 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
             assert_eq!(gate.runs.iter().filter(|r| r.config == label).count(), 24, "{label}");
         }
     }
+    // The study's table; SAC's learning rates and τ from the study's SAC code (pendulum.yaml), or
+    // the table's (pendulum-sac-table.yaml), α = 0.2.
     let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
-    for run in &pendulum.runs {
-        // The study's table, SAC with α = 0.2.
+    let sac_table = load_sweep(&sweeps.join("pendulum-sac-table.yaml")).unwrap();
+    assert_eq!(sac_table.runs.len(), 2 * 2 * 20);
+    for (run, from_code) in pendulum.runs.iter().map(|r| (r, r.spec.algorithm != Algorithm::Ddpg)).chain(
+        sac_table.runs.iter().map(|r| (r, false)),
+    ) {
         assert_eq!((run.spec.episodes, run.spec.batch_size, run.spec.replay_min_size), (300, 30, 2500));
-        assert_eq!((run.spec.replay_max_size, run.spec.soft_target_tau, run.spec.actor_lr), (1_000_000, 0.001, 1e-4));
+        assert_eq!(run.spec.replay_max_size, 1_000_000);
+        let (lr, tau) = if from_code { (3e-4, 0.005) } else { (1e-4, 0.001) };
+        assert_eq!((run.spec.actor_lr, run.spec.critic_lr, run.spec.soft_target_tau), (lr, lr, tau), "{}", run.config);
         assert_eq!(run.spec.alpha, 0.2);
     }
+    assert!(sac_table.runs.iter().all(|r| r.spec.algorithm != Algorithm::Ddpg));
+    // Both study sweeps say in their report how their settings were chosen.
+    assert!(!pendulum.report.notes.is_empty());
     let mcc = load_sweep(&sweeps.join("mountaincar.yaml")).unwrap();
     assert!(mcc
         .runs

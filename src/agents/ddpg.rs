@@ -10,7 +10,8 @@
 //!   ∇_θ^μ J ≈ 1/N Σ ∇_a Q(s_i, a)|_{a=μ(s_i)} ∇_θ^μ μ(s_i)      (actor: minimise −Q(s, μ(s)))
 //!   θ' ← τθ + (1 − τ)θ'                                         (soft_update, both nets)
 //!
-//! Exploration acts with clip(μ(s) + ε·OU, action bounds).
+//! Exploration acts with clip(μ(s) + ε·OU, action bounds) (unclipped with
+//! `clip_exploration: false`, as the study's code).
 //!
 //! Both gradients are taken by the chain rule written out
 //! ([`QNetwork::backward`], [`nets::deterministic_policy_step`]) on plain
@@ -48,6 +49,7 @@ pub struct Ddpg {
     discount: f64,
     tau: f64,
     epsilon: EpsilonSpec,
+    clip_exploration: bool,
     noise: OrnsteinUhlenbeck,
 }
 
@@ -88,6 +90,7 @@ impl Ddpg {
             discount: spec.discount,
             tau: spec.soft_target_tau,
             epsilon: spec.epsilon.clone(),
+            clip_exploration: spec.clip_exploration,
             noise: OrnsteinUhlenbeck::new(&spec.ou, act_dim),
         })
     }
@@ -129,7 +132,7 @@ impl Agent for Ddpg {
         let mean = self.act(obs);
         let eps = noise::epsilon(&self.epsilon, episode);
         let ou = self.noise.sample(rng);
-        noise::explore(&mean, eps, ou, &self.bounds.low, &self.bounds.high)
+        noise::explore(&mean, eps, ou, &self.bounds.low, &self.bounds.high, self.clip_exploration)
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {

@@ -83,13 +83,18 @@ pub fn epsilon(spec: &EpsilonSpec, episode: usize) -> f64 {
     spec.start - (spec.start - spec.end) * (episode as f64 / spec.decay).min(1.0)
 }
 
-/// `clip(μ(s) + ε·noise, low, high)` per component: the exploratory action.
-/// (The study's code forgot the clip.)
-pub fn explore(mean: &[f32], epsilon: f64, noise: &[f64], low: &[f32], high: &[f32]) -> Vec<f32> {
+/// `μ(s) + ε·noise` per component: the exploratory action, clipped to
+/// `[low, high]` when `clip` is set. The study's code did not clip: the
+/// environment clips the force it applies, and the replay buffer (and
+/// MountainCar's action cost, −0.1·a²) sees the unclipped action.
+pub fn explore(mean: &[f32], epsilon: f64, noise: &[f64], low: &[f32], high: &[f32], clip: bool) -> Vec<f32> {
     mean.iter()
         .zip(noise)
         .zip(low.iter().zip(high))
-        .map(|((&m, &n), (&lo, &hi))| ((f64::from(m) + epsilon * n) as f32).clamp(lo, hi))
+        .map(|((&m, &n), (&lo, &hi))| {
+            let a = (f64::from(m) + epsilon * n) as f32;
+            if clip { a.clamp(lo, hi) } else { a }
+        })
         .collect()
 }
 
@@ -138,7 +143,9 @@ mod tests {
 
     #[test]
     fn exploration_is_clipped_to_the_bounds() {
-        let a = explore(&[1.9, -1.9, 0.0], 1.0, &[0.5, -0.5, 0.25], &[-2.0; 3], &[2.0; 3]);
+        let a = explore(&[1.9, -1.9, 0.0], 1.0, &[0.5, -0.5, 0.25], &[-2.0; 3], &[2.0; 3], true);
         assert_eq!(a, [2.0, -2.0, 0.25]);
+        let a = explore(&[1.9, -1.9, 0.0], 1.0, &[0.5, -0.5, 0.25], &[-2.0; 3], &[2.0; 3], false);
+        assert_eq!(a, [2.4, -2.4, 0.25]);
     }
 }

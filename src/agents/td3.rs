@@ -50,6 +50,7 @@ pub struct Td3 {
     target_noise: f64,
     target_noise_clip: f64,
     exploration: Gaussian,
+    clip_exploration: bool,
     /// Critic updates so far (the actor moves every `policy_delay`-th).
     updates: usize,
 }
@@ -91,6 +92,7 @@ impl Td3 {
             target_noise: spec.target_noise,
             target_noise_clip: spec.target_noise_clip,
             exploration: Gaussian::new(spec.exploration_noise),
+            clip_exploration: spec.clip_exploration,
             updates: 0,
         })
     }
@@ -154,7 +156,7 @@ impl Agent for Td3 {
         let scale: Vec<f64> =
             self.bounds.low.iter().zip(&self.bounds.high).map(|(l, h)| f64::from(h - l) / 2.0).collect();
         let noise: Vec<f64> = noise.iter().zip(&scale).map(|(n, s)| n * s).collect();
-        super::noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high)
+        super::noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high, self.clip_exploration)
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {

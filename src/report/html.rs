@@ -62,6 +62,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
 
     toc(&mut h, s);
     stale_note(&mut h, s);
+    notes(&mut h, s);
     final_table(&mut h, s);
     reference_tables(&mut h, s);
     for (metric, heading) in metric_sections() {
@@ -114,7 +115,11 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
 
 /// The table of contents.
 fn toc(h: &mut String, s: &Summary) {
-    let mut entries: Vec<(&str, &str)> = vec![("summary", "Final returns per configuration")];
+    let mut entries: Vec<(&str, &str)> = Vec::new();
+    if !s.sweep.report.notes.is_empty() {
+        entries.push(("notes", "Notes"));
+    }
+    entries.push(("summary", "Final returns per configuration"));
     if !s.references.is_empty() {
         entries.push(("references", "Beside the reference curves"));
     }
@@ -133,6 +138,17 @@ fn toc(h: &mut String, s: &Summary) {
         let _ = write!(h, "<li><a href=\"#{id}\">{text}</a></li>");
     }
     let _ = writeln!(h, "</ol></nav>\n<p class=\"muted\">Grid axes: {}.</p>", esc(&s.sweep.axes.join(", ")));
+}
+
+/// The sweep file's `report.notes`, one paragraph each.
+fn notes(h: &mut String, s: &Summary) {
+    if s.sweep.report.notes.is_empty() {
+        return;
+    }
+    h.push_str("<h2 id=\"notes\">Notes</h2>\n");
+    for note in &s.sweep.report.notes {
+        let _ = writeln!(h, "<p class=\"note\">{}</p>", esc(note.trim()));
+    }
 }
 
 /// The data of the interactive charts: every configuration with its grid

@@ -230,6 +230,11 @@ pub struct RunSpec {
     pub epsilon: EpsilonSpec,
     /// Exploration noise process.
     pub ou: OuSpec,
+    /// DDPG, TD3: clip the exploratory action to the action bounds before it is
+    /// stored (the environment clips what it applies either way). Only `false`
+    /// enters the run id, so runs made before the field existed keep theirs.
+    #[serde(skip_serializing_if = "is_true")]
+    pub clip_exploration: bool,
     /// Prioritized replay parameters (used when `replay` is `prioritized`).
     pub prioritized: PrioritizedSpec,
     /// SAC: temperature α (fixed for `sac`, the initial value for `sac_autotune`).
@@ -253,6 +258,10 @@ pub struct RunSpec {
     pub exploration_noise: f64,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// Periodic checkpoints of a run (see [`crate::checkpoint`]).
@@ -294,6 +303,7 @@ impl Default for RunSpec {
             test: TestSpec::default(),
             epsilon: EpsilonSpec::default(),
             ou: OuSpec::default(),
+            clip_exploration: true,
             prioritized: PrioritizedSpec::default(),
             alpha: 0.2,
             alpha_lr: 1e-4,

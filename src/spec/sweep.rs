@@ -45,6 +45,10 @@ pub struct ReportSpec {
     /// Reference curves drawn beside the configurations they belong to.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub references: Vec<Reference>,
+    /// Paragraphs of plain text for the report's "Notes" section: how the
+    /// settings were chosen, conventions that change the numbers.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// The reference scores of one environment (returns).
@@ -58,7 +62,7 @@ pub struct ScoreRange {
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec { last_tests: 3, normalize: BTreeMap::new(), references: Vec::new() }
+        ReportSpec { last_tests: 3, normalize: BTreeMap::new(), references: Vec::new(), notes: Vec::new() }
     }
 }
 
@@ -369,7 +373,8 @@ impl Validator {
                 "final_return" => self.final_return(value, &mut report),
                 "normalize" => self.normalize(value, &mut report),
                 "references" => self.references(value, &mut report),
-                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize", "references"]),
+                "notes" => self.notes(value, &mut report),
+                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize", "references", "notes"]),
             }
         }
         Some(report)
@@ -388,6 +393,20 @@ impl Validator {
             match value.to_json().as_u64() {
                 Some(k @ 1..) => report.last_tests = k as usize,
                 _ => self.err(value.mark, "`last_tests` must be a whole number ≥ 1 (test phases averaged per run)"),
+            }
+        }
+    }
+
+    /// `notes: ["a paragraph", …]`.
+    fn notes(&mut self, value: &Node, report: &mut ReportSpec) {
+        let Kind::Seq(items) = &value.kind else {
+            self.err(value.mark, "`notes` must be a list of paragraphs (strings)");
+            return;
+        };
+        for item in items {
+            match item.to_json() {
+                Value::String(text) if !text.trim().is_empty() => report.notes.push(text),
+                _ => self.err(item.mark, format!("a note must be a paragraph of text, not {}", item.type_name())),
             }
         }
     }
@@ -642,8 +661,10 @@ impl Validator {
         set_path(&mut value, path, node.to_json());
         match serde_json::from_value::<RunSpec>(value) {
             Ok(spec) => {
-                let normalised =
-                    get_path(&serde_json::to_value(spec).expect("serialises"), path).cloned().unwrap_or(Value::Null);
+                // A field left out of the JSON when it holds its default keeps the value as written.
+                let normalised = get_path(&serde_json::to_value(spec).expect("serialises"), path)
+                    .cloned()
+                    .unwrap_or_else(|| node.to_json());
                 Some(Setting { path: path.to_owned(), value: normalised, mark: node.mark })
             }
             Err(e) => {
@@ -681,8 +702,9 @@ fn leaf_fields() -> Vec<String> {
             _ => out.push(key.clone()),
         }
     }
-    // Optional fields absent from the default's JSON.
+    // Fields absent from the default's JSON.
     out.push("target_entropy".into());
+    out.push("clip_exploration".into());
     out.sort();
     out
 }

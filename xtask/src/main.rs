@@ -25,7 +25,7 @@ commands:
   test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
-                        re-run), with the rlsweep `cargo build --release` built
+                        re-run)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
   learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
@@ -84,6 +84,10 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "reports" => {
             libtorch::provision(&root)?;
+            let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
+            if built != ExitCode::SUCCESS {
+                return Ok(built);
+            }
             committed::check(&root)?;
             Ok(ExitCode::SUCCESS)
         }

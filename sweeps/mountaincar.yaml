@@ -4,7 +4,7 @@
 # minutes, so each writes a checkpoint every 10 episodes: a killed sweep
 # resumes them there (the interval is not part of the run ids).
 name: mountaincar
-description: DDPG, uniform vs prioritized replay, on MountainCarContinuous-v0 (the study's table)
+description: DDPG, uniform vs prioritized replay, on MountainCarContinuous-v0 (the study's table and its code's unclipped exploration)
 env: MountainCarContinuous-v0
 seeds: 20
 grid:
@@ -25,9 +25,31 @@ params:
   test: {every_n_episode: 10, n_tests: 100}
   epsilon: {start: 0.9, end: 0.2, decay: 300}
   ou: {mu: 0, sigma: 0.3, theta: 0.15}
+  # As the study's code: the exploratory action μ(s) + ε·OU is stored unclipped (the car
+  # applies clip(a, −1, 1) as force, its cost −0.1·a² is of the unclipped a). Clipped, the
+  # critic never sees that pushing past the bound only costs; in a 4-seed trial (150
+  # episodes) one prioritized run then locked at −100 (full throttle, never reaching the
+  # goal) from episode 90 on and two uniform runs swung between −100 and 90, while all 8
+  # unclipped runs held 87–94 from episode 110.
+  clip_exploration: false
   checkpoint: {every_n_episodes: 10}
 report:
   final_return: {last_tests: 3}
+  notes:
+    - >-
+      Settings: the study's MountainCarContinuous-v0 table. DDPG with actor and critic lr 1e-4,
+      τ 0.001, batch 100, hidden 256×256, γ 0.99, a replay of 1e6 with updates from 10,000
+      transitions, one update per step, 10 random episodes, OU noise (σ 0.3, θ 0.15) scaled
+      by ε from 0.9 to 0.2 over 300 episodes, episodes of at most 1,000 steps, a test phase of
+      100 deterministic episodes every 10 episodes.
+    - >-
+      Conventions the study leaves open, as this sweep sets them. The exploratory action is
+      stored unclipped, as the study's code did (clip_exploration false): the environment
+      applies clip(a, −1, 1) as the force and charges −0.1·a² of the unclipped action. With
+      the clip, a 4-seed trial locked one prioritized run at −100 (full throttle for every
+      step, never reaching the goal). Prioritized replay anneals β from 0.4 to 1 over 100,000
+      environment steps, as the study's schedule: about the first 100 episodes while the car
+      does not reach the goal.
   # The study's own curves (reports/study/), drawn beside each configuration it plotted.
   # No `runs`: its text says 20 runs, its figure captions 10, so no Welch's p is given.
   references:

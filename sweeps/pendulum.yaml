@@ -26,6 +26,12 @@ params:                       # the study's Pendulum-v0 table
   ou: {mu: 0, sigma: 0.3, theta: 0.15}
   prioritized: {alpha: 0.6, beta_start: 0.4, beta_frames: 100000, eps: 1e-5}
 overrides:
+  # As the study's code: DDPG's exploratory action is stored unclipped (the pendulum
+  # clips the torque it applies). On Pendulum it makes no difference a trial could see
+  # (4 seeds × both replays × 200 episodes: within the seeds' spread at every test
+  # phase); on MountainCar it does (mountaincar.yaml). SAC's actions are in bounds.
+  - match: {algorithm: [ddpg]}
+    set: {clip_exploration: false}
   # SAC as the study ran it: learning rates and τ from its SAC code's defaults,
   # the rest from its table. The search in docs/sac-search.md (sweeps/sac-search.yaml,
   # 3 seeds × 200 episodes against the study's SAC test curves) finds τ decisive:
@@ -57,9 +63,10 @@ report:
       0.76, never 1. SAC-autotune's entropy target, −|A| = −1, is applied to log π of the
       action scaled to the torque bounds [−2, 2] (as the study's and pranz24's code); SB3
       and Spinning Up apply it to the [−1, 1] action, which is target_entropy −1 + ln 2 ≈
-      −0.307 here. DDPG's exploratory action μ(s) + ε·OU is clipped to [−2, 2] before it is
-      stored (the study's code stored it unclipped; the environment clips the torque it
-      applies either way, and Pendulum's cost uses the clipped torque).
+      −0.307 here and gives the same curve (docs/sac-search.md). DDPG's exploratory action
+      μ(s) + ε·OU is stored unclipped, as the study's code did (clip_exploration false; the
+      pendulum clips the torque it applies, and its cost uses the clipped torque); clipping
+      it made no difference a 4-seed trial could see here, unlike on MountainCar.
   # The study's own curves (reports/study/), drawn beside each configuration it plotted.
   # No `runs`: its text says 20 runs, its figure captions 10, so no Welch's p is given.
   references:

@@ -165,6 +165,10 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
         .runs
         .iter()
         .all(|r| r.spec.batch_size == 100 && r.spec.replay_min_size == 10_000 && r.spec.episode_max_len == 1000));
+    // The study's code stored MountainCar's exploratory actions unclipped.
+    let ddpg = pendulum.runs.iter().filter(|r| r.spec.algorithm == Algorithm::Ddpg);
+    assert!(mcc.runs.iter().chain(ddpg).all(|r| !r.spec.clip_exploration));
+    assert!(!mcc.report.notes.is_empty());
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! The committed sweep folders of `reports/` (each holding a plan.json): what
 //! the repository claims must still follow from what it holds. For each one,
-//! in a copy under target/: every file matches its manifest.json, the report
+//! in a copy under target/: every file matches its manifest.json (but those
+//! .gitignore leaves out of the commit, the runs' TensorBoard files), the report
 //! re-made from the stored runs gives the committed summary CSVs byte for byte,
 //! and `rlsweep verify --sample 1` re-runs one run to the same bytes — when the
 //! runs were trained by a binary that computes the same trajectories; when not,
@@ -8,8 +9,10 @@
 
 use anyhow::{bail, Context, Result};
 use sha2::{Digest, Sha256};
+use std::collections::BTreeSet;
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 /// The sweep folders git tracks under `reports/` (a tracked plan.json), sorted;
 /// folders a sweep is writing, not committed, are not among them.
@@ -40,13 +43,43 @@ fn sha256(path: &Path) -> Result<String> {
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
-/// Every file manifest.json lists, with the SHA-256 it lists; the differences.
-fn manifest_problems(dir: &Path) -> Result<Vec<String>> {
+/// Of `files` (relative to `dir`), those git ignores: left out of the commit on purpose.
+fn ignored(root: &Path, dir: &Path, files: &[&String]) -> Result<BTreeSet<String>> {
+    let mut child = Command::new("git")
+        .args(["check-ignore", "--no-index", "--stdin", "-z"])
+        .current_dir(root)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("cannot run git check-ignore")?;
+    let rel = dir.strip_prefix(root).unwrap_or(dir);
+    let mut input = Vec::new();
+    for f in files {
+        input.extend_from_slice(rel.join(f.as_str()).to_string_lossy().as_bytes());
+        input.push(0);
+    }
+    let mut stdin = child.stdin.take().expect("stdin is piped");
+    let writer = std::thread::spawn(move || stdin.write_all(&input));
+    let out = child.wait_with_output()?;
+    writer.join().expect("the writer thread does not panic")?;
+    Ok(out
+        .stdout
+        .split(|&b| b == 0)
+        .filter_map(|p| std::str::from_utf8(p).ok())
+        .filter_map(|p| Path::new(p).strip_prefix(rel).ok())
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect())
+}
+
+/// Every file manifest.json lists, with the SHA-256 it lists: the differences,
+/// and how many listed files git ignores (left out of the commit: not checked).
+fn manifest_problems(root: &Path, dir: &Path) -> Result<(Vec<String>, usize)> {
     let text = std::fs::read_to_string(dir.join("manifest.json")).context("no manifest.json")?;
     let manifest: serde_json::Value = serde_json::from_str(&text).context("manifest.json does not parse")?;
     let files = manifest["sha256"].as_object().context("manifest.json has no `sha256` map")?;
+    let left_out = ignored(root, dir, &files.keys().collect::<Vec<_>>())?;
     let mut problems = Vec::new();
-    for (file, hash) in files {
+    for (file, hash) in files.iter().filter(|(f, _)| !left_out.contains(f.as_str())) {
         let path = dir.join(file);
         if !path.is_file() {
             problems.push(format!("{file}: missing"));
@@ -54,7 +87,7 @@ fn manifest_problems(dir: &Path) -> Result<Vec<String>> {
             problems.push(format!("{file}: SHA-256 differs from manifest.json"));
         }
     }
-    Ok(problems)
+    Ok((problems, left_out.len()))
 }
 
 /// Runs the check on every committed sweep folder; fails on the first that does not hold.
@@ -66,7 +99,7 @@ pub fn check(root: &Path) -> Result<()> {
     }
     for dir in dirs {
         let name = dir.file_name().expect("a folder name").to_string_lossy().into_owned();
-        let problems = manifest_problems(&dir)?;
+        let (problems, left_out) = manifest_problems(root, &dir)?;
         if !problems.is_empty() {
             bail!("reports/{name}: its files do not match its manifest.json:\n  {}", problems.join("\n  "));
         }
@@ -110,7 +143,10 @@ pub fn check(root: &Path) -> Result<()> {
         if !out.success() {
             bail!("reports/{name}: `rlsweep verify --sample 1` did not reproduce the committed run");
         }
-        eprintln!("xtask: reports/{name}: manifest holds, summary CSVs re-made byte for byte, one run reproduced");
+        eprintln!(
+            "xtask: reports/{name}: manifest holds ({left_out} listed files left out of the commit, as .gitignore \
+             says), summary CSVs re-made byte for byte, one run reproduced"
+        );
     }
     Ok(())
 }

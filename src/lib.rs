@@ -1,9 +1,9 @@
 //! rlsweep: reproducible deep-RL sweeps.
 //!
-//! The shape of the crate follows the project's design: `spec` (what a run
-//! is), `envs` (exact gym dynamics), `replay`, `agents`, `train` (the loop of
-//! one run) and `store` (run folders); the executor, statistics and the report
-//! build on these.
+//! The core is `spec` (what a run is), `envs` (exact gym dynamics), `replay`,
+//! `agents`, `train` (the loop of one run) and `store` (run folders); the
+//! executors (`exec`, `slurm`), statistics (`stats`), the report and the check
+//! build on these. README.md's layout lists every module.
 
 pub mod agents;
 pub mod check;

@@ -27,10 +27,12 @@ params:
   ou: {mu: 0, sigma: 0.3, theta: 0.15}
   # As the study's code: the exploratory action μ(s) + ε·OU is stored unclipped (the car
   # applies clip(a, −1, 1) as force, its cost −0.1·a² is of the unclipped a). Clipped, the
-  # critic never sees that pushing past the bound only costs; in a 4-seed trial (150
-  # episodes) one prioritized run then locked at −100 (full throttle, never reaching the
-  # goal) from episode 90 on and two uniform runs swung between −100 and 90, while all 8
-  # unclipped runs held 87–94 from episode 110.
+  # critic never sees that pushing past the bound only costs. In a 4-seed trial (150
+  # episodes, both replays, clipped and not) one clipped prioritized run locked at −100
+  # from episode 90 on: its test action was ±1.0 exactly at every step (−0.1 × 1,000 to 13
+  # digits), tanh saturated in float32, where 1 − tanh² = 0 and the actor's gradient is
+  # exactly zero for good. Two clipped uniform runs swung between −100 and 90; all 8
+  # unclipped runs held 87–94 from episode 110 (the same seed unclipped recovered to 94).
   clip_exploration: false
   checkpoint: {every_n_episodes: 10}
 report:
@@ -46,8 +48,9 @@ report:
       Conventions the study leaves open, as this sweep sets them. The exploratory action is
       stored unclipped, as the study's code did (clip_exploration false): the environment
       applies clip(a, −1, 1) as the force and charges −0.1·a² of the unclipped action. With
-      the clip, a 4-seed trial locked one prioritized run at −100 (full throttle for every
-      step, never reaching the goal). Prioritized replay anneals β from 0.4 to 1 over 100,000
+      the clip, a 4-seed trial locked one prioritized run at −100 from episode 90 on: full
+      throttle at every step, its actor's tanh saturated to ±1.0 in float32, where the
+      policy gradient is exactly zero; unclipped, the same seed recovered. Prioritized replay anneals β from 0.4 to 1 over 100,000
       environment steps, as the study's schedule: about the first 100 episodes while the car
       does not reach the goal.
   # The study's own curves (reports/study/), drawn beside each configuration it plotted.

@@ -148,9 +148,12 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     let pendulum = load_sweep(&sweeps.join("pendulum.yaml")).unwrap();
     let sac_table = load_sweep(&sweeps.join("pendulum-sac-table.yaml")).unwrap();
     assert_eq!(sac_table.runs.len(), 2 * 2 * 20);
-    for (run, from_code) in pendulum.runs.iter().map(|r| (r, r.spec.algorithm != Algorithm::Ddpg)).chain(
-        sac_table.runs.iter().map(|r| (r, false)),
-    ) {
+    for (run, from_code) in pendulum
+        .runs
+        .iter()
+        .map(|r| (r, r.spec.algorithm != Algorithm::Ddpg))
+        .chain(sac_table.runs.iter().map(|r| (r, false)))
+    {
         assert_eq!((run.spec.episodes, run.spec.batch_size, run.spec.replay_min_size), (300, 30, 2500));
         assert_eq!(run.spec.replay_max_size, 1_000_000);
         let (lr, tau) = if from_code { (3e-4, 0.005) } else { (1e-4, 0.001) };

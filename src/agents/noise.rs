@@ -93,7 +93,11 @@ pub fn explore(mean: &[f32], epsilon: f64, noise: &[f64], low: &[f32], high: &[f
         .zip(low.iter().zip(high))
         .map(|((&m, &n), (&lo, &hi))| {
             let a = (f64::from(m) + epsilon * n) as f32;
-            if clip { a.clamp(lo, hi) } else { a }
+            if clip {
+                a.clamp(lo, hi)
+            } else {
+                a
+            }
         })
         .collect()
 }

@@ -210,7 +210,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
 }
 
 fn failed_result(reason: String) -> RunResult {
-    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason) }
+    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason), log: None }
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
@@ -242,6 +242,10 @@ struct RunWork {
 impl RunWork {
     fn of(spec: &crate::spec::RunSpec) -> Self {
         const STEP_MACS: f64 = 50_000.0;
+        if spec.program.is_some() {
+            // Nothing is known of a program's cost: each counts the same.
+            return RunWork { per_episode: 1000.0 / spec.episodes as f64, ..RunWork::default() };
+        }
         let env = crate::envs::make(spec.env, spec.episode_max_len);
         let (obs, act) = (env.observation_dim(), env.action_dim());
         let update =

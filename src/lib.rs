@@ -14,6 +14,7 @@ pub mod error;
 pub mod exec;
 pub mod integrity;
 pub mod lock;
+pub mod program;
 pub mod provenance;
 pub mod replay;
 pub mod report;

@@ -244,6 +244,9 @@ pub fn write_run(
     write_synced(&partial.join(EPISODES_CSV), episodes.as_bytes())?;
     write_synced(&partial.join(TESTS_CSV), tests.as_bytes())?;
     write_synced(&partial.join(TIMES_CSV), times_csv(&times).as_bytes())?;
+    if let Some(log) = &result.log {
+        write_synced(&partial.join(crate::program::LOG_FILE), log.as_bytes())?;
+    }
     let tb = partial.join(TENSORBOARD_DIR);
     fs::create_dir(&tb).map_err(io_err(&tb))?;
     let events = crate::tensorboard::run_events(result, times.started, &times.episode_ends);

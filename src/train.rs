@@ -68,6 +68,8 @@ pub struct RunResult {
     pub tests: Vec<TestRecord>,
     /// `None` when the run completed; otherwise why it stopped early.
     pub failure: Option<String>,
+    /// A program run's stdout and stderr (written as `program.log`, not hashed).
+    pub log: Option<String>,
 }
 
 /// Where a run is, for progress displays.
@@ -146,7 +148,7 @@ impl State {
             update_rng: rng::stream(spec.seed, Stream::Update),
             agent,
             buffer: replay::make(spec, obs_dim, act_dim),
-            result: RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None },
+            result: RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None, log: None },
         })
     }
 
@@ -228,6 +230,9 @@ impl State {
 /// A checkpoint that cannot be restored is reported on stderr and the run
 /// starts afresh.
 pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: Control<'_>) -> Result<Ended, Error> {
+    if let Some(program) = &spec.program {
+        return crate::program::run(spec, program, progress, control);
+    }
     crate::runtime::flush_denormals();
     let mut env = envs::make(spec.env, spec.episode_max_len);
     let mut test_envs: Vec<Box<dyn Env>> =

@@ -131,7 +131,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             plots.push((
                 format!("{}_{}", metric.name(), i),
                 metric.name(),
-                Plot::Lines { title, x_label: "episode".into(), y_label: metric.label().into(), series, legend },
+                Plot::Lines { title, x_label: summary.x_axis.label().into(), y_label: metric.label().into(), series, legend },
             ));
         }
         // All configurations overlaid: mean and ±σ.
@@ -161,7 +161,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             plots.push((
                 format!("{}_all", metric.name()),
                 metric.name(),
-                Plot::Lines { title, x_label: "episode".into(), y_label: metric.label().into(), series, legend: true },
+                Plot::Lines { title, x_label: summary.x_axis.label().into(), y_label: metric.label().into(), series, legend: true },
             ));
         }
     }
@@ -189,7 +189,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             "efficiency",
             Plot::Lines {
                 title: "IQM of the test-phase return across runs, with 95% bootstrap CI".into(),
-                x_label: "episode".into(),
+                x_label: summary.x_axis.label().into(),
                 y_label: "IQM of test-phase mean return".into(),
                 series,
                 legend: true,

@@ -34,9 +34,16 @@ pub const TRAJECTORY_VERSION: u32 = 1;
 ///
 /// `checkpoint` is left out: it says when state is saved, not what the run
 /// computes (a resumed run writes the same bytes), so it is not part of the id.
+/// A program run is its `program` (less `source_dir`, where the inputs are
+/// read from) and its `seed` alone: the built-in agents' fields do not apply.
 pub fn canonical_json(spec: &RunSpec) -> String {
     let mut value = serde_json::to_value(spec).expect("a RunSpec always serialises");
-    value.as_object_mut().expect("a RunSpec is an object").remove("checkpoint");
+    let object = value.as_object_mut().expect("a RunSpec is an object");
+    object.remove("checkpoint");
+    if let Some(mut program) = object.remove("program") {
+        program.as_object_mut().expect("a program is an object").remove("source_dir");
+        value = serde_json::json!({"program": program, "seed": spec.seed});
+    }
     let mut out = String::new();
     write_canonical(&value, &mut out);
     out

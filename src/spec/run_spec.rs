@@ -4,6 +4,7 @@
 //! file only states what differs. Unknown fields are rejected.
 
 use crate::envs::EnvId;
+use crate::program::ProgramSpec;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 
@@ -258,6 +259,10 @@ pub struct RunSpec {
     pub exploration_noise: f64,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
+    /// A program run: the user's command trains in place of a built-in agent,
+    /// and only this and `seed` are the run (see [`crate::program`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub program: Option<ProgramSpec>,
 }
 
 fn is_true(b: &bool) -> bool {
@@ -314,6 +319,7 @@ impl Default for RunSpec {
             target_noise_clip: 0.5,
             exploration_noise: 0.1,
             checkpoint: CheckpointSpec::default(),
+            program: None,
         }
     }
 }

@@ -16,6 +16,8 @@
 //! report: {final_return: {last_tests: 3}, normalize: {Pendulum-v0: {min: -1600, max: -150}}}
 //! ```
 
+mod program;
+
 use super::reference::{self, Reference};
 use super::yaml::{self, Kind, Mark, Node};
 use super::{run_id, RunSpec};
@@ -31,7 +33,8 @@ pub const MAX_GRID_POINTS: usize = 10_000;
 /// Most runs (grid points × seeds) a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
 
-const TOP_KEYS: [&str; 8] = ["name", "description", "env", "seeds", "grid", "params", "overrides", "report"];
+const TOP_KEYS: [&str; 9] =
+    ["name", "description", "env", "seeds", "grid", "params", "overrides", "report", "program"];
 
 /// What the report computes (the sweep's `report:` section).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,6 +52,11 @@ pub struct ReportSpec {
     /// settings were chosen, conventions that change the numbers.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Spacing, in environment steps, of the common grid that runs logging
+    /// against steps (`x: global_step`) are aligned on; absent: a hundredth
+    /// of the longest run, rounded up.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_grid: Option<u64>,
 }
 
 /// The reference scores of one environment (returns).
@@ -62,7 +70,13 @@ pub struct ScoreRange {
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec { last_tests: 3, normalize: BTreeMap::new(), references: Vec::new(), notes: Vec::new() }
+        ReportSpec {
+            last_tests: 3,
+            normalize: BTreeMap::new(),
+            references: Vec::new(),
+            notes: Vec::new(),
+            step_grid: None,
+        }
     }
 }
 
@@ -144,6 +158,9 @@ struct Validator {
     base: std::path::PathBuf,
     /// Where each reference's `config` was written, to locate a match that fails.
     reference_marks: Vec<Mark>,
+    /// Whether the sweep has a `program:` section: its parameters are the
+    /// program's own, not RunSpec fields.
+    program_mode: bool,
 }
 
 impl Validator {
@@ -178,6 +195,9 @@ impl Validator {
         let mut axes: Vec<(Setting, Vec<(Value, Mark)>)> = Vec::new();
         let mut overrides = Vec::new();
         let mut report = ReportSpec::default();
+        let program_node = entries.iter().find(|(key, ..)| key == "program").map(|(_, _, n)| n);
+        self.program_mode = program_node.is_some();
+        let template = program_node.and_then(|n| self.program(n));
         for (key, key_mark, node) in entries {
             match key.as_str() {
                 "name" => {
@@ -194,6 +214,7 @@ impl Validator {
                 "params" => self.fields(node, "", &mut |v, path, n| settings.extend(v.setting(path, n))),
                 "overrides" => overrides = self.overrides(node),
                 "report" => report = self.report(node).unwrap_or_default(),
+                "program" => {}
                 other => self.unknown(*key_mark, other, "top-level key", &TOP_KEYS),
             }
         }
@@ -214,7 +235,10 @@ impl Validator {
             }
         }
         // Expand even with problems above: value problems (batch_size 0 …) are reported in the same pass.
-        let sweep = self.expand(name, description, seeds, settings, axes, overrides, report)?;
+        if self.program_mode && template.is_none() {
+            return None;
+        }
+        let sweep = self.expand(name, description, seeds, settings, axes, overrides, report, template.as_ref())?;
         self.check_references(&sweep);
         Some(sweep)
     }
@@ -229,6 +253,7 @@ impl Validator {
         axes: Vec<(Setting, Vec<(Value, Mark)>)>,
         overrides: Vec<Override>,
         report: ReportSpec,
+        template: Option<&program::Template>,
     ) -> Option<Sweep> {
         let points: usize = axes.iter().map(|(_, values)| values.len()).product();
         if points > MAX_GRID_POINTS || points.saturating_mul(seeds.len()) > MAX_RUNS {
@@ -239,7 +264,23 @@ impl Validator {
             );
             return None;
         }
-        let mut base = serde_json::to_value(RunSpec::default()).expect("a RunSpec serialises");
+        let mut base = match template {
+            Some(_) => Value::Object(Default::default()),
+            None => serde_json::to_value(RunSpec::default()).expect("a RunSpec serialises"),
+        };
+        let program_mode = self.program_mode;
+        let set_path = |value: &mut Value, path: &str, new: Value| match program_mode {
+            true => {
+                value.as_object_mut().expect("program parameters are an object").insert(path.to_owned(), new);
+            }
+            false => set_path(value, path, new),
+        };
+        let get_path = |value: &'_ Value, path: &str| -> Option<Value> {
+            match program_mode {
+                true => value.get(path).cloned(),
+                false => get_path(value, path).cloned(),
+            }
+        };
         let mut origin: BTreeMap<String, Mark> = BTreeMap::new();
         for s in &settings {
             set_path(&mut base, &s.path, s.value.clone());
@@ -265,7 +306,7 @@ impl Validator {
                 label.push(format!("{}={}", axis.path, display(v)));
             }
             for (o, used) in overrides.iter().zip(&mut used) {
-                if o.when.iter().all(|(path, any)| get_path(&value, path).is_some_and(|v| any.contains(v))) {
+                if o.when.iter().all(|(path, any)| get_path(&value, path).is_some_and(|v| any.contains(&v))) {
                     *used = true;
                     for s in &o.set {
                         set_path(&mut value, &s.path, s.value.clone());
@@ -273,6 +314,16 @@ impl Validator {
                     }
                 }
             }
+            let value = match template {
+                Some(t) => {
+                    let params: BTreeMap<String, Value> =
+                        value.as_object().expect("an object").iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+                    let program = t.resolve(self, &params);
+                    serde_json::to_value(RunSpec { program: Some(program), ..RunSpec::default() })
+                        .expect("a RunSpec serialises")
+                }
+                None => value,
+            };
             let spec: RunSpec = match serde_json::from_value(value) {
                 Ok(spec) => spec,
                 Err(e) => {
@@ -374,7 +425,16 @@ impl Validator {
                 "normalize" => self.normalize(value, &mut report),
                 "references" => self.references(value, &mut report),
                 "notes" => self.notes(value, &mut report),
-                _ => self.unknown(*mark, key, "report setting", &["final_return", "normalize", "references", "notes"]),
+                "step_grid" => match value.to_json().as_u64() {
+                    Some(k @ 1..) => report.step_grid = Some(k),
+                    _ => self.err(value.mark, "`step_grid` must be a whole number of environment steps ≥ 1"),
+                },
+                _ => self.unknown(
+                    *mark,
+                    key,
+                    "report setting",
+                    &["final_return", "normalize", "references", "notes", "step_grid"],
+                ),
             }
         }
         Some(report)
@@ -642,6 +702,11 @@ impl Validator {
             let path = format!("{prefix}{key}");
             if path == "seed" {
                 self.err(*mark, "`seed` is set by the top-level `seeds` (a count or a list)");
+            } else if self.program_mode {
+                match value.kind {
+                    Kind::Map(_) => self.fields(value, &format!("{path}."), leaf),
+                    _ => leaf(self, &path, value),
+                }
             } else if STRUCT_FIELDS.contains(&path.as_str()) && matches!(value.kind, Kind::Map(_)) {
                 self.fields(value, &format!("{path}."), leaf);
             } else if leaf_fields().contains(&path) {
@@ -657,6 +722,10 @@ impl Validator {
     /// Type-checks `node` as the value of field `path`; returns it normalised
     /// (as the RunSpec serialises it, so `1e-4` and `0.0001` compare equal).
     fn setting(&mut self, path: &str, node: &Node) -> Option<Setting> {
+        if self.program_mode {
+            // A program's parameter is any value; the program judges it.
+            return Some(Setting { path: path.to_owned(), value: node.to_json(), mark: node.mark });
+        }
         let mut value = serde_json::to_value(RunSpec::default()).expect("a RunSpec serialises");
         set_path(&mut value, path, node.to_json());
         match serde_json::from_value::<RunSpec>(value) {

@@ -6,6 +6,7 @@ pub mod aggregate;
 pub mod efficiency;
 pub mod references;
 pub mod robust;
+pub mod step_grid;
 
 use crate::error::Error;
 use crate::integrity::{self, Stored};
@@ -180,6 +181,8 @@ pub struct Durations {
 pub struct Summary {
     /// The sweep, from plan.json.
     pub sweep: Sweep,
+    /// What the x of the per-episode aggregates counts (episodes, or steps on a grid).
+    pub x_axis: step_grid::XAxis,
     /// Every planned run with what is stored of it.
     pub runs: Vec<StoredRun>,
     /// Configurations in plan order.
@@ -249,13 +252,46 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             })
             .collect()
     };
+    let by_steps = sweep.runs.iter().any(|r| {
+        r.spec.program.as_ref().is_some_and(|p| p.metrics.x == crate::program::XUnit::GlobalStep)
+    });
+    let x_axis = if by_steps {
+        let longest = curves.values().filter_map(|c| c.env_steps.last().copied()).max().unwrap_or(0);
+        step_grid::XAxis::Steps { spacing: step_grid::spacing(sweep.report.step_grid, longest) }
+    } else {
+        step_grid::XAxis::Episode
+    };
     let mut per_episode = BTreeMap::new();
     for metric in METRICS {
-        let (file, column) = metric.file_and_column();
-        per_episode.insert(metric, aggregate::per_episode(&sources(file == store::TESTS_CSV), column, dir)?);
+        let rows = match x_axis {
+            step_grid::XAxis::Episode => {
+                let (file, column) = metric.file_and_column();
+                aggregate::per_episode(&sources(file == store::TESTS_CSV), column, dir)?
+            }
+            step_grid::XAxis::Steps { spacing } => on_step_grid(&complete, &curves, metric, spacing),
+        };
+        per_episode.insert(metric, rows);
     }
-    let finals: BTreeMap<String, f64> =
+    let mut finals: BTreeMap<String, f64> =
         aggregate::final_returns(&sources(true), sweep.report.last_tests, dir)?.into_iter().collect();
+    // A run without test phases (a program that logs none): the mean of its
+    // last K training returns, on the step grid when x is steps.
+    for run in &complete {
+        let Some(c) = curves.get(&run.planned.id).filter(|c| c.tests.is_empty() && !c.ret.is_empty()) else {
+            continue;
+        };
+        let values: Vec<f64> = match x_axis {
+            step_grid::XAxis::Episode => c.ret.clone(),
+            step_grid::XAxis::Steps { spacing } => {
+                let curve: Vec<(i64, f64)> = c.env_steps.iter().copied().zip(c.ret.iter().copied()).collect();
+                step_grid::align(&curve, spacing).into_iter().map(|(_, v)| v).collect()
+            }
+        };
+        let last = &values[values.len().saturating_sub(sweep.report.last_tests)..];
+        if !last.is_empty() {
+            finals.insert(run.planned.id.clone(), robust::mean(last));
+        }
+    }
     for run in &mut runs {
         run.final_return = finals.get(&run.planned.id).copied();
         run.score = run.final_return;
@@ -343,6 +379,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary {
         sweep,
+        x_axis,
         runs,
         configs,
         per_episode,
@@ -355,6 +392,34 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         wall_s,
         total_s,
     })
+}
+
+/// One metric of every configuration on the step grid, sorted by
+/// configuration key then grid point (the order of the episode aggregates).
+fn on_step_grid(
+    complete: &[&StoredRun],
+    curves: &BTreeMap<String, efficiency::RunCurves>,
+    metric: Metric,
+    spacing: u64,
+) -> Vec<Aggregate> {
+    let mut by_config: BTreeMap<&str, Vec<Vec<(i64, f64)>>> = BTreeMap::new();
+    for run in complete {
+        let Some(c) = curves.get(&run.planned.id) else { continue };
+        let curve: Vec<(i64, f64)> = match metric {
+            Metric::Return => c.env_steps.iter().copied().zip(c.ret.iter().copied()).collect(),
+            Metric::RunningMean => c.env_steps.iter().copied().zip(c.running_mean.iter().copied()).collect(),
+            Metric::Test => c
+                .tests
+                .iter()
+                .map(|&(episode, mean)| {
+                    let at = usize::try_from(episode - 1).ok().and_then(|i| c.env_steps.get(i)).copied();
+                    (at.unwrap_or(0), mean)
+                })
+                .collect(),
+        };
+        by_config.entry(&run.planned.config_key).or_default().push(step_grid::align(&curve, spacing));
+    }
+    by_config.into_iter().flat_map(|(key, runs)| step_grid::aggregate(key, &runs)).collect()
 }
 
 impl ConfigStats {
@@ -475,7 +540,8 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
     let label: BTreeMap<&str, &str> = s.configs.iter().map(|c| (c.config_key.as_str(), c.config.as_str())).collect();
     let mut out = Vec::new();
     for (metric, rows) in &s.per_episode {
-        let mut csv = String::from("config_key,config,episode,n,mean,std,min,max,median,ci95_low,ci95_high\n");
+        let mut csv =
+            format!("config_key,config,{},n,mean,std,min,max,median,ci95_low,ci95_high\n", s.x_axis.column());
         for a in rows {
             let _ = writeln!(
                 csv,

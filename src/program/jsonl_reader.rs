@@ -8,8 +8,10 @@ use std::path::Path;
 
 /// The `(x, value)` points of each `(metric, key)` in `wanted`, in line order.
 /// A last line that does not parse (a program killed while writing it) is
-/// left out with a note; a bad line before it is an error.
-pub fn read(path: &Path, x: &str, wanted: &[(&str, &str)], points: &mut Points) -> Result<(), String> {
+/// left out with a note; a bad line before it is an error. With `strict`, a
+/// key that no line has is an error (a program that ended early may simply
+/// not have reached it).
+pub fn read(path: &Path, x: &str, wanted: &[(&str, &str)], strict: bool, points: &mut Points) -> Result<(), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let lines: Vec<&str> = text.lines().collect();
     let mut seen_keys = std::collections::BTreeSet::new();
@@ -46,7 +48,7 @@ pub fn read(path: &Path, x: &str, wanted: &[(&str, &str)], points: &mut Points) 
     }
     let keys: Vec<&str> = seen_keys.iter().map(String::as_str).collect();
     for ((metric, key), found) in wanted.iter().zip(found) {
-        if !found && !seen_keys.contains(*key) {
+        if strict && !found && !seen_keys.contains(*key) {
             return Err(format!(
                 "{}: no line has the key `{key}` ({metric}); its keys: {}",
                 path.display(),
@@ -54,7 +56,7 @@ pub fn read(path: &Path, x: &str, wanted: &[(&str, &str)], points: &mut Points) 
             ));
         }
     }
-    if !seen_keys.contains(x) {
+    if strict && !seen_keys.contains(x) {
         return Err(format!("{}: no line has the x key `{x}`; its keys: {}", path.display(), keys.join(", ")));
     }
     Ok(())
@@ -70,11 +72,11 @@ mod tests {
         let f = dir.path().join("m.jsonl");
         std::fs::write(&f, "{\"step\": 1, \"r\": -2.5}\n{\"step\": 2, \"eval\": \"-1\"}\n{\"step\": 3, \"r\": -1").unwrap();
         let mut p = Points::default();
-        read(&f, "step", &[("episode_return", "r"), ("test_return", "eval")], &mut p).unwrap();
+        read(&f, "step", &[("episode_return", "r"), ("test_return", "eval")], true, &mut p).unwrap();
         assert_eq!(p.get("episode_return"), [(1.0, -2.5)]);
         assert_eq!(p.get("test_return"), [(2.0, -1.0)]);
         assert!(p.notes[0].contains("cut short"));
-        let err = read(&f, "step", &[("episode_return", "ret")], &mut Points::default()).unwrap_err();
+        let err = read(&f, "step", &[("episode_return", "ret")], true, &mut Points::default()).unwrap_err();
         assert!(err.contains("no line has the key `ret` (episode_return); its keys: eval, r, step"), "{err}");
     }
 }

@@ -101,7 +101,7 @@ pub fn run(spec: &RunSpec, program: &ProgramSpec, mut progress: impl FnMut(Progr
         (None, None, Some(signal)) => Some(format!("the program was killed by signal {signal}")),
         (None, None, None) => Some("the program ended abnormally".to_owned()),
     };
-    let mut result = match read_metrics(program, &work) {
+    let mut result = match read_metrics(program, &work, exit_problem.is_none()) {
         Ok(result) => result,
         Err(why) if exit_problem.is_some() => failed(format!("it logged no usable metrics ({why})"), None),
         Err(why) => failed(why, None),
@@ -178,7 +178,8 @@ fn copy_inputs(program: &ProgramSpec, work: &Path) -> Result<(), String> {
 }
 
 /// Reads the metric files the program left in `work` into run records.
-fn read_metrics(program: &ProgramSpec, work: &Path) -> Result<RunResult, String> {
+/// `strict`: every mapped metric must be there (the program completed).
+fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<RunResult, String> {
     let m = &program.metrics;
     let mut points = normalise::Points::default();
     let test_metrics: Vec<(&str, &str)> =
@@ -190,23 +191,26 @@ fn read_metrics(program: &ProgramSpec, work: &Path) -> Result<RunResult, String>
         }
         _ => (all.clone(), None),
     };
-    let mut groups = vec![(m.path.as_str(), main)];
+    let mut groups = vec![(m.path.as_str(), main, true)];
     if let Some(p) = tests_apart {
-        groups.push((p, test_metrics));
+        groups.push((p, test_metrics, strict));
     }
-    for (pattern, wanted) in groups {
+    for (pattern, wanted, required) in groups {
         let files = glob(work, pattern);
+        if files.is_empty() && !required {
+            continue;
+        }
         if files.is_empty() {
             return Err(format!("no file in the working folder matches `{pattern}`"));
         }
         for file in &files {
             match m.format {
                 Format::Csv => super::csv_reader::read(file, m.x_column(), &wanted, &mut points)?,
-                Format::Jsonl => super::jsonl_reader::read(file, m.x_column(), &wanted, &mut points)?,
+                Format::Jsonl => super::jsonl_reader::read(file, m.x_column(), &wanted, strict, &mut points)?,
                 Format::Tensorboard => super::tfevents::read(file, &wanted, &mut points)?,
             }
         }
-        if m.format == Format::Tensorboard {
+        if m.format == Format::Tensorboard && strict {
             for (metric, tag) in &wanted {
                 if points.get(metric).is_empty() {
                     let tags: Vec<String> = files.iter().flat_map(|f| super::tfevents::tags(f)).collect();

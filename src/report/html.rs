@@ -433,7 +433,12 @@ fn hyperparameters(h: &mut String, s: &Summary) {
             continue;
         };
         let mut flat = BTreeMap::new();
-        flatten("", &serde_json::to_value(&run.planned.spec).expect("a RunSpec serialises"), &mut flat);
+        let spec = match &run.planned.spec.program {
+            // A program's parameters are its own: show those, and what it runs.
+            Some(p) => serde_json::json!({"command": p.command.join(" "), "params": p.params, "inputs": p.inputs}),
+            None => serde_json::to_value(&run.planned.spec).expect("a RunSpec serialises"),
+        };
+        flatten("", &spec, &mut flat);
         flat.remove("seed");
         columns.push((config_label(&c.config), flat));
     }

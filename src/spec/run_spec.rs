@@ -334,6 +334,23 @@ pub struct Problem {
 }
 
 impl RunSpec {
+    /// The environment's name: a built-in run's `env`; a program run's
+    /// parameter `env`, or `program` when it has none.
+    pub fn env_name(&self) -> String {
+        match &self.program {
+            Some(p) => p.env().unwrap_or_else(|| "program".to_owned()),
+            None => self.env.name().to_owned(),
+        }
+    }
+
+    /// The (replay, algorithm) of the durations table: `program` for a program run.
+    pub fn method(&self) -> (String, String) {
+        match &self.program {
+            Some(_) => ("—".to_owned(), "program".to_owned()),
+            None => (self.replay.to_string(), self.algorithm.to_string()),
+        }
+    }
+
     /// Problems that make the spec impossible to run (empty when it is valid).
     pub fn problems(&self) -> Vec<Problem> {
         let mut p = Vec::new();

@@ -149,7 +149,7 @@ pub fn final_aggregates(runs: &[StoredRun], report: &ReportSpec, rng: &mut Rng) 
     // Groups in plan order: label → env → scores.
     let mut groups: Vec<(String, bool, Vec<(String, Vec<f64>)>)> = Vec::new();
     for run in runs {
-        let env = run.planned.spec.env.name().to_owned();
+        let env = run.planned.spec.env_name();
         let range: Option<&ScoreRange> = report.normalize.get(&env);
         let label = if range.is_some() { without_env(&run.planned.config) } else { run.planned.config.clone() };
         let at = match groups.iter().position(|(l, n, _)| *l == label && *n == range.is_some()) {

@@ -455,15 +455,15 @@ fn score_failed_runs(dir: &Path, runs: &mut [StoredRun]) -> Result<(), Error> {
         .map(|(i, path)| Source { config_key: &runs[*i].planned.config_key, run_id: &runs[*i].planned.id, path })
         .collect();
     let lowest: BTreeMap<String, f64> = aggregate::lowest_test_means(&sources, dir)?.into_iter().collect();
-    let mut worst: BTreeMap<crate::envs::EnvId, f64> = BTreeMap::new();
+    let mut worst: BTreeMap<String, f64> = BTreeMap::new();
     for r in runs.iter() {
         if let Some(&low) = lowest.get(&r.planned.id) {
-            let w = worst.entry(r.planned.spec.env).or_insert(low);
+            let w = worst.entry(r.planned.spec.env_name()).or_insert(low);
             *w = w.min(low);
         }
     }
     for r in runs.iter_mut().filter(|r| failed(r)) {
-        r.score = worst.get(&r.planned.spec.env).copied();
+        r.score = worst.get(&r.planned.spec.env_name()).copied();
     }
     Ok(())
 }
@@ -481,8 +481,9 @@ fn durations(runs: &[StoredRun]) -> (Vec<Durations>, f64, f64) {
             continue;
         };
         let s = &r.planned.spec;
+        let (replay, algorithm) = s.method();
         groups
-            .entry((s.env.to_string(), s.replay.to_string(), s.algorithm.to_string()))
+            .entry((s.env_name(), replay, algorithm))
             .or_default()
             .push(info.duration_s);
         if let (Ok(a), Ok(b)) = (humantime::parse_rfc3339(&info.started), humantime::parse_rfc3339(&info.finished)) {

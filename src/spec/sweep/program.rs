@@ -177,7 +177,9 @@ impl Validator {
                 Value::String(s) if !s.trim().is_empty() => s,
                 _ => {
                     let what = METRICS.iter().find(|(m, _)| m == key).map_or("a value", |_| "the column, key or tag it is read from");
-                    self.err(value.mark, format!("`metrics.{key}` must name {what}, not {}", display_node(value)));
+                    // An empty value has no place of its own: point at its key.
+                    let at = if matches!(value.to_json(), Value::Null) { *mark } else { value.mark };
+                    self.err(at, format!("`metrics.{key}` must name {what}, not {}", display_node(value)));
                     continue;
                 }
             };
@@ -209,6 +211,11 @@ impl Validator {
         need(self, entries.iter().any(|(k, ..)| k == "format"), "`format` (csv, jsonl or tensorboard)");
         need(self, entries.iter().any(|(k, ..)| k == "path"), "`path` (a glob of the metric files in the working folder)");
         need(self, entries.iter().any(|(k, ..)| k == "x"), "`x` (episode or global_step)");
+        if x == Some(XUnit::GlobalStep) {
+            if let Some((_, mark, _)) = entries.iter().find(|(k, ..)| k == "episode_steps") {
+                self.err(*mark, "`episode_steps` is for `x: episode`; with `x: global_step` an episode's length is the difference of consecutive x");
+            }
+        }
         need(self, entries.iter().any(|(k, ..)| k == "episode_return"), "`episode_return` (the column, key or tag of each training episode's return)");
         Some(MetricsSpec { format: format?, path: path?, test_path, x: x?, x_column, columns: columns.clone() })
             .filter(|_| columns.contains_key("episode_return"))

@@ -122,6 +122,38 @@ fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
     assert!(o.status.success() && text(&o).contains("every run of smoke is complete"), "{}", text(&o));
 }
 
+#[test]
+fn a_program_sweep_through_slurm_gives_the_local_report() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/ddpg-as-program.yaml");
+    let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["report", s(&local)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(slurm.join("index.html").exists(), "the report follows the array");
+    let (a, b) = (csvs(&local), csvs(&slurm));
+    assert_eq!(a.len(), 6);
+    assert!(a == b, "the program runs' CSVs differ between the backends");
+    for entry in std::fs::read_dir(local.join("summary")).unwrap().flatten() {
+        let name = entry.file_name();
+        if name != "durations.csv" {
+            let theirs = std::fs::read(slurm.join("summary").join(&name)).unwrap();
+            assert!(std::fs::read(entry.path()).unwrap() == theirs, "summary/{name:?} differs");
+        }
+    }
+    for id in b.keys() {
+        let log = std::fs::read_to_string(slurm.join("runs").join(id).join("program.log")).unwrap();
+        assert!(log.contains("episode   12/12"), "each task ran the program: {log}");
+    }
+}
+
 const TINY: &str = "name: tiny\nseeds: 4\nparams:\n  episodes: 12\n  episode_max_len: 200\n  random_episodes: 1\n  batch_size: 32\n  replay_min_size: 200\n  hidden: [32, 32]\n  test: {every_n_episode: 6, n_tests: 2}\n";
 
 #[test]

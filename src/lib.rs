@@ -1,9 +1,10 @@
 //! rlsweep: reproducible deep-RL sweeps.
 //!
 //! The core is `spec` (what a run is), `envs` (exact gym dynamics), `replay`,
-//! `agents`, `train` (the loop of one run) and `store` (run folders); the
-//! executors (`exec`, `slurm`), statistics (`stats`), the report and the check
-//! build on these. README.md's layout lists every module.
+//! `agents`, `train` (the loop of one run), `program` (the user's own command
+//! as a run) and `store` (run folders); the executors (`exec`, `slurm`),
+//! statistics (`stats`), the report and the check build on these. README.md's
+//! layout lists every module.
 
 pub mod agents;
 pub mod check;

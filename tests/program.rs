@@ -7,6 +7,9 @@
 //! CRC-32C), and, when Python has torch, gymnasium and tensorboard, against
 //! the files `torch.utils.tensorboard` writes.
 
+mod common;
+
+use common::tfrecord::{record, Event, Summary, TensorProto, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -197,7 +200,9 @@ program:
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     let done = |out: &Path| {
         std::fs::read_dir(out.join("runs")).map_or(0, |d| {
-            d.flatten().filter(|e| !e.file_name().to_string_lossy().contains('.') && e.path().join("run.json").exists()).count()
+            d.flatten()
+                .filter(|e| !e.file_name().to_string_lossy().contains('.') && e.path().join("run.json").exists())
+                .count()
         })
     };
     while done(&out) < 1 {
@@ -241,69 +246,15 @@ program:
     assert!(rlsweep(&["report", s(&out)]).status.success());
 }
 
-#[derive(Clone, PartialEq, prost::Message)]
-struct Event {
-    #[prost(double, tag = "1")]
-    wall_time: f64,
-    #[prost(int64, tag = "2")]
-    step: i64,
-    #[prost(message, optional, tag = "5")]
-    summary: Option<Summary>,
-}
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct Summary {
-    #[prost(message, repeated, tag = "1")]
-    value: Vec<Value>,
-}
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct Value {
-    #[prost(string, tag = "1")]
-    tag: String,
-    #[prost(float, optional, tag = "2")]
-    simple_value: Option<f32>,
-    #[prost(message, optional, tag = "8")]
-    tensor: Option<TensorProto>,
-}
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct TensorProto {
-    #[prost(int32, tag = "1")]
-    dtype: i32,
-    #[prost(bytes = "vec", tag = "4")]
-    tensor_content: Vec<u8>,
-    #[prost(float, repeated, tag = "5")]
-    float_val: Vec<f32>,
-    #[prost(double, repeated, tag = "6")]
-    double_val: Vec<f64>,
-}
-
-const CASTAGNOLI: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
-
-fn masked(data: &[u8]) -> u32 {
-    let c = CASTAGNOLI.checksum(data);
-    c.rotate_right(15).wrapping_add(0xa282_ead8)
-}
-
-fn record(out: &mut Vec<u8>, event: &Event) {
-    let data = prost::Message::encode_to_vec(event);
-    let len = (data.len() as u64).to_le_bytes();
-    out.extend_from_slice(&len);
-    out.extend_from_slice(&masked(&len).to_le_bytes());
-    out.extend_from_slice(&data);
-    out.extend_from_slice(&masked(&data).to_le_bytes());
-}
-
 fn scalar(step: i64, tag: &str, simple: Option<f32>, tensor: Option<TensorProto>) -> Event {
     let value = Value { tag: tag.into(), simple_value: simple, tensor };
-    Event { wall_time: 1.0e9, step, summary: Some(Summary { value: vec![value] }) }
+    Event { wall_time: 1.0e9, step, file_version: None, summary: Some(Summary { value: vec![value] }) }
 }
 
 #[test]
 fn tensorboard_files_are_read_in_both_scalar_forms_and_damage_is_survived() {
     let mut bytes = Vec::new();
-    record(&mut bytes, &Event { wall_time: 1.0e9, step: 0, summary: None });
+    record(&mut bytes, &Event { wall_time: 1.0e9, step: 0, file_version: Some("brain.Event:2".into()), summary: None });
     record(&mut bytes, &scalar(199, "charts/episodic_return", Some(-1500.5), None));
     // TensorFlow 2's form: a scalar tensor, as float_val, as double_val and as raw tensor_content.
     let t = |dtype, content: Vec<u8>, f: Vec<f32>, d: Vec<f64>| TensorProto {
@@ -314,14 +265,15 @@ fn tensorboard_files_are_read_in_both_scalar_forms_and_damage_is_survived() {
     };
     record(&mut bytes, &scalar(399, "charts/episodic_return", None, Some(t(1, vec![], vec![-1200.25], vec![]))));
     record(&mut bytes, &scalar(599, "charts/episodic_return", None, Some(t(2, vec![], vec![], vec![-900.125]))));
-    record(&mut bytes, &scalar(650, "eval/return", None, Some(t(2, (-700.5f64).to_le_bytes().to_vec(), vec![], vec![]))));
+    record(
+        &mut bytes,
+        &scalar(650, "eval/return", None, Some(t(2, (-700.5f64).to_le_bytes().to_vec(), vec![], vec![]))),
+    );
     record(&mut bytes, &scalar(650, "losses/qf_loss", Some(3.0), None));
     // A record whose data was damaged: skipped, the rest read.
-    let at = bytes.len();
     record(&mut bytes, &scalar(799, "charts/episodic_return", Some(-1.0), None));
     let last = bytes.len() - 5;
     bytes[last] ^= 0xff;
-    let _ = at;
     record(&mut bytes, &scalar(999, "charts/episodic_return", Some(-300.0), None));
     // A last record cut short, as a killed program leaves it.
     let mut cut = Vec::new();
@@ -334,10 +286,7 @@ fn tensorboard_files_are_read_in_both_scalar_forms_and_damage_is_survived() {
     let mut points = rlsweep::program::normalise::Points::default();
     let wanted = [("episode_return", "charts/episodic_return"), ("test_return", "eval/return")];
     rlsweep::program::tfevents::read(&path, &wanted, &mut points).unwrap();
-    assert_eq!(
-        points.get("episode_return"),
-        [(199.0, -1500.5), (399.0, -1200.25), (599.0, -900.125), (999.0, -300.0)]
-    );
+    assert_eq!(points.get("episode_return"), [(199.0, -1500.5), (399.0, -1200.25), (599.0, -900.125), (999.0, -300.0)]);
     assert_eq!(points.get("test_return"), [(650.0, -700.5)]);
     let notes = points.notes.join("\n");
     assert!(notes.contains("cut short") && notes.contains("1 record(s) fail their data CRC"), "{notes}");
@@ -352,14 +301,18 @@ fn tensorboard_files_are_read_in_both_scalar_forms_and_damage_is_survived() {
     let o = rlsweep(&["sweep", s(&file), "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let runs: Vec<PathBuf> = std::fs::read_dir(out.join("runs")).unwrap().flatten().map(|e| e.path()).collect();
-    let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(runs[0].join("run.json")).unwrap()).unwrap();
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(runs[0].join("run.json")).unwrap()).unwrap();
     assert!(info["reason"].as_str().unwrap().contains("fail their data CRC"), "{info}");
     let episodes = std::fs::read_to_string(runs[0].join("episodes.csv")).unwrap();
     assert_eq!(
         episodes,
         "episode,steps,return,running_mean_100\n1,199,-1500.5,-1500.5\n2,200,-1200.25,-1350.375\n3,200,-900.125,-1200.2916666666667\n4,400,-300,-975.21875\n"
     );
-    assert_eq!(std::fs::read_to_string(runs[0].join("tests.csv")).unwrap().lines().nth(1), Some("3,-700.5,NaN,NaN,NaN,NaN"));
+    assert_eq!(
+        std::fs::read_to_string(runs[0].join("tests.csv")).unwrap().lines().nth(1),
+        Some("3,-700.5,NaN,NaN,NaN,NaN")
+    );
 }
 
 /// Python with torch, gymnasium and tensorboard on PATH as `python`, or why not.
@@ -371,7 +324,10 @@ fn python_with_torch() -> Result<(), String> {
     if o.status.success() {
         Ok(())
     } else {
-        Err(format!("`python` cannot import torch, gymnasium and tensorboard: {}", String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")))
+        Err(format!(
+            "`python` cannot import torch, gymnasium and tensorboard: {}",
+            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+        ))
     }
 }
 
@@ -395,7 +351,10 @@ fn the_cleanrl_style_example_runs_when_python_has_torch() {
     assert!(o.status.success(), "{}", text(&o));
     let bands = std::fs::read_to_string(out.join("summary/episodes_return.csv")).unwrap();
     assert!(bands.starts_with("config_key,config,step,n,mean"), "{bands}");
-    assert!(bands.lines().any(|l| l.contains(",1400,2,")), "both seeds on the grid at step 1,400:\n{bands}");
+    assert!(
+        bands.lines().any(|l| l.contains(",1300,2,")),
+        "both seeds on the grid at step 1,300 (the last episode ends at 1,399):\n{bands}"
+    );
     let stats = std::fs::read_to_string(out.join("summary/final_stats.csv")).unwrap();
     assert_eq!(stats.lines().filter(|l| l.contains(",2,0,")).count(), 2, "2 configurations × 2 runs: {stats}");
     let comparisons = std::fs::read_to_string(out.join("summary/comparisons.csv")).unwrap();

@@ -2,62 +2,12 @@
 //! `crc` crate's CRC-32/ISCSI for the record checksums and `prost`-derived
 //! messages written from tensorflow's event.proto / summary.proto.
 
+mod common;
+
+use common::tfrecord::records;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct Event {
-    #[prost(double, tag = "1")]
-    wall_time: f64,
-    #[prost(int64, tag = "2")]
-    step: i64,
-    #[prost(string, optional, tag = "3")]
-    file_version: Option<String>,
-    #[prost(message, optional, tag = "5")]
-    summary: Option<Summary>,
-}
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct Summary {
-    #[prost(message, repeated, tag = "1")]
-    value: Vec<Value>,
-}
-
-#[derive(Clone, PartialEq, prost::Message)]
-struct Value {
-    #[prost(string, tag = "1")]
-    tag: String,
-    #[prost(float, optional, tag = "2")]
-    simple_value: Option<f32>,
-}
-
-const CASTAGNOLI: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
-
-fn masked(data: &[u8]) -> u32 {
-    let c = CASTAGNOLI.checksum(data);
-    ((c >> 15) | (c << 17)).wrapping_add(0xa282_ead8)
-}
-
-/// Every record of a TFRecord file, checksums checked.
-fn records(bytes: &[u8]) -> Vec<Event> {
-    let mut events = Vec::new();
-    let mut at = 0;
-    while at < bytes.len() {
-        let len_bytes = &bytes[at..at + 8];
-        let len = u64::from_le_bytes(len_bytes.try_into().unwrap()) as usize;
-        assert_eq!(u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap()), masked(len_bytes), "length CRC");
-        let data = &bytes[at + 12..at + 12 + len];
-        assert_eq!(
-            u32::from_le_bytes(bytes[at + 12 + len..at + 16 + len].try_into().unwrap()),
-            masked(data),
-            "data CRC"
-        );
-        events.push(<Event as prost::Message>::decode(data).expect("an Event protobuf"));
-        at += 16 + len;
-    }
-    events
-}
 
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();

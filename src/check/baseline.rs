@@ -85,7 +85,8 @@ pub struct BaselineConfig {
     /// 95% bootstrap interval of `std` (format 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub std_ci95: Option<[f64; 2]>,
-    /// Mean of the completed runs' first test phase: where learning starts (format 2).
+    /// Mean of the completed runs' first test phase: where learning starts
+    /// (format 2). Runs without test phases: their first training return.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first_test: Option<f64>,
     /// `mean` − `first_test`: how far the configuration learns (format 2).
@@ -180,6 +181,7 @@ pub fn read(path: &Path) -> Result<Baseline, Error> {
 /// one completed run. Corrupt runs are left out (and reported by the caller).
 pub fn of_summary(summary: &Summary, options: &Options) -> Baseline {
     let tests = summary.per_episode.get(&Metric::Test).map(Vec::as_slice).unwrap_or_default();
+    let returns = summary.per_episode.get(&Metric::Return).map(Vec::as_slice).unwrap_or_default();
     let configs = summary
         .configs
         .iter()
@@ -199,7 +201,11 @@ pub fn of_summary(summary: &Summary, options: &Options) -> Baseline {
                 }
             }
             // Per-episode aggregates are sorted by episode: the first is the first test phase.
-            let first_test = tests.iter().find(|a| a.config_key == c.config_key).map(|a| a.mean);
+            // Runs without test phases (programs logging none) start at their first training return.
+            let first = |rows: &[crate::stats::aggregate::Aggregate]| {
+                rows.iter().find(|a| a.config_key == c.config_key).map(|a| a.mean)
+            };
+            let first_test = first(tests).or_else(|| first(returns));
             let std_ci95 = (c.n >= 2).then(|| {
                 let e = robust::bootstrap(&c.finals, robust::std_dev, BOOTSTRAP_REPS, &mut rng::seeded(BOOTSTRAP_SEED));
                 [e.low, e.high]

@@ -16,9 +16,10 @@ pub fn read(path: &Path, x: &str, wanted: &[(&str, &str)], points: &mut Points) 
         None => return Err(format!("{} is empty (no header row)", path.display())),
     };
     let index = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| {
-            format!("{} has no column `{name}`; its columns: {}", path.display(), header.join(", "))
-        })
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{} has no column `{name}`; its columns: {}", path.display(), header.join(", ")))
     };
     let x_at = index(x)?;
     let at: Vec<(&str, usize)> = wanted.iter().map(|(m, c)| Ok((*m, index(c)?))).collect::<Result<_, String>>()?;

@@ -70,7 +70,8 @@ mod tests {
     fn keys_by_name_and_a_cut_last_line() {
         let dir = tempfile::tempdir().unwrap();
         let f = dir.path().join("m.jsonl");
-        std::fs::write(&f, "{\"step\": 1, \"r\": -2.5}\n{\"step\": 2, \"eval\": \"-1\"}\n{\"step\": 3, \"r\": -1").unwrap();
+        std::fs::write(&f, "{\"step\": 1, \"r\": -2.5}\n{\"step\": 2, \"eval\": \"-1\"}\n{\"step\": 3, \"r\": -1")
+            .unwrap();
         let mut p = Points::default();
         read(&f, "step", &[("episode_return", "r"), ("test_return", "eval")], true, &mut p).unwrap();
         assert_eq!(p.get("episode_return"), [(1.0, -2.5)]);

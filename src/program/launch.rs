@@ -21,7 +21,12 @@ const GRACE: Duration = Duration::from_secs(5);
 /// folder without one, as `verify` runs); a program stopped by a signal is
 /// terminated and starts afresh next time. A non-zero exit, a signal or the
 /// timeout makes the run failed, keeping every episode it logged.
-pub fn run(spec: &RunSpec, program: &ProgramSpec, mut progress: impl FnMut(Progress), control: Control<'_>) -> Result<Ended, Error> {
+pub fn run(
+    spec: &RunSpec,
+    program: &ProgramSpec,
+    mut progress: impl FnMut(Progress),
+    control: Control<'_>,
+) -> Result<Ended, Error> {
     let scratch;
     let work = match control.checkpoints {
         Some(dir) => dir.join("work"),
@@ -214,7 +219,10 @@ fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<RunR
             for (metric, tag) in &wanted {
                 if points.get(metric).is_empty() {
                     let tags: Vec<String> = files.iter().flat_map(|f| super::tfevents::tags(f)).collect();
-                    return Err(format!("no scalar tagged `{tag}` ({metric}) in {pattern}; its tags: {}", tags.join(", ")));
+                    return Err(format!(
+                        "no scalar tagged `{tag}` ({metric}) in {pattern}; its tags: {}",
+                        tags.join(", ")
+                    ));
                 }
             }
         }

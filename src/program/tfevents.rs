@@ -24,12 +24,16 @@ pub fn read(path: &Path, wanted: &[(&str, &str)], points: &mut Points) -> Result
     let mut skipped = 0;
     while at < bytes.len() {
         let Some(head) = bytes.get(at..at + 12) else {
-            points.notes.push(format!("{}: cut short in a record's header at byte {at} (the rest left out)", path.display()));
+            points
+                .notes
+                .push(format!("{}: cut short in a record's header at byte {at} (the rest left out)", path.display()));
             break;
         };
         let len_bytes = &head[..8];
         if u32::from_le_bytes(head[8..12].try_into().expect("4 bytes")) != masked_crc(len_bytes) {
-            points.notes.push(format!("{}: a record length fails its CRC at byte {at} (the rest left out)", path.display()));
+            points
+                .notes
+                .push(format!("{}: a record length fails its CRC at byte {at} (the rest left out)", path.display()));
             break;
         }
         let len = u64::from_le_bytes(len_bytes.try_into().expect("8 bytes")) as usize;

@@ -131,7 +131,13 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             plots.push((
                 format!("{}_{}", metric.name(), i),
                 metric.name(),
-                Plot::Lines { title, x_label: summary.x_axis.label().into(), y_label: metric.label().into(), series, legend },
+                Plot::Lines {
+                    title,
+                    x_label: summary.x_axis.label().into(),
+                    y_label: metric.label().into(),
+                    series,
+                    legend,
+                },
             ));
         }
         // All configurations overlaid: mean and ±σ.
@@ -161,7 +167,13 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             plots.push((
                 format!("{}_all", metric.name()),
                 metric.name(),
-                Plot::Lines { title, x_label: summary.x_axis.label().into(), y_label: metric.label().into(), series, legend: true },
+                Plot::Lines {
+                    title,
+                    x_label: summary.x_axis.label().into(),
+                    y_label: metric.label().into(),
+                    series,
+                    legend: true,
+                },
             ));
         }
     }

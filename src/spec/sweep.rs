@@ -33,8 +33,7 @@ pub const MAX_GRID_POINTS: usize = 10_000;
 /// Most runs (grid points × seeds) a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
 
-const TOP_KEYS: [&str; 9] =
-    ["name", "description", "env", "seeds", "grid", "params", "overrides", "report", "program"];
+const TOP_KEYS: [&str; 9] = ["name", "description", "env", "seeds", "grid", "params", "overrides", "report", "program"];
 
 /// What the report computes (the sweep's `report:` section).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

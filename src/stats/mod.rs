@@ -252,9 +252,10 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             })
             .collect()
     };
-    let by_steps = sweep.runs.iter().any(|r| {
-        r.spec.program.as_ref().is_some_and(|p| p.metrics.x == crate::program::XUnit::GlobalStep)
-    });
+    let by_steps = sweep
+        .runs
+        .iter()
+        .any(|r| r.spec.program.as_ref().is_some_and(|p| p.metrics.x == crate::program::XUnit::GlobalStep));
     let x_axis = if by_steps {
         let longest = curves.values().filter_map(|c| c.env_steps.last().copied()).max().unwrap_or(0);
         step_grid::XAxis::Steps { spacing: step_grid::spacing(sweep.report.step_grid, longest) }
@@ -482,10 +483,7 @@ fn durations(runs: &[StoredRun]) -> (Vec<Durations>, f64, f64) {
         };
         let s = &r.planned.spec;
         let (replay, algorithm) = s.method();
-        groups
-            .entry((s.env_name(), replay, algorithm))
-            .or_default()
-            .push(info.duration_s);
+        groups.entry((s.env_name(), replay, algorithm)).or_default().push(info.duration_s);
         if let (Ok(a), Ok(b)) = (humantime::parse_rfc3339(&info.started), humantime::parse_rfc3339(&info.finished)) {
             first = Some(first.map_or(a, |f| f.min(a)));
             last = Some(last.map_or(b, |l| l.max(b)));
@@ -541,8 +539,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
     let label: BTreeMap<&str, &str> = s.configs.iter().map(|c| (c.config_key.as_str(), c.config.as_str())).collect();
     let mut out = Vec::new();
     for (metric, rows) in &s.per_episode {
-        let mut csv =
-            format!("config_key,config,{},n,mean,std,min,max,median,ci95_low,ci95_high\n", s.x_axis.column());
+        let mut csv = format!("config_key,config,{},n,mean,std,min,max,median,ci95_low,ci95_high\n", s.x_axis.column());
         for a in rows {
             let _ = writeln!(
                 csv,

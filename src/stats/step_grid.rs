@@ -57,7 +57,8 @@ pub fn aggregate(config_key: &str, runs: &[Vec<(i64, f64)>]) -> Vec<Aggregate> {
             } else {
                 f64::NAN
             };
-            let half = if n >= 2 { student_t_quantile(0.975, (n - 1) as f64) * std / (n as f64).sqrt() } else { f64::NAN };
+            let half =
+                if n >= 2 { student_t_quantile(0.975, (n - 1) as f64) * std / (n as f64).sqrt() } else { f64::NAN };
             Aggregate {
                 config_key: config_key.to_owned(),
                 episode: g,

@@ -3,6 +3,8 @@
 
 #![allow(dead_code)]
 
+pub mod tfrecord;
+
 use rlsweep::spec::sweep::parse_sweep;
 use rlsweep::store::{self, Times};
 use rlsweep::train::{EpisodeRecord, RunResult, TestRecord};

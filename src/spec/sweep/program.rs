@@ -176,7 +176,10 @@ impl Validator {
             let text = match value.to_json() {
                 Value::String(s) if !s.trim().is_empty() => s,
                 _ => {
-                    let what = METRICS.iter().find(|(m, _)| m == key).map_or("a value", |_| "the column, key or tag it is read from");
+                    let what = METRICS
+                        .iter()
+                        .find(|(m, _)| m == key)
+                        .map_or("a value", |_| "the column, key or tag it is read from");
                     // An empty value has no place of its own: point at its key.
                     let at = if matches!(value.to_json(), Value::Null) { *mark } else { value.mark };
                     self.err(at, format!("`metrics.{key}` must name {what}, not {}", display_node(value)));
@@ -209,14 +212,22 @@ impl Validator {
             }
         };
         need(self, entries.iter().any(|(k, ..)| k == "format"), "`format` (csv, jsonl or tensorboard)");
-        need(self, entries.iter().any(|(k, ..)| k == "path"), "`path` (a glob of the metric files in the working folder)");
+        need(
+            self,
+            entries.iter().any(|(k, ..)| k == "path"),
+            "`path` (a glob of the metric files in the working folder)",
+        );
         need(self, entries.iter().any(|(k, ..)| k == "x"), "`x` (episode or global_step)");
         if x == Some(XUnit::GlobalStep) {
             if let Some((_, mark, _)) = entries.iter().find(|(k, ..)| k == "episode_steps") {
                 self.err(*mark, "`episode_steps` is for `x: episode`; with `x: global_step` an episode's length is the difference of consecutive x");
             }
         }
-        need(self, entries.iter().any(|(k, ..)| k == "episode_return"), "`episode_return` (the column, key or tag of each training episode's return)");
+        need(
+            self,
+            entries.iter().any(|(k, ..)| k == "episode_return"),
+            "`episode_return` (the column, key or tag of each training episode's return)",
+        );
         Some(MetricsSpec { format: format?, path: path?, test_path, x: x?, x_column, columns: columns.clone() })
             .filter(|_| columns.contains_key("episode_return"))
     }
@@ -230,7 +241,13 @@ impl Validator {
         match seconds {
             Some(s) if s > 0.0 && s.is_finite() => Some(s),
             _ => {
-                self.err(node.mark, format!("`timeout` must be a duration such as 90s, 30m or 2h (or seconds), not {}", display_node(node)));
+                self.err(
+                    node.mark,
+                    format!(
+                        "`timeout` must be a duration such as 90s, 30m or 2h (or seconds), not {}",
+                        display_node(node)
+                    ),
+                );
                 None
             }
         }

@@ -25,7 +25,8 @@ pub fn run(spec_path: &Path, out: Option<&Path>, force: bool) -> Result<PathBuf,
         eprintln!("rlsweep: run {id} is already complete in {} (use --force to redo it)", out.display());
         return Ok(store::run_dir(&out, &id));
     }
-    eprintln!("rlsweep: run {id}: {} {} {} seed {}", spec.algorithm, spec.replay, spec.env, spec.seed);
+    let (replay, algorithm) = spec.method();
+    eprintln!("rlsweep: run {id}: {algorithm} {replay} {} seed {}", spec.env_name(), spec.seed);
     train_and_store(&spec, &out, store::Existing::from_force(force), print_progress)
 }
 

@@ -45,7 +45,7 @@ pub fn run(
     fs::create_dir_all(&work).map_err(io(&work))?;
     let work = work.canonicalize().map_err(io(&work))?;
     if let Err(why) = copy_inputs(program, &work) {
-        return Ok(Ended::Finished(failed(why, None)));
+        return Ok(Ended::Finished(failed(why)));
     }
 
     let mut values: BTreeMap<String, String> =
@@ -75,7 +75,7 @@ pub fn run(
         .spawn();
     let mut child = match spawned {
         Ok(child) => child,
-        Err(e) => return Ok(Ended::Finished(failed(format!("cannot start `{}`: {e}", command[0]), None))),
+        Err(e) => return Ok(Ended::Finished(failed(format!("cannot start `{}`: {e}", command[0])))),
     };
     let started = Instant::now();
     let timeout = program.timeout_s.map(Duration::from_secs_f64);
@@ -108,8 +108,9 @@ pub fn run(
     };
     let mut result = match read_metrics(program, &work, exit_problem.is_none()) {
         Ok(result) => result,
-        Err(why) if exit_problem.is_some() => failed(format!("it logged no usable metrics ({why})"), None),
-        Err(why) => failed(why, None),
+        // The exit problem, set below, says why.
+        Err(_) if exit_problem.is_some() => failed(String::new()),
+        Err(why) => failed(why),
     };
     if let Some(problem) = exit_problem {
         let tail = log.as_deref().map(tail).unwrap_or_default();
@@ -129,8 +130,8 @@ enum Stop {
     Timeout,
 }
 
-fn failed(reason: String, log: Option<String>) -> RunResult {
-    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason), log }
+fn failed(reason: String) -> RunResult {
+    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason), log: None }
 }
 
 /// SIGTERM to the program's group, SIGKILL after [`GRACE`]; its exit status.

@@ -304,6 +304,8 @@ fn tensorboard_files_are_read_in_both_scalar_forms_and_damage_is_survived() {
     let info: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(runs[0].join("run.json")).unwrap()).unwrap();
     assert!(info["reason"].as_str().unwrap().contains("fail their data CRC"), "{info}");
+    let log = std::fs::read_to_string(runs[0].join("program.log")).unwrap();
+    assert!(log.contains("rlsweep: ") && log.contains("its last record is cut short"), "recorded with the run: {log}");
     let episodes = std::fs::read_to_string(runs[0].join("episodes.csv")).unwrap();
     assert_eq!(
         episodes,

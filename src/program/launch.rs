@@ -106,17 +106,21 @@ pub fn run(
         (None, None, Some(signal)) => Some(format!("the program was killed by signal {signal}")),
         (None, None, None) => Some("the program ended abnormally".to_owned()),
     };
-    let mut result = match read_metrics(program, &work, exit_problem.is_none()) {
-        Ok(result) => result,
+    let (mut result, notes) = match read_metrics(program, &work, exit_problem.is_none()) {
+        Ok(read) => read,
         // The exit problem, set below, says why.
-        Err(_) if exit_problem.is_some() => failed(String::new()),
-        Err(why) => failed(why),
+        Err(_) if exit_problem.is_some() => (failed(String::new()), Vec::new()),
+        Err(why) => (failed(why), Vec::new()),
     };
     if let Some(problem) = exit_problem {
         let tail = log.as_deref().map(tail).unwrap_or_default();
         result.failure = Some(format!("{problem}; the end of {LOG_FILE}:\n{tail}"));
     }
-    result.log = log;
+    // What the readers left out is recorded with the run, after the program's own output.
+    result.log = match (log, notes.is_empty()) {
+        (log, true) => log,
+        (log, false) => Some(format!("{}\nrlsweep: {}\n", log.unwrap_or_default(), notes.join("\nrlsweep: "))),
+    };
     if let Some(last) = result.episodes.last() {
         let test_mean = result.tests.last().map(|t| t.mean);
         progress(Progress { episode: last.episode, episodes: last.episode, last_return: last.ret, test_mean });
@@ -183,9 +187,10 @@ fn copy_inputs(program: &ProgramSpec, work: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// Reads the metric files the program left in `work` into run records.
-/// `strict`: every mapped metric must be there (the program completed).
-fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<RunResult, String> {
+/// Reads the metric files the program left in `work` into run records, with
+/// what the readers left out and why. `strict`: every mapped metric must be
+/// there (the program completed).
+fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<(RunResult, Vec<String>), String> {
     let m = &program.metrics;
     let mut points = normalise::Points::default();
     let test_metrics: Vec<(&str, &str)> =
@@ -229,14 +234,10 @@ fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<RunR
         }
     }
     let mut result = normalise::records(&points, m)?;
-    if !points.notes.is_empty() {
-        let why = points.notes.join("; ");
-        eprintln!("rlsweep: {why}");
-        if result.failure.is_none() && points.notes.iter().any(|n| n.contains("CRC")) {
-            result.failure = Some(format!("its metric files are damaged: {why}"));
-        }
+    if result.failure.is_none() && points.notes.iter().any(|n| n.contains("CRC")) {
+        result.failure = Some(format!("its metric files are damaged: {}", points.notes.join("; ")));
     }
-    Ok(result)
+    Ok((result, points.notes))
 }
 
 /// The files under `root` whose path relative to it matches `pattern`

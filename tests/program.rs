@@ -246,6 +246,36 @@ program:
     assert!(rlsweep(&["report", s(&out)]).status.success());
 }
 
+#[test]
+fn a_program_sweep_normalises_scores_by_its_own_environment_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = sweep_file(
+        tmp.path(),
+        r#"
+name: envs
+seeds: 2
+grid:
+  env: [Hopper-v5, Walker2d-v5]
+program:
+  command: [sh, -c, "echo episode,r > m.csv; echo 1,{seed}00 >> m.csv"]
+  metrics: {format: csv, path: m.csv, x: episode, episode_return: r}
+report:
+  final_return: {last_tests: 1}
+  normalize: {Hopper-v5: {min: 0, max: 200}, Walker2d-v5: {min: 0, max: 100}}
+"#,
+    );
+    let out = tmp.path().join("out");
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(rlsweep(&["report", s(&out)]).status.success());
+    // Seeds 0 and 1 score 0 and 100: normalised 0, 0.5 on Hopper and 0, 1 on Walker2d, pooled into
+    // one group whose median and mean of the per-environment means are (0.25 + 0.5) / 2.
+    let agg = std::fs::read_to_string(out.join("summary/final_aggregates.csv")).unwrap();
+    let row: Vec<&str> = agg.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(row[..5], ["all environments", "Hopper-v5 Walker2d-v5", "4", "true", "0.375"], "{agg}");
+    assert_eq!(row[10], "0.375", "{agg}");
+}
+
 fn scalar(step: i64, tag: &str, simple: Option<f32>, tensor: Option<TensorProto>) -> Event {
     let value = Value { tag: tag.into(), simple_value: simple, tensor };
     Event { wall_time: 1.0e9, step, file_version: None, summary: Some(Summary { value: vec![value] }) }

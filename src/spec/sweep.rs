@@ -478,7 +478,8 @@ impl Validator {
             return;
         };
         for (env, mark, range) in envs {
-            if !EnvId::NAMES.contains(&env.as_str()) {
+            // A program's environments are its own (its `env` parameter).
+            if !self.program_mode && !EnvId::NAMES.contains(&env.as_str()) {
                 self.unknown(*mark, env, "environment", &EnvId::NAMES);
                 continue;
             }

@@ -247,6 +247,11 @@ pub fn write_run(
     if let Some(log) = &result.log {
         write_synced(&partial.join(crate::program::LOG_FILE), log.as_bytes())?;
     }
+    // A program's working folder, with what it wrote, goes with its run.
+    let work = partial_dir(out, &id).join(crate::program::WORK_DIR);
+    if work.is_dir() {
+        fs::rename(&work, partial.join(crate::program::WORK_DIR)).map_err(io_err(&work))?;
+    }
     let tb = partial.join(TENSORBOARD_DIR);
     fs::create_dir(&tb).map_err(io_err(&tb))?;
     let events = crate::tensorboard::run_events(result, times.started, &times.episode_ends);

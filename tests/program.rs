@@ -71,6 +71,7 @@ fn rlsweep_as_a_program_gives_the_built_in_report_byte_for_byte() {
         };
         assert_eq!(four(read(&builtin, id_a, "episodes.csv")), four(read(&program, id_b, "episodes.csv")));
         assert!(read(&program, id_b, "program.log").contains("episode   12/12"), "the program's output is kept");
+        assert!(read(&program, id_b, "work/spec.yaml").contains("actor_lr: "), "and its working folder");
     }
     // The report: every summary CSV and every figure is the built-in one's,
     // byte for byte, once run ids and configuration keys are renamed (they are

@@ -1,6 +1,6 @@
 //! Running a program: its working folder, its process, its end.
 
-use super::{normalise, template, Format, ProgramSpec, LOG_FILE, LOG_TAIL_LINES};
+use super::{normalise, template, Format, ProgramSpec, LOG_FILE, LOG_TAIL_LINES, WORK_DIR};
 use crate::spec::RunSpec;
 use crate::train::{Control, Ended, Progress, RunResult};
 use crate::Error;
@@ -18,8 +18,9 @@ const GRACE: Duration = Duration::from_secs(5);
 /// Runs `program` as the run `spec` and normalises what it logged.
 ///
 /// The working folder is `work/` in the run's in-flight folder (a temporary
-/// folder without one, as `verify` runs); a program stopped by a signal is
-/// terminated and starts afresh next time. A non-zero exit, a signal or the
+/// folder without one, as `verify` runs), moved into the run folder with the
+/// run's files; a program stopped by a signal is terminated and starts afresh
+/// next time. A non-zero exit, a signal or the
 /// timeout makes the run failed, keeping every episode it logged.
 pub fn run(
     spec: &RunSpec,
@@ -28,13 +29,14 @@ pub fn run(
     control: Control<'_>,
 ) -> Result<Ended, Error> {
     let scratch;
-    let work = match control.checkpoints {
-        Some(dir) => dir.join("work"),
+    let dir = match control.checkpoints {
+        Some(dir) => dir,
         None => {
             scratch = tempfile::tempdir().map_err(|source| Error::Io { path: std::env::temp_dir(), source })?;
-            scratch.path().join("work")
+            scratch.path()
         }
     };
+    let work = dir.join(WORK_DIR);
     let io = |path: &Path| {
         let path = path.to_owned();
         move |source| Error::Io { path, source }
@@ -59,7 +61,7 @@ pub fn run(
         command[0] = work.join(&command[0]).display().to_string();
     }
 
-    let log_path = work.join(LOG_FILE);
+    let log_path = dir.join(LOG_FILE);
     let log = File::create(&log_path).map_err(io(&log_path))?;
     let log_err = log.try_clone().map_err(io(&log_path))?;
     let spawned = Command::new(&command[0])

@@ -32,6 +32,9 @@ use std::fmt;
 pub const INPUTS_DIR: &str = "inputs";
 /// The program's stdout and stderr, in the run folder.
 pub const LOG_FILE: &str = "program.log";
+/// The program's working folder: in the run's in-flight folder while it runs,
+/// then in the run folder, as the program left it (its models, its logs).
+pub const WORK_DIR: &str = "work";
 /// Lines of the log's end quoted in a failed run's reason.
 pub const LOG_TAIL_LINES: usize = 20;
 

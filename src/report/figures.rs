@@ -210,7 +210,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
     }
     let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(_, c)| c.n > 0).collect();
     if !with_runs.is_empty() {
-        let k = summary.sweep.report.last_tests;
+        let rule = summary.final_return_rule();
         let aggs = &summary.final_aggregates;
         let normalized = aggs.iter().any(|a| a.normalized);
         let row = |a: &crate::stats::efficiency::FinalAggregate, e: &crate::stats::robust::Estimate| {
@@ -230,7 +230,10 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             "final_aggregates".into(),
             "final",
             Plot::Intervals {
-                title: format!("{scale} (mean of the last {k} test phases) with 95% stratified-bootstrap CIs"),
+                title: format!(
+                    "{scale} ({}) with 95% stratified-bootstrap CIs",
+                    rule.split(" (").next().unwrap_or_default().replace("its ", "the ")
+                ),
                 panels,
             },
         ));

@@ -53,11 +53,11 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     let corrupt = s.runs.iter().filter(|r| r.corrupt.is_some()).count();
     let _ = writeln!(
         h,
-        "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {}{} not run. Final return of a run = mean of its last {} test phases.</p>",
+        "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {}{} not run. Final return of a run = {}.</p>",
         s.runs.len(),
         if corrupt > 0 { format!("<b>{corrupt} corrupt (left out: files do not match their run.json)</b>, ") } else { String::new() },
         s.runs.len() - done - failed - corrupt,
-        s.sweep.report.last_tests
+        s.final_return_rule()
     );
 
     toc(&mut h, s);

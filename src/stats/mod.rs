@@ -423,6 +423,27 @@ fn on_step_grid(
     by_config.into_iter().flat_map(|(key, runs)| step_grid::aggregate(key, &runs)).collect()
 }
 
+impl Summary {
+    /// What a run's final return is, in words: "mean of its last K test
+    /// phases", or for runs without test phases (programs logging none) of
+    /// their last K training returns.
+    pub fn final_return_rule(&self) -> String {
+        let k = self.sweep.report.last_tests;
+        let untested = self.curves.values().filter(|c| c.tests.is_empty()).count();
+        let returns = match self.x_axis {
+            step_grid::XAxis::Episode => format!("last {k} training returns"),
+            step_grid::XAxis::Steps { spacing } => {
+                format!("training return at the last {k} points of the {spacing}-step grid")
+            }
+        };
+        match untested {
+            0 => format!("mean of its last {k} test phases"),
+            n if n == self.curves.len() => format!("mean of its {returns} (the runs log no test phases)"),
+            _ => format!("mean of its last {k} test phases (a run without test phases: of its {returns})"),
+        }
+    }
+}
+
 impl ConfigStats {
     /// Every finished run's score: the final returns, plus the failed runs as
     /// [`FAILED_RUN_SCORE`] says.

@@ -79,8 +79,14 @@ pub fn train_and_store(
 }
 
 fn print_progress(p: Progress) {
-    if let Some(test) = p.test_mean {
-        eprintln!("episode {:>4}/{}  return {:>10.2}  test mean {:>10.2}", p.episode, p.episodes, p.last_return, test);
+    let of = if p.episodes > 0 { format!("/{}", p.episodes) } else { String::new() };
+    match p.test_mean {
+        Some(test) => {
+            eprintln!("episode {:>4}{of}  return {:>10.2}  test mean {:>10.2}", p.episode, p.last_return, test)
+        }
+        // A program run reports what it has logged every few seconds.
+        None if p.episodes == 0 => eprintln!("episode {:>4}  return {:>10.2}", p.episode, p.last_return),
+        None => {}
     }
 }
 

@@ -347,15 +347,18 @@ impl Display {
     }
 
     fn progress(&self, worker: usize, run: &PlannedRun, p: Progress) {
-        self.count(worker, p.episode);
+        // A program's length is not known ahead: its work counts when it ends.
+        if run.spec.program.is_none() {
+            self.count(worker, p.episode);
+        }
+        let of = if p.episodes > 0 { format!("/{}", p.episodes) } else { String::new() };
         if let Some((_, _, workers)) = &self.bars {
             workers[worker].set_message(format!(
-                "{}  {} seed {}: episode {}/{}, return {:.1}",
+                "{}  {} seed {}: episode {}{of}, return {:.1}",
                 short(&run.id),
                 run.config,
                 run.seed,
                 p.episode,
-                p.episodes,
                 p.last_return
             ));
         }

@@ -77,7 +77,7 @@ pub struct RunResult {
 pub struct Progress {
     /// Episodes finished.
     pub episode: usize,
-    /// Episodes in the run.
+    /// Episodes in the run (0: not known ahead, as for a program run).
     pub episodes: usize,
     /// Return of the last episode.
     pub last_return: f64,

@@ -248,6 +248,26 @@ program:
 }
 
 #[test]
+fn rlsweep_run_trains_one_program_run_and_shows_what_it_has_logged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = sweep_file(
+        tmp.path(),
+        "name: one\nprogram:\n  command: [sh, -c, \"echo episode,r > m.csv; echo 1,-3 >> m.csv; echo 2,-2.5 >> m.csv\"]\n  metrics: {format: csv, path: m.csv, x: episode, episode_return: r}\n",
+    );
+    let out = tmp.path().join("out");
+    let plan: serde_json::Value = {
+        let o = rlsweep(&["sweep", s(&file), "--out", s(&out)]);
+        assert!(o.status.success(), "{}", text(&o));
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap()
+    };
+    let id = plan["runs"][0]["id"].as_str().unwrap();
+    let o = rlsweep(&["run", s(&file), "--run", &id[..12], "--out", s(&out), "--force"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains(&format!("run {id}: one seed 0")), "{}", text(&o));
+    assert!(text(&o).contains("episode    2  return      -2.50"), "the episodes logged are shown: {}", text(&o));
+}
+
+#[test]
 fn a_program_sweep_normalises_scores_by_its_own_environment_names() {
     let tmp = tempfile::tempdir().unwrap();
     let file = sweep_file(

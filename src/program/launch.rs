@@ -14,6 +14,8 @@ use std::time::{Duration, Instant};
 
 /// How long a program has to exit after SIGTERM before it is killed.
 const GRACE: Duration = Duration::from_secs(5);
+/// How often the metrics of a running program are read for the progress display.
+const POLL: Duration = Duration::from_secs(2);
 
 /// Runs `program` as the run `spec` and normalises what it logged.
 ///
@@ -81,9 +83,17 @@ pub fn run(
     };
     let started = Instant::now();
     let timeout = program.timeout_s.map(Duration::from_secs_f64);
+    let (mut next_poll, mut shown) = (started + POLL, 0);
     let (status, ended_by) = loop {
         if let Some(status) = child.try_wait().map_err(io(&work))? {
             break (status, None);
+        }
+        if Instant::now() >= next_poll {
+            // What it has logged so far, for the display; unreadable files (half written) wait for the next look.
+            if let Ok((so_far, _)) = read_metrics(program, &work, false) {
+                report_progress(&so_far, &mut shown, &mut progress);
+            }
+            next_poll = Instant::now() + POLL;
         }
         let why = if control.stop.load(Ordering::SeqCst) {
             Some(Stop::Signal)
@@ -123,11 +133,18 @@ pub fn run(
         (log, true) => log,
         (log, false) => Some(format!("{}\nrlsweep: {}\n", log.unwrap_or_default(), notes.join("\nrlsweep: "))),
     };
-    if let Some(last) = result.episodes.last() {
-        let test_mean = result.tests.last().map(|t| t.mean);
-        progress(Progress { episode: last.episode, episodes: last.episode, last_return: last.ret, test_mean });
-    }
+    report_progress(&result, &mut shown, &mut progress);
     Ok(Ended::Finished(result))
+}
+
+/// Tells `progress` of the episodes past the `shown` one (a program's
+/// episode count is not known ahead: `episodes` is 0).
+fn report_progress(result: &RunResult, shown: &mut usize, progress: &mut impl FnMut(Progress)) {
+    if let Some(last) = result.episodes.last().filter(|e| e.episode > *shown) {
+        *shown = last.episode;
+        let test_mean = result.tests.last().filter(|t| t.episode == last.episode).map(|t| t.mean);
+        progress(Progress { episode: last.episode, episodes: 0, last_return: last.ret, test_mean });
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

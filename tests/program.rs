@@ -247,6 +247,49 @@ program:
     assert!(rlsweep(&["report", s(&out)]).status.success());
 }
 
+/// The run ids of a sweep file, in plan order, with each run's resolved program.
+fn planned(file: &Path) -> Vec<(String, serde_json::Value)> {
+    let sweep = rlsweep::spec::sweep::load_sweep(file).unwrap();
+    sweep.runs.iter().map(|r| (r.id.clone(), serde_json::to_value(&r.spec.program).unwrap())).collect()
+}
+
+#[test]
+fn run_ids_follow_the_script_and_the_parameters_not_the_yaml_text_or_the_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let yaml = "name: ids\nseeds: 2\ngrid:\n  lr: [0.1, 0.2]\noverrides:\n  - match: {lr: 0.2}\n    set: {extra: x}\nprogram:\n  command: [./train.sh, \"{lr}\"]\n  inputs: [train.sh]\n  metrics: {format: csv, path: m.csv, x: episode, episode_return: r}\n";
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let file = sweep_file(&a, yaml);
+    std::fs::write(a.join("train.sh"), "#!/bin/sh\necho episode,r > m.csv; echo 1,$1 >> m.csv\n").unwrap();
+    let first = planned(&file);
+    assert_eq!(first.len(), 4);
+    assert_eq!(
+        first[2].1["params"],
+        serde_json::json!({"extra": "x", "lr": 0.2}),
+        "the override's value is a parameter"
+    );
+    assert_eq!(first[0].1["params"], serde_json::json!({"lr": 0.1}));
+    // A comment and other key order in the YAML: the same runs.
+    std::fs::write(&file, format!("# a comment\n{}", yaml.replace("seeds: 2\n", "") + "seeds: 2\n")).unwrap();
+    assert_eq!(planned(&file).iter().map(|r| &r.0).collect::<Vec<_>>(), first.iter().map(|r| &r.0).collect::<Vec<_>>());
+    // The project moved to another folder: the same runs.
+    let moved = sweep_file(&b, yaml);
+    std::fs::copy(a.join("train.sh"), b.join("train.sh")).unwrap();
+    assert_eq!(planned(&moved)[0].0, first[0].0);
+    // The script edited: new runs, all of them.
+    std::fs::write(a.join("train.sh"), "#!/bin/sh\necho episode,r > m.csv; echo 1,-$1 >> m.csv\n").unwrap();
+    let edited = planned(&file);
+    assert!(edited.iter().zip(&first).all(|(e, f)| e.0 != f.0), "editing the script makes new runs");
+    // And the edited script really runs (copied into the working folder, its mode kept).
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(a.join("train.sh"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&a.join("out"))]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["report", s(&a.join("out"))]);
+    assert!(o.status.success(), "{}", text(&o));
+    let finals = std::fs::read_to_string(a.join("out/summary/final_returns.csv")).unwrap();
+    assert!(finals.contains(",lr=0.2,1,completed,-0.2,-0.2"), "{finals}");
+}
+
 #[test]
 fn rlsweep_run_trains_one_program_run_and_shows_what_it_has_logged() {
     let tmp = tempfile::tempdir().unwrap();

@@ -75,8 +75,7 @@ fn rlsweep_as_a_program_gives_the_built_in_report_byte_for_byte() {
     }
     // The report: every summary CSV and every figure is the built-in one's,
     // byte for byte, once run ids and configuration keys are renamed (they are
-    // content addresses of different runs). Files sorted by configuration key
-    // list their rows in key order, so those are compared as sets of rows.
+    // content addresses of different runs, so they must differ).
     let renamed = |bytes: Vec<u8>| -> String {
         let mut t = String::from_utf8(bytes).unwrap();
         for (from, to) in &rename {
@@ -93,15 +92,11 @@ fn rlsweep_as_a_program_gives_the_built_in_report_byte_for_byte() {
             }
             let ours = String::from_utf8(std::fs::read(entry.path()).unwrap()).unwrap();
             let theirs = renamed(std::fs::read(program.join(folder).join(&name)).unwrap());
-            if ours != theirs {
-                let rows = |t: &str| {
-                    let mut v: Vec<String> = t.lines().map(str::to_owned).collect();
-                    v.sort();
-                    v
-                };
-                assert_eq!(rows(&ours), rows(&theirs), "{folder}/{name} differs");
-                assert_eq!(ours.lines().next(), theirs.lines().next(), "{folder}/{name}: header");
-            }
+            assert!(
+                ours == theirs,
+                "{folder}/{name} differs once ids and keys are renamed (rows sorted by configuration key: if the \
+                 examples changed, their keys may sort in another order)\n--- built in:\n{ours}\n--- program:\n{theirs}"
+            );
             compared += 1;
         }
     }

@@ -1,14 +1,15 @@
 //! Run folders: `runs/<id>/{spec.json, episodes.csv, tests.csv, run.json}`.
 //!
 //! While a run trains, `runs/<id>.partial/` holds its lock (the trainer's
-//! pid and host; see [`crate::lock`]) and its checkpoints. The finished run is
-//! written into `runs/<id>.partial.<host>-<pid>/` and renamed to `runs/<id>/`
-//! when all its files are on disk, then the `.partial` folder is removed: a
-//! killed process leaves either no run folder or `.partial` ones that never
-//! count, and a later start resumes from the checkpoint there. episodes.csv
-//! and tests.csv hold no wall-clock time: they are byte-identical when a run
-//! is repeated. Times, versions and the CPU go to run.json, with the SHA-256
-//! of both CSVs.
+//! pid and host; see [`crate::lock`]) and its checkpoints, or a program run's
+//! log and working folder. The finished run is written into
+//! `runs/<id>.partial.<host>-<pid>/` (a program's working folder moved with
+//! it) and renamed to `runs/<id>/` when all its files are on disk, then the
+//! `.partial` folder is removed: a killed process leaves either no run folder
+//! or `.partial` ones that never count, and a later start resumes from the
+//! checkpoint there. episodes.csv and tests.csv hold no wall-clock time: they
+//! are byte-identical when a run is repeated. Times, versions and the CPU go
+//! to run.json, with the SHA-256 of both CSVs.
 
 use crate::checkpoint;
 use crate::integrity::{self, Stored};

@@ -101,7 +101,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<ExitCode> {
         outcomes.push(Outcome { bug, gates });
     }
     // The last build left the patched binary in target/release: put the workspace's back.
-    let restored = crate::cargo(root, &["build", "--release", "--bin", "rlsweep"])?;
+    let restored = crate::cargo(root, &crate::BUILD_RLSWEEP)?;
     if restored != ExitCode::SUCCESS {
         bail!("cannot rebuild the workspace's own rlsweep after the audit");
     }
@@ -238,7 +238,7 @@ fn git_apply(tree: &Path, patch: &Path, reverse: bool) -> Result<()> {
 fn build(root: &Path, tree: &Path, to: &Path) -> Result<PathBuf> {
     let target = root.join("target");
     let status = crate::cargo_command()
-        .args(["build", "--release", "--bin", "rlsweep"])
+        .args(crate::BUILD_RLSWEEP)
         .env("CARGO_TARGET_DIR", &target)
         .env("LIBTORCH", target.join("libtorch"))
         .current_dir(tree)

@@ -84,7 +84,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "reports" => {
             libtorch::provision(&root)?;
-            let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
+            let built = cargo(&root, &BUILD_RLSWEEP)?;
             if built != ExitCode::SUCCESS {
                 return Ok(built);
             }
@@ -104,7 +104,21 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             libtorch::provision(&root)?;
             let test = name.replace('-', "_");
-            cargo(&root, &["test", "--release", "--test", "learn", "--", "--ignored", "--exact", "--nocapture", &test])
+            cargo(
+                &root,
+                &[
+                    "test",
+                    "--workspace",
+                    "--release",
+                    "--test",
+                    "learn",
+                    "--",
+                    "--ignored",
+                    "--exact",
+                    "--nocapture",
+                    &test,
+                ],
+            )
         }
         "fuzz" => {
             let seconds = args.get(1).map(String::as_str).unwrap_or("600");
@@ -113,7 +127,20 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             libtorch::provision(&root)?;
             std::env::set_var("RLSWEEP_FUZZ_SECONDS", seconds);
-            cargo(&root, &["test", "--release", "--test", "fuzz_sweep", "--", "--nocapture", "--test-threads", "1"])
+            cargo(
+                &root,
+                &[
+                    "test",
+                    "--workspace",
+                    "--release",
+                    "--test",
+                    "fuzz_sweep",
+                    "--",
+                    "--nocapture",
+                    "--test-threads",
+                    "1",
+                ],
+            )
         }
         "sweep" => {
             if args.len() < 2 {
@@ -124,7 +151,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 Some(bin) => PathBuf::from(bin),
                 None => {
                     libtorch::provision(&root)?;
-                    let built = cargo(&root, &["build", "--release", "--bin", "rlsweep"])?;
+                    let built = cargo(&root, &BUILD_RLSWEEP)?;
                     if built != ExitCode::SUCCESS {
                         return Ok(built);
                     }
@@ -197,6 +224,13 @@ fn workspace_root() -> PathBuf {
 }
 
 /// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
+/// How every command builds the release rlsweep. `--workspace` resolves
+/// dependency features as `cargo test --workspace` does (xtask's dependencies
+/// unify features with rlsweep's), so after `cargo xtask test` this build
+/// finds every dependency fresh; without it the polars tree is rebuilt
+/// (about 10 minutes on 2 cores).
+pub(crate) const BUILD_RLSWEEP: [&str; 5] = ["build", "--release", "--workspace", "--bin", "rlsweep"];
+
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
     let status = cargo_command().args(args).current_dir(root).status().context("cannot run cargo")?;
     Ok(exit_code(status))

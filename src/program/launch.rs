@@ -243,7 +243,7 @@ fn read_metrics(program: &ProgramSpec, work: &Path, strict: bool) -> Result<(Run
         if m.format == Format::Tensorboard && strict {
             for (metric, tag) in &wanted {
                 if points.get(metric).is_empty() {
-                    let tags: Vec<String> = files.iter().flat_map(|f| super::tfevents::tags(f)).collect();
+                    let tags: Vec<&str> = points.tags.iter().map(String::as_str).collect();
                     return Err(format!(
                         "no scalar tagged `{tag}` ({metric}) in {pattern}; its tags: {}",
                         tags.join(", ")

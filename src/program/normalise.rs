@@ -21,6 +21,8 @@ pub struct Points {
     pub series: BTreeMap<String, Vec<(f64, f64)>>,
     /// Records left out and why (CRC mismatches, a cut last record).
     pub notes: Vec<String>,
+    /// Every scalar tag a TensorBoard file held (to name them when a mapped one is missing).
+    pub tags: std::collections::BTreeSet<String>,
 }
 
 impl Points {

@@ -49,6 +49,9 @@ pub fn read(path: &Path, wanted: &[(&str, &str)], points: &mut Points) -> Result
         }
         if let Some((step, values)) = event(data) {
             for (tag, value) in values {
+                if !points.tags.contains(&tag) {
+                    points.tags.insert(tag.clone());
+                }
                 for &(metric, wanted_tag) in wanted {
                     if tag == wanted_tag {
                         points.push(metric, step as f64, value);
@@ -61,21 +64,6 @@ pub fn read(path: &Path, wanted: &[(&str, &str)], points: &mut Points) -> Result
         points.notes.push(format!("{}: {skipped} record(s) fail their data CRC (skipped)", path.display()));
     }
     Ok(())
-}
-
-/// The tags of every scalar in the file (for a message naming what is there).
-pub fn tags(path: &Path) -> Vec<String> {
-    let mut out = std::collections::BTreeSet::new();
-    let Ok(bytes) = std::fs::read(path) else { return Vec::new() };
-    let mut at = 0;
-    while let Some(len) = bytes.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize) {
-        let Some(data) = bytes.get(at + 12..(at + 12).saturating_add(len)) else { break };
-        if let Some((_, values)) = event(data) {
-            out.extend(values.into_iter().map(|(t, _)| t));
-        }
-        at += 12 + len + 4;
-    }
-    out.into_iter().collect()
 }
 
 /// Protobuf wire reading: just what the messages above need.

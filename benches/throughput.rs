@@ -79,7 +79,7 @@ fn update_rate(spec: &RunSpec) -> f64 {
     const UPDATES: u64 = 300;
     rlsweep::runtime::flush_denormals(); // as train does on the thread of each run
     let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
-    let mut agent = agents::make(spec, 3, bounds, &mut rng::seeded(0)).unwrap();
+    let mut agent = agents::make(spec, 3, bounds, &mut rng::seeded(0));
     let mut buffer = replay::make(spec, 3, 1);
     let mut rng = rng::seeded(1);
     for _ in 0..10_000 {
@@ -124,7 +124,9 @@ fn update_throughput() {
         for batch_size in [30, 256] {
             let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
             let rate = update_rate(&spec);
-            let flops = 2.0 * batch_size as f64 * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay);
+            let flops = 2.0
+                * batch_size as f64
+                * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay, spec.critics());
             let peak = if batch_size == 256 { peak_256 } else { peak_30 };
             println!(
                 "| update_throughput | {algorithm} | {batch_size} | {rate:.0} | {:.1} | {:.1} | {:.1}% | {:.0} |",
@@ -227,7 +229,7 @@ fn checkpoint_write() {
         ..RunSpec::default()
     };
     let bounds = ActionBounds { low: vec![-1.0], high: vec![1.0] };
-    let agent = agents::make(&spec, 2, bounds, &mut rng::seeded(0)).unwrap();
+    let agent = agents::make(&spec, 2, bounds, &mut rng::seeded(0));
     let mut buffer = replay::make(&spec, 2, 1);
     let mut r = rng::seeded(1);
     for _ in 0..300_000 {

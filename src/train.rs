@@ -138,7 +138,7 @@ struct State {
 
 impl State {
     fn fresh(spec: &RunSpec, obs_dim: usize, act_dim: usize, bounds: &ActionBounds) -> Result<State, Error> {
-        let agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init))?;
+        let agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init));
         let metric_names = agent.metric_names().to_vec();
         Ok(State {
             env_rng: rng::stream(spec.seed, Stream::Env),

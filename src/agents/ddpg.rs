@@ -13,103 +13,81 @@
 //! Exploration acts with clip(μ(s) + ε·OU, action bounds) (unclipped with
 //! `clip_exploration: false`, as the study's code).
 //!
-//! Both gradients are taken by the chain rule written out
-//! ([`QNetwork::backward`], [`nets::deterministic_policy_step`]) on plain
-//! buffers; unit tests compare them with autograd.
+//! Both gradients are taken by the chain rule written out ([`Critic::backward`],
+//! [`losses::deterministic_policy_step`]) on the networks' own buffers; the
+//! `nn` tests compare them with autograd.
+//!
+//! [`Critic::backward`]: super::nn::Critic::backward
 
-use super::adam::Adam;
-use super::nets::{self, Mlp, QNetwork, SoftUpdate};
+use super::actor_critic::{ActorCritic, Shape};
+use super::nn::losses::{self, CriticError, PolicyWork};
+use super::nn::Pass;
 use super::noise::{self, OrnsteinUhlenbeck};
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, RunSpec};
-use tch::nn::VarStore;
 
-/// Bound of the uniform init of the last layer of actor and critic (paper, §7).
+/// Bound of the uniform init of the last layer of actor and critic (paper,
+/// §7), so that initial outputs are near zero. TD3 keeps it.
 pub const FINAL_LAYER_INIT: f64 = 3e-3;
 
 /// A DDPG agent: networks, optimisers, exploration noise.
 pub struct Ddpg {
-    actor: Mlp,
-    actor_target: Mlp,
-    critic: QNetwork,
-    critic_target: QNetwork,
-    actor_opt: Adam,
-    critic_opt: Adam,
-    actor_soft: SoftUpdate,
-    critic_soft: SoftUpdate,
-    // The stores own the variables; kept alive with the agent.
-    stores: [VarStore; 4],
+    pub(super) nets: ActorCritic,
     bounds: ActionBounds,
-    action_scale: Vec<f32>,
-    action_bias: Vec<f32>,
-    obs_dim: usize,
     discount: f64,
     tau: f64,
     epsilon: EpsilonSpec,
     clip_exploration: bool,
     noise: OrnsteinUhlenbeck,
+    work: Work,
+}
+
+/// The buffers of an update, reused from update to update.
+#[derive(Default)]
+struct Work {
+    target: Pass,
+    critic: Pass,
+    next_actions: Vec<f32>,
+    next_q: Vec<f32>,
+    y: Vec<f32>,
+    error: CriticError,
+    policy: PolicyWork,
 }
 
 impl Ddpg {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
-    pub fn new(
-        spec: &RunSpec,
-        obs_dim: usize,
-        bounds: ActionBounds,
-        init_rng: &mut Rng,
-    ) -> Result<Self, tch::TchError> {
-        let act_dim = bounds.low.len();
-        let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
-        let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
-        let actor = Mlp::new(&actor_vs.root(), obs_dim, &spec.hidden, act_dim, FINAL_LAYER_INIT, init_rng);
-        let critic = QNetwork::new(&critic_vs.root(), obs_dim, act_dim, &spec.hidden, FINAL_LAYER_INIT, init_rng);
-        // Targets start as exact copies (θ' ← θ) and are never trained directly.
-        let actor_target = actor.copy_to(&actor_target_vs.root());
-        let critic_target = critic.copy_to(&critic_target_vs.root());
-        actor_target_vs.freeze();
-        critic_target_vs.freeze();
-        let actor_opt = Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay);
-        let critic_opt = Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay);
-        Ok(Ddpg {
-            actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
-            critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
-            actor,
-            actor_target,
-            critic,
-            critic_target,
-            actor_opt,
-            critic_opt,
-            stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
-            action_scale: bounds.scale(),
-            action_bias: bounds.bias(),
+    pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
+        let shape = Shape {
+            actor_outputs_per_action: 1,
+            critics: spec.critics(),
+            final_bound: FINAL_LAYER_INIT,
+            actor_target: true,
+        };
+        Ddpg {
+            nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),
+            noise: OrnsteinUhlenbeck::new(&spec.ou, bounds.low.len()),
             bounds,
-            obs_dim,
             discount: spec.discount,
             tau: spec.soft_target_tau,
             epsilon: spec.epsilon.clone(),
             clip_exploration: spec.clip_exploration,
-            noise: OrnsteinUhlenbeck::new(&spec.ou, act_dim),
-        })
-    }
-
-    /// μ(s) for `rows` observations: tanh output scaled to the action bounds.
-    fn policy(&self, net: &Mlp, s: &[f32], rows: usize) -> Vec<f32> {
-        nets::squash(&net.forward(s, rows), &self.action_scale, &self.action_bias)
+            work: Work::default(),
+        }
     }
 }
 
 /// Networks and targets, both optimisers, the noise process.
 impl Persist for Ddpg {
     fn save(&self, w: &mut StateWriter) {
-        super::save_learned(&self.stores, &[&self.actor_opt, &self.critic_opt], w);
+        self.nets.save(w);
         self.noise.save(w);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        super::restore_learned(&self.stores, &mut [&mut self.actor_opt, &mut self.critic_opt], r)?;
+        self.nets.restore(r)?;
         self.noise.restore(r)
     }
 }
@@ -120,8 +98,7 @@ impl Agent for Ddpg {
     }
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
-        let rows = obs.len() / self.obs_dim;
-        self.policy(&self.actor, obs, rows)
+        self.nets.act(obs)
     }
 
     fn start_episode(&mut self) {
@@ -137,41 +114,53 @@ impl Agent for Ddpg {
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
         let (s, a, s2, n) = (&batch.obs, &batch.actions, &batch.next_obs, batch.len());
+        let ActorCritic { actor, critic, action, .. } = &mut self.nets;
+        let w = &mut self.work;
 
-        // y = r + γ(1 − d) Q'(s', μ'(s'))
-        let next_q = self.critic_target.q(s2, &self.policy(&self.actor_target, s2, n), n);
-        let y = nets::bellman_target(batch, &next_q, self.discount);
+        // y = r + γ(1 − d) Q'(s', μ'(s'))   (the minimum over Q' with more than one critic)
+        w.target.set_input(s2, n);
+        actor.target().forward(&mut w.target, 1);
+        action.squash(w.target.output(), &mut w.next_actions);
+        critic.target().min_q(s2, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
 
-        // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: QNetwork::backward).
-        let q = self.critic.trace(s, a, n);
-        let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 1.0);
-        self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
+        // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: Critic::backward).
+        critic.online.q(s, a, n, &mut w.critic);
+        w.error.compute(w.critic.output(), &w.y, &batch.weights, 1.0);
+        critic.online.backward(&mut w.critic, &w.error.grad, &mut critic.grad);
+        critic.step();
 
-        // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: nets::deterministic_policy_step).
-        let (actor_loss, actor_grads) =
-            nets::deterministic_policy_step(&self.actor, s, n, &self.action_scale, &self.action_bias, |mu, g| {
-                self.critic.q_and_action_grad(s, mu, n, g)
-            });
-        self.actor_opt.step_with(&actor_grads);
+        // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: losses::deterministic_policy_step).
+        let actor_loss = losses::deterministic_policy_step(
+            &actor.online,
+            &critic.online,
+            s,
+            n,
+            action,
+            &mut w.policy,
+            &mut actor.grad,
+        );
+        actor.step();
 
         // soft_update: θ' ← τθ + (1 − τ)θ'
-        self.actor_soft.apply(self.tau);
-        self.critic_soft.apply(self.tau);
+        actor.soft_update(self.tau);
+        critic.soft_update(self.tau);
 
-        out.metrics = vec![Some(critic.loss), Some(actor_loss)];
-        out.td_errors = critic.td;
+        out.metrics.clear();
+        out.metrics.extend([Some(w.error.loss), Some(actor_loss)]);
+        w.error.mean_abs_over_members(n, &mut out.td_errors);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agents::testing::{fixed_batch, forward, layers, row, Layers};
+    use crate::agents::testing::{critic_layers, fixed_batch, forward, layers, row, Layers};
     use crate::rng;
 
     fn small_agent(spec: &RunSpec, seed: u64) -> Ddpg {
         let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
-        Ddpg::new(spec, 3, bounds, &mut rng::seeded(seed)).unwrap()
+        Ddpg::new(spec, 3, bounds, &mut rng::seeded(seed))
     }
 
     #[test]
@@ -185,8 +174,8 @@ mod tests {
         let mut update = Update::default();
         agent.update(&batch, &mut rng::seeded(0), &mut update);
 
-        let (actor, critic) = (layers(&agent.actor), layers(&agent.critic.0));
-        let (actor_t, critic_t) = (layers(&agent.actor_target), layers(&agent.critic_target.0));
+        let (actor, critic) = (layers(&agent.nets.actor.online), critic_layers(&agent.nets.critic.online, 0));
+        let (actor_t, critic_t) = (layers(agent.nets.actor.target()), critic_layers(agent.nets.critic.target(), 0));
         let mu = |net: &Layers, s: &[f64]| 2.0 * forward(net, s)[0].tanh();
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         let (mut critic_loss, mut actor_loss) = (0.0, 0.0);
@@ -196,7 +185,7 @@ mod tests {
                 + 0.95 * (1.0 - f64::from(batch.dones[i])) * q(&critic_t, &s2, mu(&actor_t, &s2));
             let delta = q(&critic, &s, f64::from(batch.actions[i])) - y;
             assert!(
-                (f64::from(update.td_errors[i]) - delta).abs() < 1e-5,
+                (f64::from(update.td_errors[i]) - delta.abs()).abs() < 1e-5,
                 "δ[{i}]: {} vs {delta}",
                 update.td_errors[i]
             );
@@ -248,14 +237,16 @@ mod tests {
         tch::manual_seed(2); // libtorch's global generator must not matter
         let b = small_agent(&spec, 5);
         let c = small_agent(&spec, 6);
-        assert_eq!(layers(&a.actor), layers(&b.actor));
-        assert_eq!(layers(&a.critic.0), layers(&b.critic.0));
-        assert_ne!(layers(&a.actor), layers(&c.actor));
+        let (actor, critic) =
+            (|x: &Ddpg| layers(&x.nets.actor.online), |x: &Ddpg| critic_layers(&x.nets.critic.online, 0));
+        assert_eq!(actor(&a), actor(&b));
+        assert_eq!(critic(&a), critic(&b));
+        assert_ne!(actor(&a), actor(&c));
         // Targets start equal to the online networks.
-        assert_eq!(layers(&a.actor), layers(&a.actor_target));
-        assert_eq!(layers(&a.critic.0), layers(&a.critic_target.0));
+        assert_eq!(actor(&a), layers(a.nets.actor.target()));
+        assert_eq!(critic(&a), critic_layers(a.nets.critic.target(), 0));
         // Last layer within ±3e-3 (DDPG's init), hidden within ±1/√fan_in.
-        let actor = layers(&a.actor);
+        let actor = actor(&a);
         assert!(actor[1].0.iter().flatten().all(|w| w.abs() <= 3e-3));
         assert!(actor[0].0.iter().flatten().all(|w| w.abs() <= 1.0 / 3f64.sqrt()));
     }

@@ -54,23 +54,33 @@ impl Net {
 /// concatenated observation and action). TD3's delayed actor step is averaged
 /// over `policy_delay` updates. Multiply by 2 · batch size for FLOPs per update.
 ///
-/// The policy loss backpropagates through the critic into the action with the
-/// critic's weights detached (`QNetwork::q_and_action_grad`),
+/// `critics` is the size of the critic ensemble. The policy loss
+/// backpropagates through the critic into the action with the critic's weights
+/// detached (`Critic::first_q_and_action_grad`, `Critic::min_q_and_action_grad`),
 /// so no critic weight gradient is computed (or counted) there.
-pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden: &[usize], policy_delay: usize) -> f64 {
+pub fn update_macs(
+    algorithm: Algorithm,
+    obs_dim: usize,
+    act_dim: usize,
+    hidden: &[usize],
+    policy_delay: usize,
+    critics: usize,
+) -> f64 {
     let critic = Net::new(obs_dim + act_dim, hidden, 1);
+    let n = critics as u64;
     match algorithm {
         Algorithm::Ddpg => {
             let actor = Net::new(obs_dim, hidden, act_dim);
-            let target = actor.forward + critic.forward;
-            let critic_step = critic.trained(false);
+            let target = actor.forward + n * critic.forward;
+            let critic_step = n * critic.trained(false);
+            // The policy loss uses Q1 only.
             let actor_step = actor.trained(false) + critic.frozen();
             (target + critic_step + actor_step) as f64
         }
         Algorithm::Td3 => {
             let actor = Net::new(obs_dim, hidden, act_dim);
-            let target = actor.forward + 2 * critic.forward;
-            let critic_step = 2 * critic.trained(false);
+            let target = actor.forward + n * critic.forward;
+            let critic_step = n * critic.trained(false);
             // The policy loss uses Q1 only.
             let actor_step = actor.trained(false) + critic.frozen();
             (target + critic_step) as f64 + actor_step as f64 / policy_delay.max(1) as f64
@@ -78,9 +88,9 @@ pub fn update_macs(algorithm: Algorithm, obs_dim: usize, act_dim: usize, hidden:
         Algorithm::Sac | Algorithm::SacAutotune => {
             // The actor outputs a mean and a log σ per action dimension.
             let actor = Net::new(obs_dim, hidden, 2 * act_dim);
-            let target = actor.forward + 2 * critic.forward;
-            let critic_step = 2 * critic.trained(false);
-            let actor_step = actor.trained(false) + 2 * critic.frozen();
+            let target = actor.forward + n * critic.forward;
+            let critic_step = n * critic.trained(false);
+            let actor_step = actor.trained(false) + n * critic.frozen();
             (target + critic_step + actor_step) as f64
         }
     }
@@ -100,8 +110,8 @@ mod tests {
         //         + actor weights 66,816 + actor inner inputs 66,048       = 600,576
         // Total 1,199,872 as usually written; the critics' weight gradients in the
         // policy loss (2 · 66,816) are not computed here: 1,066,240.
-        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1), 1_066_240.0);
-        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1), 1_066_240.0);
+        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1, 2), 1_066_240.0);
+        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1, 2), 1_066_240.0);
     }
 
     #[test]
@@ -109,8 +119,8 @@ mod tests {
         // Actor 3→256→256→1: 66,560 forward, 65,792 inner inputs; critic 66,816 / 65,792.
         // DDPG: target 133,376 + critic 199,424 + policy (actor 66,560 + 66,560 + 65,792,
         // critic forward and input gradients 2 · 66,816, no critic weight gradients).
-        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1), 665_344.0);
+        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1, 1), 665_344.0);
         // TD3: target 66,560 + 2 · 66,816; critics 2 · 199,424; policy 332,544 every 2nd update.
-        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2), 200_192.0 + 398_848.0 + 332_544.0 / 2.0);
+        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2, 2), 200_192.0 + 398_848.0 + 332_544.0 / 2.0);
     }
 }

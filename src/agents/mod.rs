@@ -1,10 +1,10 @@
-//! Agents: the `Agent` trait and the algorithms (one file each).
+//! Agents: the `Agent` trait, the algorithms (one file each), the scaffold
+//! they share (`actor_critic`) and the networks they train (`nn`).
 
-mod adam;
-mod blas;
+mod actor_critic;
 mod ddpg;
 pub mod flops;
-pub mod nets;
+pub mod nn;
 pub mod noise;
 mod sac;
 mod td3;
@@ -15,7 +15,7 @@ pub use ddpg::Ddpg;
 pub use sac::Sac;
 pub use td3::Td3;
 
-use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::checkpoint::Persist;
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
@@ -44,7 +44,8 @@ impl ActionBounds {
 /// What one update reports back to the training loop.
 #[derive(Debug, Clone, Default)]
 pub struct Update {
-    /// TD error δ of each transition of the batch (for prioritized replay).
+    /// |δ| of each transition of the batch, averaged over the critics (for
+    /// prioritized replay).
     pub td_errors: Vec<f32>,
     /// Values of the agent's [`Agent::metric_names`], in that order; `None`
     /// for a metric this update did not compute (TD3's delayed actor loss).
@@ -67,33 +68,54 @@ pub trait Agent: Send + Persist {
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update);
 }
 
-/// Saves what every agent learns: the variables of its stores (networks,
-/// targets, SAC's log α), then each optimiser's moments and step count.
-fn save_learned(stores: &[tch::nn::VarStore], optimisers: &[&adam::Adam], w: &mut StateWriter) {
-    nets::save_stores(stores, w);
-    optimisers.iter().for_each(|opt| opt.save(w));
-}
-
-/// Restores what [`save_learned`] wrote, in the same order.
-fn restore_learned(
-    stores: &[tch::nn::VarStore],
-    optimisers: &mut [&mut adam::Adam],
-    r: &mut StateReader<'_>,
-) -> Result<(), Corrupt> {
-    nets::restore_stores(stores, r)?;
-    optimisers.iter_mut().try_for_each(|opt| opt.restore(r))
-}
-
 /// The agent a RunSpec asks for, its networks drawn from `init_rng`.
-pub fn make(
-    spec: &RunSpec,
-    obs_dim: usize,
-    bounds: ActionBounds,
-    init_rng: &mut Rng,
-) -> Result<Box<dyn Agent>, tch::TchError> {
+pub fn make(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Box<dyn Agent> {
     match spec.algorithm {
-        Algorithm::Ddpg => Ok(Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)?)),
-        Algorithm::Td3 => Ok(Box::new(Td3::new(spec, obs_dim, bounds, init_rng)?)),
-        Algorithm::Sac | Algorithm::SacAutotune => Ok(Box::new(Sac::new(spec, obs_dim, bounds, init_rng)?)),
+        Algorithm::Ddpg => Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)),
+        Algorithm::Td3 => Box::new(Td3::new(spec, obs_dim, bounds, init_rng)),
+        Algorithm::Sac | Algorithm::SacAutotune => Box::new(Sac::new(spec, obs_dim, bounds, init_rng)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::actor_critic::ActorCritic;
+    use super::testing::fixed_batch;
+    use super::*;
+
+    /// A deeper network and a larger critic ensemble are spec fields: every
+    /// algorithm builds them (four layers, three critics) and learns with them.
+    #[test]
+    fn depth_and_ensemble_size_are_spec_fields() {
+        let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
+        for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
+            let spec = RunSpec {
+                algorithm,
+                hidden: vec![16, 16, 16],
+                critics: Some(3),
+                critic_lr: 1e-2,
+                policy_delay: 1,
+                ..RunSpec::default()
+            };
+            let shape = |nets: &ActorCritic| (nets.actor.online.layers().len(), nets.critic.online.members());
+            let rng = || crate::rng::seeded(1);
+            let built = match algorithm {
+                Algorithm::Ddpg => shape(&Ddpg::new(&spec, 3, bounds.clone(), &mut rng()).nets),
+                Algorithm::Td3 => shape(&Td3::new(&spec, 3, bounds.clone(), &mut rng()).nets),
+                Algorithm::Sac | Algorithm::SacAutotune => shape(&Sac::new(&spec, 3, bounds.clone(), &mut rng()).nets),
+            };
+            assert_eq!(built, (4, 3), "{algorithm}: (actor layers, critics)");
+            let mut agent = make(&spec, 3, bounds.clone(), &mut rng());
+            let batch = fixed_batch();
+            let mut update = Update::default();
+            agent.update(&batch, &mut crate::rng::seeded(0), &mut update);
+            let first = update.metrics[0].unwrap();
+            for _ in 0..200 {
+                agent.update(&batch, &mut crate::rng::seeded(0), &mut update);
+            }
+            let last = update.metrics[0].unwrap();
+            assert!(last < first * 0.2, "{algorithm}: critic loss {first} → {last}");
+            assert_eq!(update.td_errors.len(), 3, "{algorithm}: one |δ| per transition");
+        }
     }
 }

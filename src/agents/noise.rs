@@ -77,6 +77,13 @@ impl Gaussian {
     }
 }
 
+/// `n` standard normal draws in f32 into `out` (replacing what it held):
+/// SAC's reparameterisation noise and TD3's target smoothing.
+pub fn standard_normal(n: usize, rng: &mut Rng, out: &mut Vec<f32>) {
+    out.clear();
+    out.extend((0..n).map(|_| rng.sample::<f32, _>(StandardNormal)));
+}
+
 /// The study's exploration scale for training episode `episode` (1-based):
 /// ε = start − (start − end)·min(1, episode / decay).
 pub fn epsilon(spec: &EpsilonSpec, episode: usize) -> f64 {

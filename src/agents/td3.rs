@@ -14,123 +14,120 @@
 //! σ̃, c and the exploration noise are in units of the action scale
 //! ((high − low)/2). Exploration acts with clip(π(s) + N(0, σ), bounds).
 //!
-//! The gradients are taken by the chain rule written out ([`TwinQ::backward`],
-//! [`nets::deterministic_policy_step`]) on plain buffers; unit tests compare
-//! them with autograd.
+//! The gradients are taken by the chain rule written out ([`Critic::backward`],
+//! [`losses::deterministic_policy_step`]) on the networks' own buffers; the
+//! `nn` tests compare them with autograd. `critics` (default 2) sets the size
+//! of the ensemble the minimum is taken over.
+//!
+//! [`Critic::backward`]: super::nn::Critic::backward
 
-use super::adam::Adam;
+use super::actor_critic::{ActorCritic, Shape};
 use super::ddpg::FINAL_LAYER_INIT;
-use super::nets::{self, Mlp, SoftUpdate, TwinQ};
-use super::noise::Gaussian;
+use super::nn::losses::{self, CriticError, PolicyWork};
+use super::nn::Pass;
+use super::noise::{self, Gaussian};
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::RunSpec;
-use tch::nn::VarStore;
 
 /// A TD3 agent.
 pub struct Td3 {
-    actor: Mlp,
-    actor_target: Mlp,
-    critic: TwinQ,
-    critic_target: TwinQ,
-    actor_opt: Adam,
-    critic_opt: Adam,
-    actor_soft: SoftUpdate,
-    critic_soft: SoftUpdate,
-    stores: [VarStore; 4],
+    pub(super) nets: ActorCritic,
     bounds: ActionBounds,
-    action_scale: Vec<f32>,
-    action_bias: Vec<f32>,
-    obs_dim: usize,
     discount: f64,
     tau: f64,
     policy_delay: usize,
-    target_noise: f64,
-    target_noise_clip: f64,
+    smoothing: Smoothing,
     exploration: Gaussian,
     clip_exploration: bool,
     /// Critic updates so far (the actor moves every `policy_delay`-th).
     updates: usize,
+    work: Work,
+}
+
+/// The buffers of an update, reused from update to update.
+#[derive(Default)]
+struct Work {
+    xi: Vec<f32>,
+    target: Pass,
+    next_actions: Vec<f32>,
+    next_q: Vec<f32>,
+    y: Vec<f32>,
+    critic: Pass,
+    error: CriticError,
+    policy: PolicyWork,
 }
 
 impl Td3 {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
-    pub fn new(
-        spec: &RunSpec,
-        obs_dim: usize,
-        bounds: ActionBounds,
-        init_rng: &mut Rng,
-    ) -> Result<Self, tch::TchError> {
-        let act_dim = bounds.low.len();
-        let (actor_vs, critic_vs) = (nets::var_store(), nets::var_store());
-        let (mut actor_target_vs, mut critic_target_vs) = (nets::var_store(), nets::var_store());
-        let actor = Mlp::new(&actor_vs.root(), obs_dim, &spec.hidden, act_dim, FINAL_LAYER_INIT, init_rng);
-        let critic = TwinQ::new(&critic_vs.root(), obs_dim, act_dim, &spec.hidden, FINAL_LAYER_INIT, init_rng);
-        let actor_target = actor.copy_to(&actor_target_vs.root());
-        let critic_target = critic.copy_to(&critic_target_vs.root());
-        actor_target_vs.freeze();
-        critic_target_vs.freeze();
-        Ok(Td3 {
-            actor_opt: Adam::over(actor.parameters(), spec.actor_lr, spec.weight_decay),
-            critic_opt: Adam::over(critic.parameters(), spec.critic_lr, spec.weight_decay),
-            actor_soft: SoftUpdate::new(&actor_target_vs, &actor_vs),
-            critic_soft: SoftUpdate::new(&critic_target_vs, &critic_vs),
-            actor,
-            actor_target,
-            critic,
-            critic_target,
-            stores: [actor_vs, critic_vs, actor_target_vs, critic_target_vs],
-            action_scale: bounds.scale(),
-            action_bias: bounds.bias(),
+    pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
+        let shape = Shape {
+            actor_outputs_per_action: 1,
+            critics: spec.critics(),
+            final_bound: FINAL_LAYER_INIT,
+            actor_target: true,
+        };
+        Td3 {
+            nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),
             bounds,
-            obs_dim,
             discount: spec.discount,
             tau: spec.soft_target_tau,
             policy_delay: spec.policy_delay,
-            target_noise: spec.target_noise,
-            target_noise_clip: spec.target_noise_clip,
+            smoothing: Smoothing { sigma: spec.target_noise as f32, clip: spec.target_noise_clip as f32 },
             exploration: Gaussian::new(spec.exploration_noise),
             clip_exploration: spec.clip_exploration,
             updates: 0,
-        })
+            work: Work::default(),
+        }
     }
 
-    /// π(s) for `rows` observations: tanh output scaled to the action bounds.
-    fn policy(&self, net: &Mlp, s: &[f32], rows: usize) -> Vec<f32> {
-        nets::squash(&net.forward(s, rows), &self.action_scale, &self.action_bias)
-    }
-
-    /// ε = clip(σ̃·ξ, −c, c)·scale per component, for standard normal ξ
-    /// (row-major, act_dim columns): the target smoothing noise, in f32.
-    fn smoothing_noise(&self, xi: &[f32]) -> Vec<f32> {
-        let (sigma, c, k) = (self.target_noise as f32, self.target_noise_clip as f32, self.action_scale.len());
-        xi.iter().enumerate().map(|(i, x)| (x * sigma).clamp(-c, c) * self.action_scale[i % k]).collect()
-    }
-
-    /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)), with ξ for ε given.
-    fn target(&self, batch: &Batch, s2: &[f32], xi: &[f32]) -> Vec<f32> {
+    /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)) into the
+    /// work's `y`, with ξ for ε given.
+    fn target(&mut self, batch: &Batch, xi: &[f32]) {
         let n = batch.len();
         let (low, high, k) = (&self.bounds.low, &self.bounds.high, self.bounds.low.len());
-        let a2: Vec<f32> = (self.policy(&self.actor_target, s2, n).iter().zip(self.smoothing_noise(xi)))
-            .enumerate()
-            .map(|(i, (pi, eps))| (pi + eps).max(low[i % k]).min(high[i % k]))
-            .collect();
-        nets::bellman_target(batch, &self.critic_target.min_q(s2, &a2, n), self.discount)
+        let ActorCritic { actor, critic, action, .. } = &self.nets;
+        let w = &mut self.work;
+        w.target.set_input(&batch.next_obs, n);
+        actor.target().forward(&mut w.target, 1);
+        action.squash(w.target.output(), &mut w.next_actions);
+        for (i, a) in w.next_actions.iter_mut().enumerate() {
+            let eps = self.smoothing.noise(xi[i], action.action_scale[i % k]);
+            *a = (*a + eps).max(low[i % k]).min(high[i % k]);
+        }
+        critic.target().min_q(&batch.next_obs, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
+    }
+}
+
+/// TD3's target policy smoothing, in f32.
+#[derive(Debug, Clone, Copy)]
+struct Smoothing {
+    /// σ̃, in units of the action scale.
+    sigma: f32,
+    /// c, in units of the action scale.
+    clip: f32,
+}
+
+impl Smoothing {
+    /// ε = clip(σ̃·ξ, −c, c)·action_scale for a standard normal ξ.
+    fn noise(self, xi: f32, action_scale: f32) -> f32 {
+        (xi * self.sigma).clamp(-self.clip, self.clip) * action_scale
     }
 }
 
 /// Networks and targets, both optimisers, the update count (the policy delay's phase).
 impl Persist for Td3 {
     fn save(&self, w: &mut StateWriter) {
-        super::save_learned(&self.stores, &[&self.actor_opt, &self.critic_opt], w);
+        self.nets.save(w);
         w.section("td3");
         w.u64(self.updates as u64);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        super::restore_learned(&self.stores, &mut [&mut self.actor_opt, &mut self.critic_opt], r)?;
+        self.nets.restore(r)?;
         r.section("td3")?;
         self.updates = r.usize()?;
         Ok(())
@@ -143,8 +140,7 @@ impl Agent for Td3 {
     }
 
     fn act(&self, obs: &[f32]) -> Vec<f32> {
-        let rows = obs.len() / self.obs_dim;
-        self.policy(&self.actor, obs, rows)
+        self.nets.act(obs)
     }
 
     fn start_episode(&mut self) {}
@@ -156,54 +152,64 @@ impl Agent for Td3 {
         let scale: Vec<f64> =
             self.bounds.low.iter().zip(&self.bounds.high).map(|(l, h)| f64::from(h - l) / 2.0).collect();
         let noise: Vec<f64> = noise.iter().zip(&scale).map(|(n, s)| n * s).collect();
-        super::noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high, self.clip_exploration)
+        noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high, self.clip_exploration)
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let (s, a, s2, n) = (&batch.obs, &batch.actions, &batch.next_obs, batch.len());
-        let xi = nets::standard_normal_values(n * self.bounds.low.len(), rng);
+        let (s, a, n) = (&batch.obs, &batch.actions, batch.len());
+        let mut xi = std::mem::take(&mut self.work.xi);
+        noise::standard_normal(n * self.bounds.low.len(), rng, &mut xi);
+        self.target(batch, &xi);
+        self.work.xi = xi;
 
-        let y = self.target(batch, s2, &xi);
-        // δ holds both critics' n; Σ_i mean_batch is twice the mean over it.
-        // The gradient is written out (TwinQ::backward).
-        let q = self.critic.trace(s, a, n);
-        let critic = nets::CriticError::new(&q.output, &y, &batch.weights, 2.0);
-        self.critic_opt.step_with(&self.critic.backward(&q, &critic.grad));
+        // Every critic: L = Σ_i 1/N Σ w (y − Q_i(s, a))², the gradient written out (Critic::backward).
+        let ActorCritic { actor, critic, action, .. } = &mut self.nets;
+        let w = &mut self.work;
+        critic.online.q(s, a, n, &mut w.critic);
+        w.error.compute(w.critic.output(), &w.y, &batch.weights, 1.0);
+        critic.online.backward(&mut w.critic, &w.error.grad, &mut critic.grad);
+        critic.step();
         self.updates += 1;
 
         let mut actor_loss = None;
         if self.updates % self.policy_delay == 0 {
-            // −1/N Σ Q1(s, π(s)), the chain rule written out (nets::deterministic_policy_step).
-            let (loss, grads) =
-                nets::deterministic_policy_step(&self.actor, s, n, &self.action_scale, &self.action_bias, |pi, g| {
-                    self.critic.q1_and_action_grad(s, pi, n, g)
-                });
-            self.actor_opt.step_with(&grads);
-            self.actor_soft.apply(self.tau);
-            self.critic_soft.apply(self.tau);
+            // −1/N Σ Q1(s, π(s)), the chain rule written out (losses::deterministic_policy_step).
+            let loss = losses::deterministic_policy_step(
+                &actor.online,
+                &critic.online,
+                s,
+                n,
+                action,
+                &mut w.policy,
+                &mut actor.grad,
+            );
+            actor.step();
+            actor.soft_update(self.tau);
+            critic.soft_update(self.tau);
             actor_loss = Some(loss);
         }
 
-        out.td_errors = critic.mean_abs_over_twins();
-        out.metrics = vec![Some(critic.loss), actor_loss];
+        out.metrics.clear();
+        out.metrics.extend([Some(w.error.loss), actor_loss]);
+        w.error.mean_abs_over_members(n, &mut out.td_errors);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agents::testing::{fixed_batch, forward, layers, row, twin_layers, Layers};
+    use crate::agents::testing::{critic_layers, fixed_batch, forward, layers, row, Layers};
     use crate::rng;
 
     fn agent(spec: &RunSpec) -> Td3 {
-        Td3::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1)).unwrap()
+        Td3::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1))
     }
 
     #[test]
     fn smoothing_noise_is_clipped_in_units_of_the_action_scale() {
         let agent = agent(&RunSpec { hidden: vec![4], ..RunSpec::default() });
         // σ̃ = 0.2, c = 0.5, scale 2: ξ = 1 → 0.2·2 = 0.4; ξ = 10 → clip(2, −0.5, 0.5)·2 = 1; ξ = −4 → −0.8·… → −1.
-        let noise = agent.smoothing_noise(&[1.0f32, 10.0, -4.0, 0.0]);
+        let noise: Vec<f32> = [1.0f32, 10.0, -4.0, 0.0].iter().map(|&xi| agent.smoothing.noise(xi, 2.0)).collect();
         let expected = [0.4, 1.0, -1.0, 0.0];
         for (n, e) in noise.iter().zip(expected) {
             assert!((n - e).abs() < 1e-6, "{noise:?}");
@@ -214,12 +220,14 @@ mod tests {
     fn target_uses_smoothed_clipped_actions_and_the_smaller_critic() {
         // γ = 0.95, no common default (0.9, 0.99): a discount hard-coded in the target shows.
         let spec = RunSpec { hidden: vec![5, 4], discount: 0.95, ..RunSpec::default() };
-        let agent = agent(&spec);
+        let mut agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
-        let y = agent.target(&batch, &batch.next_obs, &xi);
-        let actor_t = layers(&agent.actor_target);
-        let (q1_t, q2_t) = (twin_layers(&agent.critic_target, 0), twin_layers(&agent.critic_target, 1));
+        agent.target(&batch, &xi);
+        let y = agent.work.y.clone();
+        let actor_t = layers(agent.nets.actor.target());
+        let critic_t = agent.nets.critic.target();
+        let (q1_t, q2_t) = (critic_layers(critic_t, 0), critic_layers(critic_t, 1));
         let q = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a])[0];
         for i in 0..3 {
             let s2 = row(&batch.next_obs, 3, i);
@@ -238,11 +246,11 @@ mod tests {
         let batch = fixed_batch();
         let mut update = Update::default();
         let mut rng = rng::seeded(0);
-        let mut actor_before = layers(&agent.actor);
-        let mut target_before = twin_layers(&agent.critic_target, 0);
+        let mut actor_before = layers(&agent.nets.actor.online);
+        let mut target_before = critic_layers(agent.nets.critic.target(), 0);
         for k in 1..=6 {
             agent.update(&batch, &mut rng, &mut update);
-            let (actor, target) = (layers(&agent.actor), twin_layers(&agent.critic_target, 0));
+            let (actor, target) = (layers(&agent.nets.actor.online), critic_layers(agent.nets.critic.target(), 0));
             let delayed = k % 2 == 0;
             assert_eq!(update.metrics[1].is_some(), delayed, "actor loss reported on update {k}");
             assert_eq!(actor != actor_before, delayed, "actor moved on update {k}");

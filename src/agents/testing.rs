@@ -1,28 +1,32 @@
 //! Test helpers shared by the agents' unit tests: networks read out as f64 and
 //! run by hand, independently of libtorch, and a fixed hand-made batch.
 
-use super::nets::{self, Mlp, TwinQ};
+use super::nn::{Critic, Mlp};
 use crate::replay::Batch;
 
 /// An MLP's layers as f64: (weight rows, bias) per layer.
 pub type Layers = Vec<(Vec<Vec<f64>>, Vec<f64>)>;
 
-/// Reads an MLP's parameters.
+/// Reads a network's parameters (member 0 of an ensemble).
 pub fn layers(net: &Mlp) -> Layers {
-    net.layers().iter().map(|l| layer(&l.weight, &l.bias)).collect()
+    member_layers(net, 0)
 }
 
-/// Critic `i` (0 or 1) of twin critics, as [`layers`] reads an MLP.
-pub fn twin_layers(twin: &TwinQ, i: i64) -> Layers {
-    twin.layers().iter().map(|l| layer(&l.weight.select(0, i).tr(), &l.bias.select(0, i))).collect()
+/// Critic `c` of an ensemble, as [`layers`] reads a network.
+pub fn critic_layers(critic: &Critic, c: usize) -> Layers {
+    member_layers(critic.net(), c)
 }
 
-/// One layer's (weight rows, bias) from its out × in weight and its bias.
-fn layer(weight: &tch::Tensor, bias: &tch::Tensor) -> (Vec<Vec<f64>>, Vec<f64>) {
-    let (out, inp) = (weight.size()[0] as usize, weight.size()[1] as usize);
-    let w: Vec<f64> = nets::to_vec(weight).into_iter().map(f64::from).collect();
-    let rows = (0..out).map(|o| w[o * inp..(o + 1) * inp].to_vec()).collect();
-    (rows, nets::to_vec(bias).into_iter().map(f64::from).collect())
+fn member_layers(net: &Mlp, c: usize) -> Layers {
+    let theta = net.params();
+    net.layers()
+        .iter()
+        .map(|l| {
+            let w: Vec<f64> = l.weight_out_in(theta, c).into_iter().map(f64::from).collect();
+            let rows = w.chunks_exact(l.inputs).map(<[f64]>::to_vec).collect();
+            (rows, l.bias(theta, c).iter().map(|&b| f64::from(b)).collect())
+        })
+        .collect()
 }
 
 /// W_L(…relu(W_1 x + b_1)…) + b_L in f64.

@@ -257,12 +257,28 @@ pub struct RunSpec {
     pub target_noise_clip: f64,
     /// TD3: std of the Gaussian exploration noise, in units of the action scale.
     pub exploration_noise: f64,
+    /// Critics in the ensemble (the Bellman target takes the minimum over
+    /// all; DDPG's and TD3's policy loss uses the first, SAC's the minimum);
+    /// absent = the algorithm's own: 1 for DDPG, 2 for TD3 and SAC. Only a set
+    /// value enters the run id. See [`RunSpec::critics`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub critics: Option<usize>,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
     /// A program run: the user's command trains in place of a built-in agent,
     /// and only this and `seed` are the run (see [`crate::program`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub program: Option<ProgramSpec>,
+}
+
+impl RunSpec {
+    /// The size of the critic ensemble: `critics`, or the algorithm's own.
+    pub fn critics(&self) -> usize {
+        self.critics.unwrap_or(match self.algorithm {
+            Algorithm::Ddpg => 1,
+            Algorithm::Td3 | Algorithm::Sac | Algorithm::SacAutotune => 2,
+        })
+    }
 }
 
 fn is_true(b: &bool) -> bool {
@@ -318,6 +334,7 @@ impl Default for RunSpec {
             target_noise: 0.2,
             target_noise_clip: 0.5,
             exploration_noise: 0.1,
+            critics: None,
             checkpoint: CheckpointSpec::default(),
             program: None,
         }
@@ -436,6 +453,7 @@ impl RunSpec {
             "target_update_interval must be at least 1".into(),
         );
         need(self.policy_delay >= 1, &["policy_delay"], "policy_delay must be at least 1".into());
+        need(self.critics != Some(0), &["critics"], "critics must be at least 1".into());
         for (field, value) in [
             ("target_noise", self.target_noise),
             ("target_noise_clip", self.target_noise_clip),

@@ -79,7 +79,7 @@ pub fn gemm(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agents::nets::{matrix, standard_normal_values, to_vec};
+    use crate::agents::nn::reference::{matrix, standard_normal_values, to_vec};
 
     #[test]
     fn products_are_libtorchs_bit_for_bit_in_every_layout() {

@@ -1,0 +1,176 @@
+//! What DDPG, TD3 and SAC share: an actor and a critic ensemble, each
+//! trained by its own Adam with a gradient buffer laid out as its parameters,
+//! Polyak-averaged target copies, and the squashing of the actor's output
+//! into the action bounds.
+
+use super::nn::losses::ActionScale;
+use super::nn::{soft_update, Activation, Adam, Critic, Mlp, MlpShape, Pass};
+use super::ActionBounds;
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::rng::Rng;
+use crate::spec::RunSpec;
+
+/// A network with parameters in one buffer (the unit Adam and Polyak work on).
+pub trait Network: Clone {
+    /// Every parameter.
+    fn params(&self) -> &[f32];
+    /// Every parameter, to write.
+    fn params_mut(&mut self) -> &mut [f32];
+}
+
+impl Network for Mlp {
+    fn params(&self) -> &[f32] {
+        Mlp::params(self)
+    }
+    fn params_mut(&mut self) -> &mut [f32] {
+        Mlp::params_mut(self)
+    }
+}
+
+impl Network for Critic {
+    fn params(&self) -> &[f32] {
+        self.net().params()
+    }
+    fn params_mut(&mut self) -> &mut [f32] {
+        self.net_mut().params_mut()
+    }
+}
+
+/// A network trained by Adam, the buffer its gradient is written into, and
+/// (when it has one) its target copy θ', which starts equal (θ' ← θ) and
+/// moves only by [`soft_update`](Self::soft_update).
+#[derive(Debug)]
+pub struct Trained<N> {
+    /// θ.
+    pub online: N,
+    /// θ', if the algorithm keeps one.
+    target: Option<N>,
+    /// ∂J/∂θ of the current update, laid out as θ.
+    pub grad: Vec<f32>,
+    adam: Adam,
+}
+
+impl<N: Network> Trained<N> {
+    /// `online` with Adam at learning rate `lr` and L2 penalty `weight_decay`,
+    /// and a target copy when `with_target`.
+    pub fn new(online: N, with_target: bool, lr: f64, weight_decay: f64) -> Self {
+        let len = online.params().len();
+        let target = with_target.then(|| online.clone());
+        Trained { online, target, grad: vec![0.0; len], adam: Adam::new(len, lr, weight_decay) }
+    }
+
+    /// θ'.
+    pub fn target(&self) -> &N {
+        self.target.as_ref().expect("a network with a target")
+    }
+
+    /// One Adam step of θ with [`grad`](Self::grad).
+    pub fn step(&mut self) {
+        self.adam.step(self.online.params_mut(), &self.grad);
+    }
+
+    /// θ' ← τθ + (1 − τ)θ'.
+    pub fn soft_update(&mut self, tau: f64) {
+        let target = self.target.as_mut().expect("a network with a target");
+        soft_update(target.params_mut(), self.online.params(), tau);
+    }
+}
+
+/// θ, θ' and Adam's state.
+impl<N: Network> Persist for Trained<N> {
+    fn save(&self, w: &mut StateWriter) {
+        w.f32s(self.online.params());
+        if let Some(target) = &self.target {
+            w.f32s(target.params());
+        }
+        self.adam.save(w);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        r.f32s_into("parameters", self.online.params_mut())?;
+        if let Some(target) = &mut self.target {
+            r.f32s_into("target parameters", target.params_mut())?;
+        }
+        self.adam.restore(r)
+    }
+}
+
+/// The networks of an actor-critic agent, as [`ActorCritic::new`] builds them.
+pub struct Shape {
+    /// Outputs of the actor per action dimension (1: a deterministic action,
+    /// 2: SAC's mean and log σ).
+    pub actor_outputs_per_action: usize,
+    /// Critics in the ensemble.
+    pub critics: usize,
+    /// Init bound of both networks' last layer.
+    pub final_bound: f64,
+    /// Whether the actor has a target copy (DDPG, TD3; SAC's has none).
+    pub actor_target: bool,
+}
+
+/// An actor and a critic ensemble with their optimisers and targets.
+pub struct ActorCritic {
+    /// μ (or SAC's π), trained at `actor_lr`.
+    pub actor: Trained<Mlp>,
+    /// Q_1…Q_N, trained at `critic_lr`, with targets.
+    pub critic: Trained<Critic>,
+    /// The squashing of actions into the bounds.
+    pub action: ActionScale,
+    /// Observation width.
+    pub obs_dim: usize,
+}
+
+impl ActorCritic {
+    /// The actor, then the critics, drawn from `init_rng` (hidden widths
+    /// `spec.hidden`, ReLU between layers).
+    pub fn new(spec: &RunSpec, obs_dim: usize, bounds: &ActionBounds, shape: Shape, init_rng: &mut Rng) -> Self {
+        let act_dim = bounds.low.len();
+        let actor_shape = MlpShape {
+            inputs: obs_dim,
+            hidden: &spec.hidden,
+            outputs: shape.actor_outputs_per_action * act_dim,
+            members: 1,
+            activation: Activation::Relu,
+            final_bound: shape.final_bound,
+        };
+        let actor = Mlp::new(&actor_shape, init_rng);
+        let critic = Critic::new(obs_dim, act_dim, &spec.hidden, shape.critics, shape.final_bound, init_rng);
+        ActorCritic {
+            actor: Trained::new(actor, shape.actor_target, spec.actor_lr, spec.weight_decay),
+            critic: Trained::new(critic, true, spec.critic_lr, spec.weight_decay),
+            action: ActionScale { action_scale: bounds.scale(), action_bias: bounds.bias() },
+            obs_dim,
+        }
+    }
+
+    /// The deterministic action for each observation of `obs` (rows ×
+    /// obs_dim): the squashed first act_dim outputs of the actor (μ for DDPG
+    /// and TD3, the mean of SAC's Gaussian).
+    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let mut pass = Pass::default();
+        pass.set_input(obs, obs.len() / self.obs_dim);
+        self.actor.online.forward(&mut pass, 1);
+        let (k, outputs) = (self.action.dims(), self.actor.online.outputs());
+        let mean: Vec<f32> = pass.output().chunks_exact(outputs).flat_map(|row| row[..k].iter().copied()).collect();
+        let mut action = Vec::new();
+        self.action.squash(&mean, &mut action);
+        action
+    }
+}
+
+/// Both trained networks, actor first.
+impl Persist for ActorCritic {
+    fn save(&self, w: &mut StateWriter) {
+        w.section("actor");
+        self.actor.save(w);
+        w.section("critic");
+        self.critic.save(w);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        r.section("actor")?;
+        self.actor.restore(r)?;
+        r.section("critic")?;
+        self.critic.restore(r)
+    }
+}

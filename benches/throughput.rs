@@ -12,8 +12,7 @@ use rlsweep::spec::{Algorithm, ReplayKind, RunSpec};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+use rlsweep_testkit as common;
 
 /// Repetitions per measurement; the fastest one is reported.
 const REPS: usize = 5;

@@ -1,7 +1,7 @@
 //! What each subcommand does, called by `main.rs` after parsing.
 
-use crate::exec::{self, short};
-use crate::integrity::{self, Stored};
+use crate::exec;
+use crate::spec::short_id;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
 use crate::store::{self, RunState, Times};
@@ -121,25 +121,22 @@ fn print_states(sweep: &Sweep, out: &Path) {
     for run in &sweep.runs {
         let state = store::run_state(out, &run.id);
         let (i, name) = match state {
-            RunState::Done => (0, "done"),
-            RunState::Failed => (1, "failed"),
+            RunState::Done(_) => (0, "done"),
+            RunState::Failed(_) => (1, "failed"),
             RunState::Running => (2, "running"),
             RunState::Todo => (3, "todo"),
-            RunState::Corrupt => (4, "corrupt"),
+            RunState::Corrupt(_) => (4, "corrupt"),
             RunState::Abandoned { .. } => (5, "abandoned"),
         };
         counts[i] += 1;
-        let reason = match state {
-            RunState::Failed => store::read_info(out, &run.id).and_then(|i| i.reason).map(|r| format!(" ({r})")),
-            RunState::Corrupt => match integrity::inspect(out, &run.id) {
-                Stored::Corrupt(reason) => Some(format!(" ({reason})")),
-                _ => None,
-            },
+        let reason = match &state {
+            RunState::Failed(info) => info.reason.as_ref().map(|r| format!(" ({r})")),
+            RunState::Corrupt(reason) => Some(format!(" ({reason})")),
             RunState::Abandoned { checkpoint: Some(episode) } => {
                 Some(format!(" (checkpoint after episode {episode}: the next sweep resumes it)"))
             }
             RunState::Abandoned { checkpoint: None } => Some(" (no checkpoint: the next sweep restarts it)".into()),
-            RunState::Done => store::stale(out, &run.id).map(|v| {
+            RunState::Done(_) => store::stale(out, &run.id).map(|v| {
                 format!(
                     " (trajectory version {v}, this rlsweep computes {}: --rerun-stale redoes it)",
                     spec::TRAJECTORY_VERSION
@@ -149,7 +146,7 @@ fn print_states(sweep: &Sweep, out: &Path) {
         };
         println!(
             "{:<12}  {:<width$}  {:>6}  {name}{}",
-            short(&run.id),
+            short_id(&run.id),
             run.config,
             run.seed,
             reason.unwrap_or_default()
@@ -214,7 +211,7 @@ pub fn sweep(
         let failed = summary
             .failed
             .iter()
-            .map(|(r, reason)| format!("  {}  {} seed {}: {reason}", short(&r.id), r.config, r.seed))
+            .map(|(r, reason)| format!("  {}  {} seed {}: {reason}", short_id(&r.id), r.config, r.seed))
             .collect();
         return Err(Error::RunsFailed { failed });
     }

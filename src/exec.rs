@@ -11,6 +11,7 @@
 //! lock: a second sweep on it is refused while the first lives.
 
 use crate::signals;
+use crate::spec::short_id;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, Times};
 use crate::train::{self, Control, Ended, Progress, RunResult};
@@ -70,8 +71,8 @@ pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> 
     let mut stale: Vec<(String, u32)> = Vec::new();
     let mut todo: Vec<&PlannedRun> = Vec::new();
     for run in &sweep.runs {
-        let (complete, version) = match crate::integrity::inspect(out, &run.id) {
-            crate::integrity::Stored::Intact(info) if info.status == store::Status::Completed => {
+        let (complete, version) = match store::stored(out, &run.id) {
+            store::RunState::Done(info) => {
                 (true, Some(info.versions.trajectory).filter(|&v| v != crate::spec::TRAJECTORY_VERSION))
             }
             _ => (false, None),
@@ -345,9 +346,9 @@ impl Display {
         self.count(worker, resumed_at.unwrap_or(0));
         match &self.bars {
             Some((_, _, workers)) => {
-                workers[worker].set_message(format!("{}  {} seed {}: {what}", short(&run.id), run.config, run.seed))
+                workers[worker].set_message(format!("{}  {} seed {}: {what}", short_id(&run.id), run.config, run.seed))
             }
-            None => eprintln!("rlsweep: {what} {}  {} seed {}", short(&run.id), run.config, run.seed),
+            None => eprintln!("rlsweep: {what} {}  {} seed {}", short_id(&run.id), run.config, run.seed),
         }
     }
 
@@ -360,7 +361,7 @@ impl Display {
         if let Some((_, _, workers)) = &self.bars {
             workers[worker].set_message(format!(
                 "{}  {} seed {}: episode {}{of}, return {:.1}",
-                short(&run.id),
+                short_id(&run.id),
                 run.config,
                 run.seed,
                 p.episode,
@@ -379,7 +380,7 @@ impl Display {
             Outcome::Busy(owner) => format!("skipped: trained by {owner}"),
             Outcome::Error(e) => format!("FAILED to record: {e}"),
         };
-        let line = format!("[{done}/{}] {}  {} seed {}: {what}", self.todo, short(&run.id), run.config, run.seed);
+        let line = format!("[{done}/{}] {}  {} seed {}: {what}", self.todo, short_id(&run.id), run.config, run.seed);
         match &self.bars {
             Some((multi, main, workers)) => {
                 // A run that ended early (failed, stopped) leaves the ETA to the runs still to come.
@@ -401,9 +402,4 @@ impl Display {
             let _ = multi.clear();
         }
     }
-}
-
-/// The first 12 hex digits of a run id, as shown in listings.
-pub fn short(id: &str) -> &str {
-    &id[..id.len().min(12)]
 }

@@ -1,56 +1,10 @@
-//! Integrity of stored runs: a finished run folder counts only when its
-//! run.json reads, names the folder's id, and every file it hashes is there
-//! with that SHA-256. Anything else — an edited, truncated or half-deleted
-//! folder — is *corrupt*: never aggregated, listed, and redone by the next
-//! `rlsweep sweep`. Also the line-and-column check of a run's CSVs, for files
-//! whose hash is right but whose contents were not written by rlsweep.
+//! The line-and-column check of a run's CSVs, for files whose hash is right
+//! (see [`crate::store::state`]) but whose contents were not written by
+//! rlsweep: an error names the file, the line and the cell.
 
-use crate::store::{self, RunInfo, RUN_JSON};
 use crate::Error;
 use std::fs;
 use std::path::Path;
-
-/// What is stored of one run id.
-#[derive(Debug, Clone)]
-pub enum Stored {
-    /// No run folder (perhaps a `.partial` one: see [`store::run_state`]).
-    Absent,
-    /// A run folder whose files all match its run.json.
-    Intact(RunInfo),
-    /// A run folder that cannot be trusted, and why.
-    Corrupt(String),
-}
-
-/// Inspects `<out>/runs/<id>/`: reads run.json and checks the SHA-256 of every
-/// file it lists (episodes.csv and tests.csv).
-pub fn inspect(out: &Path, id: &str) -> Stored {
-    let dir = store::run_dir(out, id);
-    if !dir.is_dir() {
-        return Stored::Absent;
-    }
-    let text = match fs::read_to_string(dir.join(RUN_JSON)) {
-        Ok(text) => text,
-        Err(e) => return Stored::Corrupt(format!("{RUN_JSON} cannot be read ({e})")),
-    };
-    let info: RunInfo = match serde_json::from_str(&text) {
-        Ok(info) => info,
-        Err(e) => return Stored::Corrupt(format!("{RUN_JSON} is malformed ({e})")),
-    };
-    if info.id != id {
-        return Stored::Corrupt(format!("{RUN_JSON} names run {}, not the folder's", info.id));
-    }
-    for file in [store::EPISODES_CSV, store::TESTS_CSV] {
-        let Some(expected) = info.sha256.get(file) else {
-            return Stored::Corrupt(format!("{RUN_JSON} has no SHA-256 for {file}"));
-        };
-        match fs::read(dir.join(file)) {
-            Ok(bytes) if store::sha256_hex(&bytes) == *expected => {}
-            Ok(_) => return Stored::Corrupt(format!("{file} does not match its SHA-256 in {RUN_JSON}")),
-            Err(e) => return Stored::Corrupt(format!("{file} cannot be read ({e})")),
-        }
-    }
-    Stored::Intact(info)
-}
 
 /// Checks that the CSV at `path` has a header holding every one of `columns`,
 /// the header's number of cells on every row, and a number in each of

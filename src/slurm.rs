@@ -23,7 +23,7 @@
 //! several arrays (`<name>-<n>-<part>.sbatch`), each indexed from 0 by position
 //! minus its first position.
 
-use crate::exec::short;
+use crate::spec::short_id;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, RunState};
 use crate::Error;
@@ -358,8 +358,8 @@ fn follow(sweep: &Sweep, out: &Path, jobs: &[String], indices: &[usize]) -> Resu
     loop {
         let queue = queued(jobs)?;
         let states: Vec<RunState> = indices.iter().map(|&i| store::run_state(out, &sweep.runs[i].id)).collect();
-        let done = states.iter().filter(|s| **s == RunState::Done).count();
-        let failed = states.iter().filter(|s| **s == RunState::Failed).count();
+        let done = states.iter().filter(|s| matches!(s, RunState::Done(_))).count();
+        let failed = states.iter().filter(|s| matches!(s, RunState::Failed(_))).count();
         let line = match queue {
             Some((pending, running)) => format!(
                 "job {job}: {done}/{} done, {failed} failed, {running} running, {pending} pending",
@@ -385,11 +385,9 @@ pub fn incomplete(sweep: &Sweep, out: &Path) -> Vec<String> {
         .iter()
         .filter_map(|r| {
             let state = match store::run_state(out, &r.id) {
-                RunState::Done => return None,
-                RunState::Failed => store::read_info(out, &r.id)
-                    .and_then(|i| i.reason)
-                    .map_or("failed".to_owned(), |reason| format!("failed: {reason}")),
-                RunState::Corrupt => "corrupt".to_owned(),
+                RunState::Done(_) => return None,
+                RunState::Failed(info) => info.reason.map_or("failed".to_owned(), |reason| format!("failed: {reason}")),
+                RunState::Corrupt(_) => "corrupt".to_owned(),
                 RunState::Abandoned { checkpoint: Some(e) } => {
                     format!("not complete: checkpoint after episode {e} (task cancelled or killed? the next sweep resumes it)")
                 }
@@ -397,7 +395,7 @@ pub fn incomplete(sweep: &Sweep, out: &Path) -> Vec<String> {
                     "not complete (task cancelled or killed?)".to_owned()
                 }
             };
-            Some(format!("  {}  {} seed {}: {state}", short(&r.id), r.config, r.seed))
+            Some(format!("  {}  {} seed {}: {state}", short_id(&r.id), r.config, r.seed))
         })
         .collect()
 }

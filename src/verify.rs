@@ -2,10 +2,9 @@
 //! runs into a temporary folder and compares their CSVs' SHA-256 with the
 //! stored run.json — the user's proof that a report reproduces on their machine.
 
-use crate::exec::short;
-use crate::integrity::{self, Stored};
+use crate::spec::short_id;
 use crate::spec::sweep::PlannedRun;
-use crate::store::{self, Status, Times};
+use crate::store::{self, RunState, Times};
 use crate::{rng, train, Error};
 use rayon::prelude::*;
 use std::path::Path;
@@ -70,9 +69,9 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
     let mut complete = Vec::new();
     let mut corrupt = Vec::new();
     for run in &sweep.runs {
-        match integrity::inspect(dir, &run.id) {
-            Stored::Intact(info) if info.status == Status::Completed => complete.push(run.clone()),
-            Stored::Corrupt(reason) => corrupt.push(format!("{}: {reason}", run.id)),
+        match store::stored(dir, &run.id) {
+            RunState::Done(_) => complete.push(run.clone()),
+            RunState::Corrupt(reason) => corrupt.push(format!("{}: {reason}", run.id)),
             _ => {}
         }
     }
@@ -105,11 +104,11 @@ fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
         let (stored, rerun) = (read(&stored_dir)?, read(&new_dir)?);
         if stored != rerun {
             let (line, stored, rerun) = first_difference(&stored, &rerun);
-            eprintln!("rlsweep: re-ran {}: {file} differs", short(&run.id));
+            eprintln!("rlsweep: re-ran {}: {file} differs", short_id(&run.id));
             return Ok(Outcome::Differs { file, line, stored, rerun });
         }
     }
-    eprintln!("rlsweep: re-ran {}: same bytes", short(&run.id));
+    eprintln!("rlsweep: re-ran {}: same bytes", short_id(&run.id));
     Ok(Outcome::Reproduced)
 }
 
@@ -133,7 +132,7 @@ pub fn first_difference(a: &str, b: &str) -> (usize, String, String) {
 
 /// One line per run: `reproduced` or `differs` with the first differing line.
 pub fn describe(run: &PlannedRun, outcome: &Outcome) -> String {
-    let who = format!("{}  {} seed {}", short(&run.id), run.config, run.seed);
+    let who = format!("{}  {} seed {}", short_id(&run.id), run.config, run.seed);
     match outcome {
         Outcome::Reproduced => format!("reproduced  {who}"),
         Outcome::Differs { file, line, stored, rerun } => {

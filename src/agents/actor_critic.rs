@@ -3,10 +3,11 @@
 //! Polyak-averaged target copies, and the squashing of the actor's output
 //! into the action bounds.
 
-use super::nn::losses::ActionScale;
-use super::nn::{soft_update, Activation, Adam, Critic, Mlp, MlpShape, Pass};
+use super::nn::losses::{self, ActionScale, CriticError, PolicyWork};
+use super::nn::{soft_update, Activation, Adam, Buffer, Critic, Mlp, MlpShape, Pass};
 use super::ActionBounds;
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::RunSpec;
 
@@ -46,7 +47,7 @@ pub struct Trained<N> {
     /// θ', if the algorithm keeps one.
     target: Option<N>,
     /// ∂J/∂θ of the current update, laid out as θ.
-    pub grad: Vec<f32>,
+    pub grad: Buffer,
     adam: Adam,
 }
 
@@ -56,7 +57,7 @@ impl<N: Network> Trained<N> {
     pub fn new(online: N, with_target: bool, lr: f64, weight_decay: f64) -> Self {
         let len = online.params().len();
         let target = with_target.then(|| online.clone());
-        Trained { online, target, grad: vec![0.0; len], adam: Adam::new(len, lr, weight_decay) }
+        Trained { online, target, grad: Buffer::zeros(len), adam: Adam::new(len, lr, weight_decay) }
     }
 
     /// θ'.
@@ -73,6 +74,18 @@ impl<N: Network> Trained<N> {
     pub fn soft_update(&mut self, tau: f64) {
         let target = self.target.as_mut().expect("a network with a target");
         soft_update(target.params_mut(), self.online.params(), tau);
+    }
+}
+
+impl Trained<Critic> {
+    /// One Adam step of the critics on J = `coefficient` · Σ_c 1/N Σ w (Q_c(s, a) − y)²
+    /// over the batch (see [`CriticError`]), the gradient written out
+    /// ([`Critic::backward`]); δ and J stay in `error`.
+    pub fn fit(&mut self, batch: &Batch, y: &[f32], coefficient: f32, pass: &mut Pass, error: &mut CriticError) {
+        self.online.q(&batch.obs, &batch.actions, batch.len(), pass);
+        error.compute(pass.output(), y, &batch.weights, coefficient);
+        self.online.backward(pass, &error.grad, &mut self.grad);
+        self.step();
     }
 }
 
@@ -155,6 +168,32 @@ impl ActorCritic {
         let mut action = Vec::new();
         self.action.squash(&mean, &mut action);
         action
+    }
+}
+
+impl ActorCritic {
+    /// μ'(s') of the target actor for `rows` observations, squashed into the
+    /// action bounds, into `actions`.
+    pub fn target_actions(&self, s2: &[f32], rows: usize, pass: &mut Pass, actions: &mut Vec<f32>) {
+        pass.set_input(s2, rows);
+        self.actor.target().forward(pass, 1);
+        self.action.squash(pass.output(), actions);
+    }
+
+    /// One Adam step of a deterministic actor on J = −1/N Σ Q_1(s, μ(s)) over
+    /// `rows` observations `s` ([`losses::deterministic_policy_step`]); returns J.
+    pub fn deterministic_policy_step(&mut self, s: &[f32], rows: usize, work: &mut PolicyWork) -> f64 {
+        let ActorCritic { actor, critic, action, .. } = self;
+        let loss =
+            losses::deterministic_policy_step(&actor.online, &critic.online, s, rows, action, work, &mut actor.grad);
+        actor.step();
+        loss
+    }
+
+    /// soft_update of both targets: θ' ← τθ + (1 − τ)θ'.
+    pub fn soft_update(&mut self, tau: f64) {
+        self.actor.soft_update(tau);
+        self.critic.soft_update(tau);
     }
 }
 

@@ -113,38 +113,22 @@ impl Agent for Ddpg {
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
-        let (s, a, s2, n) = (&batch.obs, &batch.actions, &batch.next_obs, batch.len());
-        let ActorCritic { actor, critic, action, .. } = &mut self.nets;
+        let (s, s2, n) = (&batch.obs, &batch.next_obs, batch.len());
         let w = &mut self.work;
 
         // y = r + γ(1 − d) Q'(s', μ'(s'))   (the minimum over Q' with more than one critic)
-        w.target.set_input(s2, n);
-        actor.target().forward(&mut w.target, 1);
-        action.squash(w.target.output(), &mut w.next_actions);
-        critic.target().min_q(s2, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        self.nets.target_actions(s2, n, &mut w.target, &mut w.next_actions);
+        self.nets.critic.target().min_q(s2, &w.next_actions, n, &mut w.target, &mut w.next_q);
         losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
 
         // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: Critic::backward).
-        critic.online.q(s, a, n, &mut w.critic);
-        w.error.compute(w.critic.output(), &w.y, &batch.weights, 1.0);
-        critic.online.backward(&mut w.critic, &w.error.grad, &mut critic.grad);
-        critic.step();
+        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error);
 
         // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: losses::deterministic_policy_step).
-        let actor_loss = losses::deterministic_policy_step(
-            &actor.online,
-            &critic.online,
-            s,
-            n,
-            action,
-            &mut w.policy,
-            &mut actor.grad,
-        );
-        actor.step();
+        let actor_loss = self.nets.deterministic_policy_step(s, n, &mut w.policy);
 
         // soft_update: θ' ← τθ + (1 − τ)θ'
-        actor.soft_update(self.tau);
-        critic.soft_update(self.tau);
+        self.nets.soft_update(self.tau);
 
         out.metrics.clear();
         out.metrics.extend([Some(w.error.loss), Some(actor_loss)]);

@@ -213,7 +213,7 @@ impl Agent for Sac {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let (s, a, n) = (&batch.obs, &batch.actions, batch.len());
+        let (s, n) = (&batch.obs, batch.len());
         noise::standard_normal(n * self.act_dim, rng, &mut self.work.xi_next);
         noise::standard_normal(n * self.act_dim, rng, &mut self.work.xi);
         let alpha = self.alpha();
@@ -225,11 +225,8 @@ impl Agent for Sac {
 
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
         self.target(batch, alpha);
-        let (critic, w) = (&mut self.nets.critic, &mut self.work);
-        critic.online.q(s, a, n, &mut w.critic);
-        w.error.compute(w.critic.output(), &w.y, &batch.weights, 0.5);
-        critic.online.backward(&mut w.critic, &w.error.grad, &mut critic.grad);
-        critic.step();
+        let w = &mut self.work;
+        self.nets.critic.fit(batch, &w.y, 0.5, &mut w.critic, &mut w.error);
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
         let pi_loss = self.policy_step(s, alpha);

@@ -88,16 +88,14 @@ impl Td3 {
     fn target(&mut self, batch: &Batch, xi: &[f32]) {
         let n = batch.len();
         let (low, high, k) = (&self.bounds.low, &self.bounds.high, self.bounds.low.len());
-        let ActorCritic { actor, critic, action, .. } = &self.nets;
         let w = &mut self.work;
-        w.target.set_input(&batch.next_obs, n);
-        actor.target().forward(&mut w.target, 1);
-        action.squash(w.target.output(), &mut w.next_actions);
+        self.nets.target_actions(&batch.next_obs, n, &mut w.target, &mut w.next_actions);
+        let action_scale = &self.nets.action.action_scale;
         for (i, a) in w.next_actions.iter_mut().enumerate() {
-            let eps = self.smoothing.noise(xi[i], action.action_scale[i % k]);
+            let eps = self.smoothing.noise(xi[i], action_scale[i % k]);
             *a = (*a + eps).max(low[i % k]).min(high[i % k]);
         }
-        critic.target().min_q(&batch.next_obs, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        self.nets.critic.target().min_q(&batch.next_obs, &w.next_actions, n, &mut w.target, &mut w.next_q);
         losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
     }
 }
@@ -156,37 +154,22 @@ impl Agent for Td3 {
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
-        let (s, a, n) = (&batch.obs, &batch.actions, batch.len());
+        let n = batch.len();
         let mut xi = std::mem::take(&mut self.work.xi);
         noise::standard_normal(n * self.bounds.low.len(), rng, &mut xi);
         self.target(batch, &xi);
         self.work.xi = xi;
 
         // Every critic: L = Σ_i 1/N Σ w (y − Q_i(s, a))², the gradient written out (Critic::backward).
-        let ActorCritic { actor, critic, action, .. } = &mut self.nets;
         let w = &mut self.work;
-        critic.online.q(s, a, n, &mut w.critic);
-        w.error.compute(w.critic.output(), &w.y, &batch.weights, 1.0);
-        critic.online.backward(&mut w.critic, &w.error.grad, &mut critic.grad);
-        critic.step();
+        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error);
         self.updates += 1;
 
         let mut actor_loss = None;
         if self.updates % self.policy_delay == 0 {
             // −1/N Σ Q1(s, π(s)), the chain rule written out (losses::deterministic_policy_step).
-            let loss = losses::deterministic_policy_step(
-                &actor.online,
-                &critic.online,
-                s,
-                n,
-                action,
-                &mut w.policy,
-                &mut actor.grad,
-            );
-            actor.step();
-            actor.soft_update(self.tau);
-            critic.soft_update(self.tau);
-            actor_loss = Some(loss);
+            actor_loss = Some(self.nets.deterministic_policy_step(&batch.obs, n, &mut w.policy));
+            self.nets.soft_update(self.tau);
         }
 
         out.metrics.clear();

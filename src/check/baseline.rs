@@ -9,7 +9,7 @@
 
 use super::Options;
 use crate::stats::{self, robust, Metric, Summary, BOOTSTRAP_REPS, BOOTSTRAP_SEED};
-use crate::store::{self, Status};
+use crate::store;
 use crate::{provenance, rng, Error};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -301,7 +301,7 @@ pub fn write(dir: &Path, path: &Path, options: &Options, force: bool) -> Result<
         std::fs::create_dir_all(parent).map_err(|source| Error::Io { path: parent.to_owned(), source })?;
     }
     store::write_atomic(path, json.as_bytes())?;
-    let not_complete = summary.runs.iter().filter(|r| r.info.as_ref().is_none_or(|i| i.status != Status::Completed));
+    let not_complete = summary.runs.iter().filter(|r| !r.is_done());
     let unscored = not_complete.filter(|r| r.score.is_none()).count();
     if unscored > 0 {
         eprintln!("rlsweep: warning: {unscored} planned run(s) are not finished (or have no score) and are not in the baseline");

@@ -6,9 +6,9 @@
 use super::figures::{metric_sections, Figure};
 use super::labels::{config_label, shown_values};
 use super::Provenance;
-use crate::exec::short;
+use crate::spec::short_id;
 use crate::stats::Summary;
-use crate::store::Status;
+use crate::store::{RunState, Status};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -48,9 +48,9 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     if !s.sweep.description.is_empty() {
         let _ = writeln!(h, "<p>{}</p>", esc(&s.sweep.description));
     }
-    let done = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).count();
-    let failed = s.runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
-    let corrupt = s.runs.iter().filter(|r| r.corrupt.is_some()).count();
+    let done = s.runs.iter().filter(|r| r.is_done()).count();
+    let failed = s.runs.iter().filter(|r| r.is_failed()).count();
+    let corrupt = s.runs.iter().filter(|r| r.corrupt().is_some()).count();
     let _ = writeln!(
         h,
         "<p class=\"muted\">{} runs planned: {done} complete, {failed} failed, {}{} not run. Final return of a run = {}.</p>",
@@ -480,16 +480,14 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, Strin
 fn run_list(h: &mut String, s: &Summary) {
     h.push_str("<h2 id=\"runs\">Runs</h2>\n<table id=\"runs-table\"><tr><th class=\"l\">id</th><th class=\"l\">configuration</th><th>seed</th><th class=\"l\">status</th><th>duration</th><th>final return</th><th class=\"l\">files</th></tr>\n");
     for r in &s.runs {
-        let (status, duration) = match &r.info {
-            Some(i) if i.status == Status::Completed => ("completed".to_owned(), hms(i.duration_s)),
-            Some(i) => (format!("failed: {}", i.reason.clone().unwrap_or_default()), hms(i.duration_s)),
-            None => match &r.corrupt {
-                Some(reason) => (format!("corrupt: {reason}"), "—".to_owned()),
-                None => ("not run".to_owned(), "—".to_owned()),
-            },
+        let (status, duration) = match &r.state {
+            RunState::Done(i) => ("completed".to_owned(), hms(i.duration_s)),
+            RunState::Failed(i) => (format!("failed: {}", i.reason.clone().unwrap_or_default()), hms(i.duration_s)),
+            RunState::Corrupt(reason) => (format!("corrupt: {reason}"), "—".to_owned()),
+            _ => ("not run".to_owned(), "—".to_owned()),
         };
         let id = &r.planned.id;
-        let files = if r.info.is_some() || r.corrupt.is_some() {
+        let files = if r.info().is_some() || r.corrupt().is_some() {
             format!("<a href=\"runs/{id}/episodes.csv\">episodes.csv</a> <a href=\"runs/{id}/tests.csv\">tests.csv</a> <a href=\"runs/{id}/run.json\">run.json</a>")
         } else {
             String::new()
@@ -497,7 +495,7 @@ fn run_list(h: &mut String, s: &Summary) {
         let _ = writeln!(
             h,
             "<tr><td class=\"l\"><code title=\"{id}\">{}</code></td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{duration}</td><td>{}</td><td class=\"l\">{files}</td></tr>",
-            short(id),
+            short_id(id),
             esc(&config_label(&r.planned.config)),
             r.planned.seed,
             esc(&status),
@@ -511,7 +509,7 @@ fn run_list(h: &mut String, s: &Summary) {
 /// version than this rlsweep computes (their bytes may differ from a re-run).
 fn stale_note(h: &mut String, s: &Summary) {
     let mut stale: BTreeMap<u32, usize> = BTreeMap::new();
-    for info in s.runs.iter().filter_map(|r| r.info.as_ref()) {
+    for info in s.runs.iter().filter_map(|r| r.info()) {
         if info.status == Status::Completed && info.versions.trajectory != crate::spec::TRAJECTORY_VERSION {
             *stale.entry(info.versions.trajectory).or_default() += 1;
         }

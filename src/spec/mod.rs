@@ -88,6 +88,11 @@ pub fn run_id(spec: &RunSpec) -> String {
     format!("{:x}", hasher.finalize())
 }
 
+/// The first 12 hex digits of a run id, as shown in listings.
+pub fn short_id(id: &str) -> &str {
+    &id[..id.len().min(12)]
+}
+
 /// Reads a RunSpec from a `.json` file, or from YAML (any other extension).
 /// Errors name the file, line and column.
 pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {

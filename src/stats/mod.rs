@@ -9,10 +9,10 @@ pub mod robust;
 pub mod step_grid;
 
 use crate::error::Error;
-use crate::integrity::{self, Stored};
+use crate::integrity;
 use crate::rng;
 use crate::spec::sweep::{PlannedRun, Sweep};
-use crate::store::{self, RunInfo, Status};
+use crate::store::{self, RunInfo, RunState};
 use aggregate::{Aggregate, Source};
 use robust::Estimate;
 use std::collections::BTreeMap;
@@ -80,15 +80,38 @@ impl Metric {
 pub struct StoredRun {
     /// What the plan says of it.
     pub planned: PlannedRun,
-    /// Its run.json, if it has finished (completed or failed) and its files are intact.
-    pub info: Option<RunInfo>,
-    /// Why its run folder cannot be trusted, when it is corrupt (then `info` is `None`).
-    pub corrupt: Option<String>,
+    /// What its run folder holds ([`store::stored`]: done, failed, corrupt or todo).
+    pub state: RunState,
     /// Its final return (completed runs only).
     pub final_return: Option<f64>,
     /// What it counts as in the all-runs statistics: its final return when
     /// completed, [`FAILED_RUN_SCORE`] when failed; `None` when not finished.
     pub score: Option<f64>,
+}
+
+impl StoredRun {
+    /// Its run.json, if it has finished (completed or failed) and its files are intact.
+    pub fn info(&self) -> Option<&RunInfo> {
+        self.state.info()
+    }
+
+    /// Completed, its files intact.
+    pub fn is_done(&self) -> bool {
+        matches!(self.state, RunState::Done(_))
+    }
+
+    /// Failed, its files intact.
+    pub fn is_failed(&self) -> bool {
+        matches!(self.state, RunState::Failed(_))
+    }
+
+    /// Why its run folder cannot be trusted, when it is corrupt.
+    pub fn corrupt(&self) -> Option<&str> {
+        match &self.state {
+            RunState::Corrupt(reason) => Some(reason),
+            _ => None,
+        }
+    }
 }
 
 /// Final-return statistics of one configuration.
@@ -213,17 +236,9 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     let mut runs: Vec<StoredRun> = sweep
         .runs
         .iter()
-        .map(|r| {
-            let (info, corrupt) = match integrity::inspect(dir, &r.id) {
-                Stored::Intact(info) => (Some(info), None),
-                Stored::Corrupt(reason) => (None, Some(reason)),
-                Stored::Absent => (None, None),
-            };
-            StoredRun { planned: r.clone(), info, corrupt, final_return: None, score: None }
-        })
+        .map(|r| StoredRun { planned: r.clone(), state: store::stored(dir, &r.id), final_return: None, score: None })
         .collect();
-    let complete: Vec<&StoredRun> =
-        runs.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Completed)).collect();
+    let complete: Vec<&StoredRun> = runs.iter().filter(|r| r.is_done()).collect();
     let paths: Vec<(PathBuf, PathBuf)> = complete
         .iter()
         .map(|r| {
@@ -313,8 +328,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         .map(|(key, label)| {
             let of_config: Vec<&StoredRun> = runs.iter().filter(|r| r.planned.config_key == key).collect();
             let finals: Vec<f64> = of_config.iter().filter_map(|r| r.final_return).collect();
-            let failed =
-                of_config.iter().filter(|r| r.info.as_ref().is_some_and(|i| i.status == Status::Failed)).count();
+            let failed = of_config.iter().filter(|r| r.is_failed()).count();
             let nan = Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN };
             let any = !finals.is_empty();
             let scores: Vec<f64> = of_config.iter().filter_map(|r| r.score).collect();
@@ -457,14 +471,14 @@ impl ConfigStats {
 /// A failed run of an environment on which no run has a finite test phase
 /// keeps no score (it stays out of the statistics, as it did before).
 fn score_failed_runs(dir: &Path, runs: &mut [StoredRun]) -> Result<(), Error> {
-    let failed = |r: &StoredRun| r.info.as_ref().is_some_and(|i| i.status == Status::Failed);
+    let failed = |r: &StoredRun| r.is_failed();
     if !runs.iter().any(failed) {
         return Ok(());
     }
     let finished: Vec<(usize, PathBuf)> = runs
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.info.is_some())
+        .filter(|(_, r)| r.info().is_some())
         .map(|(i, r)| (i, store::run_dir(dir, &r.planned.id).join(store::TESTS_CSV)))
         .collect();
     for (i, tests) in &finished {
@@ -492,14 +506,14 @@ fn score_failed_runs(dir: &Path, runs: &mut [StoredRun]) -> Result<(), Error> {
 
 /// The corrupt runs of a summary, as `id: reason`.
 pub fn corrupt_runs(s: &Summary) -> Vec<String> {
-    s.runs.iter().filter_map(|r| r.corrupt.as_ref().map(|reason| format!("{}: {reason}", r.planned.id))).collect()
+    s.runs.iter().filter_map(|r| r.corrupt().map(|reason| format!("{}: {reason}", r.planned.id))).collect()
 }
 
 fn durations(runs: &[StoredRun]) -> (Vec<Durations>, f64, f64) {
     let mut groups: BTreeMap<(String, String, String), Vec<f64>> = BTreeMap::new();
     let (mut first, mut last) = (None::<std::time::SystemTime>, None::<std::time::SystemTime>);
     for r in runs {
-        let Some(info) = r.info.as_ref().filter(|i| i.status == Status::Completed) else {
+        let RunState::Done(info) = &r.state else {
             continue;
         };
         let s = &r.planned.spec;
@@ -589,11 +603,11 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
     }
     let mut finals = String::from("run_id,config_key,config,seed,status,final_return,score\n");
     for r in &s.runs {
-        let status = match &r.info {
-            Some(i) if i.status == Status::Completed => "completed",
-            Some(_) => "failed",
-            None if r.corrupt.is_some() => "corrupt",
-            None => "missing",
+        let status = match &r.state {
+            RunState::Done(_) => "completed",
+            RunState::Failed(_) => "failed",
+            RunState::Corrupt(_) => "corrupt",
+            _ => "missing",
         };
         let _ = writeln!(
             finals,

@@ -27,13 +27,13 @@ commands:
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
                         re-run)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
-  learn NAME            a long learning check (tests/learn.rs), e.g. `learn ddpg-pendulum`
+  learn NAME            a long learning check (tests/it/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
   provision             only provision libtorch and print where it is
   slurm up|down         start (installing it once) or stop a one-node Slurm on 127.0.0.1 for the tests
 ";
 
-/// The learning checks of tests/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
+/// The learning checks of tests/it/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
 const LEARN_CHECKS: [&str; 4] = ["ddpg-pendulum", "sac-pendulum", "sac-autotune-pendulum", "td3-pendulum"];
 
 fn main() -> ExitCode {
@@ -103,7 +103,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 bail!("unknown learning check `{name}`; valid choices: {}", LEARN_CHECKS.join(", "));
             }
             libtorch::provision(&root)?;
-            let test = name.replace('-', "_");
+            let test = format!("learn::{}", name.replace('-', "_"));
             cargo(
                 &root,
                 &[
@@ -111,7 +111,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
                     "--workspace",
                     "--release",
                     "--test",
-                    "learn",
+                    "it",
                     "--",
                     "--ignored",
                     "--exact",
@@ -134,7 +134,8 @@ fn run(args: &[String]) -> Result<ExitCode> {
                     "--workspace",
                     "--release",
                     "--test",
-                    "fuzz_sweep",
+                    "it",
+                    "fuzz_sweep::",
                     "--",
                     "--nocapture",
                     "--test-threads",

@@ -5,8 +5,13 @@
 /// libtorch aligns its tensors.
 const LINE: usize = 16;
 
-/// `len` floats, zero-initialised, whose first element is 64-byte aligned.
-#[derive(Debug)]
+/// A growable `f32` buffer whose first element is always 64-byte aligned.
+///
+/// MKL's `sgemm` may round differently for operands of different alignment,
+/// so every operand of a product lives in one of these: the same shapes give
+/// the same alignments, hence the same bits, in every process (a run resumed
+/// from a checkpoint included), whatever the heap's history.
+#[derive(Debug, Default)]
 pub struct Buffer {
     data: Vec<f32>,
     start: usize,
@@ -16,16 +21,16 @@ pub struct Buffer {
 impl Buffer {
     /// `len` zeros.
     pub fn zeros(len: usize) -> Self {
-        let data = vec![0.0f32; len + LINE];
-        let misalignment = (data.as_ptr() as usize / std::mem::size_of::<f32>()) % LINE;
-        let start = (LINE - misalignment) % LINE;
-        Buffer { data, start, len }
+        let mut b = Buffer::default();
+        b.reserve(len);
+        b.len = len;
+        b
     }
 
     /// A buffer holding a copy of `values`.
     pub fn from_slice(values: &[f32]) -> Self {
-        let mut b = Buffer::zeros(values.len());
-        b.copy_from_slice(values);
+        let mut b = Buffer::default();
+        b.extend_from_slice(values);
         b
     }
 
@@ -33,6 +38,41 @@ impl Buffer {
     /// (where the next tensor of a buffer goes).
     pub fn next_offset(offset: usize, len: usize) -> usize {
         (offset + len).div_ceil(LINE) * LINE
+    }
+
+    /// Room for `len` floats from the start, the values kept; a new
+    /// allocation (twice the size, aligned) only when they do not fit.
+    fn reserve(&mut self, len: usize) {
+        if self.start + len <= self.data.len() {
+            return;
+        }
+        let data = vec![0.0f32; 2 * len + LINE];
+        let misalignment = (data.as_ptr() as usize / std::mem::size_of::<f32>()) % LINE;
+        let start = (LINE - misalignment) % LINE;
+        let mut grown = Buffer { data, start, len: self.len };
+        grown.data[start..start + self.len].copy_from_slice(self);
+        *self = grown;
+    }
+
+    /// Empties the buffer (keeping its allocation).
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Appends `values`.
+    pub fn extend_from_slice(&mut self, values: &[f32]) {
+        let end = self.len + values.len();
+        self.reserve(end);
+        self.data[self.start + self.len..self.start + end].copy_from_slice(values);
+        self.len = end;
+    }
+
+    /// The buffer at `len` floats, for outputs that are only written: the
+    /// values are whatever it held (zeros where it grew).
+    pub fn sized(&mut self, len: usize) -> &mut [f32] {
+        self.reserve(len);
+        self.len = len;
+        self
     }
 }
 
@@ -67,6 +107,20 @@ pub fn sized(buf: &mut Vec<f32>, len: usize) -> &mut [f32] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_growing_buffer_stays_aligned_and_keeps_its_values() {
+        let mut b = Buffer::default();
+        for k in 0..1000 {
+            b.extend_from_slice(&[k as f32]);
+            assert_eq!(b.as_ptr() as usize % 64, 0);
+        }
+        assert!(b.iter().enumerate().all(|(k, &x)| x == k as f32));
+        b.clear();
+        assert!(b.is_empty());
+        assert_eq!(b.sized(3000).len(), 3000);
+        assert_eq!(b.as_ptr() as usize % 64, 0);
+    }
 
     #[test]
     fn buffers_are_aligned_zeroed_and_copied() {

@@ -75,7 +75,7 @@ impl Dense {
     /// y_c = h_c W_cᵀ + b_c for the first `members` members, `rows` rows
     /// each (h: members × rows × in, y: members × rows × out): b copied into
     /// every row, then one product accumulated onto it (as libtorch's `addmm`).
-    pub fn forward(&self, theta: &[f32], h: &[f32], rows: usize, members: usize, y: &mut Vec<f32>) {
+    pub fn forward(&self, theta: &[f32], h: &[f32], rows: usize, members: usize, y: &mut Buffer) {
         let (i, o) = (self.inputs, self.outputs);
         y.clear();
         for c in 0..members {
@@ -90,9 +90,9 @@ impl Dense {
     }
 
     /// ∂L/∂h_c = g_c W_c for g = ∂L/∂y (members × rows × out) into `dx`.
-    pub fn input_grad(&self, theta: &[f32], g: &[f32], rows: usize, members: usize, dx: &mut Vec<f32>) {
+    pub fn input_grad(&self, theta: &[f32], g: &[f32], rows: usize, members: usize, dx: &mut Buffer) {
         let (i, o) = (self.inputs, self.outputs);
-        let dx = super::buffer::sized(dx, members * rows * i);
+        let dx = dx.sized(members * rows * i);
         for (c, dx) in dx.chunks_exact_mut(rows * i).enumerate() {
             let transposed = self.layout == Layout::InOut;
             gemm(false, transposed, (rows, i, o), 1.0, &g[c * rows * o..], self.weight(theta, c), 0.0, dx);

@@ -114,7 +114,7 @@ impl Mlp {
         assert!(members >= 1 && members <= self.members, "members 1..={}", self.members);
         let last = self.layers.len() - 1;
         if pass.inputs.len() < self.layers.len() {
-            pass.inputs.resize_with(self.layers.len(), Vec::new);
+            pass.inputs.resize_with(self.layers.len(), Buffer::default);
         }
         pass.members = members;
         for (k, layer) in self.layers.iter().enumerate() {
@@ -169,18 +169,19 @@ impl Mlp {
 
 /// A forward pass kept for its backward pass, and the backward pass's
 /// scratch: buffers reused from update to update (they grow to the largest
-/// batch seen, then nothing is allocated). Row-major; an ensemble's buffers
-/// hold the members' matrices one after the other.
+/// batch seen, then nothing is allocated), aligned as [`Buffer`] says why.
+/// Row-major; an ensemble's buffers hold the members' matrices one after the
+/// other.
 #[derive(Debug, Default)]
 pub struct Pass {
     /// The input of every layer (after the previous layer's activation).
-    inputs: Vec<Vec<f32>>,
+    inputs: Vec<Buffer>,
     /// The network's output.
-    output: Vec<f32>,
+    output: Buffer,
     rows: usize,
     members: usize,
-    grad: Vec<f32>,
-    grad_in: Vec<f32>,
+    grad: Buffer,
+    grad_in: Buffer,
 }
 
 impl Pass {
@@ -210,9 +211,9 @@ impl Pass {
         }
     }
 
-    fn input_buffer(&mut self, rows: usize) -> &mut Vec<f32> {
+    fn input_buffer(&mut self, rows: usize) -> &mut Buffer {
         if self.inputs.is_empty() {
-            self.inputs.push(Vec::new());
+            self.inputs.push(Buffer::default());
         }
         self.rows = rows;
         let input = &mut self.inputs[0];

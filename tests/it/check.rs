@@ -2,7 +2,7 @@
 //! `rlsweep` binary: real smoke sweeps for the check's verdicts, synthetic
 //! folders (no training) for corrupt and malformed inputs.
 
-mod common;
+use crate::common;
 
 use common::{learning_curves, synthetic_folder, Synthetic};
 use std::path::{Path, PathBuf};

@@ -1,9 +1,5 @@
-//! Helpers shared by the integration tests: sweep folders with synthetic runs
-//! (no training), written through the real store.
-
-#![allow(dead_code)]
-
-pub mod tfrecord;
+//! Helpers of rlsweep's integration tests and benchmarks: sweep folders with
+//! synthetic runs (no training), written through the real store.
 
 use rlsweep::spec::sweep::parse_sweep;
 use rlsweep::store::{self, Times};

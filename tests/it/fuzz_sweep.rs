@@ -9,7 +9,7 @@
 //!
 //! The default suite runs a few hundred cases of each. For a long run, set a
 //! time budget: `cargo xtask fuzz 600` (= `RLSWEEP_FUZZ_SECONDS=600 cargo test
-//! --release --test fuzz_sweep -- --nocapture`).
+//! --release --test it fuzz_sweep:: -- --nocapture`).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};

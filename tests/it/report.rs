@@ -1,7 +1,7 @@
 //! The report: aggregates against hand-computed values on a fixture (3 + 2
 //! runs × 5 episodes), reproducibility of the summary, and the files written.
 
-mod common;
+use crate::common;
 
 use common::{synthetic_folder, Synthetic};
 use std::collections::BTreeMap;

@@ -7,7 +7,7 @@
 //! CRC-32C), and, when Python has torch, gymnasium and tensorboard, against
 //! the files `torch.utils.tensorboard` writes.
 
-mod common;
+use crate::common;
 
 use common::tfrecord::{record, Event, Summary, TensorProto, Value};
 use std::collections::BTreeMap;

@@ -10,7 +10,7 @@
 //! RLSWEEP_REQUIRE_BROWSER=1, so there the test cannot be skipped; under a
 //! plain `cargo test` without chromium it says so and passes.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! `crc` crate's CRC-32/ISCSI for the record checksums and `prost`-derived
 //! messages written from tensorflow's event.proto / summary.proto.
 
-mod common;
+use crate::common;
 
 use common::tfrecord::records;
 use std::collections::BTreeMap;

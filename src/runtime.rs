@@ -1,6 +1,10 @@
 //! Process-wide set-up that every command needs before any tensor exists.
 
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::Once;
+
+/// Threads of the matrix products ([`set_threads`]); 1 unless a Slurm task has more CPUs.
+static THREADS: AtomicI32 = AtomicI32::new(1);
 
 /// Bytes above which glibc malloc serves a request with mmap. Raised so the
 /// many mid-sized tensors of an update are recycled from the heap instead of
@@ -28,7 +32,19 @@ pub fn init() {
 /// them all). More than one thread may change the low bits of results: run
 /// ids do not record it, so keep 1 where byte-identical CSVs matter.
 pub fn set_threads(threads: usize) {
-    tch::set_num_threads(threads.clamp(1, 1024) as i32);
+    let threads = threads.clamp(1, 1024) as i32;
+    THREADS.store(threads, Ordering::Relaxed);
+    tch::set_num_threads(threads);
+}
+
+/// Gives this thread the process's thread count ([`set_threads`], 1 by
+/// default) for the BLAS products. OpenMP keeps the count per thread, so a
+/// thread that never set it splits a large product over every core, and a
+/// product split differently rounds differently: the same run trained on a
+/// pool thread and on the main thread would differ in the last bits.
+/// [`crate::train`] calls it on the thread of each run.
+pub fn init_thread() {
+    tch::set_num_threads(THREADS.load(Ordering::Relaxed));
 }
 
 /// Makes this thread's floating-point unit flush subnormal results to zero and

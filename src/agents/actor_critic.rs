@@ -108,6 +108,11 @@ impl<N: Network> Persist for Trained<N> {
     }
 }
 
+/// Bound of the uniform init of the last layer of a deterministic actor and
+/// its critics (DDPG paper, §7; TD3 keeps it), so that initial outputs are
+/// near zero.
+pub const FINAL_LAYER_INIT: f64 = 3e-3;
+
 /// The networks of an actor-critic agent, as [`ActorCritic::new`] builds them.
 pub struct Shape {
     /// Outputs of the actor per action dimension (1: a deterministic action,
@@ -119,6 +124,19 @@ pub struct Shape {
     pub final_bound: f64,
     /// Whether the actor has a target copy (DDPG, TD3; SAC's has none).
     pub actor_target: bool,
+}
+
+impl Shape {
+    /// DDPG's and TD3's: a deterministic actor with a target, `spec.critics()`
+    /// critics, last layers U(±[`FINAL_LAYER_INIT`]).
+    pub fn deterministic(spec: &RunSpec) -> Self {
+        Shape {
+            actor_outputs_per_action: 1,
+            critics: spec.critics(),
+            final_bound: FINAL_LAYER_INIT,
+            actor_target: true,
+        }
+    }
 }
 
 /// An actor and a critic ensemble with their optimisers and targets.

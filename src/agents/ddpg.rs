@@ -29,10 +29,6 @@ use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, RunSpec};
 
-/// Bound of the uniform init of the last layer of actor and critic (paper,
-/// §7), so that initial outputs are near zero. TD3 keeps it.
-pub const FINAL_LAYER_INIT: f64 = 3e-3;
-
 /// A DDPG agent: networks, optimisers, exploration noise.
 pub struct Ddpg {
     pub(super) nets: ActorCritic,
@@ -60,14 +56,8 @@ struct Work {
 impl Ddpg {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
-        let shape = Shape {
-            actor_outputs_per_action: 1,
-            critics: spec.critics(),
-            final_bound: FINAL_LAYER_INIT,
-            actor_target: true,
-        };
         Ddpg {
-            nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),
+            nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::deterministic(spec), init_rng),
             noise: OrnsteinUhlenbeck::new(&spec.ou, bounds.low.len()),
             bounds,
             discount: spec.discount,

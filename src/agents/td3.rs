@@ -22,7 +22,6 @@
 //! [`Critic::backward`]: super::nn::Critic::backward
 
 use super::actor_critic::{ActorCritic, Shape};
-use super::ddpg::FINAL_LAYER_INIT;
 use super::nn::losses::{self, CriticError, PolicyWork};
 use super::nn::Pass;
 use super::noise::{self, Gaussian};
@@ -63,14 +62,8 @@ struct Work {
 impl Td3 {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
-        let shape = Shape {
-            actor_outputs_per_action: 1,
-            critics: spec.critics(),
-            final_bound: FINAL_LAYER_INIT,
-            actor_target: true,
-        };
         Td3 {
-            nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),
+            nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::deterministic(spec), init_rng),
             bounds,
             discount: spec.discount,
             tau: spec.soft_target_tau,

@@ -77,15 +77,15 @@ impl Td3 {
     }
 
     /// y = r + γ(1 − d) min_i Q'_i(s', clip(π'(s') + ε, bounds)) into the
-    /// work's `y`, with ξ for ε given.
-    fn target(&mut self, batch: &Batch, xi: &[f32]) {
+    /// work's `y`, with the work's ξ for ε.
+    fn target(&mut self, batch: &Batch) {
         let n = batch.len();
         let (low, high, k) = (&self.bounds.low, &self.bounds.high, self.bounds.low.len());
         let w = &mut self.work;
         self.nets.target_actions(&batch.next_obs, n, &mut w.target, &mut w.next_actions);
         let action_scale = &self.nets.action.action_scale;
         for (i, a) in w.next_actions.iter_mut().enumerate() {
-            let eps = self.smoothing.noise(xi[i], action_scale[i % k]);
+            let eps = self.smoothing.noise(w.xi[i], action_scale[i % k]);
             *a = (*a + eps).max(low[i % k]).min(high[i % k]);
         }
         self.nets.critic.target().min_q(&batch.next_obs, &w.next_actions, n, &mut w.target, &mut w.next_q);
@@ -148,10 +148,8 @@ impl Agent for Td3 {
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {
         let n = batch.len();
-        let mut xi = std::mem::take(&mut self.work.xi);
-        noise::standard_normal(n * self.bounds.low.len(), rng, &mut xi);
-        self.target(batch, &xi);
-        self.work.xi = xi;
+        noise::standard_normal(n * self.bounds.low.len(), rng, &mut self.work.xi);
+        self.target(batch);
 
         // Every critic: L = Σ_i 1/N Σ w (y − Q_i(s, a))², the gradient written out (Critic::backward).
         let w = &mut self.work;
@@ -199,7 +197,8 @@ mod tests {
         let mut agent = agent(&spec);
         let batch = fixed_batch();
         let xi = [0.3f32, -7.0, 2.5];
-        agent.target(&batch, &xi);
+        agent.work.xi = xi.to_vec();
+        agent.target(&batch);
         let y = agent.work.y.clone();
         let actor_t = layers(agent.nets.actor.target());
         let critic_t = agent.nets.critic.target();

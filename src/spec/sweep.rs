@@ -773,6 +773,7 @@ fn leaf_fields() -> Vec<String> {
     }
     // Fields absent from the default's JSON.
     out.push("target_entropy".into());
+    out.push("critics".into());
     out.push("clip_exploration".into());
     out.sort();
     out

@@ -1,0 +1,4 @@
+name: x
+params:
+  critics: 0
+# expect: 3:12: critics must be at least 1

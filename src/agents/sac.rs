@@ -32,7 +32,7 @@
 use super::actor_critic::{ActorCritic, Shape};
 use super::nn::losses::CriticError;
 use super::nn::squashed_gaussian::{self, Draws};
-use super::nn::{default_bound, Adam, MinWork, Pass};
+use super::nn::{default_bound, Adam, Buffer, MinWork, Pass};
 use super::noise;
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
@@ -72,7 +72,7 @@ struct Work {
     min: MinWork,
     min_q: Vec<f32>,
     dq_da: Vec<f32>,
-    grad_out: Vec<f32>,
+    grad_out: Buffer,
 }
 
 impl Sac {

@@ -104,21 +104,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             libtorch::provision(&root)?;
             let test = format!("learn::{}", name.replace('-', "_"));
-            cargo(
-                &root,
-                &[
-                    "test",
-                    "--workspace",
-                    "--release",
-                    "--test",
-                    "it",
-                    "--",
-                    "--ignored",
-                    "--exact",
-                    "--nocapture",
-                    &test,
-                ],
-            )
+            cargo(&root, &[&TEST_IT[..], &["--", "--ignored", "--exact", "--nocapture", &test]].concat())
         }
         "fuzz" => {
             let seconds = args.get(1).map(String::as_str).unwrap_or("600");
@@ -127,21 +113,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
             }
             libtorch::provision(&root)?;
             std::env::set_var("RLSWEEP_FUZZ_SECONDS", seconds);
-            cargo(
-                &root,
-                &[
-                    "test",
-                    "--workspace",
-                    "--release",
-                    "--test",
-                    "it",
-                    "fuzz_sweep::",
-                    "--",
-                    "--nocapture",
-                    "--test-threads",
-                    "1",
-                ],
-            )
+            cargo(&root, &[&TEST_IT[..], &["fuzz_sweep::", "--", "--nocapture", "--test-threads", "1"]].concat())
         }
         "sweep" => {
             if args.len() < 2 {
@@ -230,6 +202,9 @@ fn workspace_root() -> PathBuf {
 /// unify features with rlsweep's), so after `cargo xtask test` this build
 /// finds every dependency fresh; without it the polars tree is rebuilt
 /// (about 10 minutes on 2 cores).
+/// `cargo test` of the integration-test binary (tests/it/), as `cargo xtask test` builds it.
+const TEST_IT: [&str; 5] = ["test", "--workspace", "--release", "--test", "it"];
+
 pub(crate) const BUILD_RLSWEEP: [&str; 5] = ["build", "--release", "--workspace", "--bin", "rlsweep"];
 
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {

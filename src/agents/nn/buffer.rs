@@ -95,15 +95,6 @@ impl std::ops::DerefMut for Buffer {
     }
 }
 
-/// `buf` resized to `len` floats (growing only the first time a size is
-/// seen); the values are whatever it held: for outputs that are only written.
-pub fn sized(buf: &mut Vec<f32>, len: usize) -> &mut [f32] {
-    if buf.len() != len {
-        buf.resize(len, 0.0);
-    }
-    buf
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -117,7 +117,7 @@ impl Critic {
         let members = self.members();
         self.q(s, a, rows, pass);
         min.clear();
-        super::buffer::sized(&mut work.grad_q, members * rows);
+        work.grad_q.sized(members * rows);
         work.weights.resize(members, 0.0);
         for i in 0..rows {
             min.push(self.min_at(pass.output(), rows, i, &mut work.weights));
@@ -161,6 +161,6 @@ impl Critic {
 /// Scratch of [`Critic::min_q_and_action_grad`].
 #[derive(Debug, Default)]
 pub struct MinWork {
-    grad_q: Vec<f32>,
+    grad_q: super::Buffer,
     weights: Vec<f32>,
 }

@@ -87,11 +87,11 @@ pub fn policy_output_grad(
     dq_da: &[f32],
     alpha: f64,
     action: &ActionScale,
-    grad: &mut Vec<f32>,
+    grad: &mut super::Buffer,
 ) {
     let k = action.dims();
     let n = xi.len() / k;
-    let grad = super::buffer::sized(grad, n * 2 * k);
+    let grad = grad.sized(n * 2 * k);
     for i in 0..n {
         for j in 0..k {
             let Component { rho, sigma, xi, t, .. } = Component::of(out, xi, k, i, j);

@@ -174,6 +174,41 @@ fn training_throughput() {
     }
 }
 
+/// Full-length runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 on
+/// DDPG's settings), each alone on its thread: the update rate inside the run
+/// (its updates over the time spent sampling and updating, as the run
+/// measures it for times.csv) against `update_rate` of the same spec.
+fn run_throughput() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/pendulum.yaml");
+    let source = std::fs::read_to_string(&path).unwrap();
+    let sweep = rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap();
+    println!(
+        "| run_throughput | algorithm | run s | updates | in-run updates/s | update-bench updates/s | in-run ÷ bench | in updates |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for algorithm in ALGORITHMS {
+        let like = if algorithm == Algorithm::Td3 { Algorithm::Ddpg } else { algorithm };
+        let planned = sweep
+            .runs
+            .iter()
+            .find(|r| r.spec.algorithm == like && r.spec.replay == ReplayKind::Uniform && r.seed == 0)
+            .expect("pendulum.yaml has every algorithm with uniform replay");
+        let spec = RunSpec { algorithm, ..planned.spec.clone() };
+        let mut clock = rlsweep::train::UpdateClock::default();
+        let start = Instant::now();
+        black_box(rlsweep::train::train(&spec, |p| clock = p.updates.unwrap_or_default()).unwrap());
+        let seconds = start.elapsed().as_secs_f64();
+        let bench = update_rate(&spec);
+        println!(
+            "| run_throughput | {algorithm} | {seconds:.1} | {} | {:.0} | {bench:.0} | {:.1}% | {:.1}% |",
+            clock.updates,
+            clock.rate(),
+            100.0 * clock.rate() / bench,
+            100.0 * clock.seconds / seconds
+        );
+    }
+}
+
 /// Parallel efficiency of the smoke sweep: (sum of run durations / jobs) / wall time.
 fn sweep_efficiency() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
@@ -257,10 +292,11 @@ fn checkpoint_write() {
 fn main() {
     rlsweep::runtime::init();
     let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let benches: [(&str, fn()); 6] = [
+    let benches: [(&str, fn()); 7] = [
         ("env_throughput", env_throughput),
         ("update_throughput", update_throughput),
         ("training_throughput", training_throughput),
+        ("run_throughput", run_throughput),
         ("sweep_efficiency", sweep_efficiency),
         ("report_time", report_time),
         ("checkpoint_write", checkpoint_write),

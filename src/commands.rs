@@ -4,7 +4,7 @@ use crate::exec;
 use crate::spec::short_id;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
-use crate::store::{self, RunState, Times};
+use crate::store::{self, EpisodeEnd, RunState, Times};
 use crate::train::{self, Progress};
 use crate::Error;
 use std::path::{Path, PathBuf};
@@ -55,7 +55,7 @@ pub fn train_and_store(
     let mut episode_ends = Vec::new();
     let mut progress = progress;
     let timed = |p: train::Progress| {
-        episode_ends.push((p.episode, SystemTime::now()));
+        episode_ends.push(EpisodeEnd::now(&p));
         progress(p)
     };
     let result = match train::train_with(spec, timed, control)? {

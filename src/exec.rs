@@ -13,7 +13,7 @@
 use crate::signals;
 use crate::spec::short_id;
 use crate::spec::sweep::{PlannedRun, Sweep};
-use crate::store::{self, Times};
+use crate::store::{self, EpisodeEnd, Times};
 use crate::train::{self, Control, Ended, Progress, RunResult};
 use crate::Error;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -187,7 +187,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
         let control = Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
         let progress = |p: Progress| {
-            episode_ends.push((p.episode, SystemTime::now()));
+            episode_ends.push(EpisodeEnd::now(&p));
             display.progress(worker, run, p)
         };
         train::train_with(&run.spec, progress, control)

@@ -8,6 +8,7 @@
 //! and `summary` (5) holding `Summary.Value`s with a `tag` (1) and a
 //! `simple_value` (2, float) each. Written by hand: the encoding is a few lines.
 
+use crate::store::EpisodeEnd;
 use crate::train::RunResult;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -107,8 +108,8 @@ pub fn file_name(started: SystemTime) -> String {
 /// step = environment steps done by the end of that episode. `wall_time` is
 /// when the episode ended (`episode_ends`, Unix time; episodes without one,
 /// such as those restored from a checkpoint, get `started`).
-pub fn run_events(result: &RunResult, started: SystemTime, episode_ends: &[(usize, SystemTime)]) -> Vec<u8> {
-    let ends: std::collections::BTreeMap<usize, SystemTime> = episode_ends.iter().copied().collect();
+pub fn run_events(result: &RunResult, started: SystemTime, episode_ends: &[EpisodeEnd]) -> Vec<u8> {
+    let ends: std::collections::BTreeMap<usize, SystemTime> = episode_ends.iter().map(|e| (e.episode, e.at)).collect();
     let ended = |episode: usize| unix_seconds(ends.get(&episode).copied().unwrap_or(started));
     let mut out = Vec::new();
     record(&mut out, &event(unix_seconds(started), 0, Some("brain.Event:2"), &[]));

@@ -83,6 +83,31 @@ pub struct Progress {
     pub last_return: f64,
     /// Mean of the last test phase, if one just ran.
     pub test_mean: Option<f64>,
+    /// The updates this process has done so far and the time they took
+    /// (`None` for a program run, whose updates rlsweep does not see).
+    pub updates: Option<UpdateClock>,
+}
+
+/// Gradient updates done by this process and the wall-clock seconds spent
+/// on them (each batch's sampling and the priority write-back included), as
+/// `cargo xtask bench` times an update: the in-run update rate is their ratio.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UpdateClock {
+    /// Updates done.
+    pub updates: u64,
+    /// Seconds spent in them.
+    pub seconds: f64,
+}
+
+impl UpdateClock {
+    /// Updates per second (0 before the first).
+    pub fn rate(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.updates as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Trains one run. A non-finite return or loss stops it early with
@@ -265,6 +290,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     let mut last_100: VecDeque<f64> = state.result.episodes.iter().rev().take(100).rev().map(|e| e.ret).collect();
     let mut batch = Batch::default();
     let mut update = Update::default();
+    let mut clock = UpdateClock::default();
 
     for episode in done + 1..=spec.episodes {
         let mut obs = env.reset(&mut state.env_rng);
@@ -288,6 +314,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             ret += step.reward;
             steps += 1;
             if state.buffer.len() >= spec.replay_min_size {
+                let timer = std::time::Instant::now();
                 for _ in 0..spec.n_updates_per_step {
                     state.buffer.sample(spec.batch_size, &mut state.replay_rng, &mut batch);
                     state.agent.update(&batch, &mut state.update_rng, &mut update);
@@ -299,6 +326,8 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                         }
                     }
                 }
+                clock.updates += spec.n_updates_per_step as u64;
+                clock.seconds += timer.elapsed().as_secs_f64();
             }
             obs = step.observation;
             if step.terminated || step.truncated {
@@ -337,7 +366,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                 return Ok(Ended::Finished(state.result));
             }
         }
-        progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean });
+        progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean, updates: Some(clock) });
         if episode == spec.episodes {
             break;
         }

@@ -4,7 +4,7 @@
 
 use crate::spec::short_id;
 use crate::spec::sweep::PlannedRun;
-use crate::store::{self, RunState, Times};
+use crate::store::{self, EpisodeEnd, RunState, Times};
 use crate::{rng, train, Error};
 use rayon::prelude::*;
 use std::path::Path;
@@ -92,7 +92,7 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
 fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
-    let result = train::train(&run.spec, |p| episode_ends.push((p.episode, SystemTime::now())))?;
+    let result = train::train(&run.spec, |p| episode_ends.push(EpisodeEnd::now(&p)))?;
     let times = Times { started, finished: SystemTime::now(), episode_ends };
     let new_dir = store::write_run(tmp, &run.spec, &result, times, store::Existing::Replace)?;
     let stored_dir = store::run_dir(dir, &run.id);

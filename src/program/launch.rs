@@ -143,7 +143,7 @@ fn report_progress(result: &RunResult, shown: &mut usize, progress: &mut impl Fn
     if let Some(last) = result.episodes.last().filter(|e| e.episode > *shown) {
         *shown = last.episode;
         let test_mean = result.tests.last().filter(|t| t.episode == last.episode).map(|t| t.mean);
-        progress(Progress { episode: last.episode, episodes: 0, last_return: last.ret, test_mean });
+        progress(Progress { episode: last.episode, episodes: 0, last_return: last.ret, test_mean, updates: None });
     }
 }
 

@@ -26,7 +26,8 @@ pub mod sweep_folder;
 pub use files::{sha256_hex, write_atomic};
 pub use in_flight::{begin_run, partial_dir, Begun, InFlight, RUN_LOCK};
 pub use run_folder::{
-    episodes_csv, read_info, run_dir, tests_csv, times_csv, write_run, Existing, RunInfo, Status, Times, Versions,
+    episodes_csv, read_info, run_dir, tests_csv, times_csv, write_run, EpisodeEnd, Existing, RunInfo, Status, Times,
+    Versions,
 };
 pub use state::{is_complete, run_state, stale, stored, RunState};
 pub use sweep_folder::{

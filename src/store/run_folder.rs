@@ -7,7 +7,7 @@ use super::{EPISODES_CSV, RUN_JSON, SPEC_JSON, TENSORBOARD_DIR, TESTS_CSV, TIMES
 use crate::lock;
 use crate::provenance::{self, Cpu};
 use crate::spec::{self, RunSpec};
-use crate::train::RunResult;
+use crate::train::{Progress, RunResult, UpdateClock};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -79,7 +79,25 @@ pub struct Times {
     /// When it ended.
     pub finished: SystemTime,
     /// When each episode trained by this process ended (times.csv, TensorBoard's wall time).
-    pub episode_ends: Vec<(usize, SystemTime)>,
+    pub episode_ends: Vec<EpisodeEnd>,
+}
+
+/// The end of one episode trained by this process.
+#[derive(Debug, Clone, Copy)]
+pub struct EpisodeEnd {
+    /// The episode.
+    pub episode: usize,
+    /// When it ended.
+    pub at: SystemTime,
+    /// This process's updates by then and their time (`None` for a program run).
+    pub updates: Option<UpdateClock>,
+}
+
+impl EpisodeEnd {
+    /// The episode `progress` reports, ending now.
+    pub fn now(progress: &Progress) -> Self {
+        EpisodeEnd { episode: progress.episode, at: SystemTime::now(), updates: progress.updates }
+    }
 }
 
 /// `<out>/runs/<id>`.
@@ -115,13 +133,20 @@ pub fn episodes_csv(result: &RunResult) -> String {
     out
 }
 
-/// times.csv: `episode,elapsed_s`, for the episodes this process trained
-/// (a resumed run has none for the episodes before its checkpoint).
+/// times.csv: `episode,elapsed_s,updates,update_s`, for the episodes this
+/// process trained (a resumed run has none for the episodes before its
+/// checkpoint): seconds since the start, and the updates done and seconds
+/// spent in them by then (empty for a program run).
 pub fn times_csv(times: &Times) -> String {
-    let mut out = String::from("episode,elapsed_s\n");
-    for (episode, t) in &times.episode_ends {
-        let elapsed = t.duration_since(times.started).unwrap_or_default().as_secs_f64();
-        let _ = writeln!(out, "{episode},{elapsed:.3}");
+    let mut out = String::from("episode,elapsed_s,updates,update_s\n");
+    for end in &times.episode_ends {
+        let elapsed = end.at.duration_since(times.started).unwrap_or_default().as_secs_f64();
+        let _ = write!(out, "{},{elapsed:.3},", end.episode);
+        match end.updates {
+            Some(u) => writeln!(out, "{},{:.3}", u.updates, u.seconds),
+            None => writeln!(out, ","),
+        }
+        .unwrap_or_default();
     }
     out
 }

@@ -2,7 +2,7 @@
 //! synthetic runs (no training), written through the real store.
 
 use rlsweep::spec::sweep::parse_sweep;
-use rlsweep::store::{self, Times};
+use rlsweep::store::{self, EpisodeEnd, Times};
 use rlsweep::train::{EpisodeRecord, RunResult, TestRecord};
 use std::path::Path;
 use std::time::{Duration, SystemTime};
@@ -58,8 +58,9 @@ pub fn synthetic_folder(out: &Path, yaml: &str, runs: &[Synthetic]) {
         };
         let started = t0 + Duration::from_secs(i as u64);
         // Episode e ends e × 0.5 s after the start.
-        let episode_ends =
-            (1..=run.returns.len()).map(|e| (e, started + Duration::from_millis(500 * e as u64))).collect();
+        let episode_ends = (1..=run.returns.len())
+            .map(|e| EpisodeEnd { episode: e, at: started + Duration::from_millis(500 * e as u64), updates: None })
+            .collect();
         let times = Times { started, finished: started + Duration::from_secs(10 + i as u64), episode_ends };
         store::write_run(out, &planned.spec, &result, times, store::Existing::Replace).unwrap();
     }

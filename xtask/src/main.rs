@@ -9,6 +9,7 @@ mod committed;
 mod gate;
 mod gate_audit;
 mod libtorch;
+mod peers;
 mod slurm;
 mod sweep;
 
@@ -27,6 +28,10 @@ commands:
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
                         re-run)
   bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
+  peers [--steps N] [--reps N] [--core N] [--no-write]
+                        rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), one
+                        pinned core (default: the last), N steps a run (6000), N repetitions (2); installs the
+                        Python peers under target/peers/ once and writes the table into BENCHMARKS.md
   learn NAME            a long learning check (tests/it/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
   provision             only provision libtorch and print where it is
@@ -94,6 +99,14 @@ fn run(args: &[String]) -> Result<ExitCode> {
         "bench" => {
             libtorch::provision(&root)?;
             cargo(&root, &["bench", "--workspace", "--bench", "throughput"])
+        }
+        "peers" => {
+            libtorch::provision(&root)?;
+            let built = cargo(&root, &BUILD_RLSWEEP)?;
+            if built != ExitCode::SUCCESS {
+                return Ok(built);
+            }
+            peers::run(&root, &root.join("target/release/rlsweep"), &args[1..])
         }
         "learn" => {
             let Some(name) = args.get(1) else {

@@ -174,33 +174,37 @@ fn training_throughput() {
     }
 }
 
-/// Full-length runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 on
-/// DDPG's settings), each alone on its thread: the update rate inside the run
-/// (its updates over the time spent sampling and updating, as the run
-/// measures it for times.csv) against `update_rate` of the same spec.
+/// Runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 on DDPG's
+/// settings), each alone on its thread — full length at its batch of 30, and
+/// the first 30 episodes at batch 256 — : the update rate inside the run (its
+/// updates over the time spent sampling and updating, as the run measures it
+/// for times.csv) against `update_rate` of the same spec just before and after.
 fn run_throughput() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/pendulum.yaml");
     let source = std::fs::read_to_string(&path).unwrap();
     let sweep = rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap();
     println!(
-        "| run_throughput | algorithm | run s | updates | in-run updates/s | update-bench updates/s | in-run ÷ bench | in updates |"
+        "| run_throughput | algorithm | batch | episodes | run s | updates | in-run updates/s | update bench before / after | in-run ÷ bench | in updates |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
-    for algorithm in ALGORITHMS {
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (algorithm, batch_size) in ALGORITHMS.into_iter().flat_map(|a| [(a, 30), (a, 256)]) {
         let like = if algorithm == Algorithm::Td3 { Algorithm::Ddpg } else { algorithm };
         let planned = sweep
             .runs
             .iter()
             .find(|r| r.spec.algorithm == like && r.spec.replay == ReplayKind::Uniform && r.seed == 0)
             .expect("pendulum.yaml has every algorithm with uniform replay");
-        let spec = RunSpec { algorithm, ..planned.spec.clone() };
+        let episodes = if batch_size == 30 { planned.spec.episodes } else { 30 };
+        let spec = RunSpec { algorithm, batch_size, episodes, ..planned.spec.clone() };
+        let before = update_rate(&spec);
         let mut clock = rlsweep::train::UpdateClock::default();
         let start = Instant::now();
         black_box(rlsweep::train::train(&spec, |p| clock = p.updates.unwrap_or_default()).unwrap());
         let seconds = start.elapsed().as_secs_f64();
-        let bench = update_rate(&spec);
+        let after = update_rate(&spec);
+        let bench = (before + after) / 2.0;
         println!(
-            "| run_throughput | {algorithm} | {seconds:.1} | {} | {:.0} | {bench:.0} | {:.1}% | {:.1}% |",
+            "| run_throughput | {algorithm} | {batch_size} | {episodes} | {seconds:.1} | {} | {:.0} | {before:.0} / {after:.0} | {:.1}% | {:.1}% |",
             clock.updates,
             clock.rate(),
             100.0 * clock.rate() / bench,

@@ -100,7 +100,8 @@ enum Command {
         /// Redo the run even if it is already complete there
         #[arg(long)]
         force: bool,
-        /// libtorch threads (a Slurm task passes its CPU count)
+        /// libtorch threads (a Slurm task passes its CPU count); more than the free cores
+        /// makes OpenMP's spinning threads slow this run and its neighbours down several-fold
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },

@@ -154,6 +154,22 @@ fn run_folder_has_the_documented_files_and_columns() {
     assert_eq!(info.sha256[store::EPISODES_CSV], store::sha256_hex(episodes.as_bytes()));
     assert!(info.duration_s > 0.0);
     assert!(!episodes.contains("2026-") && !info.started.is_empty(), "wall-clock only in run.json");
+
+    // times.csv: per episode the seconds since the start, and the updates done by then (one per
+    // step from the 60th transition: none in episode 1, then 41, 91, …) with the time they took.
+    let times = std::fs::read_to_string(dir.join(store::TIMES_CSV)).unwrap();
+    let rows: Vec<Vec<&str>> = times.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0], ["episode", "elapsed_s", "updates", "update_s"]);
+    assert_eq!(rows.len(), 1 + 6);
+    let mut last = (0.0, 0.0);
+    for (e, r) in rows[1..].iter().enumerate() {
+        let updates: u64 = r[2].parse().unwrap();
+        assert_eq!(updates, (50 * (e as u64 + 1)).saturating_sub(59), "episode {}", e + 1);
+        let (elapsed, in_updates): (f64, f64) = (r[1].parse().unwrap(), r[3].parse().unwrap());
+        assert!(elapsed >= last.0 && in_updates >= last.1 && in_updates <= elapsed + 1e-3, "{r:?}");
+        last = (elapsed, in_updates);
+    }
+    assert!(last.1 > 0.0, "the updates took time");
 }
 
 #[test]

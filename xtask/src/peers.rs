@@ -72,7 +72,7 @@ fn options(args: &[String]) -> Result<Options> {
             }
         }
     }
-    if o.steps < 2 * EPISODE || o.steps % EPISODE != 0 {
+    if o.steps < 2 * EPISODE || !o.steps.is_multiple_of(EPISODE) {
         bail!("--steps must be a multiple of {EPISODE} (Pendulum's episode) of at least {}", 2 * EPISODE);
     }
     if o.reps == 0 {
@@ -172,6 +172,10 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
         ),
     )?;
     let out = dir.join("runs").join(&name);
+    // Only this measurement's run in the folder (an earlier --steps made another).
+    if out.exists() {
+        fs::remove_dir_all(&out).with_context(|| format!("cannot clear {}", out.display()))?;
+    }
     let ran = Command::new("taskset")
         .arg("-c")
         .arg(o.core.to_string())
@@ -196,8 +200,10 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
     if elapsed.len() != episodes {
         bail!("{} has {} episodes, not {episodes}", run.join("times.csv").display(), elapsed.len());
     }
+    // The second half: the episodes after the first ⌊episodes / 2⌋.
     let (half, end) = (elapsed[episodes / 2 - 1], elapsed[episodes - 1]);
-    Ok(Rate { whole: o.steps as f64 / end, steady: (o.steps / 2) as f64 / (end - half) })
+    let second_half_steps = (episodes - episodes / 2) * EPISODE;
+    Ok(Rate { whole: o.steps as f64 / end, steady: second_half_steps as f64 / (end - half) })
 }
 
 /// A Python side: `xtask/peers/peer.py` on the pinned core, its JSON line read back.

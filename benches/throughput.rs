@@ -174,15 +174,20 @@ fn training_throughput() {
     }
 }
 
+/// `sweeps/NAME.yaml`, parsed, and its text.
+fn shipped_sweep(name: &str) -> (rlsweep::spec::sweep::Sweep, String) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("sweeps/{name}.yaml"));
+    let source = std::fs::read_to_string(&path).unwrap();
+    (rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap(), source)
+}
+
 /// Runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 on DDPG's
 /// settings), each alone on its thread — full length at its batch of 30, and
 /// the first 30 episodes at batch 256 — : the update rate inside the run (its
 /// updates over the time spent sampling and updating, as the run measures it
 /// for times.csv) against `update_rate` of the same spec just before and after.
 fn run_throughput() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/pendulum.yaml");
-    let source = std::fs::read_to_string(&path).unwrap();
-    let sweep = rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap();
+    let (sweep, _) = shipped_sweep("pendulum");
     println!(
         "| run_throughput | algorithm | batch | episodes | run s | updates | in-run updates/s | update bench before / after | in-run ÷ bench | in updates |"
     );
@@ -215,9 +220,7 @@ fn run_throughput() {
 
 /// Parallel efficiency of the smoke sweep: (sum of run durations / jobs) / wall time.
 fn sweep_efficiency() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.yaml");
-    let source = std::fs::read_to_string(&path).unwrap();
-    let sweep = rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap();
+    let (sweep, source) = shipped_sweep("smoke");
     println!("| sweep_efficiency | sweep | jobs | runs | wall s | sum of run s | efficiency |");
     println!("|---|---|---|---|---|---|---|");
     for jobs in [1, 2] {

@@ -176,10 +176,7 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
     if out.exists() {
         fs::remove_dir_all(&out).with_context(|| format!("cannot clear {}", out.display()))?;
     }
-    let ran = Command::new("taskset")
-        .arg("-c")
-        .arg(o.core.to_string())
-        .arg(rlsweep)
+    let ran = pinned(o.core, rlsweep)
         .arg("run")
         .arg(&spec)
         .arg("--out")
@@ -206,13 +203,17 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
     Ok(Rate { whole: o.steps as f64 / end, steady: second_half_steps as f64 / (end - half) })
 }
 
+/// `program` to be run on `core` only (`taskset -c core program …`).
+fn pinned(core: usize, program: &Path) -> Command {
+    let mut command = Command::new("taskset");
+    command.arg("-c").arg(core.to_string()).arg(program);
+    command
+}
+
 /// A Python side: `xtask/peers/peer.py` on the pinned core, its JSON line read back.
 fn python_rate(root: &Path, python: &Path, side: Side, algorithm: &str, batch: usize, o: &Options) -> Result<Rate> {
     let library = if side == Side::Sbx { "sbx" } else { "sb3" };
-    let output = Command::new("taskset")
-        .arg("-c")
-        .arg(o.core.to_string())
-        .arg(python)
+    let output = pinned(o.core, python)
         .arg(root.join("xtask/peers/peer.py"))
         .args(["--library", library, "--algorithm", algorithm])
         .args(["--batch", &batch.to_string(), "--steps", &o.steps.to_string()])

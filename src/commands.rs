@@ -342,7 +342,13 @@ pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64) -> Result<()
     for (run, outcome) in &v.runs {
         println!("{}", crate::verify::describe(run, outcome));
     }
-    let differs = v.runs.iter().filter(|(_, o)| *o != crate::verify::Outcome::Reproduced).count();
-    println!("{} of {} re-run(s) reproduced", v.runs.len() - differs, v.runs.len());
+    use crate::verify::Outcome;
+    let count = |f: fn(&Outcome) -> bool| v.runs.iter().filter(|(_, o)| f(o)).count();
+    let differs = count(|o| matches!(o, Outcome::Differs { .. }));
+    let other_cpu = count(|o| matches!(o, Outcome::OtherCpu { .. }));
+    println!("{} of {} re-run(s) reproduced", count(|o| *o == Outcome::Reproduced), v.runs.len());
+    if other_cpu > 0 {
+        println!("{other_cpu} re-run(s) could not be compared: trained on another CPU (not counted as failures)");
+    }
     failing((differs > 0).then_some(Error::NotReproduced { runs: differs }), v.corrupt)
 }

@@ -27,6 +27,20 @@ pub struct Cpu {
     pub features: Vec<String>,
 }
 
+impl Cpu {
+    /// Whether a run trained on `other` should give the same bytes here: the
+    /// same model and the same kernel-selecting features (MKL and libtorch pick
+    /// their float kernels by both, and different kernels round differently).
+    pub fn same_kernels(&self, other: &Cpu) -> bool {
+        self.model == other.model && self.features == other.features
+    }
+
+    /// `model (feature, …)`, for messages.
+    pub fn describe(&self) -> String {
+        format!("{} ({})", self.model, self.features.join(", "))
+    }
+}
+
 /// Reads the CPU description (empty fields where /proc/cpuinfo is unavailable).
 pub fn cpu() -> Cpu {
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -43,5 +57,23 @@ pub fn cpu() -> Cpu {
         model: field("model name"),
         logical_cpus: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         features: KERNEL_FEATURES.iter().filter(|f| flags.contains(f)).map(|f| f.to_string()).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_are_the_same_only_for_the_same_model_and_features() {
+        let intel = Cpu { model: "Intel(R) Xeon(R) Processor".into(), logical_cpus: 2, features: vec!["avx2".into()] };
+        let more_cpus = Cpu { logical_cpus: 16, ..intel.clone() };
+        let avx512 = Cpu { features: vec!["avx2".into(), "avx512f".into()], ..intel.clone() };
+        let amd = Cpu { model: "AMD EPYC".into(), ..intel.clone() };
+        assert!(intel.same_kernels(&more_cpus), "the core count does not pick kernels");
+        assert!(!intel.same_kernels(&avx512) && !intel.same_kernels(&amd));
+        assert_eq!(avx512.describe(), "Intel(R) Xeon(R) Processor (avx2, avx512f)");
+        let here = cpu();
+        assert!(here.same_kernels(&cpu()), "this machine matches itself");
     }
 }

@@ -2,9 +2,10 @@
 //! runs into a temporary folder and compares their CSVs' SHA-256 with the
 //! stored run.json — the user's proof that a report reproduces on their machine.
 
+use crate::provenance::{self, Cpu};
 use crate::spec::short_id;
 use crate::spec::sweep::PlannedRun;
-use crate::store::{self, EpisodeEnd, RunState, Times};
+use crate::store::{self, EpisodeEnd, RunInfo, RunState, Times};
 use crate::{rng, train, Error};
 use rayon::prelude::*;
 use std::path::Path;
@@ -40,6 +41,10 @@ pub enum Outcome {
     Reproduced,
     /// A CSV differs: which, and its first differing line (1-based) on each side.
     Differs { file: &'static str, line: usize, stored: String, rerun: String },
+    /// A CSV differs, and the run was trained on a CPU whose float kernels are
+    /// not this machine's (see [`Cpu::same_kernels`]): the bytes cannot be
+    /// compared here, so this is not a failure to reproduce.
+    OtherCpu { file: &'static str, line: usize, trained_on: Cpu, here: Cpu },
 }
 
 /// The result of a verification.
@@ -67,10 +72,14 @@ pub fn choose(complete: &[PlannedRun], sample: Sample, seed: u64) -> Vec<Planned
 pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Error> {
     let sweep = store::read_plan(dir)?;
     let mut complete = Vec::new();
+    let mut infos = std::collections::HashMap::new();
     let mut corrupt = Vec::new();
     for run in &sweep.runs {
         match store::stored(dir, &run.id) {
-            RunState::Done(_) => complete.push(run.clone()),
+            RunState::Done(info) => {
+                complete.push(run.clone());
+                infos.insert(run.id.clone(), info);
+            }
             RunState::Corrupt(reason) => corrupt.push(format!("{}: {reason}", run.id)),
             _ => {}
         }
@@ -81,7 +90,8 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
         .tempdir()
         .map_err(|source| Error::Io { path: std::env::temp_dir(), source })?;
     eprintln!("rlsweep: re-running {} of {} complete runs into {}", chosen.len(), complete.len(), tmp.path().display());
-    let outcomes: Vec<Result<Outcome, Error>> = chosen.par_iter().map(|run| rerun(dir, tmp.path(), run)).collect();
+    let outcomes: Vec<Result<Outcome, Error>> =
+        chosen.par_iter().map(|run| rerun(dir, tmp.path(), run, &infos[&run.id])).collect();
     let mut runs = Vec::new();
     for (run, outcome) in chosen.into_iter().zip(outcomes) {
         runs.push((run, outcome?));
@@ -89,7 +99,7 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
     Ok(Verification { runs, corrupt })
 }
 
-fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
+fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun, stored_info: &RunInfo) -> Result<Outcome, Error> {
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
     let result = train::train(&run.spec, |p| episode_ends.push(EpisodeEnd::now(&p)))?;
@@ -105,6 +115,10 @@ fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun) -> Result<Outcome, Error> {
         if stored != rerun {
             let (line, stored, rerun) = first_difference(&stored, &rerun);
             eprintln!("rlsweep: re-ran {}: {file} differs", short_id(&run.id));
+            let here = provenance::cpu();
+            if !here.same_kernels(&stored_info.cpu) {
+                return Ok(Outcome::OtherCpu { file, line, trained_on: stored_info.cpu.clone(), here });
+            }
             return Ok(Outcome::Differs { file, line, stored, rerun });
         }
     }
@@ -138,6 +152,12 @@ pub fn describe(run: &PlannedRun, outcome: &Outcome) -> String {
         Outcome::Differs { file, line, stored, rerun } => {
             format!("differs     {who}: {file} line {line}: stored `{stored}`, re-run `{rerun}`")
         }
+        Outcome::OtherCpu { file, line, trained_on, here } => format!(
+            "other CPU   {who}: {file} differs from line {line}, but it was trained on {} and re-run on {}, \
+             whose float kernels round differently: bytes can only be compared on a CPU like the first",
+            trained_on.describe(),
+            here.describe()
+        ),
     }
 }
 

@@ -328,6 +328,23 @@ fn verify_reproduces_real_runs_and_points_at_the_first_differing_line() {
             .join("\n")
     };
     assert_eq!(pick("3"), pick("3"));
+
+    // The same difference from a run that says it was trained on another CPU
+    // (other float kernels): reported as not comparable, not as a failure.
+    let run_json = first_run(&dir).join("run.json");
+    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&run_json).unwrap()).unwrap();
+    info["cpu"]["model"] = "Some Other CPU".into();
+    std::fs::write(&run_json, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert_eq!(
+        (outcomes(&out, "other CPU"), outcomes(&out, "differs"), outcomes(&out, "reproduced")),
+        (1, 0, 2),
+        "{out}"
+    );
+    assert!(out.contains("trained on Some Other CPU") && out.contains("episodes.csv differs from line 3"), "{out}");
+    assert!(out.contains("1 re-run(s) could not be compared"), "{out}");
 }
 
 #[test]

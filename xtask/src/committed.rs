@@ -5,7 +5,8 @@
 //! re-made from the stored runs gives the committed summary CSVs byte for byte,
 //! and `rlsweep verify --sample 1` re-runs one run to the same bytes — when the
 //! runs were trained by a binary that computes the same trajectories; when not,
-//! it says so and how to refresh them.
+//! it says so and how to refresh them; on a CPU with other float kernels than
+//! the one that trained them, verify says the bytes cannot be compared.
 
 use anyhow::{bail, Context, Result};
 use sha2::{Digest, Sha256};
@@ -138,14 +139,23 @@ pub fn check(root: &Path) -> Result<()> {
         }
         let out = Command::new(&rlsweep)
             .args(["verify", &copy.to_string_lossy(), "--sample", "1"])
-            .status()
+            .stderr(Stdio::inherit())
+            .output()
             .context("cannot run rlsweep verify")?;
-        if !out.success() {
+        let said = String::from_utf8_lossy(&out.stdout);
+        print!("{said}");
+        if !out.status.success() {
             bail!("reports/{name}: `rlsweep verify --sample 1` did not reproduce the committed run");
         }
+        // A run trained on another CPU cannot be compared byte for byte here (verify says so).
+        let rerun = if said.lines().any(|l| l.starts_with("other CPU")) {
+            "one run re-run, not comparable byte for byte: trained on another CPU"
+        } else {
+            "one run reproduced"
+        };
         eprintln!(
             "xtask: reports/{name}: manifest holds ({left_out} listed files left out of the commit, as .gitignore \
-             says), summary CSVs re-made byte for byte, one run reproduced"
+             says), summary CSVs re-made byte for byte, {rerun}"
         );
     }
     Ok(())

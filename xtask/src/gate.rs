@@ -89,7 +89,8 @@ pub(crate) fn copy_tree(from: &Path, to: &Path) -> Result<()> {
 
 /// The gate sweep again with [`SABOTAGED`]'s learning rates divided by 3: only
 /// its runs train (the others are copied from `gate`, same ids), and the check
-/// must exit 1 with that configuration *regressed* and every other *identical*.
+/// must exit 1 with that configuration *regressed* and every other as the
+/// clean check of `gate` found it.
 fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     let dir = root.join("target/ci-gate-partial");
     let out = fresh(&dir)?;
@@ -108,22 +109,29 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     }
     let status = rlsweep(root, &["check", &out, "--baseline", BASELINE])?;
     let verdicts = verdicts(&dir.join("check.json"))?;
+    // The others are the gate's own runs: their verdicts must be the clean check's
+    // (*identical* on the machine that wrote the baseline, a tested verdict on another CPU).
+    let clean = verdicts_of(&gate.join("check.json"))?;
     let wrong: Vec<String> = verdicts
         .iter()
         .filter(|(config, verdict, _)| {
-            (config == SABOTAGED) != (verdict == "regressed") || (config != SABOTAGED && verdict != "identical")
+            (config == SABOTAGED) != (verdict == "regressed")
+                || (config != SABOTAGED && clean.get(config) != Some(verdict))
         })
         .map(|(c, v, _)| format!("{c}: {v}"))
         .collect();
     if status.code() != Some(1) || !wrong.is_empty() || !verdicts.iter().any(|(c, _, _)| c == SABOTAGED) {
         bail!(
             "the check missed the planted partial regression (learning rates ÷ 3 for `{SABOTAGED}`): exit {:?}, \
-             expected 1 with only that configuration regressed; wrong verdicts: {}",
+             expected 1 with only that configuration changed (to regressed); wrong verdicts: {}",
             status.code(),
             wrong.join("; ")
         );
     }
-    eprintln!("xtask: the planted partial regression (`{SABOTAGED}`, learning rates ÷ 3) is regressed, every other configuration identical");
+    eprintln!(
+        "xtask: the planted partial regression (`{SABOTAGED}`, learning rates ÷ 3) is regressed, every other \
+         configuration as the clean check found it"
+    );
     Ok(())
 }
 
@@ -143,4 +151,9 @@ pub fn verdicts(check_json: &Path) -> Result<Vec<Verdict>> {
             (word("config"), word("verdict"), r["delta"].as_f64())
         })
         .collect())
+}
+
+/// Verdict per configuration of a check.json.
+fn verdicts_of(check_json: &Path) -> Result<std::collections::BTreeMap<String, String>> {
+    Ok(verdicts(check_json)?.into_iter().map(|(config, verdict, _)| (config, verdict)).collect())
 }

@@ -138,6 +138,49 @@ fn update_throughput() {
     }
 }
 
+/// One product shape of an update, timed alone in a loop through the BLAS the
+/// networks call (`nn::blas::gemm`): µs per call and GFLOP/s.
+fn product_row(name: &str, transpose: (bool, bool), (m, n, k): (usize, usize, usize)) {
+    const CALLS: u64 = 2_000;
+    let mut rng = rng::seeded(4);
+    let mut random = |len: usize| -> rlsweep::agents::nn::Buffer {
+        let values: Vec<f32> = (0..len).map(|_| rng.random_range(-1.0..1.0)).collect();
+        rlsweep::agents::nn::Buffer::from_slice(&values)
+    };
+    let (a, b, mut c) = (random(m * k), random(k * n), random(m * n));
+    let rate = best_rate(CALLS, || {
+        for _ in 0..CALLS {
+            rlsweep::agents::nn::blas::gemm(transpose.0, transpose.1, (m, n, k), 1.0, &a, &b, 0.0, &mut c);
+            black_box(&c);
+        }
+    });
+    println!(
+        "| products | {name} | {m} × {k} · {k} × {n} | {:.1} | {:.0} |",
+        1e6 / rate,
+        rate * 2.0 * (m * n * k) as f64 / 1e9
+    );
+}
+
+/// The matrix products of an update (hidden 256, observation 3, action 1), each
+/// alone in a hot loop, in the orientations a network can store its weight:
+/// what the products cost when their operands are in cache.
+fn products() {
+    println!("| products | product | shape | µs/call | GFLOP/s |");
+    println!("|---|---|---|---|---|");
+    for rows in [30, 256] {
+        product_row("forward, weight in × out (x W)", (false, false), (rows, 256, 256));
+        product_row("forward, weight out × in (x Wᵀ)", (false, true), (rows, 256, 256));
+        product_row("weight gradient out × in (gᵀ h)", (true, false), (256, 256, rows));
+        product_row("first layer forward, in × out", (false, false), (rows, 256, 4));
+        product_row("first layer forward, out × in", (false, true), (rows, 256, 4));
+        product_row("first layer weight gradient, out × in", (true, false), (256, 4, rows));
+        product_row("first layer weight gradient, in × out", (true, false), (4, 256, rows));
+        product_row("last layer forward (256 → 1)", (false, false), (rows, 1, 256));
+        product_row("last layer weight gradient", (true, false), (1, 256, rows));
+        product_row("last layer input gradient", (false, false), (rows, 256, 1));
+    }
+}
+
 /// Whole training (env, acting, replay, updates, one short test phase): env
 /// steps per second, and the share of the time that is not the updates
 /// themselves (the update rate measured here, for the same configuration).
@@ -299,9 +342,10 @@ fn checkpoint_write() {
 fn main() {
     rlsweep::runtime::init();
     let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let benches: [(&str, fn()); 7] = [
+    let benches: [(&str, fn()); 8] = [
         ("env_throughput", env_throughput),
         ("update_throughput", update_throughput),
+        ("products", products),
         ("training_throughput", training_throughput),
         ("run_throughput", run_throughput),
         ("sweep_efficiency", sweep_efficiency),

@@ -92,8 +92,27 @@ struct Constants {
 }
 
 impl Constants {
-    /// The element-wise update of one tensor (a loop the compiler vectorises).
+    /// The element-wise update of one tensor: the loop below, compiled for
+    /// 256-bit vectors where the CPU has them (AVX), else for SSE2. The same
+    /// correctly rounded operations either way (no fused multiply-add), so the
+    /// same bits.
     fn update(&self, theta: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked on the line above).
+            return unsafe { self.update_avx(theta, g, m, v) };
+        }
+        self.update_portable(theta, g, m, v)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn update_avx(&self, theta: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        self.update_portable(theta, g, m, v)
+    }
+
+    #[inline(always)]
+    fn update_portable(&self, theta: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
         let Constants { beta1, beta2, one_minus_beta1, one_minus_beta2, step_size, inv_sqrt_bias2, eps, weight_decay } =
             *self;
         for (((theta, g), m), v) in theta.iter_mut().zip(g.iter()).zip(m.iter_mut()).zip(v.iter_mut()) {

@@ -6,10 +6,6 @@
 use super::blas::gemm;
 use super::buffer::Buffer;
 
-/// Input widths below this make a layer's weight gradient "thin" (see
-/// [`Dense::param_grads`]).
-const THIN: usize = 16;
-
 /// How a member's weight is stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Layout {
@@ -104,22 +100,13 @@ impl Dense {
     }
 
     /// ∂L/∂W_c = g_cᵀ h_c (stored as the weight is) and ∂L/∂b_c = Σ_rows g_c
-    /// for every member, written into `grads` at the parameters' offsets
-    /// (`scratch`: room for a transposed weight gradient).
-    pub fn param_grads(&self, g: &[f32], h: &[f32], rows: usize, grads: &mut [f32], scratch: &mut Buffer) {
+    /// for every member, written into `grads` at the parameters' offsets.
+    pub fn param_grads(&self, g: &[f32], h: &[f32], rows: usize, grads: &mut [f32]) {
         let (i, o) = (self.inputs, self.outputs);
         for c in 0..self.members {
             let (g, h) = (&g[c * rows * o..], &h[c * rows * i..]);
             let dw = &mut grads[self.weight_at + c * i * o..][..i * o];
             match self.layout {
-                // A thin input side (the first layer's few observation columns) as an
-                // out × in product runs at a tenth of the in × out one: so compute
-                // hᵀg, the same sums, and transpose it.
-                Layout::OutIn if i < THIN => {
-                    let dw_t = scratch.sized(i * o);
-                    gemm(true, false, (i, o, rows), 1.0, h, g, 0.0, dw_t);
-                    (0..o).for_each(|r| (0..i).for_each(|col| dw[r * i + col] = dw_t[col * o + r]));
-                }
                 Layout::OutIn => gemm(true, false, (o, i, rows), 1.0, g, h, 0.0, dw),
                 Layout::InOut => gemm(true, false, (i, o, rows), 1.0, h, g, 0.0, dw),
             }

@@ -138,7 +138,7 @@ impl Mlp {
         pass.grad.clear();
         pass.grad.extend_from_slice(grad_output);
         for k in (0..self.layers.len()).rev() {
-            self.layers[k].param_grads(&pass.grad, &pass.inputs[k], rows, grads, &mut pass.grad_in);
+            self.layers[k].param_grads(&pass.grad, &pass.inputs[k], rows, grads);
             if k > 0 {
                 self.input_grad(pass, k, rows);
             }

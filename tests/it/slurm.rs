@@ -255,13 +255,15 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
     assert!(text(&o).contains("sbatch rejected the job array") && text(&o).contains("partition"), "{}", text(&o));
 }
 
-/// A run of the study's MountainCar table at full length (300 episodes of up
-/// to 1000 steps, batch 100, 256 × 256, prioritized replay): seed 0 never
-/// reaches the goal, so every episode is 999 steps long — about six minutes
-/// here, six of the 1-minute time limits below.
-const LONG: &str =
-    "name: long\nseeds: 1\nenv: MountainCarContinuous-v0\nparams:\n  replay: prioritized\n  episodes: 300\n  \
-episode_max_len: 1000\n  batch_size: 100\n  replay_min_size: 1e4\n  test: {every_n_episode: 10, n_tests: 100}\n  \
+/// A run of MountainCar length (≈ 3 min of training on the fastest machine
+/// measured, ≈ 4 min on a slower one: the 1-minute limit below is a third of
+/// it or less; batch 100, 256 × 256, prioritized replay) but of fixed work:
+/// Pendulum never ends an episode early, so the run's length does not depend
+/// on its trajectory, which MKL makes differ between CPUs. A MountainCar run
+/// that keeps reaching the goal, or never does, takes from minutes to a
+/// quarter hour.
+const LONG: &str = "name: long\nseeds: 1\nparams:\n  replay: prioritized\n  episodes: 750\n  episode_max_len: 200\n  \
+batch_size: 100\n  replay_min_size: 1000\n  test: {every_n_episode: 50, n_tests: 10}\n  \
 checkpoint: {every_n_episodes: 10}\n";
 
 #[test]

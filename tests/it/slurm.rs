@@ -255,9 +255,10 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
     assert!(text(&o).contains("sbatch rejected the job array") && text(&o).contains("partition"), "{}", text(&o));
 }
 
-/// A run of MountainCar length (≈ 3 min of training on the fastest machine
-/// measured, ≈ 4 min on a slower one: the 1-minute limit below is a third of
-/// it or less; batch 100, 256 × 256, prioritized replay) but of fixed work:
+/// A run of MountainCar length (≈ 5 min of training on the slower of
+/// BENCHMARKS.md's two machines, ≈ 3.5 by their speed ratio on the faster:
+/// the 1-minute limit below is a third of it or less; batch 100, 256 × 256,
+/// prioritized replay) but of fixed work:
 /// Pendulum never ends an episode early, so the run's length does not depend
 /// on its trajectory, which MKL makes differ between CPUs. A MountainCar run
 /// that keeps reaching the goal, or never does, takes from minutes to a

@@ -258,11 +258,10 @@ fn slurm_errors_are_one_paragraph_and_exit_2() {
 /// A run of MountainCar length (≈ 5 min of training on the slower of
 /// BENCHMARKS.md's two machines, ≈ 3.5 by their speed ratio on the faster:
 /// the 1-minute limit below is a third of it or less; batch 100, 256 × 256,
-/// prioritized replay) but of fixed work:
-/// Pendulum never ends an episode early, so the run's length does not depend
-/// on its trajectory, which MKL makes differ between CPUs. A MountainCar run
-/// that keeps reaching the goal, or never does, takes from minutes to a
-/// quarter hour.
+/// prioritized replay) but of fixed work: Pendulum never ends an episode
+/// early, so the run's length does not depend on its trajectory, which MKL
+/// makes differ between CPUs. A MountainCar run that keeps reaching the goal,
+/// or never does, takes from minutes to a quarter hour.
 const LONG: &str = "name: long\nseeds: 1\nparams:\n  replay: prioritized\n  episodes: 750\n  episode_max_len: 200\n  \
 batch_size: 100\n  replay_min_size: 1000\n  test: {every_n_episode: 50, n_tests: 10}\n  \
 checkpoint: {every_n_episodes: 10}\n";

@@ -1,10 +1,12 @@
-//! Across-seed aggregates with polars: every complete run's CSVs are scanned
-//! lazily, tagged with their configuration, and grouped by configuration and
-//! episode.
+//! Across-seed aggregates: every complete run's CSV is read, tagged with its
+//! configuration, and grouped by configuration and episode. Each statistic is
+//! computed one fixed way (means as compensated sums in row order, Welford's
+//! update for the variance, medians interpolated between the middle two), so
+//! the same runs give the same report bytes.
 
 use super::robust::student_t_quantile;
 use crate::error::Error;
-use polars::prelude::*;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Across-seed statistics of one metric at one episode of one configuration.
@@ -43,132 +45,258 @@ pub struct Source<'a> {
     pub path: &'a Path,
 }
 
-fn polars_err(path: &Path) -> impl FnOnce(PolarsError) -> Error + '_ {
-    move |e| Error::BadData { path: path.to_owned(), message: e.to_string() }
+/// The `episode` column and `column` of one CSV, row by row: an empty cell is
+/// a missing value (`None`); any other cell must be an integer episode and a
+/// number, or it is an error naming the file, line and column.
+fn read(path: &Path, column: &str) -> Result<Vec<(i64, Option<f64>)>, Error> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let at = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| Error::BadData {
+            path: path.to_owned(),
+            message: format!("no column `{name}`; its columns: {}", header.join(", ")),
+        })
+    };
+    let (episode_at, value_at) = (at("episode")?, at(column)?);
+    lines
+        .enumerate()
+        .map(|(i, line)| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let cell = |j: usize| cells.get(j).copied().unwrap_or_default();
+            let bad = |j: usize, what: &str| Error::Parse {
+                path: path.to_owned(),
+                line: i + 2,
+                column: j + 1,
+                message: format!("`{}` must be {what}, not `{}`", header[j], cell(j)),
+            };
+            let episode = cell(episode_at).parse::<i64>().map_err(|_| bad(episode_at, "an integer"))?;
+            let value = match cell(value_at) {
+                "" => None,
+                c => Some(c.parse::<f64>().map_err(|_| bad(value_at, "a number"))?),
+            };
+            Ok((episode, value))
+        })
+        .collect()
 }
 
-/// A lazy scan of one CSV: `episode` and `columns` (as float64), plus
-/// `config_key` and `run_id` columns. Cells are read as text and cast
-/// strictly, so a column whose first rows look integral is still a float
-/// column, and a non-numeric cell is an error, not a null.
-fn scan(source: &Source<'_>, columns: &[&str]) -> Result<LazyFrame, Error> {
-    let path = PlRefPath::try_from_path(source.path).map_err(polars_err(source.path))?;
-    let lf = LazyCsvReader::new(path)
-        .with_has_header(true)
-        .with_infer_schema_length(Some(0))
-        .finish()
-        .map_err(polars_err(source.path))?;
-    let mut select = vec![col("episode").strict_cast(DataType::Int64)];
-    select.extend(columns.iter().map(|c| col(*c).strict_cast(DataType::Float64)));
-    select.push(lit(source.config_key).alias("config_key"));
-    select.push(lit(source.run_id).alias("run_id"));
-    Ok(lf.select(select))
+/// Kahan's compensated sum, in the order given.
+fn compensated_sum(values: &[f64]) -> f64 {
+    let (mut sum, mut err) = (0.0f64, 0.0f64);
+    for &v in values {
+        let y = v - err;
+        let next = sum + y;
+        let next_err = (next - sum) - y;
+        sum = next;
+        // Keeps the error finite, so an infinite sum does not turn into NaN.
+        if next_err.is_finite() {
+            err = next_err;
+        }
+    }
+    sum
 }
 
-fn concat_scans(sources: &[Source<'_>], columns: &[&str], dir: &Path) -> Result<LazyFrame, Error> {
-    let frames = sources.iter().map(|s| scan(s, columns)).collect::<Result<Vec<_>, _>>()?;
-    concat(frames, UnionArgs::default()).map_err(polars_err(dir))
+/// Welford's online variance with `ddof`; `None` for `ddof` values or fewer.
+fn variance(values: &[f64], ddof: usize) -> Option<f64> {
+    let (mut mean, mut m2) = (0.0f64, 0.0f64);
+    for (i, &v) in values.iter().enumerate() {
+        let delta = v - mean;
+        let next_mean = delta / (i + 1) as f64 + mean;
+        m2 += delta * (v - next_mean);
+        mean = next_mean;
+    }
+    (values.len() > ddof).then(|| m2 / (values.len() - ddof) as f64)
 }
 
-fn f64s(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>, Error> {
-    let column = df.column(name).map_err(polars_err(path))?;
-    let column = column.cast(&DataType::Float64).map_err(polars_err(path))?;
-    Ok(column.f64().map_err(polars_err(path))?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+/// The median, interpolated linearly between the two middle values (NaN sorts last).
+fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(|a, b| a.partial_cmp(b).unwrap_or_else(|| a.is_nan().cmp(&b.is_nan())));
+    let (lower, upper) = (sorted[(sorted.len() - 1) / 2], sorted[sorted.len() / 2]);
+    if lower == upper {
+        lower
+    } else {
+        0.5 * (upper - lower) + lower
+    }
 }
 
-fn strings(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, Error> {
-    let column = df.column(name).map_err(polars_err(path))?;
-    Ok(column.str().map_err(polars_err(path))?.iter().map(|s| s.unwrap_or_default().to_owned()).collect())
+/// The smallest (`pick` = `f64::min`) or largest value, ignoring NaN; NaN if none.
+fn extreme(values: &[f64], pick: fn(f64, f64) -> f64) -> f64 {
+    values.iter().copied().reduce(pick).unwrap_or(f64::NAN)
 }
 
 /// Groups `metric` of the `sources` by configuration and `episode`: n, mean,
 /// std, min, max, median and the 95% CI of the mean, sorted by configuration
-/// key then episode.
-pub fn per_episode(sources: &[Source<'_>], metric: &str, dir: &Path) -> Result<Vec<Aggregate>, Error> {
-    if sources.is_empty() {
-        return Ok(Vec::new());
+/// key then episode. A row with an empty cell counts towards its group but
+/// not towards n.
+pub fn per_episode(sources: &[Source<'_>], metric: &str, _dir: &Path) -> Result<Vec<Aggregate>, Error> {
+    let mut groups: BTreeMap<(&str, i64), Vec<f64>> = BTreeMap::new();
+    for source in sources {
+        for (episode, value) in read(source.path, metric)? {
+            groups.entry((source.config_key, episode)).or_default().extend(value);
+        }
     }
-    let lf = concat_scans(sources, &[metric], dir)?;
-    let m = || col(metric);
-    let df = lf
-        .group_by([col("config_key"), col("episode")])
-        .agg([
-            m().count().alias("n"),
-            m().mean().alias("mean"),
-            m().std(1).alias("std"),
-            m().min().alias("min"),
-            m().max().alias("max"),
-            m().median().alias("median"),
-        ])
-        .sort(["config_key", "episode"], SortMultipleOptions::default())
-        .collect()
-        .map_err(polars_err(dir))?;
-    let keys = strings(&df, "config_key", dir)?;
-    let episodes = f64s(&df, "episode", dir)?;
-    let n = f64s(&df, "n", dir)?;
-    let (mean, std, min, max, median) = (
-        f64s(&df, "mean", dir)?,
-        f64s(&df, "std", dir)?,
-        f64s(&df, "min", dir)?,
-        f64s(&df, "max", dir)?,
-        f64s(&df, "median", dir)?,
-    );
-    Ok((0..df.height())
-        .map(|i| {
-            let count = n[i] as usize;
+    Ok(groups
+        .into_iter()
+        .map(|((config_key, episode), values)| {
+            let count = values.len();
+            let mean = match count {
+                0 => f64::NAN,
+                1 => values[0],
+                _ => compensated_sum(&values) / count as f64,
+            };
+            let std = variance(&values, 1).map_or(f64::NAN, f64::sqrt);
             let half = if count >= 2 {
-                student_t_quantile(0.975, (count - 1) as f64) * std[i] / (count as f64).sqrt()
+                student_t_quantile(0.975, (count - 1) as f64) * std / (count as f64).sqrt()
             } else {
                 f64::NAN
             };
             Aggregate {
-                config_key: keys[i].clone(),
-                episode: episodes[i] as i64,
+                config_key: config_key.to_owned(),
+                episode,
                 n: count,
-                mean: mean[i],
-                std: std[i],
-                min: min[i],
-                max: max[i],
-                median: median[i],
-                ci_low: mean[i] - half,
-                ci_high: mean[i] + half,
+                mean,
+                std,
+                min: extreme(&values, f64::min),
+                max: extreme(&values, f64::max),
+                median: median(&values),
+                ci_low: mean - half,
+                ci_high: mean + half,
             }
         })
         .collect())
 }
 
-/// The final return of each run: the mean of its last `last_tests` test-phase
-/// means (`tests.csv` column `mean`), by run id.
-pub fn final_returns(sources: &[Source<'_>], last_tests: usize, dir: &Path) -> Result<Vec<(String, f64)>, Error> {
-    if sources.is_empty() {
-        return Ok(Vec::new());
+/// Each run's test-phase means (`tests.csv` column `mean`) in episode order, by run id.
+fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Vec<(i64, Option<f64>)>>, Error> {
+    let mut by_run: BTreeMap<&str, Vec<(i64, Option<f64>)>> = BTreeMap::new();
+    for source in sources {
+        by_run.entry(source.run_id).or_default().extend(read(source.path, "mean")?);
     }
-    let lf = concat_scans(sources, &["mean"], dir)?;
-    let df = lf
-        .sort(["run_id", "episode"], SortMultipleOptions::default())
-        .group_by([col("run_id")])
-        .agg([col("mean").tail(Some(last_tests)).mean().alias("final")])
-        .sort(["run_id"], SortMultipleOptions::default())
-        .collect()
-        .map_err(polars_err(dir))?;
-    let ids = strings(&df, "run_id", dir)?;
-    Ok(ids.into_iter().zip(f64s(&df, "final", dir)?).collect())
+    for rows in by_run.values_mut() {
+        rows.sort_by_key(|(episode, _)| *episode);
+    }
+    Ok(by_run)
+}
+
+/// The final return of each run: the mean of its last `last_tests` test-phase
+/// means (`tests.csv` column `mean`; empty cells left out), by run id.
+pub fn final_returns(sources: &[Source<'_>], last_tests: usize, _dir: &Path) -> Result<Vec<(String, f64)>, Error> {
+    Ok(test_means(sources)?
+        .into_iter()
+        .filter(|(_, rows)| !rows.is_empty())
+        .map(|(id, rows)| {
+            let last: Vec<f64> = rows[rows.len().saturating_sub(last_tests)..].iter().filter_map(|r| r.1).collect();
+            let mean = if last.is_empty() { f64::NAN } else { last.iter().sum::<f64>() / last.len() as f64 };
+            (id.to_owned(), mean)
+        })
+        .collect())
 }
 
 /// The lowest finite test-phase mean (`tests.csv` column `mean`) of each run
 /// that has one, by run id.
-pub fn lowest_test_means(sources: &[Source<'_>], dir: &Path) -> Result<Vec<(String, f64)>, Error> {
-    if sources.is_empty() {
-        return Ok(Vec::new());
+pub fn lowest_test_means(sources: &[Source<'_>], _dir: &Path) -> Result<Vec<(String, f64)>, Error> {
+    Ok(test_means(sources)?
+        .into_iter()
+        .filter_map(|(id, rows)| {
+            let finite = rows.iter().filter_map(|r| r.1).filter(|v| v.is_finite());
+            finite.reduce(f64::min).map(|low| (id.to_owned(), low))
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csv(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
     }
-    let lf = concat_scans(sources, &["mean"], dir)?;
-    let df = lf
-        .filter(col("mean").is_finite())
-        .group_by([col("run_id")])
-        .agg([col("mean").min().alias("lowest")])
-        .sort(["run_id"], SortMultipleOptions::default())
-        .collect()
-        .map_err(polars_err(dir))?;
-    let ids = strings(&df, "run_id", dir)?;
-    Ok(ids.into_iter().zip(f64s(&df, "lowest", dir)?).collect())
+
+    #[test]
+    fn an_even_count_median_is_the_midpoint_and_nan_sorts_last() {
+        assert_eq!(median(&[3.0, 1.0, 4.0, 2.0]), 2.5);
+        assert_eq!(median(&[-11.0, -10.0, -12.0]), -11.0);
+        assert_eq!(median(&[1.0, f64::NAN, 3.0]), 3.0);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn the_mean_is_compensated_and_the_variance_is_the_sample_one() {
+        // Ten 1e-16s vanish one by one into a plain running sum of 1.0.
+        let values: Vec<f64> = std::iter::once(1.0).chain([1e-16; 10]).collect();
+        assert_eq!(values.iter().sum::<f64>(), 1.0);
+        assert_eq!(compensated_sum(&values), 1.000_000_000_000_001);
+        // numpy.var([2, 4, 4, 4, 5, 5, 7, 9], ddof=1) = 32 / 7.
+        let v = variance(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0], 1).unwrap();
+        assert!((v - 32.0 / 7.0).abs() < 1e-15, "{v}");
+        assert_eq!(variance(&[3.0], 1), None);
+    }
+
+    #[test]
+    fn empty_cells_are_missing_values_and_groups_sort_by_configuration_then_episode() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = csv(dir.path(), "a.csv", "episode,loss\n1,\n2,4\n10,1\n");
+        let b = csv(dir.path(), "b.csv", "episode,loss\n1,\n2,6\n10,NaN\n");
+        let c = csv(dir.path(), "c.csv", "episode,loss\n2,-1\n");
+        let sources = [
+            Source { config_key: "lr=1", run_id: "r1", path: &a },
+            Source { config_key: "lr=1", run_id: "r2", path: &b },
+            Source { config_key: "lr=0", run_id: "r3", path: &c },
+        ];
+        let rows = per_episode(&sources, "loss", dir.path()).unwrap();
+        let keys: Vec<(&str, i64, usize)> = rows.iter().map(|r| (r.config_key.as_str(), r.episode, r.n)).collect();
+        assert_eq!(keys, [("lr=0", 2, 1), ("lr=1", 1, 0), ("lr=1", 2, 2), ("lr=1", 10, 2)]);
+        assert!(rows[1].mean.is_nan() && rows[1].min.is_nan());
+        assert_eq!((rows[2].mean, rows[2].median, rows[2].min, rows[2].max), (5.0, 5.0, 4.0, 6.0));
+        assert!((rows[2].std - 2f64.sqrt()).abs() < 1e-15);
+        // NaN spreads through the mean and σ; min and max pass over it.
+        assert!(rows[3].mean.is_nan() && rows[3].std.is_nan());
+        assert_eq!((rows[3].min, rows[3].max), (1.0, 1.0));
+        assert!(rows[0].std.is_nan() && rows[0].ci_low.is_nan());
+    }
+
+    #[test]
+    fn final_returns_average_the_last_test_phases_in_episode_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = csv(dir.path(), "a.csv", "episode,mean\n30,-3\n10,-9\n20,-5\n");
+        let b = csv(dir.path(), "b.csv", "episode,mean\n10,-inf\n20,-7\n");
+        let empty = csv(dir.path(), "e.csv", "episode,mean\n");
+        let sources = [
+            Source { config_key: "k", run_id: "b", path: &b },
+            Source { config_key: "k", run_id: "a", path: &a },
+            Source { config_key: "k", run_id: "none", path: &empty },
+        ];
+        let finals = final_returns(&sources, 2, dir.path()).unwrap();
+        assert_eq!(finals[0], ("a".to_owned(), -4.0));
+        assert_eq!((finals[1].0.as_str(), finals[1].1), ("b", f64::NEG_INFINITY));
+        assert_eq!(finals.len(), 2);
+        let lowest = lowest_test_means(&sources, dir.path()).unwrap();
+        assert_eq!(lowest, [("a".to_owned(), -9.0), ("b".to_owned(), -7.0)]);
+    }
+
+    #[test]
+    fn a_bad_cell_is_located_by_file_line_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = csv(dir.path(), "tests.csv", "episode,mean\n10,-150.5\n20,oops\n");
+        let source = [Source { config_key: "k", run_id: "r", path: &path }];
+        match per_episode(&source, "mean", dir.path()) {
+            Err(Error::Parse { line, column, message, .. }) => {
+                assert_eq!((line, column), (3, 2));
+                assert!(message.contains("`mean` must be a number, not `oops`"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        match final_returns(&source, 1, dir.path()) {
+            Err(Error::Parse { line: 3, column: 2, .. }) => {}
+            other => panic!("{other:?}"),
+        }
+        let no_column = per_episode(&source, "std", dir.path()).unwrap_err().to_string();
+        assert!(no_column.contains("no column `std`; its columns: episode, mean"), "{no_column}");
+    }
 }

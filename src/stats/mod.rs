@@ -1,5 +1,5 @@
 //! Statistics of a sweep folder: across-seed aggregates per configuration and
-//! episode (polars), final returns, robust comparisons, durations; and the
+//! episode, final returns, robust comparisons, durations; and the
 //! `summary/` CSVs that hold them.
 
 pub mod aggregate;
@@ -247,7 +247,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         })
         .collect();
     // Hashes match, so these are the files as written; a CSV rlsweep did not
-    // write (a hand-made folder) still gets a located error, not a polars one.
+    // write (a hand-made folder) still gets a located error (file, line, column).
     for (episodes, tests) in &paths {
         integrity::check_csv(episodes, &["episode", "steps", "return", "running_mean_100"], "episode")?;
         integrity::check_csv(tests, &["episode", "mean", "std", "min", "max", "mean_steps"], "episode")?;

@@ -209,17 +209,16 @@ fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
-/// How every command builds the release rlsweep. `--workspace` resolves
-/// dependency features as `cargo test --workspace` does (xtask's dependencies
-/// unify features with rlsweep's), so after `cargo xtask test` this build
-/// finds every dependency fresh; without it the polars tree is rebuilt
-/// (about 10 minutes on 2 cores).
 /// `cargo test` of the integration-test binary (tests/it/), as `cargo xtask test` builds it.
 const TEST_IT: [&str; 5] = ["test", "--workspace", "--release", "--test", "it"];
 
+/// How every command builds the release rlsweep. `--workspace` resolves
+/// dependency features as `cargo test --workspace` does (xtask's dependencies
+/// unify features with rlsweep's), so after `cargo xtask test` this build
+/// finds every dependency fresh; without it some of them are rebuilt.
 pub(crate) const BUILD_RLSWEEP: [&str; 5] = ["build", "--release", "--workspace", "--bin", "rlsweep"];
 
+/// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {
     let status = cargo_command().args(args).current_dir(root).status().context("cannot run cargo")?;
     Ok(exit_code(status))

@@ -45,10 +45,13 @@ pub struct Source<'a> {
     pub path: &'a Path,
 }
 
+/// One CSV's (episode, value) rows in file order; `None` for an empty cell.
+type Rows = Vec<(i64, Option<f64>)>;
+
 /// The `episode` column and `column` of one CSV, row by row: an empty cell is
 /// a missing value (`None`); any other cell must be an integer episode and a
 /// number, or it is an error naming the file, line and column.
-fn read(path: &Path, column: &str) -> Result<Vec<(i64, Option<f64>)>, Error> {
+fn read(path: &Path, column: &str) -> Result<Rows, Error> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
@@ -171,8 +174,8 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str, _dir: &Path) -> Result<
 }
 
 /// Each run's test-phase means (`tests.csv` column `mean`) in episode order, by run id.
-fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Vec<(i64, Option<f64>)>>, Error> {
-    let mut by_run: BTreeMap<&str, Vec<(i64, Option<f64>)>> = BTreeMap::new();
+fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Rows>, Error> {
+    let mut by_run: BTreeMap<&str, Rows> = BTreeMap::new();
     for source in sources {
         by_run.entry(source.run_id).or_default().extend(read(source.path, "mean")?);
     }

@@ -135,7 +135,7 @@ fn extreme(values: &[f64], pick: fn(f64, f64) -> f64) -> f64 {
 /// std, min, max, median and the 95% CI of the mean, sorted by configuration
 /// key then episode. A row with an empty cell counts towards its group but
 /// not towards n.
-pub fn per_episode(sources: &[Source<'_>], metric: &str, _dir: &Path) -> Result<Vec<Aggregate>, Error> {
+pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate>, Error> {
     let mut groups: BTreeMap<(&str, i64), Vec<f64>> = BTreeMap::new();
     for source in sources {
         for (episode, value) in read(source.path, metric)? {
@@ -187,7 +187,7 @@ fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Rows>, Err
 
 /// The final return of each run: the mean of its last `last_tests` test-phase
 /// means (`tests.csv` column `mean`; empty cells left out), by run id.
-pub fn final_returns(sources: &[Source<'_>], last_tests: usize, _dir: &Path) -> Result<Vec<(String, f64)>, Error> {
+pub fn final_returns(sources: &[Source<'_>], last_tests: usize) -> Result<Vec<(String, f64)>, Error> {
     Ok(test_means(sources)?
         .into_iter()
         .filter(|(_, rows)| !rows.is_empty())
@@ -201,7 +201,7 @@ pub fn final_returns(sources: &[Source<'_>], last_tests: usize, _dir: &Path) -> 
 
 /// The lowest finite test-phase mean (`tests.csv` column `mean`) of each run
 /// that has one, by run id.
-pub fn lowest_test_means(sources: &[Source<'_>], _dir: &Path) -> Result<Vec<(String, f64)>, Error> {
+pub fn lowest_test_means(sources: &[Source<'_>]) -> Result<Vec<(String, f64)>, Error> {
     Ok(test_means(sources)?
         .into_iter()
         .filter_map(|(id, rows)| {
@@ -252,7 +252,7 @@ mod tests {
             Source { config_key: "lr=1", run_id: "r2", path: &b },
             Source { config_key: "lr=0", run_id: "r3", path: &c },
         ];
-        let rows = per_episode(&sources, "loss", dir.path()).unwrap();
+        let rows = per_episode(&sources, "loss").unwrap();
         let keys: Vec<(&str, i64, usize)> = rows.iter().map(|r| (r.config_key.as_str(), r.episode, r.n)).collect();
         assert_eq!(keys, [("lr=0", 2, 1), ("lr=1", 1, 0), ("lr=1", 2, 2), ("lr=1", 10, 2)]);
         assert!(rows[1].mean.is_nan() && rows[1].min.is_nan());
@@ -275,11 +275,11 @@ mod tests {
             Source { config_key: "k", run_id: "a", path: &a },
             Source { config_key: "k", run_id: "none", path: &empty },
         ];
-        let finals = final_returns(&sources, 2, dir.path()).unwrap();
+        let finals = final_returns(&sources, 2).unwrap();
         assert_eq!(finals[0], ("a".to_owned(), -4.0));
         assert_eq!((finals[1].0.as_str(), finals[1].1), ("b", f64::NEG_INFINITY));
         assert_eq!(finals.len(), 2);
-        let lowest = lowest_test_means(&sources, dir.path()).unwrap();
+        let lowest = lowest_test_means(&sources).unwrap();
         assert_eq!(lowest, [("a".to_owned(), -9.0), ("b".to_owned(), -7.0)]);
     }
 
@@ -288,18 +288,18 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = csv(dir.path(), "tests.csv", "episode,mean\n10,-150.5\n20,oops\n");
         let source = [Source { config_key: "k", run_id: "r", path: &path }];
-        match per_episode(&source, "mean", dir.path()) {
+        match per_episode(&source, "mean") {
             Err(Error::Parse { line, column, message, .. }) => {
                 assert_eq!((line, column), (3, 2));
                 assert!(message.contains("`mean` must be a number, not `oops`"), "{message}");
             }
             other => panic!("{other:?}"),
         }
-        match final_returns(&source, 1, dir.path()) {
+        match final_returns(&source, 1) {
             Err(Error::Parse { line: 3, column: 2, .. }) => {}
             other => panic!("{other:?}"),
         }
-        let no_column = per_episode(&source, "std", dir.path()).unwrap_err().to_string();
+        let no_column = per_episode(&source, "std").unwrap_err().to_string();
         assert!(no_column.contains("no column `std`; its columns: episode, mean"), "{no_column}");
     }
 }

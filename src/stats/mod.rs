@@ -282,14 +282,14 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         let rows = match x_axis {
             step_grid::XAxis::Episode => {
                 let (file, column) = metric.file_and_column();
-                aggregate::per_episode(&sources(file == store::TESTS_CSV), column, dir)?
+                aggregate::per_episode(&sources(file == store::TESTS_CSV), column)?
             }
             step_grid::XAxis::Steps { spacing } => on_step_grid(&complete, &curves, metric, spacing),
         };
         per_episode.insert(metric, rows);
     }
     let mut finals: BTreeMap<String, f64> =
-        aggregate::final_returns(&sources(true), sweep.report.last_tests, dir)?.into_iter().collect();
+        aggregate::final_returns(&sources(true), sweep.report.last_tests)?.into_iter().collect();
     // A run without test phases (a program that logs none): the mean of its
     // last K training returns, on the step grid when x is steps.
     for run in &complete {
@@ -490,7 +490,7 @@ fn score_failed_runs(dir: &Path, runs: &mut [StoredRun]) -> Result<(), Error> {
         .iter()
         .map(|(i, path)| Source { config_key: &runs[*i].planned.config_key, run_id: &runs[*i].planned.id, path })
         .collect();
-    let lowest: BTreeMap<String, f64> = aggregate::lowest_test_means(&sources, dir)?.into_iter().collect();
+    let lowest: BTreeMap<String, f64> = aggregate::lowest_test_means(&sources)?.into_iter().collect();
     let mut worst: BTreeMap<String, f64> = BTreeMap::new();
     for r in runs.iter() {
         if let Some(&low) = lowest.get(&r.planned.id) {

@@ -1,9 +1,11 @@
-//! Bakes an rpath to libtorch into every binary, test and bench of rlsweep.
+//! Records the git commit, and bakes an rpath to libtorch into rlsweep's
+//! tests and benchmarks, which check and measure rlsweep's products against
+//! it (the rlsweep binary itself does not link libtorch).
 //!
 //! torch-sys links libtorch but puts no rpath into the final binary, so without
-//! this a user would have to export LD_LIBRARY_PATH. `LIBTORCH` comes from
+//! this a test would need LD_LIBRARY_PATH. `LIBTORCH` comes from
 //! `.cargo/config.toml` (`target/libtorch`, a link into the user cache made by
-//! `cargo xtask`); we resolve the link so the binary keeps working even if
+//! `cargo xtask test`); we resolve the link so the tests keep working even if
 //! `target/` is cleaned.
 
 use std::path::PathBuf;
@@ -13,16 +15,14 @@ fn main() {
     println!("cargo:rerun-if-env-changed=LIBTORCH");
     println!("cargo:rerun-if-changed=build.rs");
     let Some(libtorch) = std::env::var_os("LIBTORCH") else {
-        println!("cargo:warning=LIBTORCH is not set: run `cargo xtask test` (or any `cargo xtask` command) once to provision libtorch");
-        println!("cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION=unknown");
         return;
     };
     let libtorch = PathBuf::from(libtorch);
-    // Re-run when `target/libtorch` is re-pointed at another cache folder.
+    // Re-run when `target/libtorch` is (re-)pointed at a cache folder.
     println!("cargo:rerun-if-changed={}", libtorch.join("build-version").display());
-    let version = std::fs::read_to_string(libtorch.join("build-version")).unwrap_or_default();
-    println!("cargo:rustc-env=RLSWEEP_LIBTORCH_VERSION={}", version.trim());
     let resolved = libtorch.canonicalize().unwrap_or(libtorch);
+    // For every target: cargo has no instruction for the library's unit tests
+    // alone, and in the rlsweep binary, which links no libtorch, it is unused.
     println!("cargo:rustc-link-arg=-Wl,-rpath,{}", resolved.join("lib").display());
 }
 

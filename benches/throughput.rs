@@ -29,6 +29,24 @@ fn best_rate(units: u64, mut work: impl FnMut()) -> f64 {
     units as f64 / best.as_secs_f64()
 }
 
+/// Runs `a` and `b` (each `units` units of work) alternately `reps` times
+/// each, so that a host that speeds up or slows down moves both alike; the
+/// best units/s of each.
+fn best_rates(units: u64, reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (f64, f64) {
+    a(); // warm-up
+    b();
+    let (mut best_a, mut best_b) = (Duration::MAX, Duration::MAX);
+    for _ in 0..reps {
+        let start = Instant::now();
+        a();
+        best_a = best_a.min(start.elapsed());
+        let start = Instant::now();
+        b();
+        best_b = best_b.min(start.elapsed());
+    }
+    (units as f64 / best_a.as_secs_f64(), units as f64 / best_b.as_secs_f64())
+}
+
 /// Environment steps per second, resetting at the time limit or a terminal
 /// state, with actions sweeping the whole range (clipping included).
 fn env_throughput() {
@@ -72,40 +90,80 @@ fn matmul_flops(m: i64) -> f64 {
     rate * 2.0 * (m * 256 * 256) as f64
 }
 
-/// Gradient updates per second of `spec`'s agent on Pendulum-shaped batches
-/// (obs 3, action 1) sampled from a 10,000-transition buffer (best of REPS × 300).
-fn update_rate(spec: &RunSpec) -> f64 {
-    const UPDATES: u64 = 300;
-    rlsweep::runtime::flush_denormals(); // as train does on the thread of each run
-    let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
-    let mut agent = agents::make(spec, 3, bounds, &mut rng::seeded(0));
-    let mut buffer = replay::make(spec, 3, 1);
-    let mut rng = rng::seeded(1);
-    for _ in 0..10_000 {
-        let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let next: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let action = [rng.random_range(-2.0..2.0)];
-        buffer.push(Transition {
-            obs: &obs,
-            action: &action,
-            reward: -rng.random::<f32>(),
-            next_obs: &next,
-            done: false,
-        });
-    }
-    let (mut batch, mut update) = (Batch::default(), Update::default());
-    best_rate(UPDATES, || {
-        for _ in 0..UPDATES {
-            buffer.sample(spec.batch_size, &mut rng, &mut batch);
-            agent.update(&batch, &mut rng, &mut update);
+/// An agent of `spec` with a 10,000-transition uniform buffer of
+/// Pendulum-shaped transitions (obs 3, action 1) and its update's buffers.
+struct Updater {
+    agent: Box<dyn rlsweep::agents::Agent>,
+    buffer: Box<dyn rlsweep::replay::ReplayBuffer>,
+    rng: rlsweep::rng::Rng,
+    batch: Batch,
+    update: Update,
+    batch_size: usize,
+}
+
+impl Updater {
+    fn new(spec: &RunSpec) -> Self {
+        let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
+        let agent = agents::make(spec, 3, bounds, &mut rng::seeded(0));
+        let mut buffer = replay::make(spec, 3, 1);
+        let mut rng = rng::seeded(1);
+        for _ in 0..10_000 {
+            let obs: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let next: Vec<f32> = (0..3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let action = [rng.random_range(-2.0..2.0)];
+            buffer.push(Transition {
+                obs: &obs,
+                action: &action,
+                reward: -rng.random::<f32>(),
+                next_obs: &next,
+                done: false,
+            });
         }
-    })
+        Updater { agent, buffer, rng, batch: Batch::default(), update: Update::default(), batch_size: spec.batch_size }
+    }
+
+    fn updates(&mut self, n: u64) {
+        for _ in 0..n {
+            self.buffer.sample(self.batch_size, &mut self.rng, &mut self.batch);
+            self.agent.update(&self.batch, &mut self.rng, &mut self.update);
+        }
+    }
+}
+
+/// Updates of each repetition.
+const UPDATES: u64 = 300;
+
+/// Gradient updates per second of `spec`'s agent on Pendulum-shaped batches
+/// (best of REPS × 300).
+fn update_rate(spec: &RunSpec) -> f64 {
+    rlsweep::runtime::flush_denormals(); // as train does on the thread of each run
+    let mut updater = Updater::new(spec);
+    best_rate(UPDATES, || updater.updates(UPDATES))
+}
+
+/// Updates per second of `spec`'s agent on rlsweep's products and on MKL's,
+/// two agents updated alternately (best of 2·REPS × 300 each).
+fn update_rates(spec: &RunSpec) -> (f64, f64) {
+    rlsweep::runtime::flush_denormals();
+    let (mut ours, mut mkl) = (Updater::new(spec), Updater::new(spec));
+    best_rates(
+        UPDATES,
+        2 * REPS,
+        || ours.updates(UPDATES),
+        || {
+            common::mkl::use_mkl(true);
+            mkl.updates(UPDATES);
+            common::mkl::use_mkl(false);
+        },
+    )
 }
 
 const ALGORITHMS: [Algorithm; 4] = [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune];
 
 /// Gradient updates per second, hidden 256×256, for each algorithm and batch
-/// size, with the matmul FLOPs of an update and the fraction of the matmul
+/// size, on rlsweep's products and on MKL's side by side (the same update code,
+/// only the products differ; rlsweep's also fuse bias, ReLU and its mask),
+/// with the matmul FLOPs of an update and the fraction of MKL's matmul
 /// throughput (measured here, at the same batch size) that the update reaches.
 fn update_throughput() {
     let peak_256 = matmul_flops(256);
@@ -116,19 +174,20 @@ fn update_throughput() {
     println!("| matmul_throughput | 30×256 · 256×256 | {:.1} |", peak_30 / 1e9);
     println!();
     println!(
-        "| update_throughput | algorithm | batch | updates/s | MFLOP/update | GFLOP/s | of matmul | bound updates/s |"
+        "| update_throughput | algorithm | batch | updates/s | MKL updates/s | ÷ MKL | MFLOP/update | GFLOP/s | of matmul | bound updates/s |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for algorithm in ALGORITHMS {
         for batch_size in [30, 256] {
             let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
-            let rate = update_rate(&spec);
+            let (rate, mkl) = update_rates(&spec);
             let flops = 2.0
                 * batch_size as f64
                 * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay, spec.critics());
             let peak = if batch_size == 256 { peak_256 } else { peak_30 };
             println!(
-                "| update_throughput | {algorithm} | {batch_size} | {rate:.0} | {:.1} | {:.1} | {:.1}% | {:.0} |",
+                "| update_throughput | {algorithm} | {batch_size} | {rate:.0} | {mkl:.0} | {:.2}× | {:.1} | {:.1} | {:.1}% | {:.0} |",
+                rate / mkl,
                 flops / 1e6,
                 rate * flops / 1e9,
                 100.0 * rate * flops / peak,
@@ -138,46 +197,62 @@ fn update_throughput() {
     }
 }
 
-/// One product shape of an update, timed alone in a loop through the BLAS the
-/// networks call (`nn::blas::gemm`): µs per call and GFLOP/s.
-fn product_row(name: &str, transpose: (bool, bool), (m, n, k): (usize, usize, usize)) {
-    const CALLS: u64 = 2_000;
+/// µs per call of one product shape in a hot loop: rlsweep's and MKL's, alternately.
+fn product_times(transpose: (bool, bool), (m, n, k): (usize, usize, usize), epilogue: &str) -> (f64, f64) {
+    use rlsweep::agents::nn::gemm::{gemm, Epilogue};
+    const CALLS: u64 = 200;
     let mut rng = rng::seeded(4);
-    let mut random = |len: usize| -> rlsweep::agents::nn::Buffer {
-        let values: Vec<f32> = (0..len).map(|_| rng.random_range(-1.0..1.0)).collect();
-        rlsweep::agents::nn::Buffer::from_slice(&values)
+    let mut random = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    let (a, b, mut c, bias, mask) = (random(m * k), random(k * n), random(m * n), random(n), random(m * n));
+    let epilogue = match epilogue {
+        "bias+relu" => Epilogue::BiasRelu(&bias),
+        "mask" => Epilogue::ReluMask(&mask),
+        _ => Epilogue::Store,
     };
-    let (a, b, mut c) = (random(m * k), random(k * n), random(m * n));
-    let rate = best_rate(CALLS, || {
+    let c = std::cell::RefCell::new(&mut c);
+    let calls = |mkl: bool| {
+        common::mkl::use_mkl(mkl);
+        let mut c = c.borrow_mut();
         for _ in 0..CALLS {
-            rlsweep::agents::nn::blas::gemm(transpose.0, transpose.1, (m, n, k), 1.0, &a, &b, 0.0, &mut c);
+            gemm(transpose.0, transpose.1, (m, n, k), &a, &b, epilogue, &mut c[..]);
             black_box(&c);
         }
-    });
-    println!(
-        "| products | {name} | {m} × {k} · {k} × {n} | {:.1} | {:.0} |",
-        1e6 / rate,
-        rate * 2.0 * (m * n * k) as f64 / 1e9
-    );
+        common::mkl::use_mkl(false);
+    };
+    let (ours, mkl) = best_rates(CALLS, 30, || calls(false), || calls(true));
+    (1e6 / ours, 1e6 / mkl)
 }
 
-/// The matrix products of an update (hidden 256, observation 3, action 1), each
-/// alone in a hot loop, in the orientations a network can store its weight:
-/// what the products cost when their operands are in cache.
+/// The matrix products of an update (hidden 256, observation 3, action 1),
+/// each alone in a hot loop, as the networks call them — rlsweep's (with the
+/// epilogue the network fuses into it) beside MKL's (the product alone, then
+/// the same epilogue as a pass): what the products cost in cache.
 fn products() {
-    println!("| products | product | shape | µs/call | GFLOP/s |");
-    println!("|---|---|---|---|---|");
-    for rows in [30, 256] {
-        product_row("forward, weight in × out (x W)", (false, false), (rows, 256, 256));
-        product_row("forward, weight out × in (x Wᵀ)", (false, true), (rows, 256, 256));
-        product_row("weight gradient out × in (gᵀ h)", (true, false), (256, 256, rows));
-        product_row("first layer forward, in × out", (false, false), (rows, 256, 4));
-        product_row("first layer forward, out × in", (false, true), (rows, 256, 4));
-        product_row("first layer weight gradient, out × in", (true, false), (256, 4, rows));
-        product_row("first layer weight gradient, in × out", (true, false), (4, 256, rows));
-        product_row("last layer forward (256 → 1)", (false, false), (rows, 1, 256));
-        product_row("last layer weight gradient", (true, false), (1, 256, rows));
-        product_row("last layer input gradient", (false, false), (rows, 256, 1));
+    println!("| products | product | shape | µs/call | MKL µs/call | ÷ MKL | GFLOP/s |");
+    println!("|---|---|---|---|---|---|---|");
+    for rows in [1, 30, 256] {
+        let shapes: [(&str, (bool, bool), (usize, usize, usize), &str); 9] = [
+            ("hidden forward (x W + b, ReLU)", (false, false), (rows, 256, 256), "bias+relu"),
+            ("hidden input gradient ((g Wᵀ) ⊙ 1[h > 0])", (false, true), (rows, 256, 256), "mask"),
+            ("hidden weight gradient (hᵀ g)", (true, false), (256, 256, rows), "store"),
+            ("first layer forward, 4 → 256", (false, false), (rows, 256, 4), "bias+relu"),
+            ("first layer weight gradient", (true, false), (4, 256, rows), "store"),
+            ("first layer input gradient (critic's action)", (false, true), (rows, 4, 256), "store"),
+            ("last layer forward, 256 → 1", (false, false), (rows, 1, 256), "bias"),
+            ("last layer weight gradient", (true, false), (256, 1, rows), "store"),
+            ("last layer input gradient", (false, true), (rows, 256, 1), "mask"),
+        ];
+        for (name, transpose, (m, n, k), epilogue) in shapes {
+            if rows == 1 && !name.contains("forward") {
+                continue; // acting: forward passes of one row only
+            }
+            let (ours, mkl) = product_times(transpose, (m, n, k), epilogue);
+            println!(
+                "| products | {name} | {m} × {k} · {k} × {n} | {ours:.2} | {mkl:.2} | {:.2}× | {:.0} |",
+                mkl / ours,
+                2.0 * (m * n * k) as f64 / ours / 1e3
+            );
+        }
     }
 }
 

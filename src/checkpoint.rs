@@ -24,7 +24,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Layout of the file itself (bump when sections change).
-const LAYOUT: u32 = 2;
+const LAYOUT: u32 = 3;
 const MAGIC: &[u8; 8] = b"RLSWCKPT";
 /// The newest checkpoint of a run.
 pub const FILE: &str = "checkpoint.bin";

@@ -345,10 +345,12 @@ pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64) -> Result<()
     use crate::verify::Outcome;
     let count = |f: fn(&Outcome) -> bool| v.runs.iter().filter(|(_, o)| f(o)).count();
     let differs = count(|o| matches!(o, Outcome::Differs { .. }));
-    let other_cpu = count(|o| matches!(o, Outcome::OtherCpu { .. }));
+    let other_numerics = count(|o| matches!(o, Outcome::OtherNumerics { .. }));
     println!("{} of {} re-run(s) reproduced", count(|o| *o == Outcome::Reproduced), v.runs.len());
-    if other_cpu > 0 {
-        println!("{other_cpu} re-run(s) could not be compared: trained on another CPU (not counted as failures)");
+    if other_numerics > 0 {
+        println!(
+            "{other_numerics} re-run(s) could not be compared: trained with another numerics version (not counted as failures)"
+        );
     }
     failing((differs > 0).then_some(Error::NotReproduced { runs: differs }), v.corrupt)
 }

@@ -101,9 +101,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// A libtorch call failed.
-    #[error("libtorch: {0}")]
-    Torch(#[from] tch::TchError),
+    /// `RLSWEEP_KERNEL` names no path of this CPU's (the message names the choices).
+    #[error("{0}")]
+    Kernel(String),
     /// A run stopped before its end (diverged, non-finite loss or return); its
     /// folder holds everything written up to then, with the reason in run.json.
     #[error("run {id} failed: {reason} (outputs in {})", dir.display())]
@@ -125,10 +125,10 @@ impl Error {
             | Error::UnknownRun { .. }
             | Error::WeakBaseline { .. }
             | Error::SweepBusy { .. }
+            | Error::Kernel(_)
             | Error::BadData { .. } => 2,
             Error::Stopped { .. } => STOPPED_EXIT,
             Error::Io { .. }
-            | Error::Torch(_)
             | Error::RunFailed { .. }
             | Error::RunBusy { .. }
             | Error::RunsFailed { .. }

@@ -15,6 +15,7 @@ pub mod error;
 pub mod exec;
 pub mod integrity;
 pub mod lock;
+pub mod math;
 pub mod program;
 pub mod provenance;
 pub mod replay;

@@ -62,7 +62,7 @@ enum Command {
         /// Slurm: time limit per run (e.g. 30, 2:00:00, 1-0)
         #[arg(long, help_heading = "Slurm backend")]
         time: Option<String>,
-        /// Slurm: CPUs per run (libtorch threads)
+        /// Slurm: CPUs per run (a run trains on one of them)
         #[arg(long, default_value_t = 1, help_heading = "Slurm backend")]
         cpus_per_task: usize,
         /// Slurm: memory per run (e.g. 2G)
@@ -100,10 +100,6 @@ enum Command {
         /// Redo the run even if it is already complete there
         #[arg(long)]
         force: bool,
-        /// libtorch threads (a Slurm task passes its CPU count); more than the free cores
-        /// makes OpenMP's spinning threads slow this run and its neighbours down several-fold
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
     },
     /// Aggregate stored runs into summary CSVs, figures and index.html
     Report {
@@ -180,7 +176,7 @@ fn main() -> ExitCode {
         rlsweep::signals::quiet_on_closed_pipe();
     }
     rlsweep::runtime::init();
-    match dispatch(cli.command) {
+    match rlsweep::runtime::check_kernel().and_then(|_| dispatch(cli.command)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("rlsweep: error: {err}");
@@ -191,8 +187,7 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Error> {
     match command {
-        Command::Run { spec, run, out, force, threads } => {
-            rlsweep::runtime::set_threads(threads);
+        Command::Run { spec, run, out, force } => {
             let dir = match run {
                 None => commands::run(&spec, out.as_deref(), force)?,
                 Some(id) => commands::run_from_plan(&spec, &id, out.as_deref(), force)?,

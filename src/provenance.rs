@@ -1,7 +1,7 @@
-//! Where results came from: program and library versions, and the CPU.
+//! Where results came from: program versions, the numerics, and the CPU.
 //!
-//! Recorded in every run.json: a run's bytes are reproducible for the same
-//! binary on the same machine, so these say what "the same" was.
+//! Recorded in every run.json. A run's bytes are a function of its spec and
+//! of the numerics version ([`NUMERICS_VERSION`]): the same on every CPU.
 
 use serde::{Deserialize, Serialize};
 
@@ -9,10 +9,15 @@ use serde::{Deserialize, Serialize};
 pub const RLSWEEP_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The git commit the binary was built from ("unknown" outside a git checkout).
 pub const GIT_COMMIT: &str = env!("RLSWEEP_GIT_COMMIT");
-/// The libtorch the binary was built against (from its `build-version` file).
-pub const LIBTORCH_VERSION: &str = env!("RLSWEEP_LIBTORCH_VERSION");
+/// Version of what a run's floats are made of: rlsweep's own matrix products
+/// (`agents::nn::gemm`'s definition) and elementary functions (`math`). Runs
+/// of one numerics version give the same bytes on every CPU and every path
+/// of the products; a run.json without the field (version 0) was trained
+/// with the CPU's BLAS (MKL), whose bytes depended on the processor. A change
+/// of the numerics changes bytes, so it comes with a `TRAJECTORY_VERSION` bump.
+pub const NUMERICS_VERSION: u32 = 1;
 
-/// CPU features that change which numeric kernels libtorch runs.
+/// CPU features recorded in run.json (the vector instructions a run's paths may use).
 const KERNEL_FEATURES: [&str; 8] =
     ["sse4_2", "avx", "avx2", "fma", "avx512f", "avx512_vnni", "avx512_bf16", "amx_tile"];
 
@@ -23,18 +28,11 @@ pub struct Cpu {
     pub model: String,
     /// Logical CPUs.
     pub logical_cpus: usize,
-    /// Which of the vector-instruction features libtorch dispatches on are present.
+    /// Which of the vector-instruction features of [`KERNEL_FEATURES`] are present.
     pub features: Vec<String>,
 }
 
 impl Cpu {
-    /// Whether a run trained on `other` should give the same bytes here: the
-    /// same model and the same kernel-selecting features (MKL and libtorch pick
-    /// their float kernels by both, and different kernels round differently).
-    pub fn same_kernels(&self, other: &Cpu) -> bool {
-        self.model == other.model && self.features == other.features
-    }
-
     /// `model (feature, …)`, for messages.
     pub fn describe(&self) -> String {
         format!("{} ({})", self.model, self.features.join(", "))
@@ -65,15 +63,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kernels_are_the_same_only_for_the_same_model_and_features() {
-        let intel = Cpu { model: "Intel(R) Xeon(R) Processor".into(), logical_cpus: 2, features: vec!["avx2".into()] };
-        let more_cpus = Cpu { logical_cpus: 16, ..intel.clone() };
-        let avx512 = Cpu { features: vec!["avx2".into(), "avx512f".into()], ..intel.clone() };
-        let amd = Cpu { model: "AMD EPYC".into(), ..intel.clone() };
-        assert!(intel.same_kernels(&more_cpus), "the core count does not pick kernels");
-        assert!(!intel.same_kernels(&avx512) && !intel.same_kernels(&amd));
-        assert_eq!(avx512.describe(), "Intel(R) Xeon(R) Processor (avx2, avx512f)");
+    fn the_cpu_is_described_by_model_and_features() {
+        let intel = Cpu {
+            model: "Intel(R) Xeon(R) Processor".into(),
+            logical_cpus: 2,
+            features: vec!["avx2".into(), "avx512f".into()],
+        };
+        assert_eq!(intel.describe(), "Intel(R) Xeon(R) Processor (avx2, avx512f)");
         let here = cpu();
-        assert!(here.same_kernels(&cpu()), "this machine matches itself");
+        assert_eq!(here, cpu(), "this machine reads the same twice");
+        assert!(here.features.iter().all(|f| KERNEL_FEATURES.contains(&f.as_str())));
     }
 }

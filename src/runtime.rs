@@ -1,20 +1,15 @@
-//! Process-wide set-up that every command needs before any tensor exists.
+//! Process-wide set-up that every command needs before any run.
 
-use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::Once;
 
-/// Threads of the matrix products ([`set_threads`]); 1 unless a Slurm task has more CPUs.
-static THREADS: AtomicI32 = AtomicI32::new(1);
-
-/// Bytes above which glibc malloc serves a request with mmap. Raised so the
-/// many mid-sized tensors of an update are recycled from the heap instead of
-/// being mapped and unmapped each time (20–30% faster small-batch updates here).
+/// Bytes above which glibc malloc serves a request with mmap. Raised so that
+/// the mid-sized buffers of a run's first updates are recycled from the heap
+/// instead of being mapped and unmapped each time.
 const MMAP_THRESHOLD: i32 = 32 << 20; // glibc's maximum on 64-bit
 /// Free heap top kept before glibc returns memory to the system.
 const TRIM_THRESHOLD: i32 = 256 << 20;
 
-/// One libtorch thread per run (parallelism is across runs), and malloc tuning.
-/// Idempotent; call at start-up.
+/// Malloc tuning. Idempotent; call at start-up.
 pub fn init() {
     static INIT: Once = Once::new();
     INIT.call_once(|| {
@@ -23,33 +18,19 @@ pub fn init() {
             libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD);
             libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD);
         }
-        tch::set_num_threads(1);
-        tch::set_num_interop_threads(1);
     });
 }
 
-/// Sets libtorch's intra-op threads (a Slurm task given several CPUs uses
-/// them all). More than one thread may change the low bits of results: run
-/// ids do not record it, so keep 1 where byte-identical CSVs matter.
-pub fn set_threads(threads: usize) {
-    let threads = threads.clamp(1, 1024) as i32;
-    THREADS.store(threads, Ordering::Relaxed);
-    tch::set_num_threads(threads);
-}
-
-/// Gives this thread the process's thread count ([`set_threads`], 1 by
-/// default) for the BLAS products. OpenMP keeps the count per thread, so a
-/// thread that never set it splits a large product over every core, and a
-/// product split differently rounds differently: the same run trained on a
-/// pool thread and on the main thread would differ in the last bits.
-/// [`crate::train`] calls it on the thread of each run.
-pub fn init_thread() {
-    tch::set_num_threads(THREADS.load(Ordering::Relaxed));
+/// Checks `RLSWEEP_KERNEL` (the products' path, see
+/// [`crate::agents::nn::gemm::Kernel::from_env`]) before any product: a name
+/// that is not a path, or one this CPU lacks, is an error naming the choices.
+pub fn check_kernel() -> Result<crate::agents::nn::gemm::Kernel, crate::Error> {
+    crate::agents::nn::gemm::Kernel::from_env().map_err(crate::Error::Kernel)
 }
 
 /// Makes this thread's floating-point unit flush subnormal results to zero and
 /// read subnormal inputs as zero (x86-64 MXCSR FTZ and DAZ; aarch64 FPCR FZ),
-/// as `torch.set_flush_denormal(True)` does. Adam's moment estimates of
+/// as `torch.set_flush_denormal(True)` does (every path of the products obeys it alike). Adam's moment estimates of
 /// parameters whose gradient stays zero (a ReLU unit that is off for the whole
 /// batch) decay geometrically through the subnormal range, where every
 /// multiply takes a microcode assist: 7× slower updates of those tensors here.

@@ -39,7 +39,7 @@ pub struct Options {
     pub partition: Option<String>,
     /// `--time` (Slurm's formats: `MM`, `HH:MM:SS`, `D-HH` …), per task.
     pub time: Option<String>,
-    /// `--cpus-per-task`; each run uses that many libtorch threads.
+    /// `--cpus-per-task` (a run trains on one core).
     pub cpus_per_task: usize,
     /// `--mem` per task (e.g. `2G`).
     pub mem: Option<String>,
@@ -192,7 +192,7 @@ pub fn script(sweep: &Sweep, out: &Path, rlsweep: &Path, array: &Array, options:
     let _ = writeln!(s, ")");
     let _ = writeln!(
         s,
-        "exec \"$RLSWEEP\" run \"$OUT/plan.json\" --run \"${{RUN_IDS[$SLURM_ARRAY_TASK_ID]}}\" --out \"$OUT\" --threads \"${{SLURM_CPUS_PER_TASK:-1}}\""
+        "exec \"$RLSWEEP\" run \"$OUT/plan.json\" --run \"${{RUN_IDS[$SLURM_ARRAY_TASK_ID]}}\" --out \"$OUT\""
     );
     s
 }

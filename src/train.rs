@@ -259,7 +259,6 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
         return crate::program::run(spec, program, progress, control);
     }
     crate::runtime::flush_denormals();
-    crate::runtime::init_thread();
     let mut env = envs::make(spec.env, spec.episode_max_len);
     let mut test_envs: Vec<Box<dyn Env>> =
         (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();

@@ -1,6 +1,8 @@
 //! `rlsweep verify DIR`: re-runs a seeded sample of a sweep folder's complete
 //! runs into a temporary folder and compares their CSVs' SHA-256 with the
 //! stored run.json — the user's proof that a report reproduces on their machine.
+//! Runs of this binary's numerics version give the same bytes on any CPU; a
+//! run of another numerics version cannot be compared byte for byte.
 
 use crate::provenance::{self, Cpu};
 use crate::spec::short_id;
@@ -41,10 +43,11 @@ pub enum Outcome {
     Reproduced,
     /// A CSV differs: which, and its first differing line (1-based) on each side.
     Differs { file: &'static str, line: usize, stored: String, rerun: String },
-    /// A CSV differs, and the run was trained on a CPU whose float kernels are
-    /// not this machine's (see [`Cpu::same_kernels`]): the bytes cannot be
-    /// compared here, so this is not a failure to reproduce.
-    OtherCpu { file: &'static str, line: usize, trained_on: Cpu, here: Cpu },
+    /// A CSV differs, and the run was trained with another numerics version
+    /// than this binary computes ([`provenance::NUMERICS_VERSION`]; 0: the
+    /// BLAS of the CPU it names): the bytes cannot be compared, so this is not
+    /// a failure to reproduce.
+    OtherNumerics { file: &'static str, line: usize, trained: u32, trained_on: Cpu },
 }
 
 /// The result of a verification.
@@ -115,9 +118,9 @@ fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun, stored_info: &RunInfo) -> Res
         if stored != rerun {
             let (line, stored, rerun) = first_difference(&stored, &rerun);
             eprintln!("rlsweep: re-ran {}: {file} differs", short_id(&run.id));
-            let here = provenance::cpu();
-            if !here.same_kernels(&stored_info.cpu) {
-                return Ok(Outcome::OtherCpu { file, line, trained_on: stored_info.cpu.clone(), here });
+            let trained = stored_info.versions.numerics;
+            if trained != provenance::NUMERICS_VERSION {
+                return Ok(Outcome::OtherNumerics { file, line, trained, trained_on: stored_info.cpu.clone() });
             }
             return Ok(Outcome::Differs { file, line, stored, rerun });
         }
@@ -152,12 +155,18 @@ pub fn describe(run: &PlannedRun, outcome: &Outcome) -> String {
         Outcome::Differs { file, line, stored, rerun } => {
             format!("differs     {who}: {file} line {line}: stored `{stored}`, re-run `{rerun}`")
         }
-        Outcome::OtherCpu { file, line, trained_on, here } => format!(
-            "other CPU   {who}: {file} differs from line {line}, but it was trained on {} and re-run on {}, \
-             whose float kernels round differently: bytes can only be compared on a CPU like the first",
-            trained_on.describe(),
-            here.describe()
-        ),
+        Outcome::OtherNumerics { file, line, trained, trained_on } => {
+            let how = if *trained == 0 {
+                format!("numerics 0 (the BLAS of its CPU, {})", trained_on.describe())
+            } else {
+                format!("numerics {trained}")
+            };
+            format!(
+                "not comparable  {who}: {file} differs from line {line}, but it was trained with {how} and this \
+                 rlsweep computes numerics {}: bytes compare only within one numerics version",
+                provenance::NUMERICS_VERSION
+            )
+        }
     }
 }
 

@@ -3,10 +3,9 @@
 //! All draws come from the generator passed in (the run's own).
 
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::math;
 use crate::rng::Rng;
 use crate::spec::{EpsilonSpec, OuSpec};
-use rand::Rng as _;
-use rand_distr::StandardNormal;
 
 /// Temporally correlated noise, one process per action dimension:
 /// x ← x + θ(μ − x) + σ·N(0, 1) (Euler step with dt = 1), x = μ after a reset.
@@ -32,7 +31,7 @@ impl OrnsteinUhlenbeck {
     /// Advances one step and returns the new x.
     pub fn sample(&mut self, rng: &mut Rng) -> &[f64] {
         for x in &mut self.state {
-            let n: f64 = rng.sample(StandardNormal);
+            let n = math::standard_normal(rng);
             *x += self.theta * (self.mu - *x) + self.sigma * n;
         }
         &self.state
@@ -71,7 +70,7 @@ impl Gaussian {
     /// Fills `out` with fresh draws.
     pub fn sample(&self, rng: &mut Rng, out: &mut [f64]) {
         for x in out {
-            let n: f64 = rng.sample(StandardNormal);
+            let n = math::standard_normal(rng);
             *x = self.sigma * n;
         }
     }
@@ -81,7 +80,7 @@ impl Gaussian {
 /// SAC's reparameterisation noise and TD3's target smoothing.
 pub fn standard_normal(n: usize, rng: &mut Rng, out: &mut Vec<f32>) {
     out.clear();
-    out.extend((0..n).map(|_| rng.sample::<f32, _>(StandardNormal)));
+    out.extend((0..n).map(|_| math::standard_normal(rng) as f32));
 }
 
 /// The study's exploration scale for training episode `episode` (1-based):
@@ -130,7 +129,7 @@ mod tests {
         let (mut a, mut b) = (rng::seeded(3), rng::seeded(3));
         let mut x = 0.5;
         for _ in 0..50 {
-            let n: f64 = b.sample(StandardNormal);
+            let n = math::standard_normal(&mut b);
             x += 0.15 * (0.5 - x) + 0.3 * n;
             assert!((ou.sample(&mut a)[0] - x).abs() < 1e-12);
         }

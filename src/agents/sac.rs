@@ -36,6 +36,7 @@ use super::nn::{default_bound, Adam, Buffer, MinWork, Pass};
 use super::noise;
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::math;
 use crate::replay::Batch;
 use crate::rng::Rng;
 use crate::spec::{Algorithm, RunSpec};
@@ -88,7 +89,7 @@ impl Sac {
         };
         Sac {
             nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),
-            log_alpha: spec.alpha.ln() as f32,
+            log_alpha: math::ln(spec.alpha) as f32,
             alpha_opt: (spec.algorithm == Algorithm::SacAutotune).then(|| Adam::new(1, spec.alpha_lr, 0.0)),
             target_entropy: spec.target_entropy.unwrap_or(-(act_dim as f64)),
             act_dim,
@@ -102,7 +103,7 @@ impl Sac {
 
     /// α = exp(log α), as a number (no gradient).
     fn alpha(&self) -> f64 {
-        f64::from(self.log_alpha.exp())
+        f64::from(math::exp_f32(self.log_alpha))
     }
 
     /// y = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')) per transition

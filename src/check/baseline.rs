@@ -36,8 +36,13 @@ pub struct Baseline {
     pub last_tests: usize,
     /// rlsweep's version when the baseline was written.
     pub rlsweep: String,
-    /// libtorch's version when the baseline was written.
-    pub libtorch: String,
+    /// libtorch's version, for a baseline of runs whose products were its BLAS's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub libtorch: Option<String>,
+    /// [`provenance::NUMERICS_VERSION`] of the binary that wrote the baseline
+    /// (0, absent: the CPU's BLAS).
+    #[serde(default)]
+    pub numerics: u32,
     /// The rule the minimum detectable drops were computed under (format 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub power: Option<PowerRule>,
@@ -233,7 +238,8 @@ pub fn of_summary(summary: &Summary, options: &Options) -> Baseline {
         sweep: summary.sweep.name.clone(),
         last_tests: summary.sweep.report.last_tests,
         rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
-        libtorch: provenance::LIBTORCH_VERSION.to_owned(),
+        libtorch: None,
+        numerics: provenance::NUMERICS_VERSION,
         power: Some(PowerRule {
             alpha: options.alpha,
             power: POWER,

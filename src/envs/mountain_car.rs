@@ -12,6 +12,7 @@
 //! action is). The cosine is always taken in float64.
 
 use super::{Env, EnvId, Step};
+use crate::math;
 use crate::rng::Rng;
 use rand::Rng as _;
 use std::ops::{Add, Sub};
@@ -86,7 +87,7 @@ impl Real for f64 {
 /// One step of the dynamics in precision `T`; returns (position, velocity, terminated).
 fn dynamics<T: Real>(position: T, velocity: T, force: f32) -> (T, T, bool) {
     // `force * power` is float32; subtracting a Python float keeps it float32.
-    let push = force * POWER - (0.0025 * (T::of(3.0 * position.to_f64()).to_f64()).cos()) as f32;
+    let push = force * POWER - (0.0025 * math::cos(T::of(3.0 * position.to_f64()).to_f64())) as f32;
     let mut velocity = velocity + T::of(f64::from(push));
     if velocity > T::of(MAX_SPEED) {
         velocity = T::of(MAX_SPEED);

@@ -8,6 +8,7 @@
 //! (its u is float32); v0 computed everything in float64.
 
 use super::{Env, EnvId, Step};
+use crate::math;
 use crate::rng::Rng;
 use rand::Rng as _;
 use std::f64::consts::PI;
@@ -58,7 +59,7 @@ impl Pendulum {
     }
 
     fn observation(&self) -> Vec<f32> {
-        vec![self.theta.cos() as f32, self.theta.sin() as f32, self.theta_dot as f32]
+        vec![math::cos(self.theta) as f32, math::sin(self.theta) as f32, self.theta_dot as f32]
     }
 }
 
@@ -105,14 +106,14 @@ impl Env for Pendulum {
         let (new_th, new_thdot, torque_cost) = match self.version {
             PendulumVersion::V0 => {
                 let u = f64::from(u);
-                let thdot_unclipped = thdot + (-3.0 * G / (2.0 * L) * (th + PI).sin() + 3.0 / (M * L * L) * u) * DT;
+                let thdot_unclipped = thdot + (-3.0 * G / (2.0 * L) * math::sin(th + PI) + 3.0 / (M * L * L) * u) * DT;
                 let new_th = th + thdot_unclipped * DT;
                 (new_th, thdot_unclipped.clamp(-MAX_SPEED, MAX_SPEED), 0.001 * u * u)
             }
             PendulumVersion::V1 => {
                 let torque_term = f64::from(3.0_f32 / (M * L * L) as f32 * u);
                 let new_thdot =
-                    (thdot + (3.0 * G / (2.0 * L) * th.sin() + torque_term) * DT).clamp(-MAX_SPEED, MAX_SPEED);
+                    (thdot + (3.0 * G / (2.0 * L) * math::sin(th) + torque_term) * DT).clamp(-MAX_SPEED, MAX_SPEED);
                 (th + new_thdot * DT, new_thdot, f64::from(0.001_f32 * (u * u)))
             }
         };

@@ -11,6 +11,7 @@
 
 use super::{Batch, ReplayBuffer, Ring, SumTree, Transition};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::math;
 use crate::rng::Rng;
 use crate::spec::PrioritizedSpec;
 use rand::Rng as _;
@@ -82,10 +83,10 @@ impl ReplayBuffer for PrioritizedReplay {
         }
         let n = self.ring.len() as f64;
         let beta = self.beta();
-        let max_weight = (n * self.tree.min() / total).powf(-beta);
+        let max_weight = math::pow(n * self.tree.min() / total, -beta);
         batch.weights.clear();
         for &i in &batch.indices {
-            let weight = (n * self.tree.get(i) / total).powf(-beta) / max_weight;
+            let weight = math::pow(n * self.tree.get(i) / total, -beta) / max_weight;
             batch.weights.push(weight as f32);
         }
         self.ring.gather(batch);
@@ -94,7 +95,7 @@ impl ReplayBuffer for PrioritizedReplay {
     fn update_priorities(&mut self, indices: &[usize], td_errors: &[f32]) {
         assert_eq!(indices.len(), td_errors.len());
         for (&i, &delta) in indices.iter().zip(td_errors) {
-            let p = (f64::from(delta).abs() + self.eps).powf(self.alpha);
+            let p = math::pow(f64::from(delta).abs() + self.eps, self.alpha);
             // A non-finite TD error must not poison the tree; the run fails on its loss anyway.
             let p = if p.is_finite() { p } else { self.max_priority };
             self.tree.set(i, p);

@@ -92,12 +92,13 @@ impl Ring {
         batch.rewards.clear();
         batch.next_obs.clear();
         batch.dones.clear();
+        // Element by element: a few floats per transition, where a copy call costs more than the copy.
         for &i in &batch.indices {
             let (o, a) = (i * self.obs_dim, i * self.action_dim);
-            batch.obs.extend_from_slice(&self.obs[o..o + self.obs_dim]);
-            batch.actions.extend_from_slice(&self.actions[a..a + self.action_dim]);
+            batch.obs.extend(self.obs[o..o + self.obs_dim].iter().copied());
+            batch.actions.extend(self.actions[a..a + self.action_dim].iter().copied());
             batch.rewards.push(self.rewards[i]);
-            batch.next_obs.extend_from_slice(&self.next_obs[o..o + self.obs_dim]);
+            batch.next_obs.extend(self.next_obs[o..o + self.obs_dim].iter().copied());
             batch.dones.push(self.dones[i]);
         }
     }

@@ -532,14 +532,14 @@ fn provenance_section(h: &mut String, p: &Provenance) {
         h,
         "<h2 id=\"provenance\">Provenance</h2>\n<table id=\"provenance-table\">\
 <tr><td class=\"l\">rlsweep</td><td class=\"l\">{} (git {})</td></tr>\
-<tr><td class=\"l\">libtorch</td><td class=\"l\">{}</td></tr>\
+<tr><td class=\"l\">numerics</td><td class=\"l\">{}</td></tr>\
 <tr><td class=\"l\">CPU</td><td class=\"l\">{}</td></tr>\
 <tr><td class=\"l\">sweep file SHA-256</td><td class=\"l\"><code>{}</code></td></tr>\
 <tr><td class=\"l\">report written</td><td class=\"l\">{}</td></tr></table>\n\
 <p>Every run is a pure function of its spec. To check that this report reproduces on your machine, run <code>rlsweep verify DIR --sample 5</code> (or <code>--sample all</code>): it re-runs a seeded sample of the complete runs into a temporary folder and compares their CSVs with the SHA-256 in each run.json, printing <i>reproduced</i> or <i>differs</i> with the first differing line. <code>rlsweep run DIR/plan.json --run ID --out OTHER</code> re-runs one run by hand; <code>manifest.json</code> lists the SHA-256 of every file of this folder.</p>",
         esc(&p.rlsweep),
         esc(&p.git_commit),
-        esc(&p.libtorch),
+        esc(&p.numerics),
         esc(&p.cpu),
         esc(&p.sweep_sha256),
         esc(&p.date)

@@ -20,8 +20,8 @@ pub struct Provenance {
     pub rlsweep: String,
     /// The git commit the binary was built from ("unknown" outside a checkout).
     pub git_commit: String,
-    /// libtorch's version.
-    pub libtorch: String,
+    /// The numerics version and the path of the products that wrote the report.
+    pub numerics: String,
     /// CPU model and features.
     pub cpu: String,
     /// SHA-256 of the sweep file copy (sweep.yaml).
@@ -63,7 +63,11 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
     let provenance = Provenance {
         rlsweep: provenance::RLSWEEP_VERSION.into(),
         git_commit: provenance::GIT_COMMIT.into(),
-        libtorch: provenance::LIBTORCH_VERSION.into(),
+        numerics: format!(
+            "version {} ({} products here; the same bytes on every path and CPU)",
+            provenance::NUMERICS_VERSION,
+            crate::agents::nn::gemm::kernel().name()
+        ),
         cpu: format!("{} ({} logical CPUs; {})", cpu.model, cpu.logical_cpus, cpu.features.join(", ")),
         sweep_sha256: store::sha256_hex(&sweep_yaml),
         date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),

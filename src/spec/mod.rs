@@ -26,7 +26,12 @@ pub const FORMAT_VERSION: u32 = 1;
 /// recorded in every run.json and checkpoint but not hashed into run ids: a
 /// sweep keeps runs of another trajectory version, says so, and redoes them
 /// with `--rerun-stale`; a checkpoint of another version is never resumed.
-pub const TRAJECTORY_VERSION: u32 = 1;
+///
+/// 1: products by the CPU's BLAS (MKL), elementary functions by the
+/// platform's libm. 2: rlsweep's own products and elementary functions
+/// (numerics version 1, [`crate::provenance::NUMERICS_VERSION`]), the same
+/// bytes on every CPU; standard normal draws by Box–Muller.
+pub const TRAJECTORY_VERSION: u32 = 2;
 
 /// The canonical JSON of a spec: keys sorted at every level, no whitespace,
 /// numbers as serde_json prints them (shortest round-trip form), so two files

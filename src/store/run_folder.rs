@@ -31,8 +31,17 @@ pub enum Status {
 pub struct Versions {
     /// rlsweep's version.
     pub rlsweep: String,
-    /// libtorch's version.
-    pub libtorch: String,
+    /// The libtorch whose BLAS computed the products (runs of numerics version 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub libtorch: Option<String>,
+    /// [`provenance::NUMERICS_VERSION`] of the binary that trained the run (0,
+    /// absent: the CPU's BLAS, whose bytes depend on the processor).
+    #[serde(default)]
+    pub numerics: u32,
+    /// The path of the products that trained it (`scalar`, `avx2`, `avx512`):
+    /// every path gives the same bytes, so this only says which one ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
     /// The stored format version (also hashed into the run id).
     pub format: u32,
     /// [`spec::TRAJECTORY_VERSION`] of the binary that trained the run (runs
@@ -240,7 +249,9 @@ pub fn write_run(
         ]),
         versions: Versions {
             rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
-            libtorch: provenance::LIBTORCH_VERSION.to_owned(),
+            libtorch: None,
+            numerics: provenance::NUMERICS_VERSION,
+            kernel: Some(crate::agents::nn::gemm::kernel().name().to_owned()),
             format: spec::FORMAT_VERSION,
             trajectory: spec::TRAJECTORY_VERSION,
         },

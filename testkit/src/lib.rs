@@ -1,5 +1,8 @@
 //! Helpers of rlsweep's integration tests and benchmarks: sweep folders with
-//! synthetic runs (no training), written through the real store.
+//! synthetic runs (no training), written through the real store, and MKL's
+//! products to measure rlsweep's against ([`mkl`]).
+
+pub mod mkl;
 
 use rlsweep::spec::sweep::parse_sweep;
 use rlsweep::store::{self, EpisodeEnd, Times};

@@ -330,20 +330,37 @@ fn verify_reproduces_real_runs_and_points_at_the_first_differing_line() {
     assert_eq!(pick("3"), pick("3"));
 
     // The same difference from a run that says it was trained on another CPU
-    // (other float kernels): reported as not comparable, not as a failure.
+    // is still a failure: the numerics are the same on every CPU.
     let run_json = first_run(&dir).join("run.json");
-    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&run_json).unwrap()).unwrap();
-    info["cpu"]["model"] = "Some Other CPU".into();
-    std::fs::write(&run_json, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    let edit_run_json = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&run_json).unwrap()).unwrap();
+        edit(&mut info);
+        std::fs::write(&run_json, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    };
+    edit_run_json(&|info| info["cpu"]["model"] = "Some Other CPU".into());
+    let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert_eq!((outcomes(&out, "differs"), outcomes(&out, "reproduced")), (1, 2), "{out}");
+
+    // From a run of another numerics version (here 0: the CPU's BLAS, as
+    // run.json files without the field say): not comparable, not a failure.
+    edit_run_json(&|info| {
+        info["versions"].as_object_mut().unwrap().remove("numerics");
+    });
     let o = rlsweep(&["verify", dir.to_str().unwrap(), "--sample", "all"]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert_eq!(
-        (outcomes(&out, "other CPU"), outcomes(&out, "differs"), outcomes(&out, "reproduced")),
+        (outcomes(&out, "not comparable"), outcomes(&out, "differs"), outcomes(&out, "reproduced")),
         (1, 0, 2),
         "{out}"
     );
-    assert!(out.contains("trained on Some Other CPU") && out.contains("episodes.csv differs from line 3"), "{out}");
+    assert!(
+        out.contains("numerics 0 (the BLAS of its CPU, Some Other CPU")
+            && out.contains("episodes.csv differs from line 3"),
+        "{out}"
+    );
     assert!(out.contains("1 re-run(s) could not be compared"), "{out}");
 }
 

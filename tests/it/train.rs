@@ -190,3 +190,58 @@ fn a_diverging_run_is_recorded_as_failed_with_what_it_has() {
     assert!(!store::is_complete(out.path(), &spec::run_id(&spec)), "a failed run does not count as done");
     assert_eq!(err.exit_code(), 1);
 }
+
+/// Short runs of every algorithm on both replays and both environments,
+/// trained by the binary under every path of the products this CPU has
+/// (`RLSWEEP_KERNEL`): the same CSV bytes from each. Batches of 30 and 64
+/// rows and widths of 48 and 64 take every strategy of the vector paths
+/// (in-place and packed B, the transposed weight read both ways, masked
+/// edges, one-row acting).
+#[test]
+fn every_path_of_the_products_trains_the_same_bytes() {
+    use rlsweep::agents::nn::gemm::Kernel;
+    let tmp = tempfile::tempdir().unwrap();
+    let paths = Kernel::all_available();
+    let mut compared = 0;
+    for env in [rlsweep::envs::EnvId::PendulumV0, rlsweep::envs::EnvId::MountainCarContinuousV0] {
+        for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
+            for (replay, batch_size) in [(ReplayKind::Uniform, 30), (ReplayKind::Prioritized, 64)] {
+                let spec = RunSpec {
+                    env,
+                    algorithm,
+                    replay,
+                    episodes: 3,
+                    episode_max_len: 80,
+                    random_episodes: 1,
+                    batch_size,
+                    replay_min_size: 80,
+                    hidden: vec![64, 48],
+                    test: TestSpec { every_n_episode: 3, n_tests: 2 },
+                    ..RunSpec::default()
+                };
+                let file = tmp.path().join(format!("{env}-{algorithm}-{replay}.json"));
+                std::fs::write(&file, serde_json::to_string(&spec).unwrap()).unwrap();
+                let bytes: Vec<(String, String)> = paths
+                    .iter()
+                    .map(|kernel| {
+                        let out = tmp.path().join(format!("{env}-{algorithm}-{replay}-{}", kernel.name()));
+                        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+                            .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                            .env("RLSWEEP_KERNEL", kernel.name())
+                            .output()
+                            .unwrap();
+                        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                        let dir = out.join("runs").join(spec::run_id(&spec));
+                        assert_eq!(info(&dir).versions.kernel.as_deref(), Some(kernel.name()));
+                        csvs(&dir)
+                    })
+                    .collect();
+                for (kernel, b) in paths.iter().zip(&bytes).skip(1) {
+                    assert!(b == &bytes[0], "{env} {algorithm} {replay}: {} differs from scalar", kernel.name());
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 16 * (paths.len() - 1), "every vector path of this CPU against the scalar one");
+}

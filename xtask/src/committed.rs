@@ -5,8 +5,8 @@
 //! re-made from the stored runs gives the committed summary CSVs byte for byte,
 //! and `rlsweep verify --sample 1` re-runs one run to the same bytes — when the
 //! runs were trained by a binary that computes the same trajectories; when not,
-//! it says so and how to refresh them; on a CPU with other float kernels than
-//! the one that trained them, verify says the bytes cannot be compared.
+//! it says so and how to refresh them. Runs of this binary's numerics version
+//! re-run to the same bytes on any CPU.
 
 use anyhow::{bail, Context, Result};
 use sha2::{Digest, Sha256};
@@ -147,11 +147,11 @@ pub fn check(root: &Path) -> Result<()> {
         if !out.status.success() {
             bail!("reports/{name}: `rlsweep verify --sample 1` did not reproduce the committed run");
         }
-        // A run trained on another CPU cannot be compared byte for byte here (verify says so).
-        let rerun = if said.lines().any(|l| l.starts_with("other CPU")) {
-            "one run re-run, not comparable byte for byte: trained on another CPU"
+        // A run of another numerics version cannot be compared byte for byte (verify says so).
+        let rerun = if said.lines().any(|l| l.starts_with("not comparable")) {
+            "one run re-run, not comparable byte for byte: trained with another numerics version"
         } else {
-            "one run reproduced"
+            "one run reproduced, same bytes"
         };
         eprintln!(
             "xtask: reports/{name}: manifest holds ({left_out} listed files left out of the commit, as .gitignore \

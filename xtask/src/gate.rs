@@ -64,12 +64,35 @@ pub fn run(root: &Path) -> Result<ExitCode> {
             eprintln!("xtask: the gate failed at `rlsweep {}`", args.join(" "));
             return Ok(exit_code(status));
         }
+        if args[0] == "check" {
+            all_identical(Path::new(&out))?;
+        }
     }
     partial_regression(root, Path::new(&out))?;
     eprintln!(
         "xtask: gate passed (sweep, report, check against {BASELINE}, verify, the planted partial regression caught)"
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The clean gate must be *identical* in every configuration: its runs'
+/// bytes do not depend on the CPU, so any other verdict means the code
+/// computes something else than the baseline's.
+fn all_identical(gate: &Path) -> Result<()> {
+    let other: Vec<String> = verdicts(&gate.join("check.json"))?
+        .into_iter()
+        .filter(|(_, verdict, _)| verdict != "identical")
+        .map(|(config, verdict, _)| format!("{config}: {verdict}"))
+        .collect();
+    if !other.is_empty() {
+        bail!(
+            "the gate's runs no longer give {BASELINE}'s bytes ({}): this code computes something else than the one \
+             that wrote the baseline. If that is intended, refresh the baseline as README.md's *Refreshing a baseline* says",
+            other.join("; ")
+        );
+    }
+    eprintln!("xtask: every configuration of the gate is identical to {BASELINE} (same run ids, same bytes)");
+    Ok(())
 }
 
 /// Copies the folder `from` into `to`, sub-folders (a run's `tb/`) included.
@@ -109,8 +132,7 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     }
     let status = rlsweep(root, &["check", &out, "--baseline", BASELINE])?;
     let verdicts = verdicts(&dir.join("check.json"))?;
-    // The others are the gate's own runs: their verdicts must be the clean check's
-    // (*identical* on the machine that wrote the baseline, a tested verdict on another CPU).
+    // The others are the gate's own runs: their verdicts must be the clean check's (*identical*).
     let clean = verdicts_of(&gate.join("check.json"))?;
     let wrong: Vec<String> = verdicts
         .iter()

@@ -1,9 +1,12 @@
 //! Developer commands: `cargo xtask <command>`.
 //!
-//! Every command first provisions libtorch (a no-op once done), then runs cargo
-//! with nothing for the user to export: `.cargo/config.toml` points `LIBTORCH`
-//! at `target/libtorch`, and rlsweep's build script bakes an rpath into every
-//! binary and test.
+//! The rlsweep binary needs no libtorch: `sweep`, `reports` and `peers` only
+//! build it. The tests and benchmarks link libtorch (the oracle the products
+//! and gradients are checked against, and the MKL they are measured against),
+//! so `test`, `bench`, `learn`, `fuzz` and `gate-audit` first provision it (a
+//! no-op once done), then run cargo with nothing for the user to export:
+//! `.cargo/config.toml` points `LIBTORCH` at `target/libtorch`, and rlsweep's
+//! build script bakes an rpath into every test.
 
 mod committed;
 mod gate;
@@ -21,20 +24,20 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  sweep FILE [ARGS...]  provision, build, then `rlsweep sweep FILE ARGS...` and `rlsweep report`
+  sweep FILE [ARGS...]  build, then `rlsweep sweep FILE ARGS...` and `rlsweep report`
                         ($RLSWEEP_BIN: use that rlsweep binary instead of building one)
   test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
                         re-run)
-  bench                 provision, then run the throughput benchmarks (see BENCHMARKS.md)
+  bench                 provision, then run the throughput benchmarks against MKL (see BENCHMARKS.md)
   peers [--steps N] [--reps N] [--core N] [--no-write]
                         rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), one
                         pinned core (default: the last), N steps a run (6000), N repetitions (2); installs the
                         Python peers under target/peers/ once and writes the table into BENCHMARKS.md
   learn NAME            a long learning check (tests/it/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
-  provision             only provision libtorch and print where it is
+  provision             only provision libtorch (for the tests and benchmarks) and print where it is
   slurm up|down         start (installing it once) or stop a one-node Slurm on 127.0.0.1 for the tests
 ";
 
@@ -88,7 +91,6 @@ fn run(args: &[String]) -> Result<ExitCode> {
             gate_audit::run(&root, &args[1..])
         }
         "reports" => {
-            libtorch::provision(&root)?;
             let built = cargo(&root, &BUILD_RLSWEEP)?;
             if built != ExitCode::SUCCESS {
                 return Ok(built);
@@ -101,7 +103,6 @@ fn run(args: &[String]) -> Result<ExitCode> {
             cargo(&root, &["bench", "--workspace", "--bench", "throughput"])
         }
         "peers" => {
-            libtorch::provision(&root)?;
             let built = cargo(&root, &BUILD_RLSWEEP)?;
             if built != ExitCode::SUCCESS {
                 return Ok(built);
@@ -136,7 +137,6 @@ fn run(args: &[String]) -> Result<ExitCode> {
                 // An rlsweep already built (or installed): no provisioning, no build.
                 Some(bin) => PathBuf::from(bin),
                 None => {
-                    libtorch::provision(&root)?;
                     let built = cargo(&root, &BUILD_RLSWEEP)?;
                     if built != ExitCode::SUCCESS {
                         return Ok(built);

@@ -45,8 +45,8 @@ impl Adam {
     pub fn step(&mut self, theta: &mut [f32], grad: &[f32]) {
         assert!(theta.len() == self.m.len() && grad.len() == self.m.len(), "Adam steps the buffer it was made for");
         self.step += 1;
-        let bias1 = 1.0 - BETA1.powi(self.step);
-        let bias2 = 1.0 - BETA2.powi(self.step);
+        let bias1 = 1.0 - crate::math::powi(BETA1, self.step);
+        let bias2 = 1.0 - crate::math::powi(BETA2, self.step);
         let constants = Constants {
             beta1: BETA1 as f32,
             beta2: BETA2 as f32,

@@ -4,6 +4,7 @@
 
 use super::critic::Critic;
 use super::mlp::{Mlp, Pass};
+use crate::math;
 use crate::replay::Batch;
 
 /// tanh(x)·action_scale + action_bias per action dimension: a network output
@@ -26,7 +27,9 @@ impl ActionScale {
     pub fn squash(&self, x: &[f32], out: &mut Vec<f32>) {
         let k = self.dims();
         out.clear();
-        out.extend(x.iter().enumerate().map(|(i, x)| x.tanh() * self.action_scale[i % k] + self.action_bias[i % k]));
+        out.extend(
+            x.iter().enumerate().map(|(i, &x)| math::tanh_f32(x) * self.action_scale[i % k] + self.action_bias[i % k]),
+        );
     }
 }
 
@@ -116,7 +119,7 @@ pub fn deterministic_policy_step(
     work.actor.set_input(s, rows);
     actor.forward(&mut work.actor, 1);
     work.t.clear();
-    work.t.extend(work.actor.output().iter().map(|x| x.tanh()));
+    work.t.extend(work.actor.output().iter().map(|&x| math::tanh_f32(x)));
     let k = action.dims();
     work.mu.clear();
     work.mu.extend(work.t.iter().enumerate().map(|(i, t)| t * action.action_scale[i % k] + action.action_bias[i % k]));

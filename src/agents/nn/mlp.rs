@@ -8,7 +8,7 @@
 
 use super::activation::Activation;
 use super::buffer::Buffer;
-use super::dense::{Dense, Layout};
+use super::dense::Dense;
 use crate::rng::Rng;
 use rand::Rng as _;
 
@@ -54,12 +54,11 @@ impl Mlp {
         let mut widths = vec![shape.inputs];
         widths.extend_from_slice(shape.hidden);
         widths.push(shape.outputs);
-        let layout = if shape.members == 1 { Layout::OutIn } else { Layout::InOut };
         let mut offset = 0;
         let layers: Vec<Dense> = widths
             .windows(2)
             .map(|w| {
-                let (layer, end) = Dense::at(offset, w[0], w[1], shape.members, layout);
+                let (layer, end) = Dense::at(offset, w[0], w[1], shape.members);
                 offset = end;
                 layer
             })
@@ -120,10 +119,8 @@ impl Mlp {
         for (k, layer) in self.layers.iter().enumerate() {
             let (head, tail) = pass.inputs.split_at_mut(k + 1);
             let y = if k < last { &mut tail[0] } else { &mut pass.output };
-            layer.forward(&self.theta, &head[k], pass.rows, members, y);
-            if k < last {
-                self.activation.apply(y);
-            }
+            let activation = (k < last).then_some(self.activation);
+            layer.forward(&self.theta, &head[k], pass.rows, members, activation, y);
         }
     }
 
@@ -159,11 +156,10 @@ impl Mlp {
 
     /// g ← (g Wₖ) ⊙ f′(hₖ) for layer k's input hₖ (no f′ for the network's input).
     fn input_grad(&self, pass: &mut Pass, k: usize, rows: usize) {
-        self.layers[k].input_grad(&self.theta, &pass.grad, rows, pass.members, &mut pass.grad_in);
-        if k > 0 {
-            self.activation.backward(&mut pass.grad_in, &pass.inputs[k]);
-        }
-        std::mem::swap(&mut pass.grad, &mut pass.grad_in);
+        let Pass { inputs, grad, grad_in, members, .. } = pass;
+        let activation = (k > 0).then(|| (self.activation, &inputs[k][..]));
+        self.layers[k].input_grad(&self.theta, grad, rows, *members, activation, grad_in);
+        std::mem::swap(grad, grad_in);
     }
 }
 
@@ -203,10 +199,13 @@ impl Pass {
     pub fn set_state_actions(&mut self, s: &[f32], a: &[f32], rows: usize, copies: usize) {
         let (obs_dim, act_dim) = (s.len() / rows, a.len() / rows);
         let input = self.input_buffer(rows);
-        for _ in 0..copies {
-            for (s, a) in s.chunks_exact(obs_dim).zip(a.chunks_exact(act_dim)) {
-                input.extend_from_slice(s);
-                input.extend_from_slice(a);
+        let width = obs_dim + act_dim;
+        let rows_of = input.sized(copies * rows * width);
+        // Element by element: a few floats per row, where a copy call costs more than the copy.
+        for (i, row) in rows_of.chunks_exact_mut(width).enumerate() {
+            let i = i % rows;
+            for (x, &v) in row.iter_mut().zip(s[i * obs_dim..][..obs_dim].iter().chain(&a[i * act_dim..][..act_dim])) {
+                *x = v;
             }
         }
     }

@@ -5,19 +5,21 @@
 //! independent maps, with an [`Activation`] between them) are offsets into it.
 //! A forward pass records what the backward pass needs in a [`Pass`] the agent
 //! keeps from update to update, so an update allocates nothing. Every matrix
-//! product is one BLAS call ([`blas::gemm`], the kernel libtorch itself calls);
-//! the backward passes are written out and checked against libtorch's autograd
-//! in the tests ([`reference`] holds the libtorch forms). [`Adam`] and
+//! product is one call of [`gemm::gemm`], rlsweep's own products, whose bits
+//! do not depend on the CPU, with the bias and the activation (or its
+//! derivative) applied as it stores; the backward passes are written out and
+//! checked against libtorch's autograd in the tests ([`reference`] holds the
+//! libtorch forms). [`Adam`] and
 //! [`soft_update`] are loops over whole buffers; [`losses`] holds the critic
 //! loss, the Bellman target and the deterministic policy step;
 //! [`squashed_gaussian`] SAC's policy.
 
 mod activation;
 mod adam;
-pub mod blas;
 mod buffer;
 mod critic;
 mod dense;
+pub mod gemm;
 pub mod losses;
 mod mlp;
 mod polyak;
@@ -29,7 +31,7 @@ pub use activation::Activation;
 pub use adam::Adam;
 pub use buffer::Buffer;
 pub use critic::{Critic, MinWork};
-pub use dense::{Dense, Layout};
+pub use dense::Dense;
 pub use mlp::{default_bound, Mlp, MlpShape, Pass};
 pub use polyak::soft_update;
 

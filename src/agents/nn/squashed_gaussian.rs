@@ -8,6 +8,7 @@
 //! Element-wise work on a batch × act_dim matrix, in f64: plain loops.
 
 use super::losses::ActionScale;
+use crate::math;
 
 /// The clamp of log σ.
 pub const LOG_STD_MIN: f64 = -20.0;
@@ -38,9 +39,9 @@ impl Component {
         let (mu, rho, xi) =
             (f64::from(out[i * 2 * k + j]), f64::from(out[i * 2 * k + k + j]), f64::from(xi[i * k + j]));
         let log_std = rho.clamp(LOG_STD_MIN, LOG_STD_MAX);
-        let sigma = log_std.exp();
+        let sigma = math::exp(log_std);
         let u = mu + sigma * xi;
-        Component { rho, log_std, sigma, xi, u, t: u.tanh() }
+        Component { rho, log_std, sigma, xi, u, t: math::tanh(u) }
     }
 }
 
@@ -68,9 +69,9 @@ impl Draws {
                 self.actions.push((scale * t + f64::from(action.action_bias[j])) as f32);
                 log_prob += -0.5 * xi * xi
                     - log_std
-                    - 0.5 * (2.0 * std::f64::consts::PI).ln()
-                    - scale.ln()
-                    - 2.0 * (std::f64::consts::LN_2 - u - softplus(-2.0 * u));
+                    - 0.5 * math::ln(2.0 * std::f64::consts::PI)
+                    - math::ln(scale)
+                    - 2.0 * (std::f64::consts::LN_2 - u - math::softplus(-2.0 * u));
             }
             self.log_probs.push(log_prob);
         }
@@ -102,9 +103,4 @@ pub fn policy_output_grad(
             grad[i * 2 * k + k + j] = if clamped { 0.0 } else { (-alpha / n as f64 + dj_du * sigma * xi) as f32 };
         }
     }
-}
-
-/// softplus(x) = log(1 + eˣ), without overflow.
-fn softplus(x: f64) -> f64 {
-    x.max(0.0) + (-x.abs()).exp().ln_1p()
 }

@@ -35,8 +35,9 @@ fn forward(net: &Mlp, x: &[f32], rows: usize) -> Vec<f32> {
 fn forward_passes_are_libtorchs() {
     let net = mlp(3, &[16, 8], 2, 1, 2);
     let x = standard_normal_values(6 * 3, &mut crate::rng::seeded(1));
-    // The same products, bias copies and ReLUs as libtorch's `linear`s: the same bits.
-    assert_eq!(forward(&net, &x, 6), to_vec(&TorchMlp::of(&net, false).forward(&matrix(&x, 6), 0)));
+    // The same products, biases and ReLUs as libtorch's `linear`s, summed in another order.
+    let expected = to_vec(&TorchMlp::of(&net, false).forward(&matrix(&x, 6), 0));
+    assert_close(&forward(&net, &x, 6), &expected, 1e-6, "forward");
     // A pass reused for a smaller batch is the pass on that batch.
     let mut pass = Pass::default();
     pass.set_input(&x, 6);

@@ -168,8 +168,9 @@ unsafe fn transposed(r: [__m256; 8]) -> [__m256; 8] {
     ]
 }
 
-/// dst[c·ldd + r] = src[r·lds + c] for an 8 × 8 block, in registers (AVX).
-#[target_feature(enable = "avx")]
+/// dst[c·ldd + r] = src[r·lds + c] for an 8 × 8 block, in registers (AVX;
+/// inlined into a caller that has it, as are the two below).
+#[inline(always)]
 pub(super) unsafe fn transpose8(src: *const f32, lds: usize, dst: *mut f32, ldd: usize) {
     let mut r = [_mm256_setzero_ps(); 8];
     for (i, r) in r.iter_mut().enumerate() {
@@ -182,8 +183,8 @@ pub(super) unsafe fn transpose8(src: *const f32, lds: usize, dst: *mut f32, ldd:
 
 /// sums[i] = Σₚ a[i][p]·b[p] for the 16 rows a[i] (k each): the rows' sums
 /// carried two vectors of 8 at a time, in increasing p, their operands
-/// transposed in registers 8 × 8 blocks at a time.
-#[target_feature(enable = "avx2,fma")]
+/// transposed in registers 8 × 8 blocks at a time (AVX2 and FMA).
+#[inline(always)]
 pub(super) unsafe fn column16(a: [*const f32; 16], k: usize, b: *const f32, sums: &mut [f32; 16]) {
     let (mut low, mut high) = (_mm256_setzero_ps(), _mm256_setzero_ps());
     let k8 = k / 8 * 8;

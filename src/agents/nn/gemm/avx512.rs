@@ -12,8 +12,8 @@ struct Avx512;
 /// The product on this path.
 ///
 /// # Safety
-/// The CPU has AVX-512F; the slices hold the matrices (checked by the caller).
-#[target_feature(enable = "avx512f")]
+/// The CPU has AVX-512F and VL; the slices hold the matrices (checked by the caller).
+#[target_feature(enable = "avx512f,avx512vl")]
 pub(super) unsafe fn gemm(p: &Problem, epilogue: Epilogue, c: &mut [f32]) {
     driver::run::<Avx512>(p, epilogue, c)
 }

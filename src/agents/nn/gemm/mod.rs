@@ -98,7 +98,7 @@ pub enum Kernel {
     Scalar,
     /// 256-bit vectors with FMA (x86-64 AVX2).
     Avx2,
-    /// 512-bit vectors (x86-64 AVX-512F).
+    /// 512-bit vectors (x86-64 AVX-512F, with VL for its 256-bit shuffles).
     Avx512,
     /// Another BLAS (see [`External`]); not the same bits.
     External(External),
@@ -134,7 +134,9 @@ impl Kernel {
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            Kernel::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             Kernel::Avx2 | Kernel::Avx512 => false,
         }

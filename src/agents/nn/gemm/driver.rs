@@ -118,18 +118,7 @@ const PACK_FROM_ROWS: usize = 64;
 
 thread_local! {
     /// Scratch for packed operands and transposed results, reused from call to call.
-    static SCRATCH: RefCell<Scratch> = const { RefCell::new(Scratch { first: Vec::new(), second: Vec::new(), strip: Vec::new() }) };
-}
-
-/// A thread's buffers for packed operands.
-#[derive(Default)]
-struct Scratch {
-    /// B's panels, or Cᵀ.
-    first: Vec<f32>,
-    /// op(A)ᵀ packed as a B.
-    second: Vec<f32>,
-    /// One strip of A, packed for the tiles across it.
-    strip: Vec<f32>,
+    static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// `buffer` at `len` floats (grown once, then reused).
@@ -179,9 +168,9 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
     let lda = if ta { m } else { k };
     // The buffers are taken out and put back: the work is not in a closure,
     // which would not be compiled for the caller's instruction set.
-    let mut scratch = SCRATCH.with(|s| s.take());
+    let (mut first, mut second) = SCRATCH.with(|s| s.take());
     {
-        let Scratch { first, second, strip } = &mut scratch;
+        let (first, second) = (&mut first, &mut second);
         if n == 1 && m > 1 && !ta {
             // C is a column and A's rows hold its sums' operands: 16 rows at a
             // time, transposed in registers (the last strip repeats its last row).
@@ -198,8 +187,13 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
             // C is a column: compute its row Cᵀ (1 × m, the same memory) = bᵀ (1 × k) · op(A)ᵀ.
             let at = transposed_a::<K>((m, k), a, ta, 1, second);
             let direct = !matches!(epilogue, Epilogue::Bias(_) | Epilogue::BiasRelu(_));
-            let tile_epilogue = if direct { epilogue } else { Epilogue::Store };
-            tiles::<K>((1, m, k), (b.as_ptr(), k, false), at, c.as_mut_ptr(), tile_epilogue, strip);
+            tiles::<K>(
+                (1, m, k),
+                (b.as_ptr(), k, false),
+                at,
+                c.as_mut_ptr(),
+                if direct { epilogue } else { Epilogue::Store },
+            );
             if !direct {
                 // The bias is one number here: applied as a pass (the same operation).
                 for (i, s) in c[..m].iter_mut().enumerate() {
@@ -216,23 +210,28 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
             } else {
                 BView::InPlace(b.as_ptr(), n)
             };
-            tiles::<K>((m, n, k), (a.as_ptr(), lda, ta), view, c.as_mut_ptr(), epilogue, strip);
+            tiles::<K>((m, n, k), (a.as_ptr(), lda, ta), view, c.as_mut_ptr(), epilogue);
         } else if m >= PACK_FROM_ROWS || n * k <= m * n + if ta { 0 } else { m * k } {
             let (vectors, _) = shape::<K>(m, n);
             let width = vectors * K::LANES;
             let panels = sized(first, k * n.next_multiple_of(width));
             pack_columns::<K>(b, (k, n), width, panels);
-            let view = BView::Panels(panels.as_ptr(), width);
-            tiles::<K>((m, n, k), (a.as_ptr(), lda, ta), view, c.as_mut_ptr(), epilogue, strip);
+            tiles::<K>(
+                (m, n, k),
+                (a.as_ptr(), lda, ta),
+                BView::Panels(panels.as_ptr(), width),
+                c.as_mut_ptr(),
+                epilogue,
+            );
         } else {
             // Cᵀ (n × m) = op(B)ᵀ (b as stored, n × k) · op(A)ᵀ (k × m), then written back.
             let at = transposed_a::<K>((m, k), a, ta, n, second);
             let ct = sized(first, n * m);
-            tiles::<K>((n, m, k), (b.as_ptr(), k, false), at, ct.as_mut_ptr(), Epilogue::Store, strip);
+            tiles::<K>((n, m, k), (b.as_ptr(), k, false), at, ct.as_mut_ptr(), Epilogue::Store);
             write_back_transposed::<K>(ct, (m, n), epilogue, c);
         }
     }
-    SCRATCH.with(|s| s.replace(scratch));
+    SCRATCH.with(|s| s.replace((first, second)));
 }
 
 /// op(A)ᵀ (k × m) as the B of a product of `rows` rows: in place when A is
@@ -308,9 +307,7 @@ unsafe fn write_back_transposed<K: MicroKernel>(ct: &[f32], (m, n): (usize, usiz
 }
 
 /// C (m × n, row stride n) by tiles: A at (pointer, stride, transposed), B as
-/// `b` says, each element through `epilogue`. A strip of A that several
-/// tiles read is first packed into `strip` (k × rows, contiguous), so that
-/// each reads it from one small block of cache.
+/// `b` says, each element through `epilogue`.
 #[inline(always)]
 unsafe fn tiles<K: MicroKernel>(
     (m, n, k): (usize, usize, usize),
@@ -318,26 +315,11 @@ unsafe fn tiles<K: MicroKernel>(
     b: BView,
     c: *mut f32,
     epilogue: Epilogue,
-    strip: &mut Vec<f32>,
 ) {
     let (vectors, height) = shape::<K>(m, n);
     let width = vectors * K::LANES;
-    let pack = n > width;
     for i0 in (0..m).step_by(height) {
-        let rows = height.min(m - i0);
-        let (a_tile, lda, a_transposed) = if pack {
-            let packed = sized(strip, k * rows);
-            for (p, row) in packed.chunks_exact_mut(rows).enumerate() {
-                for (i, x) in row.iter_mut().enumerate() {
-                    *x = if a_transposed { *a.add(p * lda + i0 + i) } else { *a.add((i0 + i) * lda + p) };
-                }
-            }
-            (packed.as_ptr(), rows, true)
-        } else if a_transposed {
-            (a.add(i0), lda, true)
-        } else {
-            (a.add(i0 * lda), lda, false)
-        };
+        let a_tile = if a_transposed { a.add(i0) } else { a.add(i0 * lda) };
         for j0 in (0..n).step_by(width) {
             let (b_tile, ldb) = match b {
                 BView::InPlace(b, ldb) => (b.add(j0), ldb),
@@ -362,7 +344,7 @@ unsafe fn tiles<K: MicroKernel>(
                 ldb,
                 c: c.add(i0 * n + j0),
                 ldc: n,
-                rows,
+                rows: height.min(m - i0),
                 cols: width.min(n - j0),
                 vectors,
                 epilogue: tile_epilogue,

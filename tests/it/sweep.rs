@@ -136,11 +136,11 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.
     let gate = load_sweep(&sweeps.join("gate.yaml")).unwrap();
-    assert_eq!(gate.runs.len(), 4 * 2 * 24);
+    assert_eq!(gate.runs.len(), 4 * 2 * 40);
     for algorithm in rlsweep::spec::Algorithm::NAMES {
         for replay in rlsweep::spec::ReplayKind::NAMES {
             let label = format!("algorithm={algorithm} replay={replay}");
-            assert_eq!(gate.runs.iter().filter(|r| r.config == label).count(), 24, "{label}");
+            assert_eq!(gate.runs.iter().filter(|r| r.config == label).count(), 40, "{label}");
         }
     }
     // The study's table; SAC's learning rates and τ from the study's SAC code (pendulum.yaml), or

@@ -251,3 +251,28 @@ fn build(root: &Path, tree: &Path, to: &Path) -> Result<PathBuf> {
     std::fs::copy(target.join("release/rlsweep"), to)?;
     Ok(to.to_owned())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_bug_patch_applies_to_the_code_as_it_is() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the workspace root");
+        let patches: Vec<PathBuf> = std::fs::read_dir(root.join(PATCHES))
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "patch"))
+            .collect();
+        assert!(patches.len() >= 10, "the audit's bugs are in {PATCHES}");
+        for patch in patches {
+            let checked = Command::new("git").args(["apply", "--check"]).arg(&patch).current_dir(root).output().unwrap();
+            assert!(
+                checked.status.success(),
+                "{} no longer applies (rewrite it for the code as it is): {}",
+                patch.display(),
+                String::from_utf8_lossy(&checked.stderr)
+            );
+        }
+    }
+}

@@ -5,12 +5,10 @@
 /// libtorch aligns its tensors.
 const LINE: usize = 16;
 
-/// A growable `f32` buffer whose first element is always 64-byte aligned.
-///
-/// MKL's `sgemm` may round differently for operands of different alignment,
-/// so every operand of a product lives in one of these: the same shapes give
-/// the same alignments, hence the same bits, in every process (a run resumed
-/// from a checkpoint included), whatever the heap's history.
+/// A growable `f32` buffer whose first element is always 64-byte aligned, so
+/// that the products' vector loads of a row start on a cache line. (The
+/// products' bits do not depend on alignment: every path sums each element
+/// in the same order.)
 #[derive(Debug, Default)]
 pub struct Buffer {
     data: Vec<f32>,

@@ -1,5 +1,5 @@
 //! A fully connected layer of an ensemble: `members` independent maps
-//! y_c = f(h_c W_c + b_c) over their own rows, their parameters at offsets of
+//! y_c = f(h_c W_cᵀ + b_c) over their own rows, their parameters at offsets of
 //! the network's buffer. One member is one `torch.nn.Linear` (its weight
 //! stored transposed); several are the stacked critics of TD3 and SAC (one
 //! loop over the members, one product each). The activation f (and in the

@@ -266,7 +266,8 @@ mod tests {
             .collect();
         assert!(patches.len() >= 10, "the audit's bugs are in {PATCHES}");
         for patch in patches {
-            let checked = Command::new("git").args(["apply", "--check"]).arg(&patch).current_dir(root).output().unwrap();
+            let checked =
+                Command::new("git").args(["apply", "--check"]).arg(&patch).current_dir(root).output().unwrap();
             assert!(
                 checked.status.success(),
                 "{} no longer applies (rewrite it for the code as it is): {}",

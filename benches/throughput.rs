@@ -223,6 +223,9 @@ fn product_times(transpose: (bool, bool), (m, n, k): (usize, usize, usize), epil
     (1e6 / ours, 1e6 / mkl)
 }
 
+/// A product as `products` measures it: its name, (transpose A, transpose B), (m, n, k), its epilogue.
+type ProductShape = (&'static str, (bool, bool), (usize, usize, usize), &'static str);
+
 /// The matrix products of an update (hidden 256, observation 3, action 1),
 /// each alone in a hot loop, as the networks call them — rlsweep's (with the
 /// epilogue the network fuses into it) beside MKL's (the product alone, then
@@ -231,7 +234,7 @@ fn products() {
     println!("| products | product | shape | µs/call | MKL µs/call | ÷ MKL | GFLOP/s |");
     println!("|---|---|---|---|---|---|---|");
     for rows in [1, 30, 256] {
-        let shapes: [(&str, (bool, bool), (usize, usize, usize), &str); 9] = [
+        let shapes: [ProductShape; 9] = [
             ("hidden forward (x W + b, ReLU)", (false, false), (rows, 256, 256), "bias+relu"),
             ("hidden input gradient ((g Wᵀ) ⊙ 1[h > 0])", (false, true), (rows, 256, 256), "mask"),
             ("hidden weight gradient (hᵀ g)", (true, false), (256, 256, rows), "store"),

@@ -46,12 +46,7 @@ struct Outcome {
 pub fn run(root: &Path, args: &[String]) -> Result<ExitCode> {
     let tables_only = args.iter().any(|a| a == "--tables");
     let only: Vec<String> = args.iter().filter(|a| *a != "--tables").cloned().collect();
-    let mut patches: Vec<PathBuf> = std::fs::read_dir(root.join(PATCHES))
-        .with_context(|| format!("cannot read {PATCHES}"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "patch"))
-        .collect();
-    patches.sort();
+    let mut patches = bug_patches(root)?;
     let name = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     if let Some(unknown) = only.iter().find(|o| !patches.iter().any(|p| &name(p) == *o)) {
         let names: Vec<String> = patches.iter().map(|p| name(p)).collect();
@@ -210,6 +205,17 @@ fn copy_tree(root: &Path, to: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The bug patches of PATCHES, sorted by name.
+fn bug_patches(root: &Path) -> Result<Vec<PathBuf>> {
+    let mut patches: Vec<PathBuf> = std::fs::read_dir(root.join(PATCHES))
+        .with_context(|| format!("cannot read {PATCHES}"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "patch"))
+        .collect();
+    patches.sort();
+    Ok(patches)
+}
+
 /// `git apply [-R] PATCH` in `tree`.
 fn git_apply(tree: &Path, patch: &Path, reverse: bool) -> Result<()> {
     let mut command = Command::new("git");
@@ -259,11 +265,7 @@ mod tests {
     #[test]
     fn every_bug_patch_applies_to_the_code_as_it_is() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the workspace root");
-        let patches: Vec<PathBuf> = std::fs::read_dir(root.join(PATCHES))
-            .unwrap()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "patch"))
-            .collect();
+        let patches = bug_patches(root).unwrap();
         assert!(patches.len() >= 10, "the audit's bugs are in {PATCHES}");
         for patch in patches {
             let checked =

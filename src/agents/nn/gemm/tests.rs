@@ -69,7 +69,8 @@ fn check_shape((m, n, k): (usize, usize, usize), special: bool, rng: &mut Rng) {
 
 /// Shapes where each of m, n and k takes every value from 1 to 40 (the
 /// others random), the networks' products (hidden 256 and 64; 1 to 4 inputs
-/// and outputs; 1, 30, 64, 100 and 256 rows), and 300-wide ones.
+/// and outputs; 1, 30, 64, 100 and 256 rows), 300-wide ones, and small ones
+/// whose k each path cuts into blocks (the sums carried between them).
 fn shapes(rng: &mut Rng) -> Vec<(usize, usize, usize)> {
     let mut shapes = Vec::new();
     for d in 1..=40 {
@@ -85,6 +86,7 @@ fn shapes(rng: &mut Rng) -> Vec<(usize, usize, usize)> {
         }
     }
     shapes.extend([(300, 300, 300), (30, 300, 300), (300, 30, 300), (300, 300, 30)]);
+    shapes.extend([(13, 70, 200), (7, 65, 301), (20, 40, 300), (10, 20, 600), (9, 5, 600)]);
     shapes
 }
 

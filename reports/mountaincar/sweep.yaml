@@ -33,7 +33,8 @@ params:
   # digits), tanh saturated in float32, where 1 − tanh² = 0 and the actor's gradient is
   # exactly zero for good. Two clipped uniform runs swung between −100 and 90; all 8
   # unclipped runs held 87–94 from episode 110 (the same seed unclipped recovered to 94).
-  # Unclipped, the lock is rarer, not gone: 1 of the 40 runs here (prioritized, seed 10).
+  # Unclipped, the lock is rarer: none of the 40 runs here (an earlier trajectory version's
+  # prioritized seed 10 locked from episode 40).
   clip_exploration: false
   checkpoint: {every_n_episodes: 10}
 report:
@@ -52,11 +53,14 @@ report:
       the clip, a 4-seed trial locked one prioritized run at −100 from episode 90 on: full
       throttle at every step, its actor's tanh saturated to ±1.0 in float32, where the
       policy gradient is exactly zero; unclipped, the same seed recovered. Unclipped, the
-      lock is rarer but not gone: here prioritized replay's seed 10 locks from episode 40
-      on, so that configuration's mean test return at episode 300 is 82 ± 43 (the other
-      19 runs: 91.7 ± 4.9); its IQM, which discounts such a run, is 93. Prioritized replay anneals β from 0.4 to 1 over 100,000
-      environment steps, as the study's schedule: about the first 100 episodes while the car
-      does not reach the goal.
+      lock is rarer: none of these 40 runs locks. What fails here is exploration:
+      prioritized replay's seed 12 reaches the goal in 1 of its 300 episodes (episode 12)
+      and settles on a small steady push that never gets there (−17.7), so that
+      configuration's final test return is 86.5 ± 25.0 (the other 19 runs: 91.9 ± 4.8);
+      its IQM, which discounts such a run, is 93.0. With uniform replay three seeds (3, 8,
+      9) end at 48–71, below the rest's ≈ 91. Prioritized replay anneals β from 0.4 to 1
+      over 100,000 environment steps, as the study's schedule: about the first 100
+      episodes while the car does not reach the goal.
   # The study's own curves (reports/study/), drawn beside each configuration it plotted.
   # No `runs`: its text says 20 runs, its figure captions 10, so no Welch's p is given.
   references:

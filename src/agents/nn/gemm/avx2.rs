@@ -84,8 +84,8 @@ unsafe fn store<const FULL: bool>(p: *mut f32, mask: __m256i, x: __m256) {
     }
 }
 
-/// One tile: ROWS × VECTORS·8 sums in registers over its block of k (from
-/// `t.from`'s sums, or +0.0); FULL when every column of the tile is in C.
+/// One tile: ROWS × VECTORS·8 sums in registers over the whole of k; FULL
+/// when every column of the tile is in C.
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tile<const ROWS: usize, const VECTORS: usize, const A_TRANSPOSED: bool, const FULL: bool>(t: &Tile) {
     let zero = _mm256_setzero_ps();
@@ -94,14 +94,6 @@ unsafe fn tile<const ROWS: usize, const VECTORS: usize, const A_TRANSPOSED: bool
         *mask = lanes(t.cols, v);
     }
     let mut sum = [[zero; VECTORS]; ROWS];
-    if !t.from.is_null() {
-        for (i, sum) in sum.iter_mut().enumerate() {
-            let from = t.from;
-            for v in 0..VECTORS {
-                sum[v] = load::<FULL>(from.add(i * t.ldc + 8 * v), mask[v]);
-            }
-        }
-    }
     let (mut a, mut b) = (t.a, t.b);
     let a_step = if A_TRANSPOSED { t.lda } else { 1 };
     for _ in 0..t.k {

@@ -66,8 +66,7 @@ fn lanes(cols: usize, v: usize) -> __mmask16 {
     ((1u32 << n) - 1) as __mmask16
 }
 
-/// One tile: ROWS × VECTORS·16 sums in registers over its block of k (from
-/// `t.from`'s sums, or +0.0).
+/// One tile: ROWS × VECTORS·16 sums in registers over the whole of k.
 #[target_feature(enable = "avx512f")]
 unsafe fn tile<const ROWS: usize, const VECTORS: usize, const A_TRANSPOSED: bool>(t: &Tile) {
     let zero = _mm512_setzero_ps();
@@ -76,14 +75,6 @@ unsafe fn tile<const ROWS: usize, const VECTORS: usize, const A_TRANSPOSED: bool
         *mask = lanes(t.cols, v);
     }
     let mut sum = [[zero; VECTORS]; ROWS];
-    if !t.from.is_null() {
-        for (i, sum) in sum.iter_mut().enumerate() {
-            let from = t.from;
-            for v in 0..VECTORS {
-                sum[v] = _mm512_maskz_loadu_ps(mask[v], from.add(i * t.ldc + 16 * v));
-            }
-        }
-    }
     let (mut a, mut b) = (t.a, t.b);
     let a_step = if A_TRANSPOSED { t.lda } else { 1 };
     for _ in 0..t.k {

@@ -1,17 +1,12 @@
 //! Blocking and packing around a micro-kernel, shared by the vector paths.
 //!
 //! C is cut into tiles of `rows` × (1, 2 or 4 vectors) elements; a
-//! micro-kernel keeps a tile's sums in registers over a block of k, in
-//! increasing k, and applies the epilogue as it stores them after the last
-//! block. The micro-kernel reads B a row of a tile at a time and broadcasts
-//! A's elements from either layout.
+//! micro-kernel keeps a tile's sums in registers for the whole of k, in
+//! increasing k, and applies the epilogue as it stores them, so no element's
+//! sum is ever split (the definition's order). The micro-kernel reads B a row
+//! of a tile at a time and broadcasts A's elements from either layout. Only
+//! m and n are blocked and packed:
 //!
-//! - k is cut into blocks whose slice of a tile's B fits in L1 (it is read
-//!   by every row strip of C); between blocks each element's sum waits in
-//!   memory and the next block's chain continues from it. An f32 stored and
-//!   loaded back is the same number, so every element's sum is still one
-//!   chain in increasing k (the definition's order): no block's sum is
-//!   ever added to another's.
 //! - B is packed into panels one tile wide (k × width, contiguous) when
 //!   enough row strips reuse it; a small batch reads it in place.
 //! - A transposed B is packed into panels the same way; at a small batch,
@@ -60,9 +55,6 @@ pub struct Tile {
     pub ldb: usize,
     pub c: *mut f32,
     pub ldc: usize,
-    /// The sums carried in from the block of k before, at stride `ldc`; null:
-    /// the sums start at +0.0.
-    pub from: *const f32,
     /// Rows of the tile (≤ the micro-kernel's most for `vectors`).
     pub rows: usize,
     /// Columns of the tile (≤ `vectors` × lanes; the rest are masked).
@@ -124,21 +116,9 @@ unsafe fn transpose<K: MicroKernel>(src: &[f32], (rows, cols, lds): (usize, usiz
 /// Rows from which a plain B is packed: fewer strips read it in place.
 const PACK_FROM_ROWS: usize = 64;
 
-/// Bytes of a tile's B one block of k may span: a quarter to a half of L1,
-/// so that it stays there while every row strip of C reads it.
-const B_BLOCK_BYTES: usize = 16 * 1024;
-
-/// Scratch reused from call to call: packed operands, transposed results and
-/// sums carried between blocks of k.
-#[derive(Default)]
-struct Scratch {
-    first: Vec<f32>,
-    second: Vec<f32>,
-    carried: Vec<f32>,
-}
-
 thread_local! {
-    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+    /// Scratch for packed operands and transposed results, reused from call to call.
+    static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// `buffer` at `len` floats (grown once, then reused).
@@ -188,9 +168,9 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
     let lda = if ta { m } else { k };
     // The buffers are taken out and put back: the work is not in a closure,
     // which would not be compiled for the caller's instruction set.
-    let mut scratch = SCRATCH.with(|s| s.take());
+    let (mut first, mut second) = SCRATCH.with(|s| s.take());
     {
-        let Scratch { first, second, carried } = &mut scratch;
+        let (first, second) = (&mut first, &mut second);
         if n == 1 && m > 1 && !ta {
             // C is a column and A's rows hold its sums' operands: 16 rows at a
             // time, transposed in registers (the last strip repeats its last row).
@@ -211,8 +191,8 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
                 (1, m, k),
                 (b.as_ptr(), k, false),
                 at,
-                (c.as_mut_ptr(), if direct { epilogue } else { Epilogue::Store }),
-                carried,
+                c.as_mut_ptr(),
+                if direct { epilogue } else { Epilogue::Store },
             );
             if !direct {
                 // The bias is one number here: applied as a pass (the same operation).
@@ -230,7 +210,7 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
             } else {
                 BView::InPlace(b.as_ptr(), n)
             };
-            tiles::<K>((m, n, k), (a.as_ptr(), lda, ta), view, (c.as_mut_ptr(), epilogue), carried);
+            tiles::<K>((m, n, k), (a.as_ptr(), lda, ta), view, c.as_mut_ptr(), epilogue);
         } else if m >= PACK_FROM_ROWS || n * k <= m * n + if ta { 0 } else { m * k } {
             let (vectors, _) = shape::<K>(m, n);
             let width = vectors * K::LANES;
@@ -240,18 +220,18 @@ pub unsafe fn run<K: MicroKernel>(p: &Problem, epilogue: Epilogue, c: &mut [f32]
                 (m, n, k),
                 (a.as_ptr(), lda, ta),
                 BView::Panels(panels.as_ptr(), width),
-                (c.as_mut_ptr(), epilogue),
-                carried,
+                c.as_mut_ptr(),
+                epilogue,
             );
         } else {
             // Cᵀ (n × m) = op(B)ᵀ (b as stored, n × k) · op(A)ᵀ (k × m), then written back.
             let at = transposed_a::<K>((m, k), a, ta, n, second);
             let ct = sized(first, n * m);
-            tiles::<K>((n, m, k), (b.as_ptr(), k, false), at, (ct.as_mut_ptr(), Epilogue::Store), carried);
+            tiles::<K>((n, m, k), (b.as_ptr(), k, false), at, ct.as_mut_ptr(), Epilogue::Store);
             write_back_transposed::<K>(ct, (m, n), epilogue, c);
         }
     }
-    SCRATCH.with(|s| s.replace(scratch));
+    SCRATCH.with(|s| s.replace((first, second)));
 }
 
 /// op(A)ᵀ (k × m) as the B of a product of `rows` rows: in place when A is
@@ -327,63 +307,56 @@ unsafe fn write_back_transposed<K: MicroKernel>(ct: &[f32], (m, n): (usize, usiz
 }
 
 /// C (m × n, row stride n) by tiles: A at (pointer, stride, transposed), B as
-/// `b` says, each element through the epilogue; `carried` holds the sums
-/// between blocks of k where C must keep its values until the last.
+/// `b` says, each element through `epilogue`.
 ///
-/// Loops as BLIS's: blocks of k outermost, then the columns of a tile's B
-/// panel, then the row strips that all read it while it is in L1.
+/// Packed B is read panel by panel, each by every row strip in turn (the
+/// panel's rows come from L2 in order, a strip of A from L1 or L2). B in
+/// place is read by rows a row stride apart, which share few of L1's sets:
+/// there a strip of A is kept across the panels instead.
 #[inline(always)]
 unsafe fn tiles<K: MicroKernel>(
     (m, n, k): (usize, usize, usize),
     (a, lda, a_transposed): (*const f32, usize, bool),
     b: BView,
-    (c, epilogue): (*mut f32, Epilogue),
-    carried: &mut Vec<f32>,
+    c: *mut f32,
+    epilogue: Epilogue,
 ) {
     let (vectors, height) = shape::<K>(m, n);
     let width = vectors * K::LANES;
-    // Blocks of equal length (256 in 64-float tiles: 4 of 64).
-    let blocks = k.div_ceil(B_BLOCK_BYTES / (4 * width)).max(1);
-    let block = k.div_ceil(blocks).max(1);
-    // Between blocks the sums wait in C, unless the epilogue reads C's old values.
-    let between =
-        if blocks > 1 && matches!(epilogue, Epilogue::Accumulate) { sized(carried, m * n).as_mut_ptr() } else { c };
-    for p0 in (0..k.max(1)).step_by(block) {
-        let (kb, first, last) = (block.min(k - p0), p0 == 0, p0 + block >= k);
-        for j0 in (0..n).step_by(width) {
-            let (b_tile, ldb) = match b {
-                BView::InPlace(b, ldb) => (b.add(p0 * ldb + j0), ldb),
-                BView::Panels(b, panel_width) => {
-                    debug_assert_eq!(panel_width, width);
-                    (b.add(j0 * k + p0 * width), width)
-                }
-            };
-            for i0 in (0..m).step_by(height) {
-                let a_tile = if a_transposed { a.add(p0 * lda + i0) } else { a.add(i0 * lda + p0) };
-                let tile_epilogue = match epilogue {
-                    _ if !last => TileEpilogue::Store,
-                    Epilogue::Store => TileEpilogue::Store,
-                    Epilogue::Accumulate => TileEpilogue::Accumulate,
-                    Epilogue::Bias(bias) => TileEpilogue::Bias(bias.as_ptr().add(j0)),
-                    Epilogue::BiasRelu(bias) => TileEpilogue::BiasRelu(bias.as_ptr().add(j0)),
-                    Epilogue::ReluMask(h) => TileEpilogue::ReluMask(h.as_ptr().add(i0 * n + j0), n),
-                };
-                K::tile(&Tile {
-                    k: kb,
-                    a: a_tile,
-                    lda,
-                    a_transposed,
-                    b: b_tile,
-                    ldb,
-                    c: if last { c } else { between }.add(i0 * n + j0),
-                    ldc: n,
-                    from: if first { std::ptr::null() } else { between.add(i0 * n + j0) },
-                    rows: height.min(m - i0),
-                    cols: width.min(n - j0),
-                    vectors,
-                    epilogue: tile_epilogue,
-                });
+    let (strips, panels) = (m.div_ceil(height), n.div_ceil(width));
+    for t in 0..strips * panels {
+        let (i0, j0) = match b {
+            BView::InPlace(..) => (t / panels * height, t % panels * width),
+            BView::Panels(..) => (t % strips * height, t / strips * width),
+        };
+        let a_tile = if a_transposed { a.add(i0) } else { a.add(i0 * lda) };
+        let (b_tile, ldb) = match b {
+            BView::InPlace(b, ldb) => (b.add(j0), ldb),
+            BView::Panels(b, panel_width) => {
+                debug_assert_eq!(panel_width, width);
+                (b.add(j0 * k), width)
             }
-        }
+        };
+        let tile_epilogue = match epilogue {
+            Epilogue::Store => TileEpilogue::Store,
+            Epilogue::Accumulate => TileEpilogue::Accumulate,
+            Epilogue::Bias(bias) => TileEpilogue::Bias(bias.as_ptr().add(j0)),
+            Epilogue::BiasRelu(bias) => TileEpilogue::BiasRelu(bias.as_ptr().add(j0)),
+            Epilogue::ReluMask(h) => TileEpilogue::ReluMask(h.as_ptr().add(i0 * n + j0), n),
+        };
+        K::tile(&Tile {
+            k,
+            a: a_tile,
+            lda,
+            a_transposed,
+            b: b_tile,
+            ldb,
+            c: c.add(i0 * n + j0),
+            ldc: n,
+            rows: height.min(m - i0),
+            cols: width.min(n - j0),
+            vectors,
+            epilogue: tile_epilogue,
+        });
     }
 }

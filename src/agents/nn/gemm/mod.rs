@@ -6,11 +6,10 @@
 //! [`Epilogue`] applied to each element on its way out. [`reference`] is the
 //! definition: each element's sum over k is one chain of fused multiply-adds
 //! in increasing k from +0.0, then the epilogue. The vector paths (AVX2+FMA,
-//! AVX-512F) vectorise across output elements and block and pack over m and
-//! n; where they cut k into blocks, each element's sum is carried through
-//! memory into the next block's chain, never summed apart, so they give the
-//! definition's bits — and so does every CPU with FMA, whatever its vector
-//! width: a run's bytes do not depend on the processor.
+//! AVX-512F) vectorise across output elements and block and pack over m and n
+//! only, never k, so they give the definition's bits — and so does every CPU
+//! with FMA, whatever its vector width: a run's bytes do not depend on the
+//! processor.
 //!
 //! The path is chosen per thread at first use from the CPU's features, or
 //! forced by `RLSWEEP_KERNEL=scalar|avx2|avx512` ([`Kernel::from_env`]); an

@@ -70,7 +70,8 @@ fn check_shape((m, n, k): (usize, usize, usize), special: bool, rng: &mut Rng) {
 /// Shapes where each of m, n and k takes every value from 1 to 40 (the
 /// others random), the networks' products (hidden 256 and 64; 1 to 4 inputs
 /// and outputs; 1, 30, 64, 100 and 256 rows), 300-wide ones, and small ones
-/// whose k each path cuts into blocks (the sums carried between them).
+/// with a long k (up to 600: long chains, and few enough floats for the
+/// special values' test).
 fn shapes(rng: &mut Rng) -> Vec<(usize, usize, usize)> {
     let mut shapes = Vec::new();
     for d in 1..=40 {

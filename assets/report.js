@@ -6,11 +6,13 @@
 // every run's own curve; the group-by boxes pick which grid axes keep series
 // apart (unticked axes are pooled); x is the episode, the environment steps, or
 // the wall-clock time since the run started (runs without times are left out).
+// Reference curves (the sweep file's report.references) are drawn dashed grey
+// with their ±σ band on the episode axis.
 (function () {
   "use strict";
   var data = JSON.parse(document.getElementById("rlsweep-data").textContent);
   var NS = "http://www.w3.org/2000/svg";
-  var W = 900, H = 440, M = { l: 72, r: 16, t: 12, b: 44 };
+  var W = 900, H = 400, M = { l: 72, r: 16, t: 12, b: 44 };
   var PALETTE = ["#0072b2", "#e69f00", "#000000", "#56b4e9", "#d55e00", "#009e73", "#cc79a7", "#f0e442"];
 
   function el(name, attrs, parent) {
@@ -80,6 +82,16 @@
     });
   }
 
+  // The reference curves of a metric, as series (the episode axis only: they have no steps or times).
+  function references(metric) {
+    return (data.refs || []).filter(function (r) { return r.metric === metric; }).map(function (r) {
+      var stats = r.rows.map(function (q) {
+        return { episode: q[0], x: q[0], n: "reference", mean: q[1], sd: q[2], min: q[1] - q[2], max: q[1] + q[2] };
+      });
+      return { label: r.label, color: "#6e6e6e", stats: stats, runs: [], hidden: false, reference: true };
+    });
+  }
+
   function chart(div) {
     var metric = div.getAttribute("data-metric");
     var state = { keep: data.axes.slice(), xAxis: "episode", showRuns: false, zoom: null, hidden: {} };
@@ -119,14 +131,14 @@
     var current = [], sx, sy;
 
     function draw() {
-      current = series(metric, state.keep, state.xAxis);
+      current = series(metric, state.keep, state.xAxis).concat(state.xAxis === "episode" ? references(metric) : []);
       legend.textContent = "";
       html("span", { class: "legend-title" }, legend, (state.keep.join(" · ") || "pooled") + ": ");
       current.forEach(function (s) {
         s.hidden = !!state.hidden[s.label];
         var item = html("span", { class: "legend-item" + (s.hidden ? " off" : ""), "data-label": s.label }, legend);
         html("span", { class: "swatch", style: "background:" + s.color }, item);
-        item.appendChild(document.createTextNode(s.label + " (n=" + s.runs.length + ")"));
+        item.appendChild(document.createTextNode(s.label + (s.reference ? "" : " (n=" + s.runs.length + ")")));
         item.addEventListener("click", function () { state.hidden[s.label] = !state.hidden[s.label]; draw(); });
       });
       while (svg.firstChild) svg.removeChild(svg.firstChild);
@@ -174,7 +186,8 @@
           });
         }
         el("polyline", { points: s.stats.map(function (p) { return sx(p.x) + "," + sy(p.mean); }).join(" "), fill: "none",
-          stroke: s.color, "stroke-width": 2, class: "mean", "data-label": s.label }, g);
+          stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.reference ? "7 4" : "none",
+          class: s.reference ? "mean reference" : "mean", "data-label": s.label }, g);
       });
       el("line", { class: "cursor", x1: 0, x2: 0, y1: M.t, y2: H - M.b, stroke: "#888", visibility: "hidden" }, svg);
       el("rect", { class: "zoom-box", x: 0, y: M.t, width: 0, height: H - M.t - M.b, fill: "#888", "fill-opacity": 0.15, visibility: "hidden" }, svg);
@@ -210,7 +223,8 @@
         var q = s.stats.filter(function (p) { return p.episode === near.episode; })[0];
         if (!q) return;
         html("div", { style: "color:" + s.color }, tip,
-          s.label + ": mean " + fmt(q.mean) + ", σ " + fmt(q.sd) + ", min " + fmt(q.min) + ", max " + fmt(q.max) + ", n=" + q.n);
+          s.label + ": mean " + fmt(q.mean) + ", σ " + fmt(q.sd) +
+          (s.reference ? "" : ", min " + fmt(q.min) + ", max " + fmt(q.max) + ", n=" + q.n));
       });
       tip.hidden = false;
     });

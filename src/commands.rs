@@ -165,7 +165,8 @@ fn print_states(sweep: &Sweep, out: &Path) {
 }
 
 /// `rlsweep sweep FILE [--jobs N] [--force] [--rerun-stale] [--out DIR]`: runs
-/// what is missing, then prints the output folder on stdout (unless stopped).
+/// what is missing, writes the report, then prints the output folder on stdout
+/// (unless stopped: an interrupted sweep is reported by the next one).
 pub fn sweep(
     sweep_path: &Path,
     out: Option<&Path>,
@@ -205,7 +206,8 @@ pub fn sweep(
     if summary.interrupted {
         return Err(Error::Stopped { done: summary.completed, checkpointed: summary.checkpointed });
     }
-    // The folder goes to stdout even when runs failed: it has a report to make.
+    // The report is written even when runs failed: it lists them.
+    let reported = report(&out);
     println!("{}", out.display());
     if !summary.failed.is_empty() {
         let failed = summary
@@ -215,7 +217,7 @@ pub fn sweep(
             .collect();
         return Err(Error::RunsFailed { failed });
     }
-    Ok(())
+    reported.map(|_| ())
 }
 
 /// `rlsweep sweep FILE --backend slurm …`: submits the missing runs as one job

@@ -12,7 +12,7 @@ use crate::store::{RunState, Status};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}\
+const STYLE: &str = "body{font-family:DejaVu Sans,Verdana,sans-serif;margin:1em auto;max-width:1100px;color:#222;padding:0 1em}\
 h1{margin-bottom:.2em}h2{margin-top:2em;border-bottom:1px solid #ccc}table{border-collapse:collapse;margin:1em 0;font-size:.9em}\
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right}th{background:#f2f2f2}td.l,th.l{text-align:left}\
 td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{font-size:.9em;color:#444}\
@@ -21,7 +21,7 @@ td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{fon
 nav.toc{columns:2;font-size:.95em}.ichart{position:relative;margin:1em 0}.controls{font-size:.9em;margin:.3em 0}\
 .controls label{margin-right:.6em}.legend{font-size:.9em;margin:.3em 0}.legend-item{cursor:pointer;margin-right:1em;white-space:nowrap}\
 .legend-item.off{opacity:.35;text-decoration:line-through}.swatch{display:inline-block;width:.9em;height:.9em;margin-right:.3em;vertical-align:-.1em}\
-.tooltip{position:absolute;top:4.5em;right:1em;background:#fffe;border:1px solid #aaa;padding:.3em .5em;font-size:.85em;pointer-events:none}";
+h2#overview{margin-top:1em}figure.interactive{margin-top:.5em}caption{text-align:left;font-weight:bold;padding:.2em 0}.tooltip{position:absolute;top:4.5em;right:1em;background:#fffe;border:1px solid #aaa;padding:.3em .5em;font-size:.85em;pointer-events:none}";
 
 const SCRIPT: &str = include_str!("../../assets/report.js");
 
@@ -60,25 +60,33 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
         s.final_return_rule()
     );
 
-    toc(&mut h, s);
+    // The first screen answers the question: the final returns, then the
+    // overlay of the test return (the study's curves beside it); the rest follows.
     stale_note(&mut h, s);
-    notes(&mut h, s);
     final_table(&mut h, s);
+    let overlay =
+        |metric: crate::stats::Metric| figures.iter().find(|f| f.section == metric.name() && f.name.ends_with("_all"));
+    let first = [crate::stats::Metric::Test, crate::stats::Metric::RunningMean, crate::stats::Metric::Return]
+        .into_iter()
+        .find(|&m| overlay(m).is_some());
+    if let Some(metric) = first {
+        let beside = if s.references.iter().any(|c| c.metric == metric) { ", beside the reference curves" } else { "" };
+        let _ = writeln!(h, "<h2 id=\"overview\">Every configuration: {}{beside}</h2>", esc(metric.label()));
+        interactive(&mut h, overlay(metric).expect("found above"), metric);
+    }
+    toc(&mut h, s);
+    notes(&mut h, s);
     reference_tables(&mut h, s);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
-        // The overlay, interactive; its static PNG/SVG stay for papers.
-        for f in figures.iter().filter(|f| f.section == metric.name() && f.name.ends_with("_all")) {
+        // The overlay, interactive (the first screen's is not drawn twice); its static PNG/SVG stay for papers.
+        if Some(metric) == first {
             let _ = writeln!(
                 h,
-                "<figure id=\"fig-{}\" class=\"figure interactive\"><div class=\"ichart\" data-metric=\"{}\" data-y-label=\"{}\"></div><figcaption>{} — static <a href=\"figures/{}.png\">PNG</a>, <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
-                f.name,
-                metric.name(),
-                esc(metric.label()),
-                esc(&f.title),
-                f.name,
-                f.name
+                "<p class=\"muted\">All configurations overlaid: <a href=\"#overview\">at the top</a>.</p>"
             );
+        } else if let Some(f) = overlay(metric) {
+            interactive(&mut h, f, metric);
         }
         h.push_str("<div class=\"grid\">\n");
         for f in figures.iter().filter(|f| f.section == metric.name() && !f.name.ends_with("_all")) {
@@ -120,6 +128,7 @@ fn toc(h: &mut String, s: &Summary) {
         entries.push(("notes", "Notes"));
     }
     entries.push(("summary", "Final returns per configuration"));
+    entries.push(("overview", "All configurations overlaid"));
     if !s.references.is_empty() {
         entries.push(("references", "Beside the reference curves"));
     }
@@ -188,17 +197,37 @@ fn chart_data(s: &Summary) -> String {
             (id.clone(), run)
         })
         .collect();
+    // Each reference beside its configuration, at the episodes both have (drawn dashed grey on the episode axis).
+    let refs: Vec<Value> = s
+        .references
+        .iter()
+        .map(|c| {
+            let r = &s.sweep.report.references[c.reference];
+            let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
+            let rows: Vec<Value> =
+                c.rows.iter().map(|q| json!([q.reference.episode, round(q.reference.mean), round(q.reference.std)])).collect();
+            json!({ "metric": c.metric.name(), "label": format!("{}: {}", r.label, config_label(config)), "rows": rows })
+        })
+        .collect();
     let axes: Vec<&String> = s.sweep.axes.iter().collect();
     // `</` cannot end the script element early.
-    json!({ "axes": axes, "configs": configs, "runs": runs }).to_string().replace("</", "<\\/")
+    json!({ "axes": axes, "configs": configs, "runs": runs, "refs": refs }).to_string().replace("</", "<\\/")
 }
 
-/// Each reference curve beside its configuration, at every episode where both have a value.
+/// The reference curves beside their configurations: a compact table per
+/// metric at the test phases, then every episode behind a `<details>` (and in
+/// summary/references.csv).
 fn reference_tables(h: &mut String, s: &Summary) {
     if s.references.is_empty() {
         return;
     }
-    h.push_str("<h2 id=\"references\">Beside the reference curves</h2>\n<p>Each reference (from the sweep file's <code>report.references</code>) is drawn in its configuration's figures as a dashed grey mean with a grey ±σ band. Below, at every episode where both have a value: mean ± σ and min–max of each side, our mean minus the reference's, and Welch's two-sided p where the reference's run count is known.</p>\n");
+    h.push_str("<h2 id=\"references\">Beside the reference curves</h2>\n<p>Each reference (from the sweep file's <code>report.references</code>) is drawn in the overlays and its configuration's figures as a dashed grey mean with a grey ±σ band. At the test phases: our mean minus the reference's, with Welch's two-sided p where the reference's run count is known; every episode below and in <code>summary/references.csv</code>.</p>\n");
+    compact_references(h, s);
+    let rows: usize = s.references.iter().map(|c| c.rows.len()).sum();
+    let _ = writeln!(
+        h,
+        "<details id=\"reference-details\"><summary>Every episode where both have a value ({rows} rows)</summary>"
+    );
     for (k, c) in s.references.iter().enumerate() {
         let r = &s.sweep.report.references[c.reference];
         let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
@@ -238,6 +267,67 @@ fn reference_tables(h: &mut String, s: &Summary) {
         }
         h.push_str("</table>\n");
     }
+    h.push_str("</details>\n");
+}
+
+/// Most rows of a compact reference table: episodes are thinned to this many
+/// where a metric has no test phases to sit on.
+const COMPACT_ROWS: usize = 20;
+
+/// Per metric with references: one row per test phase, one column per
+/// reference × configuration, each cell our mean minus the reference's (Welch p).
+fn compact_references(h: &mut String, s: &Summary) {
+    let phases: std::collections::BTreeSet<i64> =
+        s.per_episode.get(&crate::stats::Metric::Test).into_iter().flatten().map(|a| a.episode).collect();
+    for metric in crate::stats::METRICS {
+        let of_metric: Vec<_> = s.references.iter().filter(|c| c.metric == metric).collect();
+        let mut episodes: Vec<i64> = of_metric
+            .iter()
+            .flat_map(|c| c.rows.iter().map(|r| r.reference.episode))
+            .filter(|e| phases.is_empty() || phases.contains(e))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        if episodes.is_empty() {
+            continue;
+        }
+        if episodes.len() > COMPACT_ROWS {
+            // Evenly thinned, keeping the last.
+            let every = episodes.len().div_ceil(COMPACT_ROWS);
+            let last = *episodes.last().expect("not empty");
+            episodes =
+                episodes.iter().copied().enumerate().filter(|(i, _)| (i + 1) % every == 0).map(|(_, e)| e).collect();
+            if episodes.last() != Some(&last) {
+                episodes.push(last);
+            }
+        }
+        let _ = write!(
+            h,
+            "<table id=\"references-{}\" class=\"reference-summary\"><caption>{}: rlsweep minus the reference (Welch p)</caption><tr><th>episode</th>",
+            metric.name(),
+            esc(metric.label())
+        );
+        for c in &of_metric {
+            let r = &s.sweep.report.references[c.reference];
+            let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
+            let _ = write!(h, "<th>{} vs {}</th>", esc(&config_label(config)), esc(&r.label));
+        }
+        h.push_str("</tr>\n");
+        for e in episodes {
+            let _ = write!(h, "<tr><td>{e}</td>");
+            for c in &of_metric {
+                match c.rows.iter().find(|r| r.reference.episode == e) {
+                    Some(row) => {
+                        let p = row.welch.map_or(String::new(), |w| format!(" (p {})", p_value(w.p_two_sided)));
+                        let _ = write!(h, "<td>{}{p}</td>", n1(row.difference));
+                    }
+                    None => h.push_str("<td>—</td>"),
+                }
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</table>\n");
+    }
 }
 
 /// Median, IQM, mean and optimality gap of final returns, as rliable aggregates them.
@@ -271,6 +361,20 @@ fn aggregates_table(h: &mut String, s: &Summary) {
         );
     }
     h.push_str("</table>\n");
+}
+
+/// An interactive overlay of `metric` (drawn by the page's script), with links to its static figure.
+fn interactive(h: &mut String, f: &Figure, metric: crate::stats::Metric) {
+    let _ = writeln!(
+        h,
+        "<figure id=\"fig-{}\" class=\"figure interactive\"><div class=\"ichart\" data-metric=\"{}\" data-y-label=\"{}\"></div><figcaption>{} — static <a href=\"figures/{}.png\">PNG</a>, <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
+        f.name,
+        metric.name(),
+        esc(metric.label()),
+        esc(&f.title),
+        f.name,
+        f.name
+    );
 }
 
 fn figure(h: &mut String, f: &Figure) {

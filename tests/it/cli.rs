@@ -159,6 +159,12 @@ fn in_a_pipe_each_run_is_a_line_written_when_it_happens() {
         last_done.0
     );
     assert!(!lines.iter().any(|(_, l)| l.contains('\u{1b}')), "no terminal escapes in a pipe");
+    // The binary alone (no xtask) ends with the report written, as its help says.
+    let out = dir.path().join("out");
+    assert!(lines.last().is_some_and(|(_, l)| l.contains("rlsweep: report of 16 complete runs")), "{lines:?}");
+    for written in ["index.html", "manifest.json", "summary/final_stats.csv", "figures/test_return_all.png"] {
+        assert!(out.join(written).is_file(), "`rlsweep sweep` wrote no {written}");
+    }
 }
 
 #[test]

@@ -302,7 +302,9 @@ fn the_sweep_files_notes_are_a_section_of_the_page() {
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(html.contains("<a href=\"#notes\">Notes</a>"), "in the table of contents");
     let at = html.find("<h2 id=\"notes\">Notes</h2>").expect("a Notes section");
-    assert!(at < html.find("id=\"summary\"").unwrap(), "before the tables");
+    // After the first screen (the final returns and the overlay), before the rest.
+    assert!(at > html.find("id=\"overview\"").unwrap(), "after the first screen");
+    assert!(at < html.find("id=\"return\"").unwrap(), "before the figures");
     // A folded paragraph is one line of text, escaped.
     assert!(html.contains("<p class=\"note\">SAC's lr &lt;3e-4&gt; came from its code, the rest from its table.</p>"));
     assert!(html.contains("<p class=\"note\">Second &amp; last.</p>"));

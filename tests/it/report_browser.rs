@@ -209,3 +209,67 @@ fn interactions(browser: &Path, profile: &Path, index: &Path) {
     // 60 episodes, each ending 0.5 s after the last: the time axis ends at 30 s.
     assert_eq!(r["lastTimeTick"], "30", "{r}");
 }
+
+/// Measures the first screen of a page: where the final-return table and the
+/// first overlay end, what the overlay drew, and the table rows above the first figure.
+const FIRST_SCREEN: &str = r##"<script>
+(function () {
+  var r = {}, fig = document.querySelector("figure.interactive"), plot = fig.querySelector("svg.plot");
+  r.tableBottom = document.getElementById("final-returns").getBoundingClientRect().bottom + window.scrollY;
+  r.plotBottom = plot.getBoundingClientRect().bottom + window.scrollY;
+  r.metric = fig.querySelector("div.ichart").getAttribute("data-metric");
+  r.configurations = plot.querySelectorAll("polyline.mean:not(.reference)").length;
+  r.references = plot.querySelectorAll("polyline.reference").length;
+  var first = document.querySelector("figure");
+  r.rowsBefore = Array.prototype.filter.call(document.querySelectorAll("tr"), function (tr) {
+    return tr.compareDocumentPosition(first) & Node.DOCUMENT_POSITION_FOLLOWING;
+  }).length;
+  r.everyEpisodeRows = document.querySelectorAll("#reference-details tr").length;
+  var pre = document.createElement("pre");
+  pre.id = "driver";
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+})();
+</script></body>"##;
+
+/// The committed Pendulum report, re-made by this rlsweep from a copy of its
+/// runs: its first 1,000 pixels hold the final-return table and the drawn
+/// overlay of the test return beside the study's curves.
+#[test]
+fn the_committed_pendulum_report_answers_on_its_first_screen() {
+    let Some(browser) = chromium() else {
+        assert!(std::env::var_os("RLSWEEP_REQUIRE_BROWSER").is_none(), "chromium is required here but not installed");
+        eprintln!("skipped: no chromium on PATH (`cargo xtask test` installs it)");
+        return;
+    };
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/pendulum");
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("pendulum");
+    let cp = Command::new("cp").arg("-r").arg(&committed).arg(&copy).status().unwrap();
+    assert!(cp.success());
+    let written = rlsweep::report::report(&copy).unwrap();
+    for csv in ["final_stats.csv", "references.csv", "tests.csv"] {
+        assert_eq!(
+            std::fs::read(copy.join("summary").join(csv)).unwrap(),
+            std::fs::read(committed.join("summary").join(csv)).unwrap(),
+            "{csv} re-made byte for byte"
+        );
+    }
+    let page = std::fs::read_to_string(&written.index).unwrap();
+    let driven = written.index.with_file_name("first-screen.html");
+    std::fs::write(&driven, page.replace("</body>", FIRST_SCREEN)).unwrap();
+    let profile = tempfile::tempdir().unwrap();
+    let url = format!("file://{}", driven.display());
+    let out = headless(&browser, profile.path(), &["--dump-dom", "--window-size=1200,1000"], &url);
+    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
+    let json = &dom[start..start + dom[start..].find("</pre>").unwrap()];
+    let r: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert!(r["tableBottom"].as_f64().unwrap() <= 1000.0, "the final-return table ends below 1,000 px: {r}");
+    assert!(r["plotBottom"].as_f64().unwrap() <= 1000.0, "the overlay ends below 1,000 px: {r}");
+    assert_eq!(r["metric"], "test_return", "the first overlay is the test return: {r}");
+    assert_eq!(r["configurations"], 6, "every configuration drawn: {r}");
+    assert_eq!(r["references"], 4, "the study's four test curves drawn beside them: {r}");
+    assert!(r["rowsBefore"].as_u64().unwrap() <= 50, "table rows before the first figure: {r}");
+    assert!(r["everyEpisodeRows"].as_u64().unwrap() > 1_000, "every episode is still one click away: {r}");
+}

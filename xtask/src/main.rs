@@ -24,7 +24,7 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  sweep FILE [ARGS...]  build, then `rlsweep sweep FILE ARGS...` and `rlsweep report`
+  sweep FILE [ARGS...]  build, then `rlsweep sweep FILE ARGS...` (which trains, then writes the report)
                         ($RLSWEEP_BIN: use that rlsweep binary instead of building one)
   test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
@@ -144,7 +144,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
                     root.join("target/release/rlsweep")
                 }
             };
-            sweep::sweep_and_report(&rlsweep, &args[1..])
+            sweep::sweep(&rlsweep, &args[1..])
         }
         "slurm" => match args.get(1).map(String::as_str) {
             Some("up") => {

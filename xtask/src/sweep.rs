@@ -1,47 +1,21 @@
-//! `cargo xtask sweep FILE ARGS...`: `rlsweep sweep FILE ARGS...`, then
-//! `rlsweep report` on the folder it wrote.
+//! `cargo xtask sweep FILE ARGS...`: `rlsweep sweep FILE ARGS...` with the
+//! release binary, which trains what is missing and writes the report.
 //!
-//! rlsweep keeps the terminal: its stdin and stderr are ours, so on a terminal it
-//! draws its progress bars and in a pipe its log lines arrive as runs start and
-//! finish. Only its stdout is read — line by line, passed on as it comes — because
-//! its last line names the output folder to report on.
+//! rlsweep keeps the terminal (stdin, stdout and stderr are ours), so on a
+//! terminal it draws its progress bars and in a pipe its log lines arrive as
+//! runs start and finish.
 
 use anyhow::{Context, Result};
-use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 use std::process::{Command, ExitCode, Stdio};
 
-/// Runs `rlsweep sweep ARGS...`, then `rlsweep report DIR` on the folder it
-/// printed (also when some runs failed: the report lists them). Passes on the
-/// sweep's exit code, or the report's when the report fails.
-pub fn sweep_and_report(rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
-    let mut child = Command::new(rlsweep)
+/// Runs `rlsweep sweep ARGS...` and passes on its exit code.
+pub fn sweep(rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
+    let status = Command::new(rlsweep)
         .arg("sweep")
         .args(args)
-        .stdout(Stdio::piped())
-        .spawn()
+        .status()
         .with_context(|| format!("cannot run {}", rlsweep.display()))?;
-    let stdout = child.stdout.take().expect("stdout is piped");
-    let mut last = String::new();
-    let mut out = std::io::stdout().lock();
-    for line in BufReader::new(stdout).lines() {
-        let line = line.context("cannot read rlsweep's output")?;
-        writeln!(out, "{line}")?;
-        out.flush()?;
-        if !line.trim().is_empty() {
-            last = line.trim().to_owned();
-        }
-    }
-    drop(out);
-    let status = child.wait().context("cannot wait for rlsweep")?;
-    // Bad input, an interrupted sweep or a Slurm submission: no folder to report on.
-    if last.is_empty() || !Path::new(&last).join("sweep.yaml").is_file() {
-        return Ok(crate::exit_code(status));
-    }
-    let report = Command::new(rlsweep).args(["report", &last]).status().context("cannot run rlsweep report")?;
-    if !report.success() {
-        return Ok(crate::exit_code(report));
-    }
     Ok(crate::exit_code(status))
 }
 
@@ -98,7 +72,7 @@ mod tests {
     use std::time::{Duration, Instant};
 
     /// A stand-in rlsweep: says whether its stderr is a terminal, writes a line
-    /// to stderr, waits, another, then prints the folder (and reports on it).
+    /// to stderr, waits, another, then prints the folder and fails.
     fn fake_rlsweep(dir: &Path) -> std::path::PathBuf {
         let out = dir.join("out");
         std::fs::create_dir_all(&out).unwrap();
@@ -107,11 +81,9 @@ mod tests {
         std::fs::write(
             &script,
             format!(
-                "#!/bin/sh\nif [ \"$1\" = report ]; then echo \"reported $2\" > {dir}/reported; exit 0; fi\n\
-                 if [ -t 2 ]; then echo 'stderr is a terminal' >&2; else echo 'stderr is not a terminal' >&2; fi\n\
+                "#!/bin/sh\nif [ -t 2 ]; then echo 'stderr is a terminal' >&2; else echo 'stderr is not a terminal' >&2; fi\n\
                  echo \"first run done $(date +%s.%N)\" >&2\nsleep 1\necho \"second run done $(date +%s.%N)\" >&2\n\
                  echo {out}\nexit 1\n",
-                dir = dir.display(),
                 out = out.display()
             ),
         )
@@ -121,7 +93,7 @@ mod tests {
     }
 
     #[test]
-    fn the_sweep_keeps_the_terminal_streams_its_lines_and_reports_on_its_folder() {
+    fn the_sweep_keeps_the_terminal_and_passes_on_its_exit_code() {
         let dir = std::env::temp_dir().join(format!("xtask-sweep-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -147,21 +119,17 @@ mod tests {
         let typescript = std::fs::read_to_string(&log).unwrap();
         assert!(status.success(), "{typescript}");
         assert!(typescript.contains("stderr is a terminal"), "rlsweep did not get the terminal:\n{typescript}");
-        assert!(typescript.contains("inner: exit code 1, streamed"), "{typescript}");
-        assert_eq!(
-            std::fs::read_to_string(dir.join("reported")).unwrap().trim(),
-            format!("reported {}", dir.join("out").display())
-        );
+        assert!(typescript.contains("inner: exit code 1 passed on"), "{typescript}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// Run by the test above inside `script`; on its own it does nothing.
     #[test]
-    #[ignore = "run by the_sweep_keeps_the_terminal_streams_its_lines_and_reports_on_its_folder"]
+    #[ignore = "run by the_sweep_keeps_the_terminal_and_passes_on_its_exit_code"]
     fn inner() {
         let Some(fake) = std::env::var_os("RLSWEEP_FAKE") else { return };
-        let code = sweep_and_report(Path::new(&fake), &[]).unwrap();
+        let code = sweep(Path::new(&fake), &[]).unwrap();
         assert_eq!(code, ExitCode::from(1), "the sweep's exit code is passed on");
-        println!("inner: exit code 1, streamed");
+        println!("inner: exit code 1 passed on");
     }
 }

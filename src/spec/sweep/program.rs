@@ -198,6 +198,12 @@ impl Validator {
                     "global_step" => x = Some(XUnit::GlobalStep),
                     other => self.unknown(value.mark, other, "x", &XUnit::NAMES),
                 },
+                "path" | "test_path" if Path::new(&text).is_absolute() || text.split('/').any(|p| p == "..") => {
+                    self.err(
+                        value.mark,
+                        format!("`metrics.{key}` `{text}` must be a glob inside the run's working folder (no absolute path, no `..`)"),
+                    );
+                }
                 "path" => path = Some(text),
                 "test_path" => test_path = Some(text),
                 "x_column" => x_column = Some(text),

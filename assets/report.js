@@ -3,7 +3,7 @@
 // <div class="ichart" data-metric="…">. Per chart: click a legend entry to hide
 // or show it; hover for mean / σ / min / max / n at an episode; drag across the
 // plot to zoom on x, double-click (or "reset zoom") to zoom out; "runs" shows
-// every run's own curve; the group-by boxes pick which grid axes keep series
+// every run's own curve (at most 300 at once); the group-by boxes pick which grid axes keep series
 // apart (unticked axes are pooled); x is the episode, the environment steps, or
 // the wall-clock time since the run started (runs without times are left out).
 // Reference curves (the sweep file's report.references) are drawn dashed grey
@@ -13,6 +13,8 @@
   var data = JSON.parse(document.getElementById("rlsweep-data").textContent);
   var NS = "http://www.w3.org/2000/svg";
   var W = 900, H = 400, M = { l: 72, r: 16, t: 12, b: 44 };
+  // Most runs' own curves drawn at once.
+  var MAX_RUNS = 300;
   var PALETTE = ["#0072b2", "#e69f00", "#000000", "#56b4e9", "#d55e00", "#009e73", "#cc79a7", "#f0e442"];
 
   function el(name, attrs, parent) {
@@ -58,28 +60,61 @@
     return out; // [episode, x, y]
   }
 
-  // Series for the chosen axes: runs of configurations that agree on them pool.
+  // A configuration's x at an episode: the episode, or its runs' mean steps or seconds there.
+  function xOf(c, xAxis) {
+    if (xAxis === "episode") return function (e) { return e; };
+    var table = xAxis === "steps" ? c.steps : c.time, at = {};
+    if (!table) return null;
+    table.forEach(function (p) { at[p[0]] = p[1]; });
+    return function (e) { return at[e]; };
+  }
+
+  // Series for the chosen axes: configurations that agree on them pool, from
+  // their across-seed curves ([episode, n, mean, σ, min, max]): counts add,
+  // means weight by n, variances combine — the statistics of their runs together.
   function series(metric, keep, xAxis) {
     var groups = [], byKey = {};
     data.configs.forEach(function (c) {
       var key = keep.map(function (a) { return c.values[a]; }).join(" · ") || "all runs";
-      if (!(key in byKey)) { byKey[key] = groups.length; groups.push({ label: key, runs: [] }); }
-      c.runs.forEach(function (id) { if (data.runs[id]) groups[byKey[key]].runs.push(data.runs[id]); });
+      if (!(key in byKey)) { byKey[key] = groups.length; groups.push({ label: key, configs: [], runIds: [] }); }
+      groups[byKey[key]].configs.push(c);
+      groups[byKey[key]].runIds = groups[byKey[key]].runIds.concat(c.runs);
     });
-    return groups.filter(function (g) { return g.runs.length > 0; }).map(function (g, gi) {
-      var at = {}; // episode → {x: [...], y: [...]}
-      var runs = g.runs.map(function (r) { return points(r, metric, xAxis); }).filter(function (p) { return p.length; });
-      runs.forEach(function (pts) {
-        pts.forEach(function (p) { (at[p[0]] = at[p[0]] || { x: [], y: [] }).x.push(p[1]); at[p[0]].y.push(p[2]); });
+    return groups.filter(function (g) { return g.runIds.length > 0; }).map(function (g, gi) {
+      var at = {}; // episode → pooled sums
+      g.configs.forEach(function (c) {
+        var x = xOf(c, xAxis);
+        if (!x) return;
+        c.curves[metric].forEach(function (p) {
+          var e = p[0], n = p[1], xv = x(e);
+          if (!n || xv === undefined) return;
+          var a = at[e] = at[e] || { n: 0, sum: 0, sq: 0, x: 0, min: Infinity, max: -Infinity };
+          a.n += n; a.sum += n * p[2]; a.sq += (n - 1) * p[3] * p[3] + n * p[2] * p[2]; a.x += n * xv;
+          a.min = Math.min(a.min, p[4]); a.max = Math.max(a.max, p[5]);
+        });
       });
       var stats = Object.keys(at).map(Number).sort(function (a, b) { return a - b; }).map(function (e) {
-        var ys = at[e].y, n = ys.length, mean = ys.reduce(function (s, v) { return s + v; }, 0) / n;
-        var sd = n > 1 ? Math.sqrt(ys.reduce(function (s, v) { return s + (v - mean) * (v - mean); }, 0) / (n - 1)) : 0;
-        var x = at[e].x.reduce(function (s, v) { return s + v; }, 0) / n;
-        return { episode: e, x: x, n: n, mean: mean, sd: sd, min: Math.min.apply(null, ys), max: Math.max.apply(null, ys) };
+        var a = at[e], mean = a.sum / a.n;
+        var sd = a.n > 1 ? Math.sqrt(Math.max(0, (a.sq - a.n * mean * mean) / (a.n - 1))) : 0;
+        return { episode: e, x: a.x / a.n, n: a.n, mean: mean, sd: sd, min: a.min, max: a.max };
       });
-      return { label: g.label, color: PALETTE[gi % PALETTE.length], stats: stats, runs: runs, hidden: false };
+      return { label: g.label, color: PALETTE[gi % PALETTE.length], stats: stats, runIds: g.runIds, hidden: false };
     });
+  }
+
+  // The runs' own curves: in the page, or in its sidecar script, loaded from
+  // disk the first time a chart asks for them; every chart redraws then.
+  var redraws = [], loading = false;
+  function runsReady() {
+    if (data.runs) return true;
+    if (!loading && data.runs_file) {
+      loading = true;
+      var script = document.createElement("script");
+      script.src = data.runs_file;
+      script.onload = function () { data.runs = window.RLSWEEP_RUNS || {}; redraws.forEach(function (f) { f(); }); };
+      document.body.appendChild(script);
+    }
+    return false;
   }
 
   // The reference curves of a metric, as series (the episode axis only: they have no steps or times).
@@ -88,7 +123,7 @@
       var stats = r.rows.map(function (q) {
         return { episode: q[0], x: q[0], n: "reference", mean: q[1], sd: q[2], min: q[1] - q[2], max: q[1] + q[2] };
       });
-      return { label: r.label, color: "#6e6e6e", stats: stats, runs: [], hidden: false, reference: true };
+      return { label: r.label, color: "#6e6e6e", stats: stats, runIds: [], hidden: false, reference: true };
     });
   }
 
@@ -114,7 +149,7 @@
     }
     html("span", {}, controls, " x: ");
     var xSel = html("select", { class: "xaxis" }, controls);
-    var timed = Object.keys(data.runs).some(function (id) { return data.runs[id].time; });
+    var timed = data.configs.some(function (c) { return c.time; });
     [["episode", "episode"], ["steps", "environment steps"]].concat(timed ? [["time", "wall-clock time (s)"]] : [])
       .forEach(function (o) { html("option", { value: o[0] }, xSel, o[1]); });
     xSel.addEventListener("change", function () { state.xAxis = xSel.value; state.zoom = null; draw(); });
@@ -138,7 +173,7 @@
         s.hidden = !!state.hidden[s.label];
         var item = html("span", { class: "legend-item" + (s.hidden ? " off" : ""), "data-label": s.label }, legend);
         html("span", { class: "swatch", style: "background:" + s.color }, item);
-        item.appendChild(document.createTextNode(s.label + (s.reference ? "" : " (n=" + s.runs.length + ")")));
+        item.appendChild(document.createTextNode(s.label + (s.reference ? "" : " (n=" + s.runIds.length + ")")));
         item.addEventListener("click", function () { state.hidden[s.label] = !state.hidden[s.label]; draw(); });
       });
       while (svg.firstChild) svg.removeChild(svg.firstChild);
@@ -175,12 +210,18 @@
       var clip = "clip-" + metric;
       el("rect", { x: M.l, y: M.t, width: W - M.l - M.r, height: H - M.t - M.b }, el("clipPath", { id: clip }, el("defs", {}, svg)));
       var g = el("g", { "clip-path": "url(#" + clip + ")" }, svg);
+      var drawnRuns = 0, wanted = 0;
+      shown.forEach(function (s) { wanted += s.runIds.length; });
       shown.forEach(function (s) {
         var upper = s.stats.map(function (p) { return sx(p.x) + "," + sy(p.mean + p.sd); });
         var lower = s.stats.slice().reverse().map(function (p) { return sx(p.x) + "," + sy(p.mean - p.sd); });
         el("polygon", { points: upper.concat(lower).join(" "), fill: s.color, "fill-opacity": 0.18, class: "band" }, g);
-        if (state.showRuns) {
-          s.runs.forEach(function (pts) {
+        if (state.showRuns && runsReady()) {
+          s.runIds.forEach(function (id) {
+            if (drawnRuns >= MAX_RUNS || !data.runs[id]) return;
+            var pts = points(data.runs[id], metric, state.xAxis);
+            if (!pts.length) return;
+            drawnRuns++;
             el("polyline", { points: pts.map(function (p) { return sx(p[1]) + "," + sy(p[2]); }).join(" "), fill: "none",
               stroke: s.color, "stroke-opacity": 0.35, "stroke-width": 1, class: "run" }, g);
           });
@@ -189,6 +230,11 @@
           stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.reference ? "7 4" : "none",
           class: s.reference ? "mean reference" : "mean", "data-label": s.label }, g);
       });
+      if (state.showRuns) {
+        var said = !data.runs ? "loading the runs' curves from " + data.runs_file + " …"
+          : drawnRuns < wanted ? drawnRuns + " of " + wanted + " runs drawn (hide series to see the others)" : "";
+        if (said) html("span", { class: "runs-note" }, legend, " — " + said);
+      }
       el("line", { class: "cursor", x1: 0, x2: 0, y1: M.t, y2: H - M.b, stroke: "#888", visibility: "hidden" }, svg);
       el("rect", { class: "zoom-box", x: 0, y: M.t, width: 0, height: H - M.t - M.b, fill: "#888", "fill-opacity": 0.15, visibility: "hidden" }, svg);
     }
@@ -239,6 +285,7 @@
       dragFrom = null;
     });
     svg.addEventListener("dblclick", function () { state.zoom = null; draw(); });
+    redraws.push(draw);
     draw();
   }
 

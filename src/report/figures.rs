@@ -9,6 +9,7 @@ use crate::error::Error;
 use crate::stats::{Metric, Summary, METRICS};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
 use std::sync::Once;
@@ -86,11 +87,20 @@ fn register_font() {
 /// Every figure of the report; PNGs are written to `png_dir` as they are drawn.
 pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
     register_font();
+    let drawn = crate::stats::drawn_configs(&summary.configs);
+    let of = |i: &usize| drawn.contains(i);
+    // Beyond MAX_DRAWN configurations, each figure says which it shows.
+    let which = if drawn.len() < summary.configs.len() {
+        format!(", the {} best of {} configurations by IQM of final returns", drawn.len(), summary.configs.len())
+    } else {
+        String::new()
+    };
     let mut plots: Vec<(String, &'static str, Plot)> = Vec::new();
     for (metric, rows) in &summary.per_episode {
+        let rows = by_config(rows);
         // One figure per configuration: mean, ±σ band, min–max band.
-        for (i, c) in summary.configs.iter().enumerate() {
-            let agg: Vec<_> = rows.iter().filter(|a| a.config_key == c.config_key).collect();
+        for (i, c) in summary.configs.iter().enumerate().filter(|(i, _)| of(i)) {
+            let agg: Vec<_> = rows.get(c.config_key.as_str()).cloned().unwrap_or_default();
             if agg.is_empty() {
                 continue;
             }
@@ -145,8 +155,9 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             .configs
             .iter()
             .enumerate()
+            .filter(|(i, _)| of(i))
             .filter_map(|(i, c)| {
-                let agg: Vec<_> = rows.iter().filter(|a| a.config_key == c.config_key).collect();
+                let agg: Vec<_> = rows.get(c.config_key.as_str()).cloned().unwrap_or_default();
                 (!agg.is_empty()).then(|| Series {
                     label: format!("{} (n={})", config_label(&c.config), agg.iter().map(|a| a.n).max().unwrap_or(0)),
                     color: color(i),
@@ -163,7 +174,8 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             })
             .collect();
         if !series.is_empty() {
-            let title = format!("{}: {} (mean and ±σ across runs)", legend_title(&summary.sweep.axes), metric.label());
+            let title =
+                format!("{}: {} (mean and ±σ across runs{which})", legend_title(&summary.sweep.axes), metric.label());
             plots.push((
                 format!("{}_all", metric.name()),
                 metric.name(),
@@ -182,6 +194,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
         .configs
         .iter()
         .enumerate()
+        .filter(|(i, _)| of(i))
         .filter_map(|(i, c)| {
             let points: Vec<_> = summary.iqm_curves.iter().filter(|p| p.config_key == c.config_key).collect();
             (!points.is_empty()).then(|| Series {
@@ -200,7 +213,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             "iqm_curves".into(),
             "efficiency",
             Plot::Lines {
-                title: "IQM of the test-phase return across runs, with 95% bootstrap CI".into(),
+                title: format!("IQM of the test-phase return across runs, with 95% bootstrap CI{which}"),
                 x_label: summary.x_axis.label().into(),
                 y_label: "IQM of test-phase mean return".into(),
                 series,
@@ -208,10 +221,18 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             },
         ));
     }
-    let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(_, c)| c.n > 0).collect();
+    let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(i, c)| c.n > 0 && of(i)).collect();
     if !with_runs.is_empty() {
         let rule = summary.final_return_rule();
-        let aggs = &summary.final_aggregates;
+        let mut aggs: Vec<_> = summary.final_aggregates.iter().collect();
+        if aggs.len() > crate::stats::MAX_DRAWN {
+            // The best groups by IQM, in their own order.
+            let mut ranked: Vec<usize> = (0..aggs.len()).collect();
+            ranked.sort_by(|&a, &b| aggs[b].iqm.value.total_cmp(&aggs[a].iqm.value).then(a.cmp(&b)));
+            ranked.truncate(crate::stats::MAX_DRAWN);
+            ranked.sort_unstable();
+            aggs = ranked.into_iter().map(|i| aggs[i]).collect();
+        }
         let normalized = aggs.iter().any(|a| a.normalized);
         let row = |a: &crate::stats::efficiency::FinalAggregate, e: &crate::stats::robust::Estimate| {
             (format!("{} (n={})", config_label(&a.label), a.n), e.value, e.low, e.high)
@@ -261,7 +282,7 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             "performance_profile".into(),
             "final",
             Plot::Lines {
-                title: "Performance profile: fraction of runs with final return > τ".into(),
+                title: format!("Performance profile: fraction of runs with final return > τ{which}"),
                 x_label: "τ (final return)".into(),
                 y_label: "fraction of runs".into(),
                 series,
@@ -271,6 +292,15 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
     }
     let png_dir = png_dir.to_path_buf();
     plots.into_iter().map(|(name, section, plot)| figure(name, section, plot, &png_dir)).collect()
+}
+
+/// Aggregates by configuration key, each in its order (episode).
+fn by_config(rows: &[crate::stats::aggregate::Aggregate]) -> BTreeMap<&str, Vec<&crate::stats::aggregate::Aggregate>> {
+    let mut out: BTreeMap<&str, Vec<&crate::stats::aggregate::Aggregate>> = BTreeMap::new();
+    for a in rows {
+        out.entry(a.config_key.as_str()).or_default().push(a);
+    }
+    out
 }
 
 fn figure(name: String, section: &str, plot: Plot, png_dir: &Path) -> Result<Figure, Error> {

@@ -4,7 +4,7 @@
 //! embedded once as JSON.
 
 use super::figures::{metric_sections, Figure};
-use super::labels::{config_label, shown_values};
+use super::labels::config_label;
 use super::Provenance;
 use crate::spec::short_id;
 use crate::stats::Summary;
@@ -31,7 +31,7 @@ pub fn esc(s: &str) -> String {
 }
 
 /// A number for a table: 1 decimal, "—" when undefined.
-fn n1(x: f64) -> String {
+pub(super) fn n1(x: f64) -> String {
     if x.is_finite() {
         format!("{x:.1}")
     } else {
@@ -40,7 +40,8 @@ fn n1(x: f64) -> String {
 }
 
 /// The page.
-pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String {
+/// The page; `chart_data` is the interactive charts' JSON ([`super::chart_data`]).
+pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data: &str) -> String {
     let mut h = String::new();
     let title = format!("rlsweep report: {}", s.sweep.name);
     let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", esc(&title));
@@ -76,7 +77,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     }
     toc(&mut h, s);
     notes(&mut h, s);
-    reference_tables(&mut h, s);
+    super::reference_tables::reference_tables(&mut h, s);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
         // The overlay, interactive (the first screen's is not drawn twice); its static PNG/SVG stay for papers.
@@ -114,8 +115,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance) -> String 
     provenance_section(&mut h, provenance);
     let _ = write!(
         h,
-        "<script type=\"application/json\" id=\"rlsweep-data\">{}</script>\n<script>{SCRIPT}</script>\n",
-        chart_data(s)
+        "<script type=\"application/json\" id=\"rlsweep-data\">{chart_data}</script>\n<script>{SCRIPT}</script>\n"
     );
     h.push_str("</body></html>\n");
     h
@@ -157,176 +157,6 @@ fn notes(h: &mut String, s: &Summary) {
     h.push_str("<h2 id=\"notes\">Notes</h2>\n");
     for note in &s.sweep.report.notes {
         let _ = writeln!(h, "<p class=\"note\">{}</p>", esc(note.trim()));
-    }
-}
-
-/// The data of the interactive charts: every configuration with its grid
-/// values and runs, every complete run's curves (returns to 0.1).
-fn chart_data(s: &Summary) -> String {
-    use serde_json::{json, Map, Value};
-    let round = |x: f64| (x * 10.0).round() / 10.0;
-    let configs: Vec<Value> = s
-        .configs
-        .iter()
-        .map(|c| {
-            let values: Map<String, Value> =
-                shown_values(&c.config).into_iter().map(|(a, v)| (a, Value::String(v))).collect();
-            let runs: Vec<&str> = s
-                .runs
-                .iter()
-                .filter(|r| r.planned.config_key == c.config_key && s.curves.contains_key(&r.planned.id))
-                .map(|r| r.planned.id.as_str())
-                .collect();
-            json!({ "label": config_label(&c.config), "values": values, "runs": runs })
-        })
-        .collect();
-    let runs: Map<String, Value> = s
-        .curves
-        .iter()
-        .map(|(id, c)| {
-            let tests: Vec<Value> = c.tests.iter().map(|(e, v)| json!([e, round(*v)])).collect();
-            let elapsed = c.elapsed.as_ref().map(|t| t.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
-            let run = json!({
-                "episode": c.episode,
-                "time": elapsed,
-                "steps": c.env_steps,
-                "ret": c.ret.iter().map(|x| round(*x)).collect::<Vec<_>>(),
-                "rm": c.running_mean.iter().map(|x| round(*x)).collect::<Vec<_>>(),
-                "tests": tests,
-            });
-            (id.clone(), run)
-        })
-        .collect();
-    // Each reference beside its configuration, at the episodes both have (drawn dashed grey on the episode axis).
-    let refs: Vec<Value> = s
-        .references
-        .iter()
-        .map(|c| {
-            let r = &s.sweep.report.references[c.reference];
-            let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
-            let rows: Vec<Value> =
-                c.rows.iter().map(|q| json!([q.reference.episode, round(q.reference.mean), round(q.reference.std)])).collect();
-            json!({ "metric": c.metric.name(), "label": format!("{}: {}", r.label, config_label(config)), "rows": rows })
-        })
-        .collect();
-    let axes: Vec<&String> = s.sweep.axes.iter().collect();
-    // `</` cannot end the script element early.
-    json!({ "axes": axes, "configs": configs, "runs": runs, "refs": refs }).to_string().replace("</", "<\\/")
-}
-
-/// The reference curves beside their configurations: a compact table per
-/// metric at the test phases, then every episode behind a `<details>` (and in
-/// summary/references.csv).
-fn reference_tables(h: &mut String, s: &Summary) {
-    if s.references.is_empty() {
-        return;
-    }
-    h.push_str("<h2 id=\"references\">Beside the reference curves</h2>\n<p>Each reference (from the sweep file's <code>report.references</code>) is drawn in the overlays and its configuration's figures as a dashed grey mean with a grey ±σ band. At the test phases: our mean minus the reference's, with Welch's two-sided p where the reference's run count is known; every episode below and in <code>summary/references.csv</code>.</p>\n");
-    compact_references(h, s);
-    let rows: usize = s.references.iter().map(|c| c.rows.len()).sum();
-    let _ = writeln!(
-        h,
-        "<details id=\"reference-details\"><summary>Every episode where both have a value ({rows} rows)</summary>"
-    );
-    for (k, c) in s.references.iter().enumerate() {
-        let r = &s.sweep.report.references[c.reference];
-        let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
-        let runs = r.runs.map_or("run count not given".to_owned(), |n| format!("{n} runs"));
-        let _ = writeln!(
-            h,
-            "<h3>{} vs rlsweep: {}, {}</h3>\n<p class=\"muted\">{} ({runs}), file <code>{}</code>.</p>",
-            esc(&r.label),
-            esc(&config_label(config)),
-            esc(c.metric.label()),
-            esc(&r.label),
-            esc(&r.file)
-        );
-        let _ = writeln!(
-            h,
-            "<table id=\"reference-{k}\" class=\"reference-table\"><tr><th>episode</th><th>{0}: mean ± σ</th><th>{0}: min–max</th><th>rlsweep: mean ± σ (n)</th><th>rlsweep: min–max</th><th>difference</th><th>Welch p</th></tr>",
-            esc(&r.label)
-        );
-        for row in &c.rows {
-            let (q, a) = (&row.reference, &row.ours);
-            let _ = writeln!(
-                h,
-                "<tr><td>{}</td><td>{} ± {}</td><td>{}–{}</td><td>{} ± {} ({})</td><td>{}–{}</td><td>{}</td><td>{}</td></tr>",
-                q.episode,
-                n1(q.mean),
-                n1(q.std),
-                n1(q.min),
-                n1(q.max),
-                n1(a.mean),
-                n1(a.std),
-                a.n,
-                n1(a.min),
-                n1(a.max),
-                n1(row.difference),
-                row.welch.map_or("—".into(), |w| p_value(w.p_two_sided))
-            );
-        }
-        h.push_str("</table>\n");
-    }
-    h.push_str("</details>\n");
-}
-
-/// Most rows of a compact reference table: episodes are thinned to this many
-/// where a metric has no test phases to sit on.
-const COMPACT_ROWS: usize = 20;
-
-/// Per metric with references: one row per test phase, one column per
-/// reference × configuration, each cell our mean minus the reference's (Welch p).
-fn compact_references(h: &mut String, s: &Summary) {
-    let phases: std::collections::BTreeSet<i64> =
-        s.per_episode.get(&crate::stats::Metric::Test).into_iter().flatten().map(|a| a.episode).collect();
-    for metric in crate::stats::METRICS {
-        let of_metric: Vec<_> = s.references.iter().filter(|c| c.metric == metric).collect();
-        let mut episodes: Vec<i64> = of_metric
-            .iter()
-            .flat_map(|c| c.rows.iter().map(|r| r.reference.episode))
-            .filter(|e| phases.is_empty() || phases.contains(e))
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
-            .collect();
-        if episodes.is_empty() {
-            continue;
-        }
-        if episodes.len() > COMPACT_ROWS {
-            // Evenly thinned, keeping the last.
-            let every = episodes.len().div_ceil(COMPACT_ROWS);
-            let last = *episodes.last().expect("not empty");
-            episodes =
-                episodes.iter().copied().enumerate().filter(|(i, _)| (i + 1) % every == 0).map(|(_, e)| e).collect();
-            if episodes.last() != Some(&last) {
-                episodes.push(last);
-            }
-        }
-        let _ = write!(
-            h,
-            "<table id=\"references-{}\" class=\"reference-summary\"><caption>{}: rlsweep minus the reference (Welch p)</caption><tr><th>episode</th>",
-            metric.name(),
-            esc(metric.label())
-        );
-        for c in &of_metric {
-            let r = &s.sweep.report.references[c.reference];
-            let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
-            let _ = write!(h, "<th>{} vs {}</th>", esc(&config_label(config)), esc(&r.label));
-        }
-        h.push_str("</tr>\n");
-        for e in episodes {
-            let _ = write!(h, "<tr><td>{e}</td>");
-            for c in &of_metric {
-                match c.rows.iter().find(|r| r.reference.episode == e) {
-                    Some(row) => {
-                        let p = row.welch.map_or(String::new(), |w| format!(" (p {})", p_value(w.p_two_sided)));
-                        let _ = write!(h, "<td>{}{p}</td>", n1(row.difference));
-                    }
-                    None => h.push_str("<td>—</td>"),
-                }
-            }
-            h.push_str("</tr>\n");
-        }
-        h.push_str("</table>\n");
     }
 }
 
@@ -447,7 +277,15 @@ fn all_runs_table(h: &mut String, s: &Summary) {
 }
 
 fn comparisons(h: &mut String, s: &Summary) {
-    h.push_str("<h2 id=\"comparisons\">Pairwise comparisons</h2>\n<p>P(X &gt; Y): probability that a run of X ends above a run of Y (Mann–Whitney U / nm, ties ½), with a 95% bootstrap CI; Welch's t-test of the means (two-sided).</p>\n");
+    h.push_str("<h2 id=\"comparisons\">Pairwise comparisons</h2>\n<p>P(X &gt; Y): probability that a run of X ends above a run of Y (Mann–Whitney U / nm, ties ½), with a 95% bootstrap CI; Welch's t-test of the means (two-sided).");
+    if s.configs.len() > crate::stats::MAX_PAIRWISE {
+        let _ = write!(
+            h,
+            " With more than {} configurations, the best (highest IQM of final returns) against each other one, not every pair.",
+            crate::stats::MAX_PAIRWISE
+        );
+    }
+    h.push_str("</p>\n");
     let with_failures = s.comparisons.iter().any(|c| c.all_runs.is_some());
     let extra = if with_failures { "<th>all runs, failed scored: P(X &gt; Y) [95% CI]</th><th>p</th>" } else { "" };
     let _ = writeln!(h, "<table id=\"comparisons-table\"><tr><th class=\"l\">X</th><th class=\"l\">Y</th><th>P(X &gt; Y) [95% CI]</th><th>Welch t</th><th>dof</th><th>p</th>{extra}</tr>");
@@ -507,7 +345,7 @@ fn durations(h: &mut String, s: &Summary) {
 }
 
 /// A p-value with three significant digits, in exponent form when tiny.
-fn p_value(p: f64) -> String {
+pub(super) fn p_value(p: f64) -> String {
     if p < 1e-3 {
         format!("{p:.2e}")
     } else {
@@ -581,9 +419,31 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, Strin
     }
 }
 
+/// Most rows of the page's runs table (summary/final_returns.csv has every run).
+const MAX_RUN_ROWS: usize = 1_000;
+
 fn run_list(h: &mut String, s: &Summary) {
-    h.push_str("<h2 id=\"runs\">Runs</h2>\n<table id=\"runs-table\"><tr><th class=\"l\">id</th><th class=\"l\">configuration</th><th>seed</th><th class=\"l\">status</th><th>duration</th><th>final return</th><th class=\"l\">files</th></tr>\n");
+    h.push_str("<h2 id=\"runs\">Runs</h2>\n");
+    // A long sweep lists the runs that did not complete, then complete ones up to the bound.
+    let unfinished = s.runs.iter().filter(|r| !r.is_done()).count();
+    let complete_rows = MAX_RUN_ROWS.saturating_sub(unfinished);
+    let left_out = s.runs.len() - unfinished - (s.runs.len() - unfinished).min(complete_rows);
+    if left_out > 0 {
+        let _ = writeln!(
+            h,
+            "<p class=\"muted\">Every run that did not complete, and {complete_rows} of the complete ones; all {} runs are in <a href=\"summary/final_returns.csv\">summary/final_returns.csv</a> and their folders under <code>runs/</code>.</p>",
+            s.runs.len()
+        );
+    }
+    h.push_str("<table id=\"runs-table\"><tr><th class=\"l\">id</th><th class=\"l\">configuration</th><th>seed</th><th class=\"l\">status</th><th>duration</th><th>final return</th><th class=\"l\">files</th></tr>\n");
+    let mut complete = 0;
     for r in &s.runs {
+        if r.is_done() {
+            complete += 1;
+            if complete > complete_rows {
+                continue;
+            }
+        }
         let (status, duration) = match &r.state {
             RunState::Done(i) => ("completed".to_owned(), hms(i.duration_s)),
             RunState::Failed(i) => (format!("failed: {}", i.reason.clone().unwrap_or_default()), hms(i.duration_s)),

@@ -1,9 +1,11 @@
 //! `rlsweep report DIR`: summary CSVs, figures (PNG + SVG), a self-contained
 //! index.html and manifest.json, from the stored runs of a sweep folder.
 
+mod chart_data;
 mod figures;
 mod html;
 mod labels;
+mod reference_tables;
 
 pub use figures::Figure;
 
@@ -72,8 +74,18 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
         sweep_sha256: store::sha256_hex(&sweep_yaml),
         date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
     };
+    let charts = chart_data::chart_data(&summary);
+    let sidecar = dir.join(chart_data::RUNS_JS);
+    match &charts.sidecar {
+        Some(js) => store::write_atomic(&sidecar, js.as_bytes())?,
+        // The runs' curves are in the page now: an older report's sidecar goes.
+        None if sidecar.is_file() => {
+            std::fs::remove_file(&sidecar).map_err(|source| Error::Io { path: sidecar.clone(), source })?
+        }
+        None => {}
+    }
     let index = dir.join("index.html");
-    store::write_atomic(&index, html::page(&summary, &figures, &provenance).as_bytes())?;
+    store::write_atomic(&index, html::page(&summary, &figures, &provenance, &charts.page).as_bytes())?;
     store::write_manifest(dir)?;
     let runs = summary.configs.iter().map(|c| c.n).sum();
     Ok(Written { index, figures: figures.len(), runs, corrupt: stats::corrupt_runs(&summary) })

@@ -136,12 +136,17 @@ fn extreme(values: &[f64], pick: fn(f64, f64) -> f64) -> f64 {
 /// key then episode. A row with an empty cell counts towards its group but
 /// not towards n.
 pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate>, Error> {
+    use rayon::prelude::*;
+    // Read in parallel, grouped in the sources' order (the order the sums run in).
+    let read_all: Vec<Rows> = sources.par_iter().map(|source| read(source.path, metric)).collect::<Result<_, _>>()?;
     let mut groups: BTreeMap<(&str, i64), Vec<f64>> = BTreeMap::new();
-    for source in sources {
-        for (episode, value) in read(source.path, metric)? {
+    for (source, rows) in sources.iter().zip(read_all) {
+        for (episode, value) in rows {
             groups.entry((source.config_key, episode)).or_default().extend(value);
         }
     }
+    // The t quantile depends on n alone: computed once per n (most rows share it).
+    let mut critical: BTreeMap<usize, f64> = BTreeMap::new();
     Ok(groups
         .into_iter()
         .map(|((config_key, episode), values)| {
@@ -153,7 +158,8 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate
             };
             let std = variance(&values, 1).map_or(f64::NAN, f64::sqrt);
             let half = if count >= 2 {
-                student_t_quantile(0.975, (count - 1) as f64) * std / (count as f64).sqrt()
+                *critical.entry(count).or_insert_with(|| student_t_quantile(0.975, (count - 1) as f64)) * std
+                    / (count as f64).sqrt()
             } else {
                 f64::NAN
             };
@@ -175,9 +181,11 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate
 
 /// Each run's test-phase means (`tests.csv` column `mean`) in episode order, by run id.
 fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Rows>, Error> {
+    use rayon::prelude::*;
+    let read_all: Vec<Rows> = sources.par_iter().map(|source| read(source.path, "mean")).collect::<Result<_, _>>()?;
     let mut by_run: BTreeMap<&str, Rows> = BTreeMap::new();
-    for source in sources {
-        by_run.entry(source.run_id).or_default().extend(read(source.path, "mean")?);
+    for (source, rows) in sources.iter().zip(read_all) {
+        by_run.entry(source.run_id).or_default().extend(rows);
     }
     for rows in by_run.values_mut() {
         rows.sort_by_key(|(episode, _)| *episode);

@@ -103,7 +103,7 @@ pub fn iqm_curve(runs: &[&[(i64, f64)]], rng: &mut Rng) -> Vec<(i64, usize, Esti
         .into_iter()
         .map(|(episode, values)| {
             let n = values.len();
-            (episode, n, robust::stratified_bootstrap(&[values], robust::aggregate_iqm, BOOTSTRAP_REPS, rng))
+            (episode, n, robust::bootstrap_iqm(&values, BOOTSTRAP_REPS, rng))
         })
         .collect()
 }

@@ -109,6 +109,43 @@ pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng:
     Estimate { value: statistic(x), low, high }
 }
 
+/// [`bootstrap`]`(x, iqm, reps, rng)` to the bit, without sorting a resample:
+/// the same draws, each counted at its value's place in x sorted (by
+/// `total_cmp`), so the sorted resample is read off in O(n), and its middle
+/// summed in the same order.
+pub fn bootstrap_iqm(x: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
+    let n = x.len();
+    if n == 0 {
+        return bootstrap(x, iqm, reps, rng);
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
+    let mut place = vec![0; n];
+    for (p, &i) in order.iter().enumerate() {
+        place[i] = p;
+    }
+    let sorted_x: Vec<f64> = order.iter().map(|&i| x[i]).collect();
+    let (cut, mut counts) = (n / 4, vec![0usize; n]);
+    let values = (0..reps)
+        .map(|_| {
+            counts.fill(0);
+            for _ in 0..n {
+                counts[place[rng.random_range(0..n)]] += 1;
+            }
+            // Positions cut..n − cut of the sorted resample.
+            let mut at = 0;
+            let middle = sorted_x.iter().zip(&counts).flat_map(|(&v, &c)| {
+                let (lo, hi) = (at.max(cut), (at + c).min(n - cut));
+                at += c;
+                std::iter::repeat_n(v, hi.saturating_sub(lo))
+            });
+            middle.sum::<f64>() / (n - 2 * cut) as f64
+        })
+        .collect();
+    let (low, high) = percentile_interval(values);
+    Estimate { value: iqm(x), low, high }
+}
+
 /// rliable's aggregate IQM over strata (environments) of scores: the IQM of them all pooled.
 pub fn aggregate_iqm(strata: &[Vec<f64>]) -> f64 {
     iqm(&strata.concat())
@@ -350,6 +387,31 @@ mod tests {
         assert_eq!(iqm(&[8.0, 1.0, 7.0, 2.0, 6.0, 3.0, 5.0, 4.0]), 4.5);
         // n = 10: cut 2 from each end.
         assert_eq!(iqm(&[100.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, -100.0]), 4.5);
+    }
+
+    #[test]
+    fn the_counted_iqm_bootstrap_is_the_sorted_one_to_the_bit() {
+        // Its definition: bootstrap(x, iqm), every resample sorted. Ties, signed
+        // zeros, infinities and every n from 1 to 41 (⌊n/4⌋ cut each side).
+        let mut values = crate::rng::seeded(7);
+        for n in 1..=41 {
+            let x: Vec<f64> = (0..n)
+                .map(|i| match i % 9 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => 3.5,
+                    3 if n > 30 => f64::INFINITY,
+                    _ => (values.random::<f64>() * 2000.0 - 1500.0).round() / 8.0,
+                })
+                .collect();
+            let (mut a, mut b) = (crate::rng::seeded(n as u64), crate::rng::seeded(n as u64));
+            let counted = bootstrap_iqm(&x, 300, &mut a);
+            let sorted = bootstrap(&x, iqm, 300, &mut b);
+            for (c, s) in [(counted.value, sorted.value), (counted.low, sorted.low), (counted.high, sorted.high)] {
+                assert_eq!(c.to_bits(), s.to_bits(), "n = {n}: {counted:?} vs {sorted:?}");
+            }
+            assert_eq!(a.random::<u64>(), b.random::<u64>(), "n = {n}: the same draws");
+        }
     }
 
     #[test]

@@ -79,7 +79,8 @@ pub const MANIFEST_JSON: &str = "manifest.json";
 /// Writes manifest.json: the SHA-256 of every file of the folder (but itself),
 /// by path relative to the folder, sorted.
 pub fn write_manifest(out: &Path) -> Result<(), Error> {
-    let mut files = BTreeMap::new();
+    use rayon::prelude::*;
+    let mut paths = Vec::new();
     let mut stack = vec![out.to_path_buf()];
     while let Some(dir) = stack.pop() {
         for entry in fs::read_dir(&dir).map_err(io_err(&dir))?.flatten() {
@@ -90,12 +91,19 @@ pub fn write_manifest(out: &Path) -> Result<(), Error> {
                     stack.push(path);
                 }
             } else if path != out.join(MANIFEST_JSON) && path != out.join(SWEEP_LOCK) && !name.contains(".tmp-") {
-                let bytes = fs::read(&path).map_err(io_err(&path))?;
-                let rel = path.strip_prefix(out).unwrap_or(&path).to_string_lossy().into_owned();
-                files.insert(rel, sha256_hex(&bytes));
+                paths.push(path);
             }
         }
     }
+    // Hashed in parallel; the map orders them.
+    let files = paths
+        .par_iter()
+        .map(|path| {
+            let bytes = fs::read(path).map_err(io_err(path))?;
+            let rel = path.strip_prefix(out).unwrap_or(path).to_string_lossy().into_owned();
+            Ok((rel, sha256_hex(&bytes)))
+        })
+        .collect::<Result<BTreeMap<String, String>, Error>>()?;
     let mut json = serde_json::to_string_pretty(&serde_json::json!({ "sha256": files })).expect("serialises");
     json.push('\n');
     write_atomic(&out.join(MANIFEST_JSON), json.as_bytes())

@@ -84,3 +84,20 @@ pub fn learning_curves(n_runs: usize, episodes: usize, offset: f64) -> Vec<Synth
         })
         .collect()
 }
+
+/// A sweep of `configs` × `seeds` synthetic runs of `episodes` episodes (the
+/// scale benchmark's folder): configurations are algorithm × replay × a
+/// learning rate, so `configs` must be a multiple of 4. Returns the sweep
+/// file and the runs in plan order (configurations outermost, as the plan
+/// expands them), each configuration's curve offset by its rank.
+pub fn scale_sweep(configs: usize, seeds: usize, episodes: usize) -> (String, Vec<Synthetic>) {
+    assert!(configs.is_multiple_of(4) && configs > 0, "configs must be a positive multiple of 4");
+    let rates: Vec<String> = (0..configs / 4).map(|i| format!("{:e}", 1e-5 * (1.0 + i as f64))).collect();
+    let yaml = format!(
+        "name: scale\nseeds: {seeds}\ngrid:\n  algorithm: [ddpg, sac]\n  replay: [uniform, prioritized]\n  actor_lr: [{}]\n\
+         params:\n  episodes: {episodes}\n  test: {{every_n_episode: 10, n_tests: 10}}\n",
+        rates.join(", ")
+    );
+    let runs = (0..configs).flat_map(|c| learning_curves(seeds, episodes, 3.0 * c as f64)).collect();
+    (yaml, runs)
+}

@@ -273,3 +273,56 @@ fn the_committed_pendulum_report_answers_on_its_first_screen() {
     assert!(r["rowsBefore"].as_u64().unwrap() <= 50, "table rows before the first figure: {r}");
     assert!(r["everyEpisodeRows"].as_u64().unwrap() > 1_000, "every episode is still one click away: {r}");
 }
+
+/// Ticks *runs* on a page whose runs' curves are in its sidecar script, and
+/// records what was drawn once the script has loaded from disk.
+const SIDECAR: &str = r##"<script>
+(function () {
+  var chart = document.querySelector('div.ichart[data-metric="return"]');
+  var runs = chart.querySelector("input.show-runs");
+  runs.checked = true;
+  runs.dispatchEvent(new Event("change"));
+  var r = { before: chart.querySelectorAll("polyline.run").length };
+  window.addEventListener("load", function () {
+    r.after = chart.querySelectorAll("polyline.run").length;
+    r.note = (chart.querySelector(".runs-note") || {}).textContent || "";
+    r.means = chart.querySelectorAll("polyline.mean").length;
+    var pre = document.createElement("pre");
+    pre.id = "driver";
+    pre.textContent = JSON.stringify(r);
+    document.body.appendChild(pre);
+  });
+})();
+</script></body>"##;
+
+/// Many long runs: their own curves go to runs.js beside the page, loaded
+/// from disk (no server) when *runs* is ticked, at most 300 drawn at once.
+#[test]
+fn runs_curves_in_a_sidecar_load_from_disk_when_asked_for() {
+    let Some(browser) = chromium() else {
+        assert!(std::env::var_os("RLSWEEP_REQUIRE_BROWSER").is_none(), "chromium is required here but not installed");
+        eprintln!("skipped: no chromium on PATH (`cargo xtask test` installs it)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = SWEEP.replace("seeds: 4", "seeds: 80").replace("episodes: 60", "episodes: 400");
+    let runs: Vec<_> = (0..4).flat_map(|c| common::learning_curves(80, 400, 100.0 * c as f64)).collect();
+    common::synthetic_folder(dir.path(), &sweep, &runs);
+    let written = rlsweep::report::report(dir.path()).unwrap();
+    assert!(dir.path().join("runs.js").is_file(), "320 runs × 400 episodes: the curves go beside the page");
+    let page = std::fs::read_to_string(&written.index).unwrap();
+    assert!(!page.contains("\"runs\":{"), "the runs' curves are not in the page");
+    let driven = written.index.with_file_name("sidecar.html");
+    std::fs::write(&driven, page.replace("</body>", SIDECAR)).unwrap();
+    let profile = tempfile::tempdir().unwrap();
+    let url = format!("file://{}", driven.display());
+    let out = headless(&browser, profile.path(), &["--dump-dom", "--virtual-time-budget=10000"], &url);
+    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
+    let json = &dom[start..start + dom[start..].find("</pre>").unwrap()];
+    let r: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert_eq!(r["before"], 0, "nothing drawn before the sidecar loads: {r}");
+    assert_eq!(r["after"], 300, "at most 300 runs drawn once it has: {r}");
+    assert!(r["note"].as_str().unwrap().contains("300 of 320 runs drawn"), "{r}");
+    assert_eq!(r["means"], 4, "every configuration's mean: {r}");
+}

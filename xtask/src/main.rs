@@ -30,7 +30,8 @@ commands:
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
                         re-run)
-  bench                 provision, then run the throughput benchmarks against MKL (see BENCHMARKS.md)
+  bench                 provision, then run the throughput benchmarks against MKL and the scale benchmark
+                        (synthetic sweeps of 2,000 and 10,000 runs: plan, status, report; see BENCHMARKS.md)
   peers [--steps N] [--reps N] [--core N] [--no-write]
                         rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), one
                         pinned core (default: the last), N steps a run (6000), N repetitions (2); installs the
@@ -100,7 +101,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "bench" => {
             libtorch::provision(&root)?;
-            cargo(&root, &["bench", "--workspace", "--bench", "throughput"])
+            let throughput = cargo(&root, &["bench", "--workspace", "--bench", "throughput"])?;
+            if throughput != ExitCode::SUCCESS {
+                return Ok(throughput);
+            }
+            cargo(&root, &["bench", "--workspace", "--bench", "scale"])
         }
         "peers" => {
             let built = cargo(&root, &BUILD_RLSWEEP)?;

@@ -35,6 +35,8 @@ fn megabytes(path: &Path) -> f64 {
 }
 
 fn main() {
+    // `-- --keep`: leave the folders for profiling (their paths go to stderr).
+    let keep = std::env::args().any(|a| a == "--keep");
     println!("| scale | runs | configurations × seeds | episodes | plan s | status s | report s | report peak MB | index.html MB | summary/ MB |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for (configs, seeds, episodes) in SHAPES {
@@ -54,6 +56,10 @@ fn main() {
             configs * seeds,
             megabytes(&dir.join("index.html"))
         );
-        let _ = std::fs::remove_dir_all(&dir);
+        if keep {
+            eprintln!("kept {}", dir.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
     }
 }

@@ -291,7 +291,9 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
         ));
     }
     let png_dir = png_dir.to_path_buf();
-    plots.into_iter().map(|(name, section, plot)| figure(name, section, plot, &png_dir)).collect()
+    // Each figure on its own (collected in order).
+    use rayon::prelude::*;
+    plots.into_par_iter().map(|(name, section, plot)| figure(name, section, plot, &png_dir)).collect()
 }
 
 /// Aggregates by configuration key, each in its order (episode).

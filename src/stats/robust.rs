@@ -132,14 +132,19 @@ pub fn bootstrap_iqm(x: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
             for _ in 0..n {
                 counts[place[rng.random_range(0..n)]] += 1;
             }
-            // Positions cut..n − cut of the sorted resample.
-            let mut at = 0;
-            let middle = sorted_x.iter().zip(&counts).flat_map(|(&v, &c)| {
-                let (lo, hi) = (at.max(cut), (at + c).min(n - cut));
+            // Positions cut..n − cut of the sorted resample, summed in order
+            // from the neutral element `mean`'s `Sum` starts from.
+            let (mut sum, mut at) = (std::iter::empty::<f64>().sum::<f64>(), 0);
+            for (&v, &c) in sorted_x.iter().zip(&counts) {
+                for _ in at.max(cut)..(at + c).min(n - cut) {
+                    sum += v;
+                }
                 at += c;
-                std::iter::repeat_n(v, hi.saturating_sub(lo))
-            });
-            middle.sum::<f64>() / (n - 2 * cut) as f64
+                if at >= n - cut {
+                    break;
+                }
+            }
+            sum / (n - 2 * cut) as f64
         })
         .collect();
     let (low, high) = percentile_interval(values);

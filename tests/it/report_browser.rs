@@ -46,13 +46,35 @@ fn headless(browser: &Path, profile: &Path, extra: &[&str], url: &str) -> std::p
         .expect("chromium runs")
 }
 
-#[test]
-fn the_report_renders_in_headless_chromium() {
-    let Some(browser) = chromium() else {
+/// Chromium, or `None` (the test then passes, saying so) unless `cargo xtask test` requires it.
+fn browser_or_skip() -> Option<PathBuf> {
+    let browser = chromium();
+    if browser.is_none() {
         assert!(std::env::var_os("RLSWEEP_REQUIRE_BROWSER").is_none(), "chromium is required here but not installed");
         eprintln!("skipped: no chromium on PATH (`cargo xtask test` installs it)");
-        return;
-    };
+    }
+    browser
+}
+
+/// Opens a copy of the page `index` with `driver` (a script ending the body)
+/// in headless Chromium; what the driver wrote into `<pre id="driver">`.
+fn driven(browser: &Path, profile: &Path, index: &Path, driver: &str, extra: &[&str]) -> serde_json::Value {
+    let page = std::fs::read_to_string(index).unwrap();
+    let copy = index.with_file_name("driven.html");
+    std::fs::write(&copy, page.replace("</body>", driver)).unwrap();
+    let out = headless(browser, profile, &[&["--dump-dom"], extra].concat(), &format!("file://{}", copy.display()));
+    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
+    let json = dom[start..start + dom[start..].find("</pre>").unwrap()]
+        .replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">");
+    serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"))
+}
+
+#[test]
+fn the_report_renders_in_headless_chromium() {
+    let Some(browser) = browser_or_skip() else { return };
     let dir = tempfile::tempdir().unwrap();
     let mut runs = common::learning_curves(12, 60, 0.0);
     runs.extend(common::learning_curves(3, 60, 300.0));
@@ -176,18 +198,7 @@ const DRIVER: &str = r#"<script>
 </script></body>"#;
 
 fn interactions(browser: &Path, profile: &Path, index: &Path) {
-    let page = std::fs::read_to_string(index).unwrap();
-    let driven = index.with_file_name("driven.html");
-    std::fs::write(&driven, page.replace("</body>", DRIVER)).unwrap();
-    let out =
-        headless(browser, profile, &["--dump-dom", "--window-size=1200,2400"], &format!("file://{}", driven.display()));
-    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
-    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
-    let json = dom[start..start + dom[start..].find("</pre>").unwrap()]
-        .replace("&amp;", "&")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">");
-    let r: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let r = driven(browser, profile, index, DRIVER, &["--window-size=1200,2400"]);
     assert_eq!(r["initial"], 4, "one series per configuration: {r}");
     assert_eq!(r["afterToggle"], 3, "clicking a legend entry hides its series: {r}");
     assert!(r["offClass"].as_str().unwrap().contains("off"), "{r}");
@@ -237,11 +248,7 @@ const FIRST_SCREEN: &str = r##"<script>
 /// overlay of the test return beside the study's curves.
 #[test]
 fn the_committed_pendulum_report_answers_on_its_first_screen() {
-    let Some(browser) = chromium() else {
-        assert!(std::env::var_os("RLSWEEP_REQUIRE_BROWSER").is_none(), "chromium is required here but not installed");
-        eprintln!("skipped: no chromium on PATH (`cargo xtask test` installs it)");
-        return;
-    };
+    let Some(browser) = browser_or_skip() else { return };
     let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/pendulum");
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("pendulum");
@@ -255,16 +262,8 @@ fn the_committed_pendulum_report_answers_on_its_first_screen() {
             "{csv} re-made byte for byte"
         );
     }
-    let page = std::fs::read_to_string(&written.index).unwrap();
-    let driven = written.index.with_file_name("first-screen.html");
-    std::fs::write(&driven, page.replace("</body>", FIRST_SCREEN)).unwrap();
     let profile = tempfile::tempdir().unwrap();
-    let url = format!("file://{}", driven.display());
-    let out = headless(&browser, profile.path(), &["--dump-dom", "--window-size=1200,1000"], &url);
-    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
-    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
-    let json = &dom[start..start + dom[start..].find("</pre>").unwrap()];
-    let r: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let r = driven(&browser, profile.path(), &written.index, FIRST_SCREEN, &["--window-size=1200,1000"]);
     assert!(r["tableBottom"].as_f64().unwrap() <= 1000.0, "the final-return table ends below 1,000 px: {r}");
     assert!(r["plotBottom"].as_f64().unwrap() <= 1000.0, "the overlay ends below 1,000 px: {r}");
     assert_eq!(r["metric"], "test_return", "the first overlay is the test return: {r}");
@@ -299,11 +298,7 @@ const SIDECAR: &str = r##"<script>
 /// from disk (no server) when *runs* is ticked, at most 300 drawn at once.
 #[test]
 fn runs_curves_in_a_sidecar_load_from_disk_when_asked_for() {
-    let Some(browser) = chromium() else {
-        assert!(std::env::var_os("RLSWEEP_REQUIRE_BROWSER").is_none(), "chromium is required here but not installed");
-        eprintln!("skipped: no chromium on PATH (`cargo xtask test` installs it)");
-        return;
-    };
+    let Some(browser) = browser_or_skip() else { return };
     let dir = tempfile::tempdir().unwrap();
     let sweep = SWEEP.replace("seeds: 4", "seeds: 80").replace("episodes: 60", "episodes: 400");
     let runs: Vec<_> = (0..4).flat_map(|c| common::learning_curves(80, 400, 100.0 * c as f64)).collect();
@@ -312,15 +307,8 @@ fn runs_curves_in_a_sidecar_load_from_disk_when_asked_for() {
     assert!(dir.path().join("runs.js").is_file(), "320 runs × 400 episodes: the curves go beside the page");
     let page = std::fs::read_to_string(&written.index).unwrap();
     assert!(!page.contains("\"runs\":{"), "the runs' curves are not in the page");
-    let driven = written.index.with_file_name("sidecar.html");
-    std::fs::write(&driven, page.replace("</body>", SIDECAR)).unwrap();
     let profile = tempfile::tempdir().unwrap();
-    let url = format!("file://{}", driven.display());
-    let out = headless(&browser, profile.path(), &["--dump-dom", "--virtual-time-budget=10000"], &url);
-    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
-    let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
-    let json = &dom[start..start + dom[start..].find("</pre>").unwrap()];
-    let r: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let r = driven(&browser, profile.path(), &written.index, SIDECAR, &["--virtual-time-budget=10000"]);
     assert_eq!(r["before"], 0, "nothing drawn before the sidecar loads: {r}");
     assert_eq!(r["after"], 300, "at most 300 runs drawn once it has: {r}");
     assert!(r["note"].as_str().unwrap().contains("300 of 320 runs drawn"), "{r}");

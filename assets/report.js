@@ -3,9 +3,10 @@
 // <div class="ichart" data-metric="…">. Per chart: click a legend entry to hide
 // or show it; hover for mean / σ / min / max / n at an episode; drag across the
 // plot to zoom on x, double-click (or "reset zoom") to zoom out; "runs" shows
-// every run's own curve (at most 300 at once); the group-by boxes pick which grid axes keep series
-// apart (unticked axes are pooled); x is the episode, the environment steps, or
-// the wall-clock time since the run started (runs without times are left out).
+// every run's own curve (at most 300 at once); the group-by boxes pick which
+// grid axes keep series apart (unticked axes are pooled); x is the episode, the
+// environment steps, or the wall-clock time since the run started (a
+// configuration with a run without times is left out of that axis).
 // Reference curves (the sweep file's report.references) are drawn dashed grey
 // with their ±σ band on the episode axis.
 (function () {

@@ -61,7 +61,10 @@ fn browser_or_skip() -> Option<PathBuf> {
 fn driven(browser: &Path, profile: &Path, index: &Path, driver: &str, extra: &[&str]) -> serde_json::Value {
     let page = std::fs::read_to_string(index).unwrap();
     let copy = index.with_file_name("driven.html");
-    std::fs::write(&copy, page.replace("</body>", driver)).unwrap();
+    // `report(r)` writes what a driver found where this function reads it.
+    let prelude = "<script>function report(r) { var pre = document.createElement(\"pre\"); pre.id = \"driver\"; \
+                   pre.textContent = JSON.stringify(r); document.body.appendChild(pre); }</script>";
+    std::fs::write(&copy, page.replace("</body>", &format!("{prelude}{driver}"))).unwrap();
     let out = headless(browser, profile, &[&["--dump-dom"], extra].concat(), &format!("file://{}", copy.display()));
     let dom = String::from_utf8_lossy(&out.stdout).into_owned();
     let start = dom.find("<pre id=\"driver\">").expect("the driver ran") + "<pre id=\"driver\">".len();
@@ -190,10 +193,7 @@ const DRIVER: &str = r#"<script>
   r.timeLabel = labels().filter(function (t) { return t.indexOf("wall-clock") === 0; }).length;
   var xticks = chart.querySelectorAll("svg.plot text.xtick");
   r.lastTimeTick = xticks[xticks.length - 1].textContent;
-  var pre = document.createElement("pre");
-  pre.id = "driver";
-  pre.textContent = JSON.stringify(r);
-  document.body.appendChild(pre);
+  report(r);
 })();
 </script></body>"#;
 
@@ -236,10 +236,7 @@ const FIRST_SCREEN: &str = r##"<script>
     return tr.compareDocumentPosition(first) & Node.DOCUMENT_POSITION_FOLLOWING;
   }).length;
   r.everyEpisodeRows = document.querySelectorAll("#reference-details tr").length;
-  var pre = document.createElement("pre");
-  pre.id = "driver";
-  pre.textContent = JSON.stringify(r);
-  document.body.appendChild(pre);
+  report(r);
 })();
 </script></body>"##;
 
@@ -286,10 +283,7 @@ const SIDECAR: &str = r##"<script>
     r.after = chart.querySelectorAll("polyline.run").length;
     r.note = (chart.querySelector(".runs-note") || {}).textContent || "";
     r.means = chart.querySelectorAll("polyline.mean").length;
-    var pre = document.createElement("pre");
-    pre.id = "driver";
-    pre.textContent = JSON.stringify(r);
-    document.body.appendChild(pre);
+    report(r);
   });
 })();
 </script></body>"##;

@@ -224,15 +224,12 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
     let with_runs: Vec<_> = summary.configs.iter().enumerate().filter(|(i, c)| c.n > 0 && of(i)).collect();
     if !with_runs.is_empty() {
         let rule = summary.final_return_rule();
-        let mut aggs: Vec<_> = summary.final_aggregates.iter().collect();
-        if aggs.len() > crate::stats::MAX_DRAWN {
-            // The best groups by IQM, in their own order.
-            let mut ranked: Vec<usize> = (0..aggs.len()).collect();
-            ranked.sort_by(|&a, &b| aggs[b].iqm.value.total_cmp(&aggs[a].iqm.value).then(a.cmp(&b)));
-            ranked.truncate(crate::stats::MAX_DRAWN);
-            ranked.sort_unstable();
-            aggs = ranked.into_iter().map(|i| aggs[i]).collect();
-        }
+        // The best groups by IQM, in their own order.
+        let iqms: Vec<f64> = summary.final_aggregates.iter().map(|a| a.iqm.value).collect();
+        let aggs: Vec<_> = crate::stats::best_in_order(&iqms, crate::stats::MAX_DRAWN)
+            .into_iter()
+            .map(|i| &summary.final_aggregates[i])
+            .collect();
         let normalized = aggs.iter().any(|a| a.normalized);
         let row = |a: &crate::stats::efficiency::FinalAggregate, e: &crate::stats::robust::Estimate| {
             (format!("{} (n={})", config_label(&a.label), a.n), e.value, e.low, e.high)

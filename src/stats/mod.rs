@@ -10,7 +10,7 @@ pub mod robust;
 pub mod step_grid;
 mod summary_csvs;
 
-pub use ranking::{best_config, compared_pairs, drawn_configs, MAX_DRAWN, MAX_PAIRWISE};
+pub use ranking::{best_config, best_in_order, compared_pairs, drawn_configs, MAX_DRAWN, MAX_PAIRWISE};
 pub use summary_csvs::summary_csvs;
 
 use crate::error::Error;

@@ -25,17 +25,18 @@ pub fn compared_pairs(configs: &[ConfigStats]) -> Vec<(usize, usize)> {
 /// returns (the first in plan order on a tie; configurations without complete
 /// runs last). The tables and CSVs keep every configuration.
 pub fn drawn_configs(configs: &[ConfigStats]) -> Vec<usize> {
-    let mut ranked: Vec<usize> = (0..configs.len()).collect();
-    if configs.len() > MAX_DRAWN {
-        let key = |i: usize| {
-            if configs[i].n > 0 && !configs[i].iqm.value.is_nan() {
-                configs[i].iqm.value
-            } else {
-                f64::NEG_INFINITY
-            }
-        };
+    let keys: Vec<f64> = configs.iter().map(|c| if c.n > 0 { c.iqm.value } else { f64::NAN }).collect();
+    best_in_order(&keys, MAX_DRAWN)
+}
+
+/// The indices of the `limit` highest keys, in index order (all when there
+/// are no more; the first on a tie; NaN keys last).
+pub fn best_in_order(keys: &[f64], limit: usize) -> Vec<usize> {
+    let mut ranked: Vec<usize> = (0..keys.len()).collect();
+    if keys.len() > limit {
+        let key = |i: usize| if keys[i].is_nan() { f64::NEG_INFINITY } else { keys[i] };
         ranked.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
-        ranked.truncate(MAX_DRAWN);
+        ranked.truncate(limit);
         ranked.sort_unstable();
     }
     ranked

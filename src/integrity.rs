@@ -12,6 +12,11 @@ use std::path::Path;
 /// 1-based line and column (of the cell, counted in cells).
 pub fn check_csv(path: &Path, columns: &[&str], integer_column: &str) -> Result<(), Error> {
     let text = fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
+    check_csv_text(path, &text, columns, integer_column)
+}
+
+/// [`check_csv`] of the contents `text` of the file at `path` (already read).
+pub fn check_csv_text(path: &Path, text: &str, columns: &[&str], integer_column: &str) -> Result<(), Error> {
     let at =
         |line: usize, column: usize, message: String| Error::Parse { path: path.to_owned(), line, column, message };
     let mut lines = text.lines();

@@ -21,13 +21,13 @@ const INLINE_RUN_POINTS: usize = 250_000;
 /// Most points of the configurations' curves in the page, all metrics together.
 const CONFIG_POINTS: usize = 100_000;
 
-/// What the charts read: the page's JSON, and the sidecar's script when the
-/// runs' curves do not stay in the page.
+/// What the charts read: the page's JSON, and whether the runs' curves are
+/// in the sidecar ([`write_runs_js`]) rather than in the page.
 pub struct ChartData {
     /// The JSON embedded in index.html.
     pub page: String,
-    /// The contents of [`RUNS_JS`], if the runs' curves are there.
-    pub sidecar: Option<String>,
+    /// Whether the runs' curves go to [`RUNS_JS`].
+    pub sidecar: bool,
 }
 
 fn round(x: f64) -> f64 {
@@ -56,18 +56,19 @@ pub fn chart_data(s: &Summary) -> ChartData {
             })
             .collect()
     };
-    let configs: Vec<Value> = s
+    let mut runs_of: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+    for r in s.runs.iter().filter(|r| s.curves.contains_key(&r.planned.id)) {
+        runs_of.entry(r.planned.config_key.as_str()).or_default().push(r.planned.id.as_str());
+    }
+    // Each configuration's JSON as text (made in parallel), so that no value tree of them all is held.
+    use rayon::prelude::*;
+    let configs: Vec<String> = s
         .configs
-        .iter()
+        .par_iter()
         .map(|c| {
             let values: Map<String, Value> =
                 shown_values(&c.config).into_iter().map(|(a, v)| (a, Value::String(v))).collect();
-            let runs: Vec<&str> = s
-                .runs
-                .iter()
-                .filter(|r| r.planned.config_key == c.config_key && s.curves.contains_key(&r.planned.id))
-                .map(|r| r.planned.id.as_str())
-                .collect();
+            let runs = runs_of.get(c.config_key.as_str()).map_or(&[][..], Vec::as_slice);
             let curves: Map<String, Value> = METRICS
                 .iter()
                 .map(|&m| {
@@ -75,9 +76,10 @@ pub fn chart_data(s: &Summary) -> ChartData {
                     (m.name().to_owned(), Value::Array(thin(rows, m)))
                 })
                 .collect();
-            let (steps, time) = x_means(s, &runs, every);
+            let (steps, time) = x_means(s, runs, every);
             json!({ "label": config_label(&c.config), "values": values, "runs": runs, "curves": curves,
                     "steps": steps, "time": time })
+            .to_string()
         })
         .collect();
     // Each reference beside its configuration, at the episodes both have (drawn dashed grey on the episode axis).
@@ -92,26 +94,32 @@ pub fn chart_data(s: &Summary) -> ChartData {
             json!({ "metric": c.metric.name(), "label": format!("{}: {}", r.label, config_label(config)), "rows": rows })
         })
         .collect();
-    let runs = run_curves(s);
     let run_points: usize = s.curves.values().map(|c| 3 * c.episode.len() + c.tests.len()).sum();
     let axes: Vec<&String> = s.sweep.axes.iter().collect();
-    let mut page = json!({ "axes": axes, "configs": configs, "refs": refs });
-    let sidecar = if run_points <= INLINE_RUN_POINTS {
-        None
+    let sidecar = run_points > INLINE_RUN_POINTS;
+    // An object's members in name order, as serde_json writes them.
+    let mut page =
+        format!("{{\"axes\":{},\"configs\":[{}],\"refs\":{}", json!(axes), configs.join(","), Value::Array(refs));
+    drop(configs);
+    if sidecar {
+        page.push_str(&format!(",\"runs_file\":{}", json!(RUNS_JS)));
     } else {
-        page["runs_file"] = json!(RUNS_JS);
-        Some(format!("window.RLSWEEP_RUNS = {runs};\n"))
-    };
-    let mut page = page.to_string();
-    if sidecar.is_none() {
-        // The object's last member, spliced in as text.
-        page.pop();
+        let mut runs = Vec::new();
+        run_curves(s, &mut runs).expect("writes to memory");
         page.push_str(",\"runs\":");
-        page.push_str(&runs);
-        page.push('}');
+        page.push_str(std::str::from_utf8(&runs).expect("JSON is UTF-8"));
     }
+    page.push('}');
     // `</` cannot end the script element early.
     ChartData { page: page.replace("</", "<\\/"), sidecar }
+}
+
+/// The contents of [`RUNS_JS`]: a script that sets `window.RLSWEEP_RUNS` to
+/// every complete run's curves, written run by run.
+pub fn write_runs_js(s: &Summary, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    out.write_all(b"window.RLSWEEP_RUNS = ")?;
+    run_curves(s, out)?;
+    out.write_all(b";\n")
 }
 
 /// A configuration's mean environment steps and wall-clock seconds at the end
@@ -150,29 +158,50 @@ fn x_means(s: &Summary, runs: &[&str], every: usize) -> (Value, Value) {
     (mean(&steps, 1.0), if timed { mean(&time, 100.0) } else { Value::Null })
 }
 
+/// One run's curves as the page reads them (members in name order, as a
+/// JSON object's are written).
+#[derive(serde::Serialize)]
+struct RunJson<'a> {
+    episode: &'a [i64],
+    ret: Vec<f64>,
+    rm: Vec<f64>,
+    steps: &'a [i64],
+    tests: Vec<(i64, f64)>,
+    time: Option<Vec<f64>>,
+}
+
 /// Every complete run's own curves as a JSON object by run id (returns to
-/// 0.1, seconds to 0.01), written run by run (a value tree of every run at
-/// once would be many times the text).
-fn run_curves(s: &Summary) -> String {
-    let mut out = String::from("{");
-    for (i, (id, c)) in s.curves.iter().enumerate() {
-        let tests: Vec<Value> = c.tests.iter().map(|(e, v)| json!([e, round(*v)])).collect();
-        let elapsed = c.elapsed.as_ref().map(|t| t.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
-        let run = json!({
-            "episode": c.episode,
-            "time": elapsed,
-            "steps": c.env_steps,
-            "ret": c.ret.iter().map(|x| round(*x)).collect::<Vec<_>>(),
-            "rm": c.running_mean.iter().map(|x| round(*x)).collect::<Vec<_>>(),
-            "tests": tests,
-        });
-        if i > 0 {
-            out.push(',');
+/// 0.1, seconds to 0.01), written a batch of runs at a time (each batch's
+/// text made in parallel), so the whole text is never held at once.
+fn run_curves(s: &Summary, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    use rayon::prelude::*;
+    const BATCH: usize = 1024;
+    let runs: Vec<(&String, &crate::stats::efficiency::RunCurves)> = s.curves.iter().collect();
+    out.write_all(b"{")?;
+    for (b, batch) in runs.chunks(BATCH).enumerate() {
+        let texts: Vec<String> = batch
+            .par_iter()
+            .map(|(id, c)| {
+                let run = RunJson {
+                    episode: &c.episode,
+                    ret: c.ret.iter().map(|x| round(*x)).collect(),
+                    rm: c.running_mean.iter().map(|x| round(*x)).collect(),
+                    steps: &c.env_steps,
+                    tests: c.tests.iter().map(|&(e, v)| (e, round(v))).collect(),
+                    time: c.elapsed.as_ref().map(|t| t.iter().map(|x| (x * 100.0).round() / 100.0).collect()),
+                };
+                let mut text = serde_json::to_string(id).expect("serialises");
+                text.push(':');
+                text.push_str(&serde_json::to_string(&run).expect("serialises"));
+                text
+            })
+            .collect();
+        for (i, text) in texts.iter().enumerate() {
+            if b > 0 || i > 0 {
+                out.write_all(b",")?;
+            }
+            out.write_all(text.as_bytes())?;
         }
-        out.push_str(&Value::String(id.clone()).to_string());
-        out.push(':');
-        out.push_str(&run.to_string());
     }
-    out.push('}');
-    out
+    out.write_all(b"}")
 }

@@ -13,6 +13,7 @@ use crate::error::Error;
 use crate::provenance;
 use crate::stats;
 use crate::store;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Where a report came from (shown in index.html).
@@ -47,18 +48,22 @@ pub struct Written {
 
 /// Writes summary/, figures/, index.html and manifest.json into `dir`.
 pub fn report(dir: &Path) -> Result<Written, Error> {
-    let summary = stats::summarize(dir)?;
+    // The run files the statistics do not read are hashed for the manifest
+    // meanwhile (much of summarize is one bootstrap chain after another).
+    let (summary, run_files) = rayon::join(|| stats::summarize(dir), || store::hash_run_files(dir, &stats::READ_FILES));
+    let mut summary = summary?;
+    // What the manifest lists: files hashed as they were read or written here, so none is read again for it.
+    let mut hashes = run_files?;
+    hashes.append(&mut summary.run_file_hashes);
     let summary_dir = dir.join("summary");
     let figures_dir = dir.join("figures");
     for d in [&summary_dir, &figures_dir] {
         std::fs::create_dir_all(d).map_err(|source| Error::Io { path: d.to_path_buf(), source })?;
     }
-    for (name, csv) in stats::summary_csvs(&summary) {
-        store::write_atomic(&summary_dir.join(name), csv.as_bytes())?;
-    }
+    stats::summary_csvs(&summary, &mut |name, csv| write_hashed(&mut hashes, summary_dir.join(name), csv.as_bytes()))?;
     let figures = figures::render(&summary, &figures_dir)?;
     for f in &figures {
-        store::write_atomic(&figures_dir.join(format!("{}.svg", f.name)), f.svg.as_bytes())?;
+        write_hashed(&mut hashes, figures_dir.join(format!("{}.svg", f.name)), f.svg.as_bytes())?;
     }
     let sweep_yaml = std::fs::read(dir.join(store::SWEEP_YAML)).unwrap_or_default();
     let cpu = provenance::cpu();
@@ -76,17 +81,32 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
     };
     let charts = chart_data::chart_data(&summary);
     let sidecar = dir.join(chart_data::RUNS_JS);
-    match &charts.sidecar {
-        Some(js) => store::write_atomic(&sidecar, js.as_bytes())?,
+    if charts.sidecar {
+        let hash = store::write_atomic_streamed(&sidecar, |out| chart_data::write_runs_js(&summary, out))?;
+        hashes.insert(sidecar, hash);
+    } else if sidecar.is_file() {
         // The runs' curves are in the page now: an older report's sidecar goes.
-        None if sidecar.is_file() => {
-            std::fs::remove_file(&sidecar).map_err(|source| Error::Io { path: sidecar.clone(), source })?
-        }
-        None => {}
+        std::fs::remove_file(&sidecar).map_err(|source| Error::Io { path: sidecar.clone(), source })?
     }
     let index = dir.join("index.html");
-    store::write_atomic(&index, html::page(&summary, &figures, &provenance, &charts.page).as_bytes())?;
-    store::write_manifest(dir)?;
-    let runs = summary.configs.iter().map(|c| c.n).sum();
-    Ok(Written { index, figures: figures.len(), runs, corrupt: stats::corrupt_runs(&summary) })
+    let page = html::page(&summary, &figures, &provenance, &charts.page);
+    drop(charts);
+    write_hashed(&mut hashes, index.clone(), page.as_bytes())?;
+    let written = Written {
+        index,
+        figures: figures.len(),
+        runs: summary.configs.iter().map(|c| c.n).sum(),
+        corrupt: stats::corrupt_runs(&summary),
+    };
+    // The curves and the page go before the manifest is made.
+    drop((summary, figures, page));
+    store::write_manifest_with(dir, &hashes)?;
+    Ok(written)
+}
+
+/// Writes `bytes` to `path` ([`store::write_atomic`]) and notes their SHA-256 for the manifest.
+fn write_hashed(hashes: &mut BTreeMap<PathBuf, String>, path: PathBuf, bytes: &[u8]) -> Result<(), Error> {
+    store::write_atomic(&path, bytes)?;
+    hashes.insert(path, store::sha256_hex(bytes));
+    Ok(())
 }

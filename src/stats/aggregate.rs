@@ -46,7 +46,7 @@ pub struct Source<'a> {
 }
 
 /// One CSV's (episode, value) rows in file order; `None` for an empty cell.
-type Rows = Vec<(i64, Option<f64>)>;
+pub type Rows = Vec<(i64, Option<f64>)>;
 
 /// The `episode` column and `column` of one CSV, row by row: an empty cell is
 /// a missing value (`None`); any other cell must be an integer episode and a
@@ -139,15 +139,23 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate
     use rayon::prelude::*;
     // Read in parallel, grouped in the sources' order (the order the sums run in).
     let read_all: Vec<Rows> = sources.par_iter().map(|source| read(source.path, metric)).collect::<Result<_, _>>()?;
+    Ok(per_episode_of(sources.iter().map(|s| s.config_key).zip(read_all)))
+}
+
+/// [`per_episode`] of values already read: each run's configuration key and
+/// (episode, value) rows, in the order the sums run in.
+pub fn per_episode_of<'a, R: IntoIterator<Item = (i64, Option<f64>)>>(
+    runs: impl IntoIterator<Item = (&'a str, R)>,
+) -> Vec<Aggregate> {
     let mut groups: BTreeMap<(&str, i64), Vec<f64>> = BTreeMap::new();
-    for (source, rows) in sources.iter().zip(read_all) {
+    for (config_key, rows) in runs {
         for (episode, value) in rows {
-            groups.entry((source.config_key, episode)).or_default().extend(value);
+            groups.entry((config_key, episode)).or_default().extend(value);
         }
     }
     // The t quantile depends on n alone: computed once per n (most rows share it).
     let mut critical: BTreeMap<usize, f64> = BTreeMap::new();
-    Ok(groups
+    groups
         .into_iter()
         .map(|((config_key, episode), values)| {
             let count = values.len();
@@ -176,7 +184,7 @@ pub fn per_episode(sources: &[Source<'_>], metric: &str) -> Result<Vec<Aggregate
                 ci_high: mean + half,
             }
         })
-        .collect())
+        .collect()
 }
 
 /// Each run's test-phase means (`tests.csv` column `mean`) in episode order, by run id.
@@ -198,13 +206,19 @@ fn test_means<'a>(sources: &[Source<'a>]) -> Result<BTreeMap<&'a str, Rows>, Err
 pub fn final_returns(sources: &[Source<'_>], last_tests: usize) -> Result<Vec<(String, f64)>, Error> {
     Ok(test_means(sources)?
         .into_iter()
-        .filter(|(_, rows)| !rows.is_empty())
-        .map(|(id, rows)| {
-            let last: Vec<f64> = rows[rows.len().saturating_sub(last_tests)..].iter().filter_map(|r| r.1).collect();
-            let mean = if last.is_empty() { f64::NAN } else { last.iter().sum::<f64>() / last.len() as f64 };
-            (id.to_owned(), mean)
-        })
+        .filter_map(|(id, rows)| final_return(rows, last_tests).map(|mean| (id.to_owned(), mean)))
         .collect())
+}
+
+/// One run's final return from its test phases' (episode, mean) rows in any
+/// order: the mean of the last `last_tests` by episode; `None` without any.
+pub fn final_return(mut rows: Rows, last_tests: usize) -> Option<f64> {
+    if rows.is_empty() {
+        return None;
+    }
+    rows.sort_by_key(|(episode, _)| *episode);
+    let last: Vec<f64> = rows[rows.len().saturating_sub(last_tests)..].iter().filter_map(|r| r.1).collect();
+    Some(if last.is_empty() { f64::NAN } else { last.iter().sum::<f64>() / last.len() as f64 })
 }
 
 /// The lowest finite test-phase mean (`tests.csv` column `mean`) of each run

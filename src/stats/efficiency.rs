@@ -30,31 +30,49 @@ pub struct RunCurves {
     pub elapsed: Option<Vec<f64>>,
 }
 
-/// Reads a run's curves from its (already validated) episodes.csv and tests.csv.
-pub fn read_curves(episodes: &Path, tests: &Path) -> Result<RunCurves, Error> {
-    let mut curves = RunCurves::default();
+/// A run's curves from the contents of its (already validated) episodes.csv
+/// and tests.csv, and of its times.csv when there is one (`paths` for errors).
+pub fn curves_of(
+    episodes_path: &Path,
+    episodes: &str,
+    tests_path: &Path,
+    tests: &str,
+    times: Option<&str>,
+) -> Result<RunCurves, Error> {
+    let rows_of_episodes = rows(episodes_path, episodes, &["episode", "steps", "return", "running_mean_100"])?;
+    // Sized exactly: a report holds every run's curves at once.
+    let n = rows_of_episodes.len();
+    let mut curves = RunCurves {
+        episode: Vec::with_capacity(n),
+        env_steps: Vec::with_capacity(n),
+        ret: Vec::with_capacity(n),
+        running_mean: Vec::with_capacity(n),
+        ..RunCurves::default()
+    };
     let mut total = 0;
-    for row in rows(episodes, &["episode", "steps", "return", "running_mean_100"])? {
+    for row in rows_of_episodes {
         total += row[1] as i64;
         curves.episode.push(row[0] as i64);
         curves.env_steps.push(total);
         curves.ret.push(row[2]);
         curves.running_mean.push(row[3]);
     }
-    curves.tests = rows(tests, &["episode", "mean"])?.into_iter().map(|r| (r[0] as i64, r[1])).collect();
+    curves.tests = rows(tests_path, tests, &["episode", "mean"])?.into_iter().map(|r| (r[0] as i64, r[1])).collect();
     // Wall-clock times are a view, not data: a missing or odd times.csv only takes that view away.
-    let times = episodes.with_file_name(crate::store::TIMES_CSV);
-    if let Ok(times) = rows(&times, &["episode", "elapsed_s"]) {
+    let times_path = episodes_path.with_file_name(crate::store::TIMES_CSV);
+    if let Some(Ok(times)) = times.map(|text| rows(&times_path, text, &["episode", "elapsed_s"])) {
         let by_episode: BTreeMap<i64, f64> = times.into_iter().map(|r| (r[0] as i64, r[1])).collect();
         curves.elapsed = curves.episode.iter().map(|e| by_episode.get(e).copied()).collect();
+        if let Some(elapsed) = &mut curves.elapsed {
+            elapsed.shrink_to_fit();
+        }
     }
     Ok(curves)
 }
 
-/// The named columns of a CSV, as numbers, row by row.
-fn rows(path: &Path, columns: &[&str]) -> Result<Vec<Vec<f64>>, Error> {
+/// The named columns of a CSV's contents `text`, as numbers, row by row.
+fn rows(path: &Path, text: &str, columns: &[&str]) -> Result<Vec<Vec<f64>>, Error> {
     let bad = |message: String| Error::BadData { path: path.to_owned(), message };
-    let text = std::fs::read_to_string(path).map_err(|source| Error::ReadInput { path: path.to_owned(), source })?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let at: Vec<usize> = columns

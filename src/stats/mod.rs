@@ -4,13 +4,18 @@
 
 pub mod aggregate;
 pub mod efficiency;
+mod finals;
 mod ranking;
 pub mod references;
+mod resample;
 pub mod robust;
+mod runs_read;
 pub mod step_grid;
 mod summary_csvs;
 
+pub use finals::{AllRuns, Comparison, ConfigStats};
 pub use ranking::{best_config, best_in_order, compared_pairs, drawn_configs, MAX_DRAWN, MAX_PAIRWISE};
+pub use runs_read::READ_FILES;
 pub use summary_csvs::summary_csvs;
 
 use crate::error::Error;
@@ -19,7 +24,6 @@ use crate::rng;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, RunInfo, RunState};
 use aggregate::{Aggregate, Source};
-use robust::Estimate;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -69,14 +73,6 @@ impl Metric {
             Metric::Test => "test-phase mean return",
         }
     }
-
-    fn file_and_column(self) -> (&'static str, &'static str) {
-        match self {
-            Metric::Return => (store::EPISODES_CSV, "return"),
-            Metric::RunningMean => (store::EPISODES_CSV, "running_mean_100"),
-            Metric::Test => (store::TESTS_CSV, "mean"),
-        }
-    }
 }
 
 /// A stored run of the folder.
@@ -116,70 +112,6 @@ impl StoredRun {
             _ => None,
         }
     }
-}
-
-/// Final-return statistics of one configuration.
-#[derive(Debug, Clone)]
-pub struct ConfigStats {
-    /// Configuration key.
-    pub config_key: String,
-    /// Label (its grid values).
-    pub config: String,
-    /// Completed runs.
-    pub n: usize,
-    /// Failed runs.
-    pub failed: usize,
-    /// Mean of the final returns.
-    pub mean: f64,
-    /// Sample standard deviation (ddof = 1).
-    pub std: f64,
-    /// Interquartile mean with its 95% bootstrap interval.
-    pub iqm: Estimate,
-    /// Median.
-    pub median: f64,
-    /// Smallest final return.
-    pub min: f64,
-    /// Largest final return.
-    pub max: f64,
-    /// The final returns, in seed order.
-    pub finals: Vec<f64>,
-    /// The same statistics over every finished run, failed ones scored by
-    /// [`FAILED_RUN_SCORE`]; `None` when no run failed (they would be the same).
-    pub all_runs: Option<AllRuns>,
-}
-
-/// Final-return statistics over every finished run of a configuration, its
-/// failed runs scored by [`FAILED_RUN_SCORE`].
-#[derive(Debug, Clone)]
-pub struct AllRuns {
-    /// The score each failed run was given.
-    pub failed_score: f64,
-    /// Every finished run's score (completed: final return), in seed order.
-    pub scores: Vec<f64>,
-    /// Mean of the scores.
-    pub mean: f64,
-    /// Sample standard deviation (ddof = 1) of the scores.
-    pub std: f64,
-    /// Interquartile mean with its 95% bootstrap interval.
-    pub iqm: Estimate,
-    /// Median.
-    pub median: f64,
-}
-
-/// A comparison of two configurations' final returns.
-#[derive(Debug, Clone)]
-pub struct Comparison {
-    /// Index of X in [`Summary::configs`].
-    pub x: usize,
-    /// Index of Y.
-    pub y: usize,
-    /// P(X > Y) with its 95% bootstrap interval.
-    pub p_improvement: Estimate,
-    /// Welch's t-test of X against Y, when both have two runs or more.
-    pub welch: Option<robust::Welch>,
-    /// P(X > Y) and Welch's test over all finished runs (failed ones scored),
-    /// when X or Y has failed runs.
-    pub all_runs: Option<(Estimate, Option<robust::Welch>)>,
 }
 
 /// Durations of one group of runs (environment × replay × algorithm).
@@ -232,49 +164,16 @@ pub struct Summary {
     pub wall_s: f64,
     /// Sum of all run durations, in seconds.
     pub total_s: f64,
+    /// SHA-256 of the files this summary read ([`READ_FILES`] of each
+    /// complete run), by path: the manifest takes them rather than read them again.
+    pub run_file_hashes: BTreeMap<PathBuf, String>,
 }
 
 /// Reads a sweep folder and computes every statistic of the report.
 pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     let sweep = store::read_plan(dir)?;
-    use rayon::prelude::*;
-    // Each run folder is checked and read on its own, so in parallel (collected in plan order).
-    let mut runs: Vec<StoredRun> = sweep
-        .runs
-        .par_iter()
-        .map(|r| StoredRun { planned: r.clone(), state: store::stored(dir, &r.id), final_return: None, score: None })
-        .collect();
+    let runs_read::ReadRuns { mut runs, curves, hashes } = runs_read::read_runs(dir, &sweep)?;
     let complete: Vec<&StoredRun> = runs.iter().filter(|r| r.is_done()).collect();
-    let paths: Vec<(PathBuf, PathBuf)> = complete
-        .iter()
-        .map(|r| {
-            let d = store::run_dir(dir, &r.planned.id);
-            (d.join(store::EPISODES_CSV), d.join(store::TESTS_CSV))
-        })
-        .collect();
-    // Hashes match, so these are the files as written; a CSV rlsweep did not
-    // write (a hand-made folder) still gets a located error (file, line, column).
-    let read: Vec<efficiency::RunCurves> = paths
-        .par_iter()
-        .map(|(episodes, tests)| {
-            integrity::check_csv(episodes, &["episode", "steps", "return", "running_mean_100"], "episode")?;
-            integrity::check_csv(tests, &["episode", "mean", "std", "min", "max", "mean_steps"], "episode")?;
-            efficiency::read_curves(episodes, tests)
-        })
-        .collect::<Result<_, Error>>()?;
-    let curves: BTreeMap<String, efficiency::RunCurves> =
-        complete.iter().map(|r| r.planned.id.clone()).zip(read).collect();
-    let sources = |tests: bool| -> Vec<Source<'_>> {
-        complete
-            .iter()
-            .zip(&paths)
-            .map(|(r, (e, t))| Source {
-                config_key: &r.planned.config_key,
-                run_id: &r.planned.id,
-                path: if tests { t } else { e },
-            })
-            .collect()
-    };
     let by_steps = sweep
         .runs
         .iter()
@@ -285,19 +184,13 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     } else {
         step_grid::XAxis::Episode
     };
-    let mut per_episode = BTreeMap::new();
-    for metric in METRICS {
-        let rows = match x_axis {
-            step_grid::XAxis::Episode => {
-                let (file, column) = metric.file_and_column();
-                aggregate::per_episode(&sources(file == store::TESTS_CSV), column)?
-            }
-            step_grid::XAxis::Steps { spacing } => on_step_grid(&complete, &curves, metric, spacing),
-        };
-        per_episode.insert(metric, rows);
-    }
-    let mut finals: BTreeMap<String, f64> =
-        aggregate::final_returns(&sources(true), sweep.report.last_tests)?.into_iter().collect();
+    let mut finals: BTreeMap<String, f64> = complete
+        .iter()
+        .filter_map(|r| {
+            let tests = curves[&r.planned.id].tests.iter().map(|&(e, v)| (e, Some(v))).collect();
+            aggregate::final_return(tests, sweep.report.last_tests).map(|f| (r.planned.id.clone(), f))
+        })
+        .collect();
     // A run without test phases (a program that logs none): the mean of its
     // last K training returns, on the step grid when x is steps.
     for run in &complete {
@@ -321,6 +214,7 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         run.score = run.final_return;
     }
     score_failed_runs(dir, &mut runs)?;
+    let complete: Vec<&StoredRun> = runs.iter().filter(|r| r.is_done()).collect();
 
     // Configurations in plan order.
     let mut order: Vec<(String, String)> = Vec::new();
@@ -329,75 +223,33 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
             order.push((r.config_key.clone(), r.config.clone()));
         }
     }
-    let mut boot = rng::seeded(BOOTSTRAP_SEED);
-    let mut boot_all = rng::seeded(BOOTSTRAP_SEED_ALL_RUNS);
-    let configs: Vec<ConfigStats> = order
-        .into_iter()
-        .map(|(key, label)| {
-            let of_config: Vec<&StoredRun> = runs.iter().filter(|r| r.planned.config_key == key).collect();
-            let finals: Vec<f64> = of_config.iter().filter_map(|r| r.final_return).collect();
-            let failed = of_config.iter().filter(|r| r.is_failed()).count();
-            let nan = Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN };
-            let any = !finals.is_empty();
-            let scores: Vec<f64> = of_config.iter().filter_map(|r| r.score).collect();
-            // Not-yet-run runs have no score either: only a failed run's score counts here.
-            let failed_score = of_config.iter().filter(|r| r.final_return.is_none()).find_map(|r| r.score);
-            let all_runs = failed_score.map(|failed_score| AllRuns {
-                failed_score,
-                mean: robust::mean(&scores),
-                std: if scores.len() >= 2 { robust::std_dev(&scores) } else { f64::NAN },
-                iqm: robust::bootstrap_iqm(&scores, BOOTSTRAP_REPS, &mut boot_all),
-                median: robust::median(&scores),
-                scores,
-            });
-            ConfigStats {
-                config_key: key,
-                config: label,
-                n: finals.len(),
-                failed,
-                mean: if any { robust::mean(&finals) } else { f64::NAN },
-                std: if finals.len() >= 2 { robust::std_dev(&finals) } else { f64::NAN },
-                iqm: if any { robust::bootstrap_iqm(&finals, BOOTSTRAP_REPS, &mut boot) } else { nan },
-                median: if any { robust::median(&finals) } else { f64::NAN },
-                min: finals.iter().copied().fold(f64::INFINITY, f64::min),
-                max: finals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                finals,
-                all_runs,
-            }
-        })
-        .collect();
-    let mut comparisons = Vec::new();
-    for (x, y) in compared_pairs(&configs) {
-        {
-            let (fx, fy) = (&configs[x].finals, &configs[y].finals);
-            if !fx.is_empty() && !fy.is_empty() {
-                let all_runs = (configs[x].all_runs.is_some() || configs[y].all_runs.is_some()).then(|| {
-                    let (ax, ay) = (configs[x].scores(), configs[y].scores());
-                    (robust::bootstrap_improvement(ax, ay, BOOTSTRAP_REPS, &mut boot_all), robust::welch(ax, ay))
-                });
-                comparisons.push(Comparison {
-                    x,
-                    y,
-                    p_improvement: robust::bootstrap_improvement(fx, fy, BOOTSTRAP_REPS, &mut boot),
-                    welch: robust::welch(fx, fy),
-                    all_runs,
-                });
-            }
-        }
+    // Each configuration's runs in plan order, found once.
+    let mut of_configs: BTreeMap<&str, Vec<&StoredRun>> = BTreeMap::new();
+    for r in &runs {
+        of_configs.entry(r.planned.config_key.as_str()).or_default().push(r);
     }
-    let mut boot = rng::seeded(BOOTSTRAP_SEED_EFFICIENCY);
-    let mut iqm_curves = Vec::new();
-    for c in &configs {
-        let of_config: Vec<&[(i64, f64)]> = runs
-            .iter()
-            .filter(|r| r.planned.config_key == c.config_key)
-            .filter_map(|r| curves.get(&r.planned.id).map(|c: &efficiency::RunCurves| c.tests.as_slice()))
-            .collect();
-        for (episode, n, iqm) in efficiency::iqm_curve(&of_config, &mut boot) {
-            iqm_curves.push(efficiency::IqmPoint { config_key: c.config_key.clone(), episode, n, iqm });
-        }
-    }
-    let final_aggregates = efficiency::final_aggregates(&runs, &sweep.report, &mut boot);
+    // Three independent chains (each bootstrap draws from its own seeded
+    // generator in a fixed order), so side by side.
+    let ((per_episode, (configs, comparisons)), (iqm_curves, final_aggregates)) = rayon::join(
+        || {
+            let per_episode = per_episode_aggregates(&complete, &curves, x_axis);
+            (per_episode, finals::config_stats(&order, &of_configs))
+        },
+        || {
+            let mut boot = rng::seeded(BOOTSTRAP_SEED_EFFICIENCY);
+            let mut iqm_curves = Vec::new();
+            for (key, _) in &order {
+                let of_config: Vec<&[(i64, f64)]> = of_configs[key.as_str()]
+                    .iter()
+                    .filter_map(|r| curves.get(&r.planned.id).map(|c: &efficiency::RunCurves| c.tests.as_slice()))
+                    .collect();
+                for (episode, n, iqm) in efficiency::iqm_curve(&of_config, &mut boot) {
+                    iqm_curves.push(efficiency::IqmPoint { config_key: key.clone(), episode, n, iqm });
+                }
+            }
+            (iqm_curves, efficiency::final_aggregates(&runs, &sweep.report, &mut boot))
+        },
+    );
     let references = references::compare(&sweep.report.references, &configs, &per_episode);
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary {
@@ -414,7 +266,33 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         references,
         wall_s,
         total_s,
+        run_file_hashes: hashes,
     })
+}
+
+/// Every metric's per-episode aggregates (on the step grid when x is steps).
+fn per_episode_aggregates(
+    complete: &[&StoredRun],
+    curves: &BTreeMap<String, efficiency::RunCurves>,
+    x_axis: step_grid::XAxis,
+) -> BTreeMap<Metric, Vec<Aggregate>> {
+    let mut per_episode = BTreeMap::new();
+    for metric in METRICS {
+        let rows = match x_axis {
+            step_grid::XAxis::Episode => aggregate::per_episode_of(complete.iter().map(|r| {
+                let c = &curves[&r.planned.id];
+                let rows: aggregate::Rows = match metric {
+                    Metric::Return => c.episode.iter().zip(&c.ret).map(|(&e, &v)| (e, Some(v))).collect(),
+                    Metric::RunningMean => c.episode.iter().zip(&c.running_mean).map(|(&e, &v)| (e, Some(v))).collect(),
+                    Metric::Test => c.tests.iter().map(|&(e, v)| (e, Some(v))).collect(),
+                };
+                (r.planned.config_key.as_str(), rows)
+            })),
+            step_grid::XAxis::Steps { spacing } => on_step_grid(complete, curves, metric, spacing),
+        };
+        per_episode.insert(metric, rows);
+    }
+    per_episode
 }
 
 /// One metric of every configuration on the step grid, sorted by
@@ -463,14 +341,6 @@ impl Summary {
             n if n == self.curves.len() => format!("mean of its {returns} (the runs log no test phases)"),
             _ => format!("mean of its last {k} test phases (a run without test phases: of its {returns})"),
         }
-    }
-}
-
-impl ConfigStats {
-    /// Every finished run's score: the final returns, plus the failed runs as
-    /// [`FAILED_RUN_SCORE`] says.
-    pub fn scores(&self) -> &[f64] {
-        self.all_runs.as_ref().map_or(&self.finals, |a| &a.scores)
     }
 }
 

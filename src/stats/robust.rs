@@ -6,8 +6,8 @@
 //! seeded generator, so a report is reproducible. (With one task, rliable's
 //! stratified bootstrap is the plain bootstrap over runs.)
 
+use super::resample::{index_below, resample, Words};
 use crate::rng::Rng;
-use rand::Rng as _;
 
 /// Mean of the values.
 pub fn mean(x: &[f64]) -> f64 {
@@ -77,31 +77,29 @@ pub struct Estimate {
 }
 
 /// The 2.5% and 97.5% percentiles (linear interpolation, numpy's default).
+/// Only the four order statistics they need are selected, not the whole
+/// list sorted: under `total_cmp` they are the same values.
 fn percentile_interval(mut values: Vec<f64>) -> (f64, f64) {
-    values.sort_by(f64::total_cmp);
-    let at = |q: f64| {
+    let mut at = |q: f64| {
         let pos = q * (values.len() - 1) as f64;
         let (i, frac) = (pos.floor() as usize, pos.fract());
-        if i + 1 < values.len() {
-            values[i] + frac * (values[i + 1] - values[i])
-        } else {
-            values[i]
+        let (_, &mut low, above) = values.select_nth_unstable_by(i, f64::total_cmp);
+        match above.iter().copied().min_by(f64::total_cmp) {
+            Some(next) => low + frac * (next - low),
+            None => low,
         }
     };
-    (at(0.025), at(0.975))
-}
-
-fn resample(x: &[f64], rng: &mut Rng, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend((0..x.len()).map(|_| x[rng.random_range(0..x.len())]));
+    let low = at(0.025);
+    (low, at(0.975))
 }
 
 /// `statistic(x)` with a 95% percentile bootstrap interval over `reps` resamples of the runs.
 pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng: &mut Rng) -> Estimate {
     let mut sample = Vec::with_capacity(x.len());
+    let mut words = Words::new(rng);
     let values = (0..reps)
         .map(|_| {
-            resample(x, rng, &mut sample);
+            resample(x, &mut words, &mut sample);
             statistic(&sample)
         })
         .collect();
@@ -110,43 +108,49 @@ pub fn bootstrap(x: &[f64], statistic: impl Fn(&[f64]) -> f64, reps: usize, rng:
 }
 
 /// [`bootstrap`]`(x, iqm, reps, rng)` to the bit, without sorting a resample:
-/// the same draws, each counted at its value's place in x sorted (by
-/// `total_cmp`), so the sorted resample is read off in O(n), and its middle
-/// summed in the same order.
+/// the same draws, counted per run, so the sorted resample (x sorted by
+/// `total_cmp`, each run as often as drawn) is read off in O(n), and its
+/// middle summed in the same order.
 pub fn bootstrap_iqm(x: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
     let n = x.len();
     if n == 0 {
         return bootstrap(x, iqm, reps, rng);
     }
+    assert!(n <= u32::MAX as usize, "a resample of {n} runs");
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
-    let mut place = vec![0; n];
-    for (p, &i) in order.iter().enumerate() {
-        place[i] = p;
-    }
     let sorted_x: Vec<f64> = order.iter().map(|&i| x[i]).collect();
-    let (cut, mut counts) = (n / 4, vec![0usize; n]);
-    let values = (0..reps)
-        .map(|_| {
-            counts.fill(0);
-            for _ in 0..n {
-                counts[place[rng.random_range(0..n)]] += 1;
-            }
-            // Positions cut..n − cut of the sorted resample, summed in order
-            // from the neutral element `mean`'s `Sum` starts from.
-            let (mut sum, mut at) = (std::iter::empty::<f64>().sum::<f64>(), 0);
-            for (&v, &c) in sorted_x.iter().zip(&counts) {
-                for _ in at.max(cut)..(at + c).min(n - cut) {
-                    sum += v;
-                }
-                at += c;
-                if at >= n - cut {
-                    break;
-                }
-            }
-            sum / (n - 2 * cut) as f64
-        })
-        .collect();
+    let cut = n / 4;
+    let (mut counts, mut mark) = (vec![0usize; n], vec![0u64; n + 1]);
+    let mut words = Words::new(rng);
+    let mut values = Vec::with_capacity(reps);
+    for rep in 0..reps as u64 {
+        let (unread, mut at) = (words.unread(2 * n), 0);
+        for _ in 0..n {
+            counts[index_below(unread, &mut at, n)] += 1;
+        }
+        words.advance(at);
+        // Position k of the sorted resample holds sorted_x[j], j the number
+        // of places p (in sorted order) whose draws all end at or before k:
+        // mark[t] is 1 + the last place ending at t, and j the running
+        // maximum of the marks (plain stores, no branch on the counts). The
+        // repetition in the high bits outranks older marks, so none is cleared.
+        let this = (rep + 1) << 32;
+        let mut end = 0;
+        for (p, &i) in order.iter().enumerate() {
+            end += std::mem::take(&mut counts[i]);
+            mark[end] = this | (p as u64 + 1);
+        }
+        let mut j = mark[..cut].iter().fold(this, |j, &m| j.max(m));
+        // Positions cut..n − cut, summed in order from the neutral element
+        // `mean`'s `Sum` starts from.
+        let mut sum = std::iter::empty::<f64>().sum::<f64>();
+        for &m in &mark[cut..n - cut] {
+            j = j.max(m);
+            sum += sorted_x[(j as u32) as usize];
+        }
+        values.push(sum / (n - 2 * cut) as f64);
+    }
     let (low, high) = percentile_interval(values);
     Estimate { value: iqm(x), low, high }
 }
@@ -184,10 +188,11 @@ pub fn stratified_bootstrap(
     rng: &mut Rng,
 ) -> Estimate {
     let mut sample: Vec<Vec<f64>> = strata.iter().map(|s| Vec::with_capacity(s.len())).collect();
+    let mut words = Words::new(rng);
     let values = (0..reps)
         .map(|_| {
             for (stratum, out) in strata.iter().zip(&mut sample) {
-                resample(stratum, rng, out);
+                resample(stratum, &mut words, out);
             }
             statistic(&sample)
         })
@@ -199,10 +204,11 @@ pub fn stratified_bootstrap(
 /// P(X > Y) with a 95% bootstrap interval (X and Y resampled independently).
 pub fn bootstrap_improvement(x: &[f64], y: &[f64], reps: usize, rng: &mut Rng) -> Estimate {
     let (mut sx, mut sy) = (Vec::with_capacity(x.len()), Vec::with_capacity(y.len()));
+    let mut words = Words::new(rng);
     let values = (0..reps)
         .map(|_| {
-            resample(x, rng, &mut sx);
-            resample(y, rng, &mut sy);
+            resample(x, &mut words, &mut sx);
+            resample(y, &mut words, &mut sy);
             probability_of_improvement(&sx, &sy)
         })
         .collect();
@@ -380,6 +386,29 @@ fn ln_gamma(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::Rng as _;
+
+    #[test]
+    fn the_percentile_interval_selects_what_sorting_would_give() {
+        let mut rng = crate::rng::seeded(9);
+        for len in [1, 2, 3, 40, 2000, 2001] {
+            let mut values: Vec<f64> = (0..len).map(|_| f64::from(rng.random_range(-5i32..5)) * 0.5).collect();
+            values.extend([0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY].iter().take(len % 5));
+            let mut sorted = values.clone();
+            sorted.sort_by(f64::total_cmp);
+            let at = |q: f64| {
+                let pos = q * (sorted.len() - 1) as f64;
+                let (i, frac) = (pos.floor() as usize, pos.fract());
+                if i + 1 < sorted.len() {
+                    sorted[i] + frac * (sorted[i + 1] - sorted[i])
+                } else {
+                    sorted[i]
+                }
+            };
+            let (low, high) = percentile_interval(values);
+            assert_eq!((low.to_bits(), high.to_bits()), (at(0.025).to_bits(), at(0.975).to_bits()), "len {len}");
+        }
+    }
 
     #[test]
     fn basic_statistics_by_hand() {

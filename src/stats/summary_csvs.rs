@@ -24,39 +24,42 @@ fn num(x: f64) -> String {
     }
 }
 
-/// The `summary/` CSVs, by file name. Byte-identical for the same stored
+/// [`num`] written straight into a CSV's text.
+fn push_num(csv: &mut String, x: f64) {
+    if !x.is_nan() {
+        let _ = write!(csv, "{x}");
+    }
+}
+
+/// The `summary/` CSVs, each given to `emit` with its file name as soon as it
+/// is made (so that one at a time is held). Byte-identical for the same stored
 /// runs: nothing here depends on time, except durations.csv, which is the one
 /// place wall-clock times are summarised.
-pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
+pub fn summary_csvs<E>(s: &Summary, emit: &mut dyn FnMut(&'static str, String) -> Result<(), E>) -> Result<(), E> {
     let label: BTreeMap<&str, &str> = s.configs.iter().map(|c| (c.config_key.as_str(), c.config.as_str())).collect();
-    let mut out = Vec::new();
     for (metric, rows) in &s.per_episode {
         let mut csv = format!("config_key,config,{},n,mean,std,min,max,median,ci95_low,ci95_high\n", s.x_axis.column());
         for a in rows {
-            let _ = writeln!(
+            let _ = write!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{}",
                 a.config_key,
                 text(label.get(a.config_key.as_str()).copied().unwrap_or("")),
                 a.episode,
-                a.n,
-                num(a.mean),
-                num(a.std),
-                num(a.min),
-                num(a.max),
-                num(a.median),
-                num(a.ci_low),
-                num(a.ci_high)
+                a.n
             );
+            for x in [a.mean, a.std, a.min, a.max, a.median, a.ci_low, a.ci_high] {
+                csv.push(',');
+                push_num(&mut csv, x);
+            }
+            csv.push('\n');
         }
-        out.push((
-            match metric {
-                Metric::Return => "episodes_return.csv",
-                Metric::RunningMean => "episodes_running_mean_100.csv",
-                Metric::Test => "tests.csv",
-            },
-            csv,
-        ));
+        let name = match metric {
+            Metric::Return => "episodes_return.csv",
+            Metric::RunningMean => "episodes_running_mean_100.csv",
+            Metric::Test => "tests.csv",
+        };
+        emit(name, csv)?;
     }
     let mut finals = String::from("run_id,config_key,config,seed,status,final_return,score\n");
     for r in &s.runs {
@@ -77,7 +80,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             r.score.map(num).unwrap_or_default()
         );
     }
-    out.push(("final_returns.csv", finals));
+    emit("final_returns.csv", finals)?;
     // The *_all columns: every finished run, failed ones scored (FAILED_RUN_SCORE); empty when none failed.
     let mut stats = String::from(
         "config_key,config,n,failed,mean,std,iqm,iqm_ci95_low,iqm_ci95_high,median,min,max,\
@@ -115,14 +118,14 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             finite(c.max)
         );
     }
-    out.push(("final_stats.csv", stats));
+    emit("final_stats.csv", stats)?;
     let mut iqm = String::from("config_key,config,episode,n,iqm,ci95_low,ci95_high\n");
     for p in &s.iqm_curves {
         let config = text(label.get(p.config_key.as_str()).copied().unwrap_or(""));
         let (v, lo, hi) = (num(p.iqm.value), num(p.iqm.low), num(p.iqm.high));
         let _ = writeln!(iqm, "{},{config},{},{},{v},{lo},{hi}", p.config_key, p.episode, p.n);
     }
-    out.push(("iqm_curves.csv", iqm));
+    emit("iqm_curves.csv", iqm)?;
     let mut agg = String::from(
         "group,environments,n,normalized,median,median_ci95_low,median_ci95_high,iqm,iqm_ci95_low,iqm_ci95_high,\
          mean,mean_ci95_low,mean_ci95_high,optimality_gap,optimality_gap_ci95_low,optimality_gap_ci95_high\n",
@@ -142,7 +145,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             e(&a.mean)
         );
     }
-    out.push(("final_aggregates.csv", agg));
+    emit("final_aggregates.csv", agg)?;
     let mut refs = String::from(
         "reference,config_key,config,metric,episode,ref_runs,ref_mean,ref_std,ref_min,ref_max,\
          n,mean,std,min,max,difference,welch_t,welch_dof,welch_p\n",
@@ -175,7 +178,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             );
         }
     }
-    out.push(("references.csv", refs));
+    emit("references.csv", refs)?;
     let mut cmp = String::from(
         "x,y,p_improvement,p_ci95_low,p_ci95_high,welch_t,welch_dof,welch_p,\
          p_improvement_all,p_all_ci95_low,p_all_ci95_high,welch_t_all,welch_dof_all,welch_p_all\n",
@@ -194,7 +197,7 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
             estimate_and_welch(&c.p_improvement, &c.welch)
         );
     }
-    out.push(("comparisons.csv", cmp));
+    emit("comparisons.csv", cmp)?;
     let mut dur = String::from("env,replay,algorithm,runs,mean_s,min_s,max_s,total_s\n");
     for d in &s.durations {
         let _ = writeln!(
@@ -204,6 +207,6 @@ pub fn summary_csvs(s: &Summary) -> Vec<(&'static str, String)> {
         );
     }
     let _ = writeln!(dur, "all,all,all,{},,,,{:.3}", s.durations.iter().map(|d| d.runs).sum::<usize>(), s.total_s);
-    out.push(("durations.csv", dur));
-    out
+    emit("durations.csv", dur)?;
+    Ok(())
 }

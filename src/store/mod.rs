@@ -23,15 +23,16 @@ pub mod run_folder;
 pub mod state;
 pub mod sweep_folder;
 
-pub use files::{sha256_hex, write_atomic};
+pub use files::{sha256_hex, write_atomic, write_atomic_streamed};
 pub use in_flight::{begin_run, partial_dir, Begun, InFlight, RUN_LOCK};
 pub use run_folder::{
     episodes_csv, read_info, run_dir, tests_csv, times_csv, write_run, EpisodeEnd, Existing, RunInfo, Status, Times,
     Versions,
 };
-pub use state::{is_complete, run_state, stale, stored, RunState};
+pub use state::{is_complete, run_state, stale, stored, stored_read, CheckedFiles, RunState};
 pub use sweep_folder::{
-    lock_sweep, prepare_sweep_dir, read_plan, write_manifest, MANIFEST_JSON, PLAN_JSON, SWEEP_LOCK, SWEEP_YAML,
+    hash_run_files, lock_sweep, prepare_sweep_dir, read_plan, write_manifest, write_manifest_with, MANIFEST_JSON,
+    PLAN_JSON, SWEEP_LOCK, SWEEP_YAML,
 };
 
 /// File names inside a run folder.

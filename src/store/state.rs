@@ -63,35 +63,56 @@ impl RunState {
 /// Reads run.json and checks the SHA-256 of every file it lists (episodes.csv
 /// and tests.csv).
 pub fn stored(out: &Path, id: &str) -> RunState {
+    stored_read(out, id).0
+}
+
+/// The files [`stored_read`] read of a finished run, as they matched their SHA-256.
+#[derive(Debug, Clone)]
+pub struct CheckedFiles {
+    /// run.json's bytes.
+    pub run_json: Vec<u8>,
+    /// episodes.csv's bytes.
+    pub episodes: Vec<u8>,
+    /// tests.csv's bytes.
+    pub tests: Vec<u8>,
+}
+
+/// [`stored`], with the files it read when the run is finished and intact,
+/// so that a caller reads each file once.
+pub fn stored_read(out: &Path, id: &str) -> (RunState, Option<CheckedFiles>) {
+    let corrupt = |reason: String| (RunState::Corrupt(reason), None);
     let dir = run_dir(out, id);
     if !dir.is_dir() {
-        return RunState::Todo;
+        return (RunState::Todo, None);
     }
-    let text = match fs::read_to_string(dir.join(RUN_JSON)) {
-        Ok(text) => text,
-        Err(e) => return RunState::Corrupt(format!("{RUN_JSON} cannot be read ({e})")),
+    let run_json = match fs::read(dir.join(RUN_JSON)) {
+        Ok(bytes) => bytes,
+        Err(e) => return corrupt(format!("{RUN_JSON} cannot be read ({e})")),
     };
-    let info: RunInfo = match serde_json::from_str(&text) {
+    let info: RunInfo = match serde_json::from_slice(&run_json) {
         Ok(info) => info,
-        Err(e) => return RunState::Corrupt(format!("{RUN_JSON} is malformed ({e})")),
+        Err(e) => return corrupt(format!("{RUN_JSON} is malformed ({e})")),
     };
     if info.id != id {
-        return RunState::Corrupt(format!("{RUN_JSON} names run {}, not the folder's", info.id));
+        return corrupt(format!("{RUN_JSON} names run {}, not the folder's", info.id));
     }
-    for file in [EPISODES_CSV, TESTS_CSV] {
+    let mut files = [Vec::new(), Vec::new()];
+    for (file, bytes) in [EPISODES_CSV, TESTS_CSV].into_iter().zip(&mut files) {
         let Some(expected) = info.sha256.get(file) else {
-            return RunState::Corrupt(format!("{RUN_JSON} has no SHA-256 for {file}"));
+            return corrupt(format!("{RUN_JSON} has no SHA-256 for {file}"));
         };
         match fs::read(dir.join(file)) {
-            Ok(bytes) if sha256_hex(&bytes) == *expected => {}
-            Ok(_) => return RunState::Corrupt(format!("{file} does not match its SHA-256 in {RUN_JSON}")),
-            Err(e) => return RunState::Corrupt(format!("{file} cannot be read ({e})")),
+            Ok(read) if sha256_hex(&read) == *expected => *bytes = read,
+            Ok(_) => return corrupt(format!("{file} does not match its SHA-256 in {RUN_JSON}")),
+            Err(e) => return corrupt(format!("{file} cannot be read ({e})")),
         }
     }
-    match info.status {
+    let [episodes, tests] = files;
+    let state = match info.status {
         Status::Completed => RunState::Done(info),
         Status::Failed => RunState::Failed(info),
-    }
+    };
+    (state, Some(CheckedFiles { run_json, episodes, tests }))
 }
 
 /// The state of run `id` in `out`: [`stored`], unless a run not done is

@@ -8,7 +8,7 @@ use crate::lock::{self, Lock};
 use crate::Error;
 use std::collections::BTreeMap;
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The copy of the sweep file in a sweep folder.
 pub const SWEEP_YAML: &str = "sweep.yaml";
@@ -79,6 +79,48 @@ pub const MANIFEST_JSON: &str = "manifest.json";
 /// Writes manifest.json: the SHA-256 of every file of the folder (but itself),
 /// by path relative to the folder, sorted.
 pub fn write_manifest(out: &Path) -> Result<(), Error> {
+    write_manifest_with(out, &BTreeMap::new())
+}
+
+/// SHA-256 of every file of the run folders (`runs/<id>/…`, in-flight
+/// `.partial` folders left out) but those named in `skip` directly in a run
+/// folder, by path; hashed in parallel.
+pub fn hash_run_files(out: &Path, skip: &[&str]) -> Result<BTreeMap<PathBuf, String>, Error> {
+    use rayon::prelude::*;
+    let runs = out.join("runs");
+    let folders: Vec<PathBuf> = match fs::read_dir(&runs) {
+        Ok(entries) => entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_dir() && !p.to_string_lossy().ends_with(".partial"))
+            .collect(),
+        Err(_) => return Ok(BTreeMap::new()),
+    };
+    let hashed = folders
+        .par_iter()
+        .map(|folder| {
+            let mut hashes = Vec::new();
+            let mut stack = vec![folder.clone()];
+            while let Some(dir) = stack.pop() {
+                for entry in fs::read_dir(&dir).map_err(io_err(&dir))?.flatten() {
+                    let (path, name) = (entry.path(), entry.file_name().to_string_lossy().into_owned());
+                    if path.is_dir() {
+                        stack.push(path);
+                    } else if (dir != *folder || !skip.contains(&name.as_str())) && !name.contains(".tmp-") {
+                        let bytes = fs::read(&path).map_err(io_err(&path))?;
+                        hashes.push((path, sha256_hex(&bytes)));
+                    }
+                }
+            }
+            Ok(hashes)
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    Ok(hashed.into_iter().flatten().collect())
+}
+
+/// [`write_manifest`], taking the SHA-256 of the files in `known` (by path)
+/// as given rather than reading them again.
+pub fn write_manifest_with(out: &Path, known: &BTreeMap<PathBuf, String>) -> Result<(), Error> {
     use rayon::prelude::*;
     let mut paths = Vec::new();
     let mut stack = vec![out.to_path_buf()];
@@ -99,12 +141,19 @@ pub fn write_manifest(out: &Path) -> Result<(), Error> {
     let files = paths
         .par_iter()
         .map(|path| {
-            let bytes = fs::read(path).map_err(io_err(path))?;
             let rel = path.strip_prefix(out).unwrap_or(path).to_string_lossy().into_owned();
+            if let Some(hash) = known.get(path) {
+                return Ok((rel, hash.clone()));
+            }
+            let bytes = fs::read(path).map_err(io_err(path))?;
             Ok((rel, sha256_hex(&bytes)))
         })
         .collect::<Result<BTreeMap<String, String>, Error>>()?;
-    let mut json = serde_json::to_string_pretty(&serde_json::json!({ "sha256": files })).expect("serialises");
+    #[derive(serde::Serialize)]
+    struct Manifest<'a> {
+        sha256: &'a BTreeMap<String, String>,
+    }
+    let mut json = serde_json::to_string_pretty(&Manifest { sha256: &files }).expect("serialises");
     json.push('\n');
     write_atomic(&out.join(MANIFEST_JSON), json.as_bytes())
 }

@@ -308,3 +308,70 @@ fn runs_curves_in_a_sidecar_load_from_disk_when_asked_for() {
     assert!(r["note"].as_str().unwrap().contains("300 of 320 runs drawn"), "{r}");
     assert_eq!(r["means"], 4, "every configuration's mean: {r}");
 }
+
+/// On a page of many configurations: what is drawn at first, after a legend
+/// click, a hover, a drag and a double click, without the finest axis in the
+/// group-by, and with the runs' curves once their sidecar has loaded.
+const AT_SCALE: &str = r##"<script>
+(function () {
+  var start = performance.now();
+  var chart = document.querySelector('div.ichart[data-metric="test_return"]');
+  var visible = function () { return chart.querySelectorAll("polyline.mean").length; };
+  var firstTick = function () { return chart.querySelector("svg.plot text.xtick").textContent; };
+  var r = { initial: visible(), scriptMs: start };
+  chart.querySelector(".legend-item").click();
+  r.afterToggle = visible();
+  chart.querySelector(".legend-item").click();
+  var svg = chart.querySelector("svg.plot"), box = svg.getBoundingClientRect();
+  var at = function (fx) { return { clientX: box.left + box.width * fx, clientY: box.top + box.height * 0.5, bubbles: true }; };
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.5)));
+  r.tooltipShown = !chart.querySelector(".tooltip").hidden;
+  r.ticksBefore = firstTick();
+  svg.dispatchEvent(new MouseEvent("mousedown", at(0.3)));
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.6)));
+  svg.dispatchEvent(new MouseEvent("mouseup", at(0.6)));
+  r.ticksZoomed = firstTick();
+  svg.dispatchEvent(new MouseEvent("dblclick", at(0.5)));
+  r.ticksReset = firstTick();
+  var lr = chart.querySelector('input.groupby[data-axis="actor_lr"]');
+  lr.checked = false;
+  lr.dispatchEvent(new Event("change"));
+  r.afterGroupBy = visible();
+  var runs = chart.querySelector("input.show-runs");
+  runs.checked = true;
+  runs.dispatchEvent(new Event("change"));
+  r.interactionsMs = performance.now() - start;
+  window.addEventListener("load", function () {
+    r.runCurves = chart.querySelectorAll("polyline.run").length;
+    r.note = (chart.querySelector(".runs-note") || {}).textContent || "";
+    report(r);
+  });
+})();
+</script></body>"##;
+
+/// The scale benchmark's largest sweep (10,000 runs × 300 episodes of
+/// testkit's synthetic runs): its page stays under 10 MB and answers a
+/// reader's clicks. Minutes to make, so run on demand:
+/// `cargo test --release --test it -- --ignored a_page_of_ten_thousand_runs`.
+#[test]
+#[ignore]
+fn a_page_of_ten_thousand_runs_opens_and_answers() {
+    let Some(browser) = browser_or_skip() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let (yaml, runs) = common::scale_sweep(500, 20, 300);
+    common::synthetic_folder(dir.path(), &yaml, &runs);
+    let written = rlsweep::report::report(dir.path()).unwrap();
+    let megabytes = std::fs::metadata(&written.index).unwrap().len() as f64 / 1e6;
+    assert!(megabytes <= 10.0, "index.html is {megabytes:.1} MB");
+    let profile = tempfile::tempdir().unwrap();
+    let r = driven(&browser, profile.path(), &written.index, AT_SCALE, &["--virtual-time-budget=60000"]);
+    eprintln!("{megabytes:.1} MB page: {r}");
+    assert_eq!(r["initial"], 500, "every configuration's curve: {r}");
+    assert_eq!(r["afterToggle"], 499, "a legend click hides one: {r}");
+    assert_eq!(r["tooltipShown"], true, "{r}");
+    assert_ne!(r["ticksZoomed"], r["ticksBefore"], "dragging zooms: {r}");
+    assert_eq!(r["ticksReset"], r["ticksBefore"], "a double click zooms out: {r}");
+    assert_eq!(r["afterGroupBy"], 4, "without actor_lr, one curve per algorithm × replay: {r}");
+    assert_eq!(r["runCurves"], 300, "at most 300 runs drawn once the sidecar has loaded: {r}");
+    assert!(r["note"].as_str().unwrap().contains("300 of 10000 runs drawn"), "{r}");
+}

@@ -34,15 +34,39 @@ fn megabytes(path: &Path) -> f64 {
     std::fs::metadata(path).map_or(0.0, |m| m.len() as f64 / 1e6)
 }
 
+/// Writes the synthetic sweep folder `dir` of `configs` × `seeds` × `episodes`
+/// (run as its own process: see `main`).
+fn make_folder(dir: &Path, configs: usize, seeds: usize, episodes: usize) {
+    let (yaml, runs) = common::scale_sweep(configs, seeds, episodes);
+    common::synthetic_folder(dir, &yaml, &runs);
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let [_, flag, dir, configs, seeds, episodes] = &args[..] {
+        if flag == "--make-folder" {
+            let n = |s: &str| s.parse::<usize>().expect("a count");
+            return make_folder(Path::new(dir), n(configs), n(seeds), n(episodes));
+        }
+    }
     // `-- --keep`: leave the folders for profiling (their paths go to stderr).
-    let keep = std::env::args().any(|a| a == "--keep");
+    let keep = args.iter().any(|a| a == "--keep");
     println!("| scale | runs | configurations × seeds | episodes | plan s | status s | report s | report peak MB | index.html MB | summary/ MB |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for (configs, seeds, episodes) in SHAPES {
         let dir = std::env::temp_dir().join(format!("rlsweep-bench-scale-{}-{configs}x{seeds}", std::process::id()));
-        let (yaml, runs) = common::scale_sweep(configs, seeds, episodes);
-        common::synthetic_folder(&dir, &yaml, &runs);
+        // Made by a child process: a child's peak memory as wait4 reports it
+        // includes its parent's (the memory it was spawned from), so this
+        // process stays small. Then flushed to disk, as a sweep's runs are
+        // long before its report, so that the report does not wait on the writeback.
+        let made = Command::new(std::env::current_exe().expect("the bench's path"))
+            .arg("--make-folder")
+            .arg(&dir)
+            .args([configs, seeds, episodes].map(|n| n.to_string()))
+            .status()
+            .expect("the folder's maker starts");
+        assert!(made.success(), "the synthetic folder is made");
+        unsafe { libc::sync() };
         let sweep_file = dir.join("sweep.yaml");
         let (dir_s, file_s) = (dir.to_str().unwrap(), sweep_file.to_str().unwrap());
         let (plan_s, _) = timed(&["plan", file_s, "--out", dir_s]);

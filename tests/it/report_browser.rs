@@ -56,14 +56,41 @@ fn browser_or_skip() -> Option<PathBuf> {
     browser
 }
 
+/// What every driver may call: `report(r)` writes what it found where
+/// [`driven`] reads it; `hoverAndZoom(chart, r)` hovers the middle of a
+/// chart's plot, drags from 30% to 60% of its width and double-clicks,
+/// recording the tooltip and the first x tick before, zoomed and reset.
+const HELPERS: &str = r#"
+function report(r) {
+  var pre = document.createElement("pre");
+  pre.id = "driver";
+  pre.textContent = JSON.stringify(r);
+  document.body.appendChild(pre);
+}
+function hoverAndZoom(chart, r) {
+  var svg = chart.querySelector("svg.plot"), box = svg.getBoundingClientRect();
+  var firstTick = function () { return chart.querySelector("svg.plot text.xtick").textContent; };
+  var at = function (fx) { return { clientX: box.left + box.width * fx, clientY: box.top + box.height * 0.5, bubbles: true }; };
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.5)));
+  var tip = chart.querySelector(".tooltip");
+  r.tooltipShown = !tip.hidden;
+  r.tooltip = tip.textContent;
+  r.ticksBefore = firstTick();
+  svg.dispatchEvent(new MouseEvent("mousedown", at(0.3)));
+  svg.dispatchEvent(new MouseEvent("mousemove", at(0.6)));
+  svg.dispatchEvent(new MouseEvent("mouseup", at(0.6)));
+  r.ticksZoomed = firstTick();
+  svg.dispatchEvent(new MouseEvent("dblclick", at(0.5)));
+  r.ticksReset = firstTick();
+}
+"#;
+
 /// Opens a copy of the page `index` with `driver` (a script ending the body)
 /// in headless Chromium; what the driver wrote into `<pre id="driver">`.
 fn driven(browser: &Path, profile: &Path, index: &Path, driver: &str, extra: &[&str]) -> serde_json::Value {
     let page = std::fs::read_to_string(index).unwrap();
     let copy = index.with_file_name("driven.html");
-    // `report(r)` writes what a driver found where this function reads it.
-    let prelude = "<script>function report(r) { var pre = document.createElement(\"pre\"); pre.id = \"driver\"; \
-                   pre.textContent = JSON.stringify(r); document.body.appendChild(pre); }</script>";
+    let prelude = format!("<script>{HELPERS}</script>");
     std::fs::write(&copy, page.replace("</body>", &format!("{prelude}{driver}"))).unwrap();
     let out = headless(browser, profile, &[&["--dump-dom"], extra].concat(), &format!("file://{}", copy.display()));
     let dom = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -154,26 +181,13 @@ const DRIVER: &str = r#"<script>
 (function () {
   var r = {}, chart = document.querySelector('div.ichart[data-metric="return"]');
   var visible = function () { return chart.querySelectorAll("polyline.mean").length; };
-  var firstTick = function () { return chart.querySelector("svg.plot text.xtick").textContent; };
   r.initial = visible();
   chart.querySelector(".legend-item").click();
   r.afterToggle = visible();
   r.offClass = chart.querySelector(".legend-item").className;
   chart.querySelector(".legend-item").click();
   r.afterToggleBack = visible();
-  var svg = chart.querySelector("svg.plot"), box = svg.getBoundingClientRect();
-  var at = function (fx) { return { clientX: box.left + box.width * fx, clientY: box.top + box.height * 0.5, bubbles: true }; };
-  svg.dispatchEvent(new MouseEvent("mousemove", at(0.5)));
-  var tip = chart.querySelector(".tooltip");
-  r.tooltipShown = !tip.hidden;
-  r.tooltip = tip.textContent;
-  r.ticksBefore = firstTick();
-  svg.dispatchEvent(new MouseEvent("mousedown", at(0.3)));
-  svg.dispatchEvent(new MouseEvent("mousemove", at(0.6)));
-  svg.dispatchEvent(new MouseEvent("mouseup", at(0.6)));
-  r.ticksZoomed = firstTick();
-  svg.dispatchEvent(new MouseEvent("dblclick", at(0.5)));
-  r.ticksReset = firstTick();
+  hoverAndZoom(chart, r);
   var replay = chart.querySelector('input.groupby[data-axis="replay"]');
   replay.checked = false;
   replay.dispatchEvent(new Event("change"));
@@ -317,22 +331,11 @@ const AT_SCALE: &str = r##"<script>
   var start = performance.now();
   var chart = document.querySelector('div.ichart[data-metric="test_return"]');
   var visible = function () { return chart.querySelectorAll("polyline.mean").length; };
-  var firstTick = function () { return chart.querySelector("svg.plot text.xtick").textContent; };
   var r = { initial: visible(), scriptMs: start };
   chart.querySelector(".legend-item").click();
   r.afterToggle = visible();
   chart.querySelector(".legend-item").click();
-  var svg = chart.querySelector("svg.plot"), box = svg.getBoundingClientRect();
-  var at = function (fx) { return { clientX: box.left + box.width * fx, clientY: box.top + box.height * 0.5, bubbles: true }; };
-  svg.dispatchEvent(new MouseEvent("mousemove", at(0.5)));
-  r.tooltipShown = !chart.querySelector(".tooltip").hidden;
-  r.ticksBefore = firstTick();
-  svg.dispatchEvent(new MouseEvent("mousedown", at(0.3)));
-  svg.dispatchEvent(new MouseEvent("mousemove", at(0.6)));
-  svg.dispatchEvent(new MouseEvent("mouseup", at(0.6)));
-  r.ticksZoomed = firstTick();
-  svg.dispatchEvent(new MouseEvent("dblclick", at(0.5)));
-  r.ticksReset = firstTick();
+  hoverAndZoom(chart, r);
   var lr = chart.querySelector('input.groupby[data-axis="actor_lr"]');
   lr.checked = false;
   lr.dispatchEvent(new Event("change"));

@@ -16,6 +16,8 @@
   var W = 900, H = 400, M = { l: 72, r: 16, t: 12, b: 44 };
   // Most runs' own curves drawn at once.
   var MAX_RUNS = 300;
+  // Most series a tooltip lists.
+  var TIP_ROWS = 12;
   var PALETTE = ["#0072b2", "#e69f00", "#000000", "#56b4e9", "#d55e00", "#009e73", "#cc79a7", "#f0e442"];
 
   function el(name, attrs, parent) {
@@ -266,13 +268,23 @@
       tip.textContent = "";
       var unit = { steps: " steps", time: " s" }[state.xAxis];
       html("b", {}, tip, "episode " + near.episode + (unit ? " (≈" + tick(Math.round(near.x * 10) / 10) + unit + ")" : ""));
-      current.filter(function (s) { return !s.hidden; }).forEach(function (s) {
+      var rows = [];
+      current.filter(function (s) { return !s.hidden; }).forEach(function (s, i) {
         var q = s.stats.filter(function (p) { return p.episode === near.episode; })[0];
-        if (!q) return;
-        html("div", { style: "color:" + s.color }, tip,
-          s.label + ": mean " + fmt(q.mean) + ", σ " + fmt(q.sd) +
-          (s.reference ? "" : ", min " + fmt(q.min) + ", max " + fmt(q.max) + ", n=" + q.n));
+        if (q) rows.push({ s: s, q: q, i: i, dy: Math.abs(sy(q.mean) - p.y) });
       });
+      // Many series: the ones whose mean passes nearest the cursor, in legend order.
+      var listed = rows.length <= TIP_ROWS ? rows : rows.slice().sort(function (a, b) { return a.dy - b.dy; })
+        .slice(0, TIP_ROWS).sort(function (a, b) { return a.i - b.i; });
+      listed.forEach(function (r) {
+        html("div", { style: "color:" + r.s.color }, tip,
+          r.s.label + ": mean " + fmt(r.q.mean) + ", σ " + fmt(r.q.sd) +
+          (r.s.reference ? "" : ", min " + fmt(r.q.min) + ", max " + fmt(r.q.max) + ", n=" + r.q.n));
+      });
+      if (listed.length < rows.length) {
+        html("div", { class: "more" }, tip, "… and " + (rows.length - listed.length) + " more (the " + TIP_ROWS +
+          " nearest the cursor shown)");
+      }
       tip.hidden = false;
     });
     svg.addEventListener("mouseleave", function () { tip.hidden = true; dragFrom = null; });

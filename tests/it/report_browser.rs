@@ -368,10 +368,15 @@ fn a_page_of_ten_thousand_runs_opens_and_answers() {
     assert!(megabytes <= 10.0, "index.html is {megabytes:.1} MB");
     let profile = tempfile::tempdir().unwrap();
     let r = driven(&browser, profile.path(), &written.index, AT_SCALE, &["--virtual-time-budget=60000"]);
-    eprintln!("{megabytes:.1} MB page: {r}");
+    eprintln!("{megabytes:.1} MB page: interactions {} ms", r["interactionsMs"]);
     assert_eq!(r["initial"], 500, "every configuration's curve: {r}");
     assert_eq!(r["afterToggle"], 499, "a legend click hides one: {r}");
     assert_eq!(r["tooltipShown"], true, "{r}");
+    let tip = r["tooltip"].as_str().unwrap();
+    assert!(
+        tip.matches("n=").count() == 12 && tip.contains("… and 488 more"),
+        "the 12 series nearest the cursor: {tip}"
+    );
     assert_ne!(r["ticksZoomed"], r["ticksBefore"], "dragging zooms: {r}");
     assert_eq!(r["ticksReset"], r["ticksBefore"], "a double click zooms out: {r}");
     assert_eq!(r["afterGroupBy"], 4, "without actor_lr, one curve per algorithm × replay: {r}");

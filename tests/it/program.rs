@@ -183,7 +183,7 @@ program:
     - -c
     - |
       echo "episode,r" > m.csv; echo "1,{seed}" >> m.csv
-      if [ {seed} != 0 ]; then sleep 60; fi
+      if [ {seed} != 0 ]; then sleep 61.23; fi
   metrics: {format: csv, path: m.csv, x: episode, episode_return: r}
 "#,
     );
@@ -213,7 +213,8 @@ program:
     assert!(started.elapsed().as_secs() < 20, "the programs in flight were stopped");
     assert_eq!(status.code(), Some(75), "stopped, to be continued");
     assert_eq!(done(&out), 1, "the finished run is kept");
-    let o = Command::new("pgrep").args(["-f", "sleep 60"]).output().unwrap();
+    // A duration no other program on the machine is likely to sleep for.
+    let o = Command::new("pgrep").args(["-f", "sleep 61.23"]).output().unwrap();
     assert!(String::from_utf8_lossy(&o.stdout).trim().is_empty(), "no program left running");
     let o = rlsweep(&["status", s(&out)]);
     assert!(text(&o).contains("1 done"), "{}", text(&o));

@@ -6,6 +6,7 @@ mod figures;
 mod html;
 mod labels;
 mod reference_tables;
+mod run_curves;
 
 pub use figures::Figure;
 
@@ -48,13 +49,21 @@ pub struct Written {
 
 /// Writes summary/, figures/, index.html and manifest.json into `dir`.
 pub fn report(dir: &Path) -> Result<Written, Error> {
-    // The run files the statistics do not read are hashed for the manifest
-    // meanwhile (much of summarize is one bootstrap chain after another).
-    let (summary, run_files) = rayon::join(|| stats::summarize(dir), || store::hash_run_files(dir, &stats::READ_FILES));
+    // The runs' own curves are written as they are read; the run files the
+    // statistics do not read are hashed for the manifest meanwhile.
+    let mut runs_writer = run_curves::RunCurvesWriter::new(dir);
+    let (summary, run_files) = rayon::join(
+        || stats::summarize_with(dir, stats::BATCH_RUNS, &mut |batch| runs_writer.add(batch)),
+        || store::hash_run_files(dir, &stats::READ_FILES),
+    );
     let mut summary = summary?;
     // What the manifest lists: files hashed as they were read or written here, so none is read again for it.
     let mut hashes = run_files?;
     hashes.append(&mut summary.run_file_hashes);
+    let runs_out = runs_writer.finish()?;
+    if let run_curves::RunsOut::Sidecar(path, hash) = &runs_out {
+        hashes.insert(path.clone(), hash.clone());
+    }
     let summary_dir = dir.join("summary");
     let figures_dir = dir.join("figures");
     for d in [&summary_dir, &figures_dir] {
@@ -79,17 +88,10 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
         sweep_sha256: store::sha256_hex(&sweep_yaml),
         date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
     };
-    let charts = chart_data::chart_data(&summary);
-    let sidecar = dir.join(chart_data::RUNS_JS);
-    if charts.sidecar {
-        let hash = store::write_atomic_streamed(&sidecar, |out| chart_data::write_runs_js(&summary, out))?;
-        hashes.insert(sidecar, hash);
-    } else if sidecar.is_file() {
-        // The runs' curves are in the page now: an older report's sidecar goes.
-        std::fs::remove_file(&sidecar).map_err(|source| Error::Io { path: sidecar.clone(), source })?
-    }
+    let charts = chart_data::chart_data(&summary, &runs_out);
+    drop(runs_out);
     let index = dir.join("index.html");
-    let page = html::page(&summary, &figures, &provenance, &charts.page);
+    let page = html::page(&summary, &figures, &provenance, &charts);
     drop(charts);
     write_hashed(&mut hashes, index.clone(), page.as_bytes())?;
     let written = Written {

@@ -6,6 +6,7 @@ pub mod aggregate;
 pub mod efficiency;
 mod finals;
 mod ranking;
+mod reduced;
 pub mod references;
 mod resample;
 pub mod robust;
@@ -15,6 +16,7 @@ mod summary_csvs;
 
 pub use finals::{AllRuns, Comparison, ConfigStats};
 pub use ranking::{best_config, best_in_order, compared_pairs, drawn_configs, MAX_DRAWN, MAX_PAIRWISE};
+pub use reduced::{Batch, XMeans};
 pub use runs_read::READ_FILES;
 pub use summary_csvs::summary_csvs;
 
@@ -24,6 +26,7 @@ use crate::rng;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, RunInfo, RunState};
 use aggregate::{Aggregate, Source};
+use reduced::Reduced;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -152,8 +155,10 @@ pub struct Summary {
     pub comparisons: Vec<Comparison>,
     /// Durations per environment × replay × algorithm.
     pub durations: Vec<Durations>,
-    /// Per-episode values of every complete run, by run id (the interactive figures' data).
-    pub curves: BTreeMap<String, efficiency::RunCurves>,
+    /// Mean steps and seconds per episode of each configuration's complete runs, by configuration key.
+    pub x_means: BTreeMap<String, XMeans>,
+    /// Complete runs without test phases (programs logging none).
+    pub untested_runs: usize,
     /// IQM of the test return at each test phase, per configuration.
     pub iqm_curves: Vec<efficiency::IqmPoint>,
     /// Median / IQM / mean / optimality gap of final returns, per group.
@@ -169,52 +174,87 @@ pub struct Summary {
     pub run_file_hashes: BTreeMap<PathBuf, String>,
 }
 
+/// Most runs whose curves [`summarize`] holds at once (more when one configuration has more).
+pub const BATCH_RUNS: usize = 1024;
+
 /// Reads a sweep folder and computes every statistic of the report.
 pub fn summarize(dir: &Path) -> Result<Summary, Error> {
+    summarize_with(dir, BATCH_RUNS, &mut |_| Ok(()))
+}
+
+/// [`summarize`], reading whole configurations of at most `batch_runs` runs
+/// at a time and handing each batch's complete runs with their curves to
+/// `each` (the report writes the runs' own curves from them); only a batch's
+/// curves are held at once, and the statistics do not depend on `batch_runs`.
+pub fn summarize_with(
+    dir: &Path,
+    batch_runs: usize,
+    each: &mut dyn FnMut(&Batch<'_>) -> Result<(), Error>,
+) -> Result<Summary, Error> {
     let sweep = store::read_plan(dir)?;
-    let runs_read::ReadRuns { mut runs, curves, hashes } = runs_read::read_runs(dir, &sweep)?;
-    let complete: Vec<&StoredRun> = runs.iter().filter(|r| r.is_done()).collect();
     let by_steps = sweep
         .runs
         .iter()
         .any(|r| r.spec.program.as_ref().is_some_and(|p| p.metrics.x == crate::program::XUnit::GlobalStep));
-    let x_axis = if by_steps {
-        let longest = curves.values().filter_map(|c| c.env_steps.last().copied()).max().unwrap_or(0);
-        step_grid::XAxis::Steps { spacing: step_grid::spacing(sweep.report.step_grid, longest) }
-    } else {
-        step_grid::XAxis::Episode
+    let last_tests = sweep.report.last_tests;
+    // The step grid's spacing, when not given, depends on the longest run: such
+    // sweeps (programs logging a global step) hold their curves until all are read.
+    let fixed = match (by_steps, sweep.report.step_grid) {
+        (false, _) => Some(step_grid::XAxis::Episode),
+        (true, Some(given)) => Some(step_grid::XAxis::Steps { spacing: step_grid::spacing(Some(given), 0) }),
+        (true, None) => None,
     };
-    let mut finals: BTreeMap<String, f64> = complete
-        .iter()
-        .filter_map(|r| {
-            let tests = curves[&r.planned.id].tests.iter().map(|&(e, v)| (e, Some(v))).collect();
-            aggregate::final_return(tests, sweep.report.last_tests).map(|f| (r.planned.id.clone(), f))
-        })
-        .collect();
-    // A run without test phases (a program that logs none): the mean of its
-    // last K training returns, on the step grid when x is steps.
-    for run in &complete {
-        let Some(c) = curves.get(&run.planned.id).filter(|c| c.tests.is_empty() && !c.ret.is_empty()) else {
-            continue;
-        };
-        let values: Vec<f64> = match x_axis {
-            step_grid::XAxis::Episode => c.ret.clone(),
-            step_grid::XAxis::Steps { spacing } => {
-                let curve: Vec<(i64, f64)> = c.env_steps.iter().copied().zip(c.ret.iter().copied()).collect();
-                step_grid::align(&curve, spacing).into_iter().map(|(_, v)| v).collect()
+    // The IQM curves' bootstrap is one seeded chain over the configurations
+    // in plan order, so it runs beside the reading, fed each configuration's
+    // test curves as its batch is read (the order the configurations first
+    // appear in the plan, which is the batches' order).
+    let (read, reduced, x_axis, (iqm_curves, mut boot)) = std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::channel::<(String, Vec<Vec<(i64, f64)>>)>();
+        let iqm = scope.spawn(move || {
+            let mut boot = rng::seeded(BOOTSTRAP_SEED_EFFICIENCY);
+            let mut points = Vec::new();
+            for (key, tests) in rx {
+                let tests: Vec<&[(i64, f64)]> = tests.iter().map(Vec::as_slice).collect();
+                for (episode, n, iqm) in efficiency::iqm_curve(&tests, &mut boot) {
+                    points.push(efficiency::IqmPoint { config_key: key.clone(), episode, n, iqm });
+                }
             }
-        };
-        let last = &values[values.len().saturating_sub(sweep.report.last_tests)..];
-        if !last.is_empty() {
-            finals.insert(run.planned.id.clone(), robust::mean(last));
+            (points, boot)
+        });
+        let mut reduced = Reduced::default();
+        let mut held: Vec<(&PlannedRun, efficiency::RunCurves)> = Vec::new();
+        let read = runs_read::read_runs(dir, &sweep, batch_runs, &mut |batch| {
+            each(batch)?;
+            for runs in reduced::configs_of(batch) {
+                let tests = runs.iter().map(|(_, c)| c.tests.clone()).collect();
+                // The receiver stops only once every sender is gone.
+                tx.send((runs[0].0.config_key.clone(), tests)).expect("the IQM chain receives");
+            }
+            match fixed {
+                Some(x_axis) => reduced.add(batch, x_axis, last_tests),
+                None => held.extend(batch.iter().cloned()),
+            }
+            Ok(())
+        });
+        drop(tx);
+        let x_axis = fixed.unwrap_or_else(|| {
+            let longest = held.iter().filter_map(|(_, c)| c.env_steps.last().copied()).max().unwrap_or(0);
+            step_grid::XAxis::Steps { spacing: step_grid::spacing(sweep.report.step_grid, longest) }
+        });
+        if !held.is_empty() {
+            reduced.add(&held, x_axis, last_tests);
         }
-    }
+        drop(held);
+        let iqm = iqm.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (read, reduced, x_axis, iqm)
+    });
+    let runs_read::ReadRuns { mut runs, hashes } = read?;
+    let Reduced { per_episode, finals, x_means, untested, .. } = reduced.finish();
     for run in &mut runs {
         run.final_return = finals.get(&run.planned.id).copied();
         run.score = run.final_return;
     }
     score_failed_runs(dir, &mut runs)?;
-    let complete: Vec<&StoredRun> = runs.iter().filter(|r| r.is_done()).collect();
 
     // Configurations in plan order.
     let mut order: Vec<(String, String)> = Vec::new();
@@ -228,28 +268,13 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     for r in &runs {
         of_configs.entry(r.planned.config_key.as_str()).or_default().push(r);
     }
-    // Three independent chains (each bootstrap draws from its own seeded
-    // generator in a fixed order), so side by side.
-    let ((per_episode, (configs, comparisons)), (iqm_curves, final_aggregates)) = rayon::join(
-        || {
-            let per_episode = per_episode_aggregates(&complete, &curves, x_axis);
-            (per_episode, finals::config_stats(&order, &of_configs))
-        },
-        || {
-            let mut boot = rng::seeded(BOOTSTRAP_SEED_EFFICIENCY);
-            let mut iqm_curves = Vec::new();
-            for (key, _) in &order {
-                let of_config: Vec<&[(i64, f64)]> = of_configs[key.as_str()]
-                    .iter()
-                    .filter_map(|r| curves.get(&r.planned.id).map(|c: &efficiency::RunCurves| c.tests.as_slice()))
-                    .collect();
-                for (episode, n, iqm) in efficiency::iqm_curve(&of_config, &mut boot) {
-                    iqm_curves.push(efficiency::IqmPoint { config_key: key.clone(), episode, n, iqm });
-                }
-            }
-            (iqm_curves, efficiency::final_aggregates(&runs, &sweep.report, &mut boot))
-        },
+    // Independent chains (each bootstrap draws from its own seeded generator
+    // in a fixed order), so side by side.
+    let ((configs, comparisons), final_aggregates) = rayon::join(
+        || finals::config_stats(&order, &of_configs),
+        || efficiency::final_aggregates(&runs, &sweep.report, &mut boot),
     );
+    drop(of_configs);
     let references = references::compare(&sweep.report.references, &configs, &per_episode);
     let (durations, wall_s, total_s) = durations(&runs);
     Ok(Summary {
@@ -260,7 +285,8 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
         per_episode,
         comparisons,
         durations,
-        curves,
+        x_means,
+        untested_runs: untested,
         iqm_curves,
         final_aggregates,
         references,
@@ -270,66 +296,13 @@ pub fn summarize(dir: &Path) -> Result<Summary, Error> {
     })
 }
 
-/// Every metric's per-episode aggregates (on the step grid when x is steps).
-fn per_episode_aggregates(
-    complete: &[&StoredRun],
-    curves: &BTreeMap<String, efficiency::RunCurves>,
-    x_axis: step_grid::XAxis,
-) -> BTreeMap<Metric, Vec<Aggregate>> {
-    let mut per_episode = BTreeMap::new();
-    for metric in METRICS {
-        let rows = match x_axis {
-            step_grid::XAxis::Episode => aggregate::per_episode_of(complete.iter().map(|r| {
-                let c = &curves[&r.planned.id];
-                let rows: aggregate::Rows = match metric {
-                    Metric::Return => c.episode.iter().zip(&c.ret).map(|(&e, &v)| (e, Some(v))).collect(),
-                    Metric::RunningMean => c.episode.iter().zip(&c.running_mean).map(|(&e, &v)| (e, Some(v))).collect(),
-                    Metric::Test => c.tests.iter().map(|&(e, v)| (e, Some(v))).collect(),
-                };
-                (r.planned.config_key.as_str(), rows)
-            })),
-            step_grid::XAxis::Steps { spacing } => on_step_grid(complete, curves, metric, spacing),
-        };
-        per_episode.insert(metric, rows);
-    }
-    per_episode
-}
-
-/// One metric of every configuration on the step grid, sorted by
-/// configuration key then grid point (the order of the episode aggregates).
-fn on_step_grid(
-    complete: &[&StoredRun],
-    curves: &BTreeMap<String, efficiency::RunCurves>,
-    metric: Metric,
-    spacing: u64,
-) -> Vec<Aggregate> {
-    let mut by_config: BTreeMap<&str, Vec<Vec<(i64, f64)>>> = BTreeMap::new();
-    for run in complete {
-        let Some(c) = curves.get(&run.planned.id) else { continue };
-        let curve: Vec<(i64, f64)> = match metric {
-            Metric::Return => c.env_steps.iter().copied().zip(c.ret.iter().copied()).collect(),
-            Metric::RunningMean => c.env_steps.iter().copied().zip(c.running_mean.iter().copied()).collect(),
-            Metric::Test => c
-                .tests
-                .iter()
-                .map(|&(episode, mean)| {
-                    let at = usize::try_from(episode - 1).ok().and_then(|i| c.env_steps.get(i)).copied();
-                    (at.unwrap_or(0), mean)
-                })
-                .collect(),
-        };
-        by_config.entry(&run.planned.config_key).or_default().push(step_grid::align(&curve, spacing));
-    }
-    by_config.into_iter().flat_map(|(key, runs)| step_grid::aggregate(key, &runs)).collect()
-}
-
 impl Summary {
     /// What a run's final return is, in words: "mean of its last K test
     /// phases", or for runs without test phases (programs logging none) of
     /// their last K training returns.
     pub fn final_return_rule(&self) -> String {
         let k = self.sweep.report.last_tests;
-        let untested = self.curves.values().filter(|c| c.tests.is_empty()).count();
+        let (untested, complete) = (self.untested_runs, self.runs.iter().filter(|r| r.is_done()).count());
         let returns = match self.x_axis {
             step_grid::XAxis::Episode => format!("last {k} training returns"),
             step_grid::XAxis::Steps { spacing } => {
@@ -338,7 +311,7 @@ impl Summary {
         };
         match untested {
             0 => format!("mean of its last {k} test phases"),
-            n if n == self.curves.len() => format!("mean of its {returns} (the runs log no test phases)"),
+            n if n == complete => format!("mean of its {returns} (the runs log no test phases)"),
             _ => format!("mean of its last {k} test phases (a run without test phases: of its {returns})"),
         }
     }

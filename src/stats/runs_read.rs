@@ -1,9 +1,11 @@
 //! One pass over a sweep's run folders: each run's files are read once, in
 //! parallel — checked against run.json's SHA-256, validated cell by cell,
 //! parsed into curves — and hashed there for the manifest
-//! ([`READ_FILES`]), so none is read again.
+//! ([`READ_FILES`]), so none is read again. Whole configurations are read a
+//! batch at a time, so that only a batch's curves are held.
 
 use super::efficiency::{self, RunCurves};
+use super::reduced::Batch;
 use super::StoredRun;
 use crate::error::Error;
 use crate::integrity;
@@ -16,8 +18,6 @@ use std::path::{Path, PathBuf};
 pub struct ReadRuns {
     /// Every planned run with what is stored of it (no final returns yet), in plan order.
     pub runs: Vec<StoredRun>,
-    /// Every complete run's curves, by run id.
-    pub curves: BTreeMap<String, RunCurves>,
     /// SHA-256 of the [`READ_FILES`] of the complete runs, by path.
     pub hashes: BTreeMap<PathBuf, String>,
 }
@@ -25,31 +25,63 @@ pub struct ReadRuns {
 /// The files of a complete run's folder that the pass reads (and hashes).
 pub const READ_FILES: [&str; 4] = [store::RUN_JSON, store::EPISODES_CSV, store::TESTS_CSV, store::TIMES_CSV];
 
-/// Reads every run of `sweep` stored in `dir`.
-pub fn read_runs(dir: &Path, sweep: &Sweep) -> Result<ReadRuns, Error> {
+/// Reads every run of `sweep` stored in `dir`, a batch of whole configurations
+/// of at most `batch_runs` runs at a time (more when one configuration has
+/// more; each batch's runs in parallel): `each` gets every batch's complete
+/// runs with their curves, which are dropped after it.
+pub fn read_runs<'a>(
+    dir: &Path,
+    sweep: &'a Sweep,
+    batch_runs: usize,
+    each: &mut dyn FnMut(&Batch<'a>) -> Result<(), Error>,
+) -> Result<ReadRuns, Error> {
     use rayon::prelude::*;
-    type Read = (StoredRun, Option<(RunCurves, Vec<(PathBuf, String)>)>);
-    let read: Vec<Read> = sweep
-        .runs
-        .par_iter()
-        .map(|planned| {
-            let (state, files) = store::stored_read(dir, &planned.id);
-            let complete = match (&state, files) {
-                (RunState::Done(info), Some(files)) => Some(read_complete(dir, &planned.id, info, files)?),
-                _ => None,
-            };
-            Ok((StoredRun { planned: planned.clone(), state, final_return: None, score: None }, complete))
-        })
-        .collect::<Result<_, Error>>()?;
-    let (mut runs, mut curves, mut hashes) = (Vec::with_capacity(read.len()), BTreeMap::new(), BTreeMap::new());
-    for (run, complete) in read {
-        if let Some((c, h)) = complete {
-            curves.insert(run.planned.id.clone(), c);
-            hashes.extend(h);
-        }
-        runs.push(run);
+    // Each configuration's runs in plan order, the configurations in the order they first appear.
+    let mut configs: Vec<Vec<usize>> = Vec::new();
+    let mut of_key: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (i, r) in sweep.runs.iter().enumerate() {
+        let at = *of_key.entry(r.config_key.as_str()).or_insert_with(|| {
+            configs.push(Vec::new());
+            configs.len() - 1
+        });
+        configs[at].push(i);
     }
-    Ok(ReadRuns { runs, curves, hashes })
+    let mut batches: Vec<Vec<usize>> = vec![Vec::new()];
+    for runs in configs {
+        let last = batches.last_mut().expect("one batch");
+        if !last.is_empty() && last.len() + runs.len() > batch_runs {
+            batches.push(runs);
+        } else {
+            last.extend(runs);
+        }
+    }
+    let mut runs: Vec<Option<StoredRun>> = vec![None; sweep.runs.len()];
+    let mut hashes = BTreeMap::new();
+    for batch in batches {
+        type Read = (usize, StoredRun, Option<(RunCurves, Vec<(PathBuf, String)>)>);
+        let read: Vec<Read> = batch
+            .par_iter()
+            .map(|&i| {
+                let planned = &sweep.runs[i];
+                let (state, files) = store::stored_read(dir, &planned.id);
+                let complete = match (&state, files) {
+                    (RunState::Done(info), Some(files)) => Some(read_complete(dir, &planned.id, info, files)?),
+                    _ => None,
+                };
+                Ok((i, StoredRun { planned: planned.clone(), state, final_return: None, score: None }, complete))
+            })
+            .collect::<Result<_, Error>>()?;
+        let mut complete = Vec::new();
+        for (i, run, read) in read {
+            if let Some((c, h)) = read {
+                complete.push((&sweep.runs[i], c));
+                hashes.extend(h);
+            }
+            runs[i] = Some(run);
+        }
+        each(&complete)?;
+    }
+    Ok(ReadRuns { runs: runs.into_iter().map(|r| r.expect("every run read")).collect(), hashes })
 }
 
 /// A complete run's curves, and the hashes of its [`READ_FILES`].

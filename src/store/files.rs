@@ -31,34 +31,48 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
     fs::rename(&tmp, path).map_err(io_err(path))
 }
 
-/// Writes to `path` what `write` writes, as [`write_atomic`] does but
-/// streamed (the contents are never held whole); their SHA-256 (hex).
-pub fn write_atomic_streamed(
-    path: &Path,
-    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
-) -> Result<String, Error> {
-    /// Hashes what passes through to the file.
-    struct Hashing<W> {
-        inner: W,
-        hash: Sha256,
+/// A file written as [`write_atomic`] writes one, but streamed (its contents
+/// are never held whole): written to a temporary file beside `path`, hashed
+/// as it goes, renamed into place by [`AtomicFile::commit`]; dropped
+/// uncommitted, the temporary file goes.
+pub struct AtomicFile {
+    path: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    out: Option<std::io::BufWriter<File>>,
+    hash: Sha256,
+}
+
+impl AtomicFile {
+    /// Starts writing `path`.
+    pub fn create(path: &Path) -> Result<Self, Error> {
+        let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+        let file = File::create(&tmp).map_err(io_err(&tmp))?;
+        let out = Some(std::io::BufWriter::with_capacity(1 << 20, file));
+        Ok(AtomicFile { path: path.to_owned(), tmp, out, hash: Sha256::new() })
     }
-    impl<W: std::io::Write> std::io::Write for Hashing<W> {
-        fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
-            let n = self.inner.write(bytes)?;
-            self.hash.update(&bytes[..n]);
-            Ok(n)
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            self.inner.flush()
+
+    /// Appends `bytes`.
+    pub fn write(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let out = self.out.as_mut().expect("written until committed");
+        out.write_all(bytes).map_err(io_err(&self.tmp))?;
+        self.hash.update(bytes);
+        Ok(())
+    }
+
+    /// Flushes the file to disk and renames it into place; its SHA-256 (hex).
+    pub fn commit(mut self) -> Result<String, Error> {
+        let out = self.out.take().expect("committed once");
+        let file = out.into_inner().map_err(|e| io_err(&self.tmp)(e.into_error()))?;
+        file.sync_all().map_err(io_err(&self.tmp))?;
+        fs::rename(&self.tmp, &self.path).map_err(io_err(&self.path))?;
+        Ok(format!("{:x}", std::mem::take(&mut self.hash).finalize()))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
         }
     }
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    let file = File::create(&tmp).map_err(io_err(&tmp))?;
-    let mut out = Hashing { inner: std::io::BufWriter::with_capacity(1 << 20, file), hash: Sha256::new() };
-    write(&mut out).map_err(io_err(&tmp))?;
-    let Hashing { inner, hash } = out;
-    let file = inner.into_inner().map_err(|e| io_err(&tmp)(e.into_error()))?;
-    file.sync_all().map_err(io_err(&tmp))?;
-    fs::rename(&tmp, path).map_err(io_err(path))?;
-    Ok(format!("{:x}", hash.finalize()))
 }

@@ -1,5 +1,6 @@
 //! The report: aggregates against hand-computed values on a fixture (3 + 2
-//! runs × 5 episodes), reproducibility of the summary, and the files written.
+//! runs × 5 episodes), reproducibility of the summary, the same statistics
+//! however many runs are read at once, and the files written.
 
 use crate::common;
 
@@ -311,4 +312,91 @@ fn the_sweep_files_notes_are_a_section_of_the_page() {
     // Without notes, no section.
     let plain = std::fs::read_to_string(dir.path().join("out/index.html")).unwrap();
     assert!(!plain.contains("id=\"notes\""));
+}
+
+#[test]
+fn reading_a_few_configurations_at_a_time_gives_the_statistics_of_one_pass() {
+    // 8 configurations × 3 seeds; one run failed, the last left unrun.
+    let (yaml, mut runs) = common::scale_sweep(8, 3, 30);
+    runs[7].failed = true;
+    runs.pop();
+    let dir = tempfile::tempdir().unwrap();
+    synthetic_folder(dir.path(), &yaml, &runs);
+    let read = |batch_runs: usize| {
+        let mut batches: Vec<Vec<(String, String)>> = Vec::new();
+        let s = rlsweep::stats::summarize_with(dir.path(), batch_runs, &mut |batch| {
+            batches.push(batch.iter().map(|(r, _)| (r.config_key.clone(), r.id.clone())).collect());
+            Ok(())
+        })
+        .unwrap();
+        let mut csvs = BTreeMap::new();
+        rlsweep::stats::summary_csvs(&s, &mut |name, csv| {
+            csvs.insert(name, csv);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+        (csvs, batches)
+    };
+    let (whole, one) = read(usize::MAX);
+    assert_eq!(one.len(), 1);
+    let plan = rlsweep::store::read_plan(dir.path()).unwrap();
+    let complete: Vec<(String, String)> = plan.runs[..runs.len()]
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != 7)
+        .map(|(_, r)| (r.config_key.clone(), r.id.clone()))
+        .collect();
+    assert_eq!(one[0], complete, "every complete run, in plan order");
+    assert!(whole.len() >= 7, "{:?}", whole.keys());
+    // A configuration of 3 runs: batches of at most 1 or 4 runs hold one configuration, of 7 two.
+    for (batch_runs, expected) in [(1, 8), (4, 8), (7, 4)] {
+        let (csvs, batches) = read(batch_runs);
+        assert_eq!(batches.len(), expected, "batches of {batch_runs}");
+        assert_eq!(batches.concat(), complete, "batches of {batch_runs}: every complete run once, in plan order");
+        let mut seen = std::collections::BTreeSet::new();
+        for batch in &batches {
+            let keys: std::collections::BTreeSet<&String> = batch.iter().map(|(k, _)| k).collect();
+            assert!(keys.iter().all(|k| seen.insert(k.to_string())), "a configuration split across batches");
+        }
+        for (name, csv) in &whole {
+            assert_eq!(&csvs[name], csv, "{name} with batches of {batch_runs}");
+        }
+    }
+}
+
+#[test]
+fn runs_too_many_for_the_page_have_their_curves_beside_it() {
+    // 4 configurations × 20 seeds × 1,100 episodes: 80 × 3,300 points, more than the page holds.
+    let (yaml, runs) = common::scale_sweep(4, 20, 1100);
+    let dir = tempfile::tempdir().unwrap();
+    synthetic_folder(dir.path(), &yaml, &runs);
+    rlsweep::report::report(dir.path()).unwrap();
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(html.contains("\"runs_file\":\"runs.js\"") && !html.contains("\"runs\":{"), "the page names its sidecar");
+    let js = std::fs::read_to_string(dir.path().join("runs.js")).unwrap();
+    let object = js.strip_prefix("window.RLSWEEP_RUNS = ").and_then(|j| j.strip_suffix(";\n")).expect("a script");
+    let curves: serde_json::Map<String, serde_json::Value> = serde_json::from_str(object).unwrap();
+    let plan = rlsweep::store::read_plan(dir.path()).unwrap();
+    assert_eq!(curves.len(), 80);
+    for (planned, run) in plan.runs.iter().zip(&runs) {
+        let c = &curves[&planned.id];
+        let ret: Vec<f64> = c["ret"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let expected: Vec<f64> = run.returns.iter().map(|r| (r * 10.0).round() / 10.0).collect();
+        assert_eq!(ret, expected, "{}", planned.id);
+        assert_eq!(c["tests"].as_array().unwrap().len(), run.tests.len());
+    }
+    let leftovers: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    // Fewer runs stored: their curves go in the page, and the old sidecar goes.
+    for planned in &plan.runs[4..] {
+        std::fs::remove_dir_all(rlsweep::store::run_dir(dir.path(), &planned.id)).unwrap();
+    }
+    rlsweep::report::report(dir.path()).unwrap();
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(html.contains("\"runs\":{") && !dir.path().join("runs.js").exists());
 }

@@ -1,6 +1,7 @@
 //! Critics Q_c(s, a), c = 1…N: an ensemble of MLPs on the concatenation
 //! [s, a] with one output each (N = 1 for DDPG, 2 for the twin critics of
-//! TD3 and SAC, more for REDQ-style ensembles).
+//! TD3 and SAC, more for REDQ-style ensembles), or one critic with the
+//! logits of a value distribution as its outputs (D4PG's).
 
 use super::mlp::{Mlp, MlpShape, Pass};
 use super::Activation;
@@ -24,14 +25,21 @@ impl Critic {
         final_bound: f64,
         rng: &mut Rng,
     ) -> Self {
-        let shape = MlpShape {
-            inputs: obs_dim + act_dim,
-            hidden,
-            outputs: 1,
-            members,
-            activation: Activation::Relu,
-            final_bound,
-        };
+        Self::with_outputs(obs_dim, act_dim, hidden, members, 1, final_bound, rng)
+    }
+
+    /// [`new`](Self::new) with `outputs` outputs per member (a value distribution's logits).
+    pub fn with_outputs(
+        obs_dim: usize,
+        act_dim: usize,
+        hidden: &[usize],
+        members: usize,
+        outputs: usize,
+        final_bound: f64,
+        rng: &mut Rng,
+    ) -> Self {
+        let shape =
+            MlpShape { inputs: obs_dim + act_dim, hidden, outputs, members, activation: Activation::Relu, final_bound };
         Critic { net: Mlp::new(&shape, rng), act_dim }
     }
 
@@ -148,7 +156,19 @@ impl Critic {
         pass: &mut Pass,
         grad_a: &mut Vec<f32>,
     ) {
+        self.first_q(s, a, rows, pass);
+        self.first_action_grad(pass, grad_q, grad_a);
+    }
+
+    /// The first member's outputs for `rows` rows (rows × outputs, in `pass`'s
+    /// output), kept for [`first_action_grad`](Self::first_action_grad).
+    pub fn first_q(&self, s: &[f32], a: &[f32], rows: usize, pass: &mut Pass) {
         self.q_of(s, a, rows, 1, pass);
+    }
+
+    /// ∂L/∂a (rows × act_dim) into `grad_a` for g = ∂L/∂(outputs) of a
+    /// [`first_q`](Self::first_q) pass, by the chain rule written out (no weight gradients).
+    pub fn first_action_grad(&self, pass: &mut Pass, grad_q: &[f32], grad_a: &mut Vec<f32>) {
         let g = self.net.backward_input(pass, grad_q);
         let inputs = self.net.inputs();
         grad_a.clear();

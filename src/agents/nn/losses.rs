@@ -99,13 +99,26 @@ pub struct PolicyWork {
     grad_x: Vec<f32>,
 }
 
+/// What a deterministic actor maximises of its critic's outputs at (s, μ(s)).
+pub trait PolicyObjective {
+    /// J of the critic's outputs (rows × outputs) on `rows` rows, with
+    /// ∂J/∂(outputs) written into `grad` (laid out as the outputs).
+    fn objective(&mut self, outputs: &[f32], rows: usize, grad: &mut Vec<f32>) -> f64;
+}
+
+/// DDPG's and TD3's J = −1/N Σ Q_1(s, μ(s)): ∂J/∂Q = −1/N per row.
+pub struct NegativeMeanQ;
+
+impl PolicyObjective for NegativeMeanQ {
+    fn objective(&mut self, q: &[f32], rows: usize, grad: &mut Vec<f32>) -> f64 {
+        grad.clear();
+        grad.resize(rows, -1.0 / rows as f32);
+        -q.iter().map(|&q| f64::from(q)).sum::<f64>() / rows as f64
+    }
+}
+
 /// The deterministic policy step of DDPG and TD3 on `rows` observations `s`:
-/// J = −1/N Σ Q_1(s, μ(s)) with μ(s) = tanh(x)·action_scale + action_bias for
-/// the actor's output x. Writes ∇J for the actor's parameters into `grads`
-/// and returns J, by the chain rule written out: ∂J/∂μ from the critic
-/// ([`Critic::first_q_and_action_grad`] with ∂J/∂Q = −1/N per row), then
-/// ∂J/∂x = ∂J/∂μ · action_scale · (1 − tanh² x) and [`Mlp::backward`]. A unit
-/// test compares it with autograd.
+/// J = −1/N Σ Q_1(s, μ(s)) ([`NegativeMeanQ`]); see [`policy_step`].
 #[allow(clippy::too_many_arguments)]
 pub fn deterministic_policy_step(
     actor: &Mlp,
@@ -116,6 +129,27 @@ pub fn deterministic_policy_step(
     work: &mut PolicyWork,
     grads: &mut [f32],
 ) -> f64 {
+    policy_step(actor, critic, s, rows, action, &mut NegativeMeanQ, work, grads)
+}
+
+/// A deterministic actor's step on `rows` observations `s`: J of the first
+/// critic's outputs at (s, μ(s)) ([`PolicyObjective`]), μ(s) =
+/// tanh(x)·action_scale + action_bias for the actor's output x. Writes ∇J
+/// for the actor's parameters into `grads` and returns J, by the chain rule
+/// written out: ∂J/∂(outputs) from the objective, ∂J/∂μ from the critic
+/// ([`Critic::first_action_grad`]), then ∂J/∂x = ∂J/∂μ · action_scale ·
+/// (1 − tanh² x) and [`Mlp::backward`]. Unit tests compare it with autograd.
+#[allow(clippy::too_many_arguments)]
+pub fn policy_step(
+    actor: &Mlp,
+    critic: &Critic,
+    s: &[f32],
+    rows: usize,
+    action: &ActionScale,
+    objective: &mut dyn PolicyObjective,
+    work: &mut PolicyWork,
+    grads: &mut [f32],
+) -> f64 {
     work.actor.set_input(s, rows);
     actor.forward(&mut work.actor, 1);
     work.t.clear();
@@ -123,9 +157,9 @@ pub fn deterministic_policy_step(
     let k = action.dims();
     work.mu.clear();
     work.mu.extend(work.t.iter().enumerate().map(|(i, t)| t * action.action_scale[i % k] + action.action_bias[i % k]));
-    work.grad_q.clear();
-    work.grad_q.resize(rows, -1.0 / rows as f32);
-    critic.first_q_and_action_grad(s, &work.mu, rows, &work.grad_q, &mut work.critic, &mut work.grad_mu);
+    critic.first_q(s, &work.mu, rows, &mut work.critic);
+    let loss = objective.objective(work.critic.output(), rows, &mut work.grad_q);
+    critic.first_action_grad(&mut work.critic, &work.grad_q, &mut work.grad_mu);
     work.grad_x.clear();
     work.grad_x.extend(
         work.grad_mu
@@ -135,5 +169,5 @@ pub fn deterministic_policy_step(
             .map(|(i, (d, t))| (d * action.action_scale[i % k]) * (1.0 - t * t)),
     );
     actor.backward(&mut work.actor, rows, &work.grad_x, grads);
-    -work.critic.output().iter().map(|&q| f64::from(q)).sum::<f64>() / rows as f64
+    loss
 }

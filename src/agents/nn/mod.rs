@@ -12,11 +12,13 @@
 //! libtorch forms). [`Adam`] and
 //! [`soft_update`] are loops over whole buffers; [`losses`] holds the critic
 //! loss, the Bellman target and the deterministic policy step;
-//! [`squashed_gaussian`] SAC's policy.
+//! [`squashed_gaussian`] SAC's policy; [`categorical`] the value distribution
+//! of D4PG's critic.
 
 mod activation;
 mod adam;
 mod buffer;
+pub mod categorical;
 mod critic;
 mod dense;
 pub mod gemm;

@@ -12,6 +12,8 @@
 //! ends). The critic minimises the cross-entropy −Σ_k m_k log p_k to the
 //! projected target m; the actor maximises Q.
 
+use crate::math;
+
 /// The fixed support z_0 … z_{atoms−1} of the value distribution.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Support {
@@ -81,7 +83,7 @@ pub fn softmax(logits: &[f32], atoms: usize, probs: &mut Vec<f32>) {
     for row in logits.chunks_exact(atoms) {
         let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let start = probs.len();
-        probs.extend(row.iter().map(|x| (x - max).exp()));
+        probs.extend(row.iter().map(|x| math::exp_f32(x - max)));
         let sum: f32 = probs[start..].iter().sum();
         probs[start..].iter_mut().for_each(|p| *p /= sum);
     }
@@ -113,7 +115,7 @@ impl CrossEntropy {
         {
             // log p_k = x_k − log Σ_j exp x_j, the sum taken with the maximum out.
             let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            let log_sum = max + x.iter().map(|x| (x - max).exp()).sum::<f32>().ln();
+            let log_sum = max + math::ln_f32(x.iter().map(|x| math::exp_f32(x - max)).sum::<f32>());
             self.per_row.push(-x.iter().zip(m).map(|(x, m)| m * (x - log_sum)).sum::<f32>());
             let mass: f32 = m.iter().sum();
             let scale = w[i] / n as f32;

@@ -18,7 +18,8 @@ use std::collections::BTreeMap;
 /// Most points of the configurations' curves in the page, all metrics together.
 const CONFIG_POINTS: usize = 100_000;
 
-fn round(x: f64) -> f64 {
+/// A value rounded to 0.1, as the page shows returns.
+pub(super) fn round(x: f64) -> f64 {
     (x * 10.0).round() / 10.0
 }
 

@@ -3,6 +3,7 @@
 //! enough to go in the page, then spilled to a sidecar script beside it
 //! ([`RUNS_JS`]) that the page loads from disk when the box is ticked.
 
+use super::chart_data::round;
 use crate::error::Error;
 use crate::stats::{efficiency::RunCurves, Batch};
 use crate::store::AtomicFile;
@@ -43,10 +44,6 @@ struct RunJson<'a> {
     steps: &'a [i64],
     tests: Vec<(i64, f64)>,
     time: Option<Vec<f64>>,
-}
-
-fn round(x: f64) -> f64 {
-    (x * 10.0).round() / 10.0
 }
 
 /// `"id":{…}` of one run (returns to 0.1, seconds to 0.01).

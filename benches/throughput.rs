@@ -117,6 +117,7 @@ impl Updater {
                 reward: -rng.random::<f32>(),
                 next_obs: &next,
                 done: false,
+                discount: 0.99,
             });
         }
         Updater { agent, buffer, rng, batch: Batch::default(), update: Update::default(), batch_size: spec.batch_size }
@@ -181,9 +182,7 @@ fn update_throughput() {
         for batch_size in [30, 256] {
             let spec = RunSpec { algorithm, batch_size, ..RunSpec::default() };
             let (rate, mkl) = update_rates(&spec);
-            let flops = 2.0
-                * batch_size as f64
-                * flops::update_macs(algorithm, 3, 1, &spec.hidden, spec.policy_delay, spec.critics());
+            let flops = 2.0 * batch_size as f64 * flops::update_macs(&spec, 3, 1);
             let peak = if batch_size == 256 { peak_256 } else { peak_30 };
             println!(
                 "| update_throughput | {algorithm} | {batch_size} | {rate:.0} | {mkl:.0} | {:.2}× | {:.1} | {:.1} | {:.1}% | {:.0} |",
@@ -396,7 +395,15 @@ fn checkpoint_write() {
     let mut r = rng::seeded(1);
     for _ in 0..300_000 {
         let (obs, next): ([f32; 2], [f32; 2]) = ([r.random(), r.random()], [r.random(), r.random()]);
-        buffer.push(Transition { obs: &obs, action: &[r.random()], reward: r.random(), next_obs: &next, done: false });
+        let t = Transition {
+            obs: &obs,
+            action: &[r.random()],
+            reward: r.random(),
+            next_obs: &next,
+            done: false,
+            discount: 0.99,
+        };
+        buffer.push(t);
     }
     let indices: Vec<usize> = (0..300_000).step_by(7).collect();
     let deltas: Vec<f32> = indices.iter().map(|_| r.random()).collect();

@@ -249,15 +249,10 @@ impl RunWork {
         }
         let env = crate::envs::make(spec.env, spec.episode_max_len);
         let (obs, act) = (env.observation_dim(), env.action_dim());
-        let update = crate::agents::flops::update_macs(
-            spec.algorithm,
-            obs,
-            act,
-            &spec.hidden,
-            spec.policy_delay.max(1),
-            spec.critics(),
-        ) * spec.batch_size as f64
-            * spec.n_updates_per_step as f64;
+        // With K actors, one set of updates per K environment steps.
+        let update =
+            crate::agents::flops::update_macs(spec, obs, act) * spec.batch_size as f64 * spec.n_updates_per_step as f64
+                / spec.actors().max(1) as f64;
         let steps = spec.episode_max_len as f64;
         RunWork {
             per_episode: steps * STEP_MACS / 1000.0,

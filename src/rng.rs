@@ -37,7 +37,14 @@ pub fn seeded(seed: u64) -> Rng {
 
 /// The generator of `seed` for one use.
 pub fn stream(seed: u64, stream: Stream) -> Rng {
+    actor_stream(seed, stream, 0)
+}
+
+/// The generator of `seed` for one use by actor `actor` of a run with
+/// several environments: actor 0's is [`stream`]'s, each other actor's a
+/// stream of its own (ChaCha stream `actor`·2⁸ + the use).
+pub fn actor_stream(seed: u64, stream: Stream, actor: usize) -> Rng {
     let mut rng = Rng::seed_from_u64(seed);
-    rng.set_stream(stream as u64);
+    rng.set_stream(((actor as u64) << 8) | stream as u64);
     rng
 }

@@ -2,21 +2,26 @@
 //!
 //! For each training episode: reset; during the first `random_episodes` act
 //! uniformly at random, afterwards with the agent's exploration; store every
-//! transition; once the buffer holds `replay_min_size` transitions, do
-//! `n_updates_per_step` updates per environment step. An episode ends at a
-//! terminal state or after `episode_max_len` steps; the time limit is not a
-//! terminal state for the Bellman target. Every `test.every_n_episode`
-//! episodes, a test phase runs `test.n_tests` episodes with the deterministic
-//! policy on separate environments, all in lockstep (one batched forward pass
-//! per step).
+//! transition (assembled into n-step ones for D4PG, [`NStep`]); once the
+//! buffer holds `replay_min_size` transitions, do `n_updates_per_step`
+//! updates per environment step. An episode ends at a terminal state or after
+//! `episode_max_len` steps; the time limit is not a terminal state for the
+//! Bellman target. Every `test.every_n_episode` episodes, a test phase runs
+//! `test.n_tests` episodes with the deterministic policy on separate
+//! environments, all in lockstep (one batched forward pass per step).
 //!
-//! A run can be stopped and checkpointed at any episode boundary and resumed
+//! With several actors (D4PG's `actors: K`) the episodes run in rounds of K,
+//! one per actor on its own environment and generators, stepped together:
+//! each actor steps once, in order, then the updates of that step are done.
+//! An actor whose episode ended waits for the round's end.
+//!
+//! A run can be stopped and checkpointed at any round boundary and resumed
 //! from there ([`train_with`]); the resumed run writes the same bytes.
 
 use crate::agents::{self, ActionBounds, Agent, Update};
 use crate::checkpoint::{self, Corrupt, Header, StateReader, StateWriter};
 use crate::envs::{self, Env};
-use crate::replay::{self, Batch, ReplayBuffer, Transition};
+use crate::replay::{self, Batch, NStep, ReplayBuffer};
 use crate::rng::{self, Rng, Stream};
 use crate::spec::{self, RunSpec};
 use crate::Error;
@@ -149,10 +154,10 @@ pub enum Ended {
     Stopped { episode: usize, checkpoint: Option<PathBuf> },
 }
 
-/// Everything a run carries from one episode to the next.
+/// Everything a run carries from one round of episodes to the next.
 struct State {
-    env_rng: Rng,
-    explore_rng: Rng,
+    /// Each actor's generators, actor 0's the run's own environment and exploration streams.
+    actors: Vec<ActorRngs>,
     replay_rng: Rng,
     test_rng: Rng,
     update_rng: Rng,
@@ -161,13 +166,25 @@ struct State {
     result: RunResult,
 }
 
+/// The generators of one actor: its environment's initial states and its exploration.
+struct ActorRngs {
+    env: Rng,
+    explore: Rng,
+}
+
+impl ActorRngs {
+    /// Actor `j`'s: the Env and Explore streams of the seed for actor 0, streams of their own for the others.
+    fn new(seed: u64, j: usize) -> Self {
+        ActorRngs { env: rng::actor_stream(seed, Stream::Env, j), explore: rng::actor_stream(seed, Stream::Explore, j) }
+    }
+}
+
 impl State {
     fn fresh(spec: &RunSpec, obs_dim: usize, act_dim: usize, bounds: &ActionBounds) -> Result<State, Error> {
         let agent = agents::make(spec, obs_dim, bounds.clone(), &mut rng::stream(spec.seed, Stream::Init));
         let metric_names = agent.metric_names().to_vec();
         Ok(State {
-            env_rng: rng::stream(spec.seed, Stream::Env),
-            explore_rng: rng::stream(spec.seed, Stream::Explore),
+            actors: (0..spec.actors()).map(|j| ActorRngs::new(spec.seed, j)).collect(),
             replay_rng: rng::stream(spec.seed, Stream::Replay),
             test_rng: rng::stream(spec.seed, Stream::Test),
             update_rng: rng::stream(spec.seed, Stream::Update),
@@ -177,14 +194,20 @@ impl State {
         })
     }
 
+    /// Actor 0's generators and the learner's, in the checkpoint's order.
     fn rngs(&self) -> [&Rng; 5] {
-        [&self.env_rng, &self.explore_rng, &self.replay_rng, &self.test_rng, &self.update_rng]
+        let first = &self.actors[0];
+        [&first.env, &first.explore, &self.replay_rng, &self.test_rng, &self.update_rng]
     }
 
     fn save(&self) -> StateWriter {
         let mut w = StateWriter::default();
         w.section("generators");
         self.rngs().into_iter().for_each(|r| w.rng(r));
+        if self.actors.len() > 1 {
+            w.section("actors");
+            self.actors[1..].iter().for_each(|a| [&a.env, &a.explore].into_iter().for_each(|r| w.rng(r)));
+        }
         w.section("agent");
         self.agent.save(&mut w);
         w.section("replay");
@@ -213,11 +236,18 @@ impl State {
     /// Restores a fresh state from `r`, which must hold exactly `episode` episodes.
     fn restore(&mut self, r: &mut StateReader<'_>, episode: usize) -> Result<(), Corrupt> {
         r.section("generators")?;
-        self.env_rng = r.rng()?;
-        self.explore_rng = r.rng()?;
+        self.actors[0].env = r.rng()?;
+        self.actors[0].explore = r.rng()?;
         self.replay_rng = r.rng()?;
         self.test_rng = r.rng()?;
         self.update_rng = r.rng()?;
+        if self.actors.len() > 1 {
+            r.section("actors")?;
+            for a in &mut self.actors[1..] {
+                a.env = r.rng()?;
+                a.explore = r.rng()?;
+            }
+        }
         r.section("agent")?;
         self.agent.restore(r)?;
         r.section("replay")?;
@@ -259,11 +289,11 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
         return crate::program::run(spec, program, progress, control);
     }
     crate::runtime::flush_denormals();
-    let mut env = envs::make(spec.env, spec.episode_max_len);
+    let mut envs = vec![envs::make(spec.env, spec.episode_max_len)];
     let mut test_envs: Vec<Box<dyn Env>> =
         (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();
-    let (obs_dim, act_dim) = (env.observation_dim(), env.action_dim());
-    let bounds = ActionBounds { low: env.action_low().to_vec(), high: env.action_high().to_vec() };
+    let (obs_dim, act_dim) = (envs[0].observation_dim(), envs[0].action_dim());
+    let bounds = ActionBounds { low: envs[0].action_low().to_vec(), high: envs[0].action_high().to_vec() };
     let run_id = spec::run_id(spec);
 
     let mut state = State::fresh(spec, obs_dim, act_dim, &bounds)?;
@@ -290,82 +320,91 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     let mut batch = Batch::default();
     let mut update = Update::default();
     let mut clock = UpdateClock::default();
+    let k = state.actors.len();
+    envs.extend((1..k).map(|_| envs::make(spec.env, spec.episode_max_len)));
+    let mut windows: Vec<NStep> = (0..k).map(|_| NStep::new(spec.n_step(), spec.discount, obs_dim, act_dim)).collect();
 
-    for episode in done + 1..=spec.episodes {
-        let mut obs = env.reset(&mut state.env_rng);
+    // A round: one episode per actor, all stepped together; k = 1 is one episode at a time.
+    for first in (done + 1..=spec.episodes).step_by(k) {
+        let mut lanes: Vec<Lane> = envs
+            .iter_mut()
+            .zip(&mut state.actors)
+            .map(|(env, rngs)| Lane::new(env.reset(&mut rngs.env), state.result.metric_names.len()))
+            .collect();
         state.agent.start_episode();
-        let (mut ret, mut steps) = (0.0, 0);
-        let mut metric_sums = vec![(0.0, 0usize); state.result.metric_names.len()];
-        loop {
-            let action = if episode <= spec.random_episodes {
-                uniform_action(&bounds, &mut state.explore_rng)
-            } else {
-                state.agent.explore(&obs, episode, &mut state.explore_rng)
-            };
-            let step = env.step(&action);
-            state.buffer.push(Transition {
-                obs: &obs,
-                action: &action,
-                reward: step.reward as f32,
-                next_obs: &step.observation,
-                done: step.terminated,
-            });
-            ret += step.reward;
-            steps += 1;
+        while lanes.iter().any(|l| l.running) {
+            for (j, lane) in lanes.iter_mut().enumerate().filter(|(_, l)| l.running) {
+                let (episode, rng) = (first + j, &mut state.actors[j].explore);
+                let action = if episode <= spec.random_episodes {
+                    uniform_action(&bounds, rng)
+                } else {
+                    state.agent.explore(&lane.obs, episode, rng)
+                };
+                let step = envs[j].step(&action);
+                let buffer = state.buffer.as_mut();
+                windows[j].step(&lane.obs, &action, step.reward, &step.observation, step.terminated, buffer);
+                if step.terminated || step.truncated {
+                    windows[j].end_episode(&step.observation, buffer);
+                    lane.running = false;
+                }
+                lane.ret += step.reward;
+                lane.steps += 1;
+                lane.stepped = true;
+                lane.obs = step.observation;
+            }
             if state.buffer.len() >= spec.replay_min_size {
                 let timer = std::time::Instant::now();
                 for _ in 0..spec.n_updates_per_step {
                     state.buffer.sample(spec.batch_size, &mut state.replay_rng, &mut batch);
                     state.agent.update(&batch, &mut state.update_rng, &mut update);
                     state.buffer.update_priorities(&batch.indices, &update.td_errors);
-                    for ((sum, count), m) in metric_sums.iter_mut().zip(&update.metrics) {
-                        if let Some(m) = m {
-                            *sum += m;
-                            *count += 1;
-                        }
+                    // Each update counts in the episodes of the actors that stepped before it.
+                    for lane in lanes.iter_mut().filter(|l| l.stepped) {
+                        lane.add(&update.metrics);
                     }
                 }
                 clock.updates += spec.n_updates_per_step as u64;
                 clock.seconds += timer.elapsed().as_secs_f64();
             }
-            obs = step.observation;
-            if step.terminated || step.truncated {
-                break;
+            lanes.iter_mut().for_each(|l| l.stepped = false);
+        }
+
+        for (j, lane) in lanes.into_iter().enumerate() {
+            let (episode, ret) = (first + j, lane.ret);
+            if last_100.len() == 100 {
+                last_100.pop_front();
             }
-        }
-
-        if last_100.len() == 100 {
-            last_100.pop_front();
-        }
-        last_100.push_back(ret);
-        let metrics: Vec<Option<f64>> =
-            metric_sums.iter().map(|&(sum, count)| (count > 0).then(|| sum / count as f64)).collect();
-        let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
-        state.result.episodes.push(EpisodeRecord {
-            episode,
-            steps,
-            ret,
-            running_mean_100: last_100.iter().sum::<f64>() / last_100.len() as f64,
-            metrics,
-        });
-        if non_finite {
-            state.result.failure = Some(format!("non-finite return or loss in episode {episode}: the run diverged"));
-            return Ok(Ended::Finished(state.result));
-        }
-
-        let mut test_mean = None;
-        if episode % spec.test.every_n_episode == 0 {
-            let record = test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode);
-            test_mean = Some(record.mean);
-            let finite = record.mean.is_finite();
-            state.result.tests.push(record);
-            if !finite {
+            last_100.push_back(ret);
+            let metrics = lane.metrics();
+            let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
+            state.result.episodes.push(EpisodeRecord {
+                episode,
+                steps: lane.steps,
+                ret,
+                running_mean_100: last_100.iter().sum::<f64>() / last_100.len() as f64,
+                metrics,
+            });
+            if non_finite {
                 state.result.failure =
-                    Some(format!("non-finite test return after episode {episode}: the run diverged"));
+                    Some(format!("non-finite return or loss in episode {episode}: the run diverged"));
                 return Ok(Ended::Finished(state.result));
             }
+
+            let mut test_mean = None;
+            if episode % spec.test.every_n_episode == 0 {
+                let record = test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode);
+                test_mean = Some(record.mean);
+                let finite = record.mean.is_finite();
+                state.result.tests.push(record);
+                if !finite {
+                    state.result.failure =
+                        Some(format!("non-finite test return after episode {episode}: the run diverged"));
+                    return Ok(Ended::Finished(state.result));
+                }
+            }
+            progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean, updates: Some(clock) });
         }
-        progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean, updates: Some(clock) });
+        let episode = first + k - 1;
         if episode == spec.episodes {
             break;
         }
@@ -382,6 +421,39 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
         }
     }
     Ok(Ended::Finished(state.result))
+}
+
+/// One actor's episode in progress.
+struct Lane {
+    obs: Vec<f32>,
+    ret: f64,
+    steps: usize,
+    /// Sum and count of each update metric over the updates of this episode.
+    metric_sums: Vec<(f64, usize)>,
+    running: bool,
+    /// Whether it stepped since the last updates.
+    stepped: bool,
+}
+
+impl Lane {
+    fn new(obs: Vec<f32>, metrics: usize) -> Self {
+        Lane { obs, ret: 0.0, steps: 0, metric_sums: vec![(0.0, 0); metrics], running: true, stepped: false }
+    }
+
+    /// Counts one update's metrics in this episode.
+    fn add(&mut self, metrics: &[Option<f64>]) {
+        for ((sum, count), m) in self.metric_sums.iter_mut().zip(metrics) {
+            if let Some(m) = m {
+                *sum += m;
+                *count += 1;
+            }
+        }
+    }
+
+    /// The episode's mean of each metric (None: no update computed it).
+    fn metrics(&self) -> Vec<Option<f64>> {
+        self.metric_sums.iter().map(|&(sum, count)| (count > 0).then(|| sum / count as f64)).collect()
+    }
 }
 
 /// A uniformly random action within the bounds.

@@ -1,9 +1,9 @@
-//! What DDPG, TD3 and SAC share: an actor and a critic ensemble, each
+//! What DDPG, TD3, SAC and D4PG share: an actor and a critic ensemble, each
 //! trained by its own Adam with a gradient buffer laid out as its parameters,
 //! Polyak-averaged target copies, and the squashing of the actor's output
 //! into the action bounds.
 
-use super::nn::losses::{self, ActionScale, CriticError, PolicyWork};
+use super::nn::losses::{self, ActionScale, CriticError, PolicyObjective, PolicyWork};
 use super::nn::{soft_update, Activation, Adam, Buffer, Critic, Mlp, MlpShape, Pass};
 use super::ActionBounds;
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
@@ -120,6 +120,8 @@ pub struct Shape {
     pub actor_outputs_per_action: usize,
     /// Critics in the ensemble.
     pub critics: usize,
+    /// Outputs of each critic (1: Q; D4PG's: the logits of its value distribution).
+    pub critic_outputs: usize,
     /// Init bound of both networks' last layer.
     pub final_bound: f64,
     /// Whether the actor has a target copy (DDPG, TD3; SAC's has none).
@@ -133,9 +135,15 @@ impl Shape {
         Shape {
             actor_outputs_per_action: 1,
             critics: spec.critics(),
+            critic_outputs: 1,
             final_bound: FINAL_LAYER_INIT,
             actor_target: true,
         }
+    }
+
+    /// D4PG's: DDPG's networks, with one critic of `spec.d4pg.atoms` outputs.
+    pub fn distributional(spec: &RunSpec) -> Self {
+        Shape { critics: 1, critic_outputs: spec.d4pg.atoms, ..Shape::deterministic(spec) }
     }
 }
 
@@ -149,6 +157,8 @@ pub struct ActorCritic {
     pub action: ActionScale,
     /// Observation width.
     pub obs_dim: usize,
+    /// Weight λ of the deterministic actor's saturation guard (0: none).
+    pub guard: f32,
 }
 
 impl ActorCritic {
@@ -165,12 +175,15 @@ impl ActorCritic {
             final_bound: shape.final_bound,
         };
         let actor = Mlp::new(&actor_shape, init_rng);
-        let critic = Critic::new(obs_dim, act_dim, &spec.hidden, shape.critics, shape.final_bound, init_rng);
+        let (members, outputs) = (shape.critics, shape.critic_outputs);
+        let critic =
+            Critic::with_outputs(obs_dim, act_dim, &spec.hidden, members, outputs, shape.final_bound, init_rng);
         ActorCritic {
             actor: Trained::new(actor, shape.actor_target, spec.actor_lr, spec.weight_decay),
             critic: Trained::new(critic, true, spec.critic_lr, spec.weight_decay),
             action: ActionScale { action_scale: bounds.scale(), action_bias: bounds.bias() },
             obs_dim,
+            guard: spec.pre_activation_weight as f32,
         }
     }
 
@@ -201,9 +214,22 @@ impl ActorCritic {
     /// One Adam step of a deterministic actor on J = −1/N Σ Q_1(s, μ(s)) over
     /// `rows` observations `s` ([`losses::deterministic_policy_step`]); returns J.
     pub fn deterministic_policy_step(&mut self, s: &[f32], rows: usize, work: &mut PolicyWork) -> f64 {
-        let ActorCritic { actor, critic, action, .. } = self;
-        let loss =
-            losses::deterministic_policy_step(&actor.online, &critic.online, s, rows, action, work, &mut actor.grad);
+        self.policy_step(s, rows, &mut losses::NegativeMeanQ, work)
+    }
+
+    /// One Adam step of a deterministic actor on `objective` of the first
+    /// critic's outputs at (s, μ(s)) and the saturation guard
+    /// ([`losses::policy_step`]); returns J.
+    pub fn policy_step(
+        &mut self,
+        s: &[f32],
+        rows: usize,
+        objective: &mut dyn PolicyObjective,
+        work: &mut PolicyWork,
+    ) -> f64 {
+        let ActorCritic { actor, critic, action, guard, .. } = self;
+        let (online, grad) = (&actor.online, &mut actor.grad);
+        let loss = losses::policy_step(online, &critic.online, s, rows, action, objective, *guard, work, grad);
         actor.step();
         loss
     }

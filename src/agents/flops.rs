@@ -10,7 +10,7 @@
 //! Element-wise work (activations, losses, Adam, Polyak averaging) is not
 //! counted: it is O(parameters) per update, not O(batch · parameters).
 
-use crate::spec::Algorithm;
+use crate::spec::{Algorithm, RunSpec};
 
 /// Layer shapes (inputs, outputs) of an MLP.
 fn layers(inputs: usize, hidden: &[usize], outputs: usize) -> Vec<(usize, usize)> {
@@ -49,27 +49,25 @@ impl Net {
     }
 }
 
-/// Matrix-multiply MACs of one update of `algorithm`, per sample of the batch,
-/// as rlsweep's agents compute it (hidden widths `hidden`, critics take the
-/// concatenated observation and action). TD3's delayed actor step is averaged
-/// over `policy_delay` updates. Multiply by 2 · batch size for FLOPs per update.
+/// Matrix-multiply MACs of one update of `spec`'s algorithm, per sample of
+/// the batch, as rlsweep's agents compute it (hidden widths `spec.hidden`,
+/// critics take the concatenated observation and action). TD3's delayed
+/// actor step is averaged over `policy_delay` updates. Multiply by 2 · batch
+/// size for FLOPs per update.
 ///
-/// `critics` is the size of the critic ensemble. The policy loss
+/// `spec.critics()` is the size of the critic ensemble; D4PG's one critic
+/// has `d4pg.atoms` outputs (the softmax and projection are element-wise,
+/// not counted). The policy loss
 /// backpropagates through the critic into the action with the critic's weights
 /// detached (`Critic::first_q_and_action_grad`, `Critic::min_q_and_action_grad`),
 /// so no critic weight gradient is computed (or counted) there.
-pub fn update_macs(
-    algorithm: Algorithm,
-    obs_dim: usize,
-    act_dim: usize,
-    hidden: &[usize],
-    policy_delay: usize,
-    critics: usize,
-) -> f64 {
-    let critic = Net::new(obs_dim + act_dim, hidden, 1);
-    let n = critics as u64;
-    match algorithm {
-        Algorithm::Ddpg => {
+pub fn update_macs(spec: &RunSpec, obs_dim: usize, act_dim: usize) -> f64 {
+    let hidden = &spec.hidden;
+    let outputs = if spec.algorithm == Algorithm::D4pg { spec.d4pg.atoms } else { 1 };
+    let critic = Net::new(obs_dim + act_dim, hidden, outputs);
+    let n = spec.critics() as u64;
+    match spec.algorithm {
+        Algorithm::Ddpg | Algorithm::D4pg => {
             let actor = Net::new(obs_dim, hidden, act_dim);
             let target = actor.forward + n * critic.forward;
             let critic_step = n * critic.trained(false);
@@ -83,7 +81,7 @@ pub fn update_macs(
             let critic_step = n * critic.trained(false);
             // The policy loss uses Q1 only.
             let actor_step = actor.trained(false) + critic.frozen();
-            (target + critic_step) as f64 + actor_step as f64 / policy_delay.max(1) as f64
+            (target + critic_step) as f64 + actor_step as f64 / spec.policy_delay.max(1) as f64
         }
         Algorithm::Sac | Algorithm::SacAutotune => {
             // The actor outputs a mean and a log σ per action dimension.
@@ -110,8 +108,8 @@ mod tests {
         //         + actor weights 66,816 + actor inner inputs 66,048       = 600,576
         // Total 1,199,872 as usually written; the critics' weight gradients in the
         // policy loss (2 · 66,816) are not computed here: 1,066,240.
-        assert_eq!(update_macs(Algorithm::Sac, 3, 1, &[256, 256], 1, 2), 1_066_240.0);
-        assert_eq!(update_macs(Algorithm::SacAutotune, 3, 1, &[256, 256], 1, 2), 1_066_240.0);
+        assert_eq!(update_macs(&spec(Algorithm::Sac, 1), 3, 1), 1_066_240.0);
+        assert_eq!(update_macs(&spec(Algorithm::SacAutotune, 1), 3, 1), 1_066_240.0);
     }
 
     #[test]
@@ -119,8 +117,24 @@ mod tests {
         // Actor 3→256→256→1: 66,560 forward, 65,792 inner inputs; critic 66,816 / 65,792.
         // DDPG: target 133,376 + critic 199,424 + policy (actor 66,560 + 66,560 + 65,792,
         // critic forward and input gradients 2 · 66,816, no critic weight gradients).
-        assert_eq!(update_macs(Algorithm::Ddpg, 3, 1, &[256, 256], 1, 1), 665_344.0);
+        assert_eq!(update_macs(&spec(Algorithm::Ddpg, 1), 3, 1), 665_344.0);
         // TD3: target 66,560 + 2 · 66,816; critics 2 · 199,424; policy 332,544 every 2nd update.
-        assert_eq!(update_macs(Algorithm::Td3, 3, 1, &[256, 256], 2, 2), 200_192.0 + 398_848.0 + 332_544.0 / 2.0);
+        assert_eq!(update_macs(&spec(Algorithm::Td3, 2), 3, 1), 200_192.0 + 398_848.0 + 332_544.0 / 2.0);
+    }
+
+    #[test]
+    fn d4pg_count_matches_a_hand_count() {
+        // Critic 4→256→256→51: 1,024 + 65,536 + 13,056 = 79,616 forward, 78,592 inner inputs,
+        // 1,024 first-layer input; actor 3→256→256→1 as DDPG's (66,560 / 65,792).
+        // target: actor 66,560 + critic 79,616; critic step 79,616 · 2 + 78,592;
+        // policy: actor 66,560 · 2 + 65,792 + critic 79,616 + 78,592 + 1,024.
+        let expected = 146_176 + 237_824 + 198_912 + 159_232;
+        let spec =
+            RunSpec { d4pg: crate::spec::D4pgSpec { atoms: 51, ..Default::default() }, ..spec(Algorithm::D4pg, 1) };
+        assert_eq!(update_macs(&spec, 3, 1), expected as f64);
+    }
+
+    fn spec(algorithm: Algorithm, policy_delay: usize) -> RunSpec {
+        RunSpec { algorithm, policy_delay, hidden: vec![256, 256], ..RunSpec::default() }
     }
 }

@@ -2,6 +2,7 @@
 //! they share (`actor_critic`) and the networks they train (`nn`).
 
 mod actor_critic;
+mod d4pg;
 mod ddpg;
 pub mod flops;
 pub mod nn;
@@ -11,6 +12,7 @@ mod td3;
 #[cfg(test)]
 mod testing;
 
+pub use d4pg::D4pg;
 pub use ddpg::Ddpg;
 pub use sac::Sac;
 pub use td3::Td3;
@@ -44,8 +46,8 @@ impl ActionBounds {
 /// What one update reports back to the training loop.
 #[derive(Debug, Clone, Default)]
 pub struct Update {
-    /// |δ| of each transition of the batch, averaged over the critics (for
-    /// prioritized replay).
+    /// |δ| of each transition of the batch, averaged over the critics (D4PG:
+    /// its cross-entropy), for prioritized replay.
     pub td_errors: Vec<f32>,
     /// Values of the agent's [`Agent::metric_names`], in that order; `None`
     /// for a metric this update did not compute (TD3's delayed actor loss).
@@ -74,6 +76,7 @@ pub fn make(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut
         Algorithm::Ddpg => Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)),
         Algorithm::Td3 => Box::new(Td3::new(spec, obs_dim, bounds, init_rng)),
         Algorithm::Sac | Algorithm::SacAutotune => Box::new(Sac::new(spec, obs_dim, bounds, init_rng)),
+        Algorithm::D4pg => Box::new(D4pg::new(spec, obs_dim, bounds, init_rng)),
     }
 }
 
@@ -103,6 +106,7 @@ mod tests {
                 Algorithm::Ddpg => shape(&Ddpg::new(&spec, 3, bounds.clone(), &mut rng()).nets),
                 Algorithm::Td3 => shape(&Td3::new(&spec, 3, bounds.clone(), &mut rng()).nets),
                 Algorithm::Sac | Algorithm::SacAutotune => shape(&Sac::new(&spec, 3, bounds.clone(), &mut rng()).nets),
+                Algorithm::D4pg => unreachable!("D4PG has one critic"),
             };
             assert_eq!(built, (4, 3), "{algorithm}: (actor layers, critics)");
             let mut agent = make(&spec, 3, bounds.clone(), &mut rng());
@@ -117,5 +121,10 @@ mod tests {
             assert!(last < first * 0.2, "{algorithm}: critic loss {first} → {last}");
             assert_eq!(update.td_errors.len(), 3, "{algorithm}: one |δ| per transition");
         }
+        // D4PG: deeper networks too, its one critic of `atoms` outputs.
+        let spec = RunSpec { algorithm: Algorithm::D4pg, hidden: vec![16, 16, 16], ..RunSpec::default() };
+        let d4pg = D4pg::new(&spec, 3, bounds, &mut crate::rng::seeded(1));
+        assert_eq!((d4pg.nets.actor.online.layers().len(), d4pg.nets.critic.online.members()), (4, 1));
+        assert_eq!(d4pg.nets.critic.online.net().outputs(), 51);
     }
 }

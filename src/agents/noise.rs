@@ -2,6 +2,7 @@
 //!
 //! All draws come from the generator passed in (the run's own).
 
+use super::ActionBounds;
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::math;
 use crate::rng::Rng;
@@ -73,6 +74,17 @@ impl Gaussian {
             let n = math::standard_normal(rng);
             *x = self.sigma * n;
         }
+    }
+
+    /// TD3's and D4PG's exploratory action μ(s) + σ·N(0, 1)·(high − low)/2
+    /// per component (σ in units of the action scale), clipped to the bounds
+    /// when `clip` ([`explore`]).
+    pub fn explore(&self, mean: &[f32], bounds: &ActionBounds, clip: bool, rng: &mut Rng) -> Vec<f32> {
+        let mut noise = vec![0.0; mean.len()];
+        self.sample(rng, &mut noise);
+        let scale = bounds.low.iter().zip(&bounds.high).map(|(l, h)| f64::from(h - l) / 2.0);
+        let noise: Vec<f64> = noise.iter().zip(scale).map(|(n, s)| n * s).collect();
+        explore(mean, 1.0, &noise, &bounds.low, &bounds.high, clip)
     }
 }
 

@@ -84,6 +84,7 @@ impl Sac {
         let shape = Shape {
             actor_outputs_per_action: 2,
             critics: spec.critics(),
+            critic_outputs: 1,
             final_bound: default_bound(last),
             actor_target: false,
         };

@@ -137,13 +137,7 @@ impl Agent for Td3 {
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
-        let mean = self.act(obs);
-        let mut noise = vec![0.0; mean.len()];
-        self.exploration.sample(rng, &mut noise);
-        let scale: Vec<f64> =
-            self.bounds.low.iter().zip(&self.bounds.high).map(|(l, h)| f64::from(h - l) / 2.0).collect();
-        let noise: Vec<f64> = noise.iter().zip(&scale).map(|(n, s)| n * s).collect();
-        noise::explore(&mean, 1.0, &noise, &self.bounds.low, &self.bounds.high, self.clip_exploration)
+        self.exploration.explore(&self.act(obs), &self.bounds, self.clip_exploration, rng)
     }
 
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update) {

@@ -50,6 +50,7 @@ pub fn fixed_batch() -> Batch {
         rewards: vec![-1.0, -3.5, -0.25],
         next_obs: vec![0.2, -0.1, 0.5, 0.8, 0.6, -1.0, -0.6, 0.8, 1.5],
         dones: vec![0.0, 1.0, 0.0],
+        discounts: Vec::new(),
         weights: vec![1.0, 0.5, 0.25],
         indices: vec![0, 1, 2],
     }

@@ -1,10 +1,12 @@
 //! Experience replay: a `ReplayBuffer` trait and its two kinds.
 
+mod n_step;
 mod prioritized;
 mod ring;
 mod sum_tree;
 mod uniform;
 
+pub use n_step::NStep;
 pub use prioritized::PrioritizedReplay;
 pub use ring::Ring;
 pub use sum_tree::SumTree;
@@ -12,7 +14,7 @@ pub use uniform::UniformReplay;
 
 use crate::checkpoint::Persist;
 use crate::rng::Rng;
-use crate::spec::{ReplayKind, RunSpec};
+use crate::spec::{Algorithm, ReplayKind, RunSpec};
 
 /// One transition (s, a, r, s', done), borrowed from the training loop.
 #[derive(Debug, Clone, Copy)]
@@ -27,6 +29,9 @@ pub struct Transition<'a> {
     pub next_obs: &'a [f32],
     /// s' is terminal (not a time-limit truncation): the Bellman target stops here.
     pub done: bool,
+    /// γ^m for s' m steps after s (γ for one step): stored only by a buffer
+    /// made for multi-step transitions ([`make`] for D4PG).
+    pub discount: f32,
 }
 
 /// A sampled batch, row-major: `obs` is batch × obs_dim, and so on. Reused
@@ -43,6 +48,8 @@ pub struct Batch {
     pub next_obs: Vec<f32>,
     /// 1.0 where s' is terminal, else 0.0.
     pub dones: Vec<f32>,
+    /// γ^m of each transition, where the buffer keeps them (else empty).
+    pub discounts: Vec<f32>,
     /// Importance-sampling weights (all 1 for uniform replay).
     pub weights: Vec<f32>,
     /// Slots of the sampled transitions, for `update_priorities`.
@@ -81,12 +88,11 @@ pub trait ReplayBuffer: Send + Persist {
     fn update_priorities(&mut self, indices: &[usize], td_errors: &[f32]);
 }
 
-/// The replay buffer a RunSpec asks for.
+/// The replay buffer a RunSpec asks for; D4PG's keeps each transition's discount.
 pub fn make(spec: &RunSpec, obs_dim: usize, action_dim: usize) -> Box<dyn ReplayBuffer> {
+    let ring = Ring::new(spec.replay_max_size, obs_dim, action_dim, spec.algorithm == Algorithm::D4pg);
     match spec.replay {
-        ReplayKind::Uniform => Box::new(UniformReplay::new(spec.replay_max_size, obs_dim, action_dim)),
-        ReplayKind::Prioritized => {
-            Box::new(PrioritizedReplay::new(spec.replay_max_size, obs_dim, action_dim, &spec.prioritized))
-        }
+        ReplayKind::Uniform => Box::new(UniformReplay::with_ring(ring)),
+        ReplayKind::Prioritized => Box::new(PrioritizedReplay::with_ring(ring, &spec.prioritized)),
     }
 }

@@ -34,9 +34,14 @@ pub struct PrioritizedReplay {
 impl PrioritizedReplay {
     /// An empty buffer of `capacity` transitions.
     pub fn new(capacity: usize, obs_dim: usize, action_dim: usize, spec: &PrioritizedSpec) -> Self {
+        Self::with_ring(Ring::new(capacity, obs_dim, action_dim, false), spec)
+    }
+
+    /// A buffer on the empty storage `ring`.
+    pub fn with_ring(ring: Ring, spec: &PrioritizedSpec) -> Self {
         PrioritizedReplay {
-            ring: Ring::new(capacity, obs_dim, action_dim),
-            tree: SumTree::new(capacity),
+            tree: SumTree::new(ring.capacity()),
+            ring,
             alpha: spec.alpha,
             beta_start: spec.beta_start,
             beta_frames: spec.beta_frames,

@@ -19,11 +19,14 @@ pub struct Ring {
     rewards: Vec<f32>,
     next_obs: Vec<f32>,
     dones: Vec<f32>,
+    /// γ^m per transition, for buffers of multi-step transitions.
+    discounts: Option<Vec<f32>>,
 }
 
 impl Ring {
-    /// Empty storage for up to `capacity` transitions of the given dimensions.
-    pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
+    /// Empty storage for up to `capacity` transitions of the given
+    /// dimensions, keeping their discounts when `with_discounts`.
+    pub fn new(capacity: usize, obs_dim: usize, action_dim: usize, with_discounts: bool) -> Self {
         assert!(capacity >= 1, "replay capacity must be at least 1");
         Ring {
             capacity,
@@ -36,6 +39,7 @@ impl Ring {
             rewards: Vec::new(),
             next_obs: Vec::new(),
             dones: Vec::new(),
+            discounts: with_discounts.then(Vec::new),
         }
     }
 
@@ -52,6 +56,9 @@ impl Ring {
             self.rewards.push(t.reward);
             self.next_obs.extend_from_slice(t.next_obs);
             self.dones.push(done);
+            if let Some(d) = &mut self.discounts {
+                d.push(t.discount);
+            }
             self.len += 1;
         } else {
             let (o, a) = (slot * self.obs_dim, slot * self.action_dim);
@@ -60,6 +67,9 @@ impl Ring {
             self.rewards[slot] = t.reward;
             self.next_obs[o..o + self.obs_dim].copy_from_slice(t.next_obs);
             self.dones[slot] = done;
+            if let Some(d) = &mut self.discounts {
+                d[slot] = t.discount;
+            }
         }
         self.next = (slot + 1) % self.capacity;
         slot
@@ -92,6 +102,7 @@ impl Ring {
         batch.rewards.clear();
         batch.next_obs.clear();
         batch.dones.clear();
+        batch.discounts.clear();
         // Element by element: a few floats per transition, where a copy call costs more than the copy.
         for &i in &batch.indices {
             let (o, a) = (i * self.obs_dim, i * self.action_dim);
@@ -101,10 +112,14 @@ impl Ring {
             batch.next_obs.extend(self.next_obs[o..o + self.obs_dim].iter().copied());
             batch.dones.push(self.dones[i]);
         }
+        if let Some(d) = &self.discounts {
+            batch.discounts.extend(batch.indices.iter().map(|&i| d[i]));
+        }
     }
 }
 
-/// The stored transitions (only the filled part) and the write position.
+/// The stored transitions (only the filled part) and the write position; the
+/// discounts after the other fields, only in a buffer that keeps them.
 impl Persist for Ring {
     fn save(&self, w: &mut StateWriter) {
         w.section("ring");
@@ -112,6 +127,9 @@ impl Persist for Ring {
         w.u64(self.next as u64);
         for field in [&self.obs, &self.actions, &self.rewards, &self.next_obs, &self.dones] {
             w.f32s(field);
+        }
+        if let Some(d) = &self.discounts {
+            w.f32s(d);
         }
     }
 
@@ -121,9 +139,10 @@ impl Persist for Ring {
         if len > self.capacity || next >= self.capacity || (len < self.capacity && next != len) {
             return Err(Corrupt(format!("replay ring of {len} transitions at {next}, capacity {}", self.capacity)));
         }
-        let widths = [self.obs_dim, self.action_dim, 1, self.obs_dim, 1];
-        let mut fields: Vec<Vec<f32>> = Vec::with_capacity(5);
-        for width in widths {
+        let widths = [self.obs_dim, self.action_dim, 1, self.obs_dim, 1, 1];
+        let kept = if self.discounts.is_some() { 6 } else { 5 };
+        let mut fields: Vec<Vec<f32>> = Vec::with_capacity(kept);
+        for &width in &widths[..kept] {
             let field = r.f32s()?;
             if field.len() != len * width {
                 return Err(Corrupt(format!("replay field of {} values, expected {}", field.len(), len * width)));
@@ -131,8 +150,11 @@ impl Persist for Ring {
             fields.push(field);
         }
         let mut fields = fields.into_iter();
-        let mut take = || fields.next().expect("five fields");
+        let mut take = || fields.next().expect("every field read");
         (self.obs, self.actions, self.rewards, self.next_obs, self.dones) = (take(), take(), take(), take(), take());
+        if self.discounts.is_some() {
+            self.discounts = Some(take());
+        }
         (self.len, self.next) = (len, next);
         Ok(())
     }

@@ -14,7 +14,12 @@ pub struct UniformReplay {
 impl UniformReplay {
     /// An empty buffer of `capacity` transitions.
     pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
-        UniformReplay { ring: Ring::new(capacity, obs_dim, action_dim) }
+        Self::with_ring(Ring::new(capacity, obs_dim, action_dim, false))
+    }
+
+    /// A buffer on the empty storage `ring`.
+    pub fn with_ring(ring: Ring) -> Self {
+        UniformReplay { ring }
     }
 }
 

@@ -1,11 +1,13 @@
 //! Run specifications: the `RunSpec` schema, its canonical JSON, run ids, and
 //! loading from files.
 
+mod d4pg;
 pub mod reference;
 mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
+pub use d4pg::D4pgSpec;
 pub use run_spec::{
     Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,
 };

@@ -3,6 +3,7 @@
 //! Every field has the study's Pendulum-v0 value as its default, so a RunSpec
 //! file only states what differs. Unknown fields are rejected.
 
+use super::d4pg::D4pgSpec;
 use crate::envs::EnvId;
 use crate::program::ProgramSpec;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -20,11 +21,13 @@ pub enum Algorithm {
     Sac,
     /// Soft Actor-Critic learning its temperature toward `target_entropy`.
     SacAutotune,
+    /// Distributed Distributional DDPG (Barth-Maron et al. 2018).
+    D4pg,
 }
 
 impl Algorithm {
     /// Every valid id, as written in sweep files.
-    pub const NAMES: [&'static str; 4] = ["ddpg", "td3", "sac", "sac_autotune"];
+    pub const NAMES: [&'static str; 5] = ["ddpg", "td3", "sac", "sac_autotune", "d4pg"];
 }
 
 impl fmt::Display for Algorithm {
@@ -34,6 +37,7 @@ impl fmt::Display for Algorithm {
             Algorithm::Td3 => "td3",
             Algorithm::Sac => "sac",
             Algorithm::SacAutotune => "sac_autotune",
+            Algorithm::D4pg => "d4pg",
         })
     }
 }
@@ -64,7 +68,7 @@ impl fmt::Display for ReplayKind {
 
 /// A count (usize) that may be written as an integral float, as in the
 /// study's tables (`replay_max_size: 1e6`).
-fn count<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+pub(super) fn count<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
     struct Count;
     impl serde::de::Visitor<'_> for Count {
         type Value = usize;
@@ -263,6 +267,17 @@ pub struct RunSpec {
     /// value enters the run id. See [`RunSpec::critics`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub critics: Option<usize>,
+    /// DDPG, TD3, D4PG: weight λ of the saturation guard, a penalty
+    /// λ·1/N Σ ‖x‖² on the actor's pre-tanh outputs x added to its loss
+    /// (rlkit's `policy_pre_activation_weight`), so a saturated tanh, whose
+    /// gradient vanishes, is pulled back. 0 (the default, left out of the run
+    /// id) turns it off; the study's sweeps keep it off.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pre_activation_weight: f64,
+    /// D4PG: the value distribution's support, n-step returns, actors. Left
+    /// out of the run id at its defaults.
+    #[serde(skip_serializing_if = "D4pgSpec::is_default")]
+    pub d4pg: D4pgSpec,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
     /// A program run: the user's command trains in place of a built-in agent,
@@ -272,10 +287,28 @@ pub struct RunSpec {
 }
 
 impl RunSpec {
+    /// Steps summed into one stored transition: D4PG's `n_step`, else 1.
+    pub fn n_step(&self) -> usize {
+        if self.algorithm == Algorithm::D4pg {
+            self.d4pg.n_step
+        } else {
+            1
+        }
+    }
+
+    /// Environments stepped in lockstep: D4PG's `actors`, else 1.
+    pub fn actors(&self) -> usize {
+        if self.algorithm == Algorithm::D4pg {
+            self.d4pg.actors
+        } else {
+            1
+        }
+    }
+
     /// The size of the critic ensemble: `critics`, or the algorithm's own.
     pub fn critics(&self) -> usize {
         self.critics.unwrap_or(match self.algorithm {
-            Algorithm::Ddpg => 1,
+            Algorithm::Ddpg | Algorithm::D4pg => 1,
             Algorithm::Td3 | Algorithm::Sac | Algorithm::SacAutotune => 2,
         })
     }
@@ -283,6 +316,10 @@ impl RunSpec {
 
 fn is_true(b: &bool) -> bool {
     *b
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Periodic checkpoints of a run (see [`crate::checkpoint`]).
@@ -335,6 +372,8 @@ impl Default for RunSpec {
             target_noise_clip: 0.5,
             exploration_noise: 0.1,
             critics: None,
+            pre_activation_weight: 0.0,
+            d4pg: D4pgSpec::default(),
             checkpoint: CheckpointSpec::default(),
             program: None,
         }
@@ -417,6 +456,7 @@ impl RunSpec {
             ("critic_lr", self.critic_lr),
             ("alpha_lr", self.alpha_lr),
             ("weight_decay", self.weight_decay),
+            ("pre_activation_weight", self.pre_activation_weight),
         ] {
             need(
                 value.is_finite() && value >= 0.0,
@@ -474,6 +514,14 @@ impl RunSpec {
             format!("prioritized.beta_frames must be > 0 (got {})", pr.beta_frames),
         );
         need(pr.eps > 0.0, &["prioritized.eps"], format!("prioritized.eps must be > 0 (got {})", pr.eps));
+        need(
+            self.pre_activation_weight == 0.0 || !matches!(self.algorithm, Algorithm::Sac | Algorithm::SacAutotune),
+            &["pre_activation_weight", "algorithm"],
+            "pre_activation_weight guards deterministic actors (ddpg, td3, d4pg); SAC's actor is stochastic".into(),
+        );
+        if self.algorithm == Algorithm::D4pg && self.program.is_none() {
+            p.extend(self.d4pg.problems(self));
+        }
         p
     }
 }

@@ -516,7 +516,7 @@ impl Validator {
 }
 
 /// RunSpec fields that are themselves structs (may be written nested).
-const STRUCT_FIELDS: [&str; 5] = ["test", "epsilon", "ou", "prioritized", "checkpoint"];
+const STRUCT_FIELDS: [&str; 6] = ["test", "epsilon", "ou", "prioritized", "checkpoint", "d4pg"];
 
 /// Every settable leaf field of a RunSpec, as a dotted path.
 fn leaf_fields() -> Vec<String> {
@@ -535,6 +535,9 @@ fn leaf_fields() -> Vec<String> {
     out.push("target_entropy".into());
     out.push("critics".into());
     out.push("clip_exploration".into());
+    out.push("pre_activation_weight".into());
+    let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
+    out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));
     out.sort();
     out
 }

@@ -59,7 +59,7 @@ fn allocations(work: impl FnOnce()) -> usize {
 #[test]
 fn an_update_allocates_nothing() {
     assert_eq!(allocations(|| drop(std::hint::black_box(vec![0u8; 16]))), 1, "the counter sees an allocation");
-    for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
+    for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune, Algorithm::D4pg] {
         for replay_kind in [ReplayKind::Uniform, ReplayKind::Prioritized] {
             let spec = RunSpec {
                 algorithm,
@@ -78,7 +78,15 @@ fn an_update_allocates_nothing() {
                 let next_obs: [f32; 3] = std::array::from_fn(|_| data.random_range(-1.0..1.0));
                 let action = [data.random_range(-2.0f32..2.0)];
                 let done = data.random_bool(0.05);
-                buffer.push(Transition { obs: &obs, action: &action, reward: -1.0, next_obs: &next_obs, done });
+                let discount = 0.99f32.powi(data.random_range(1..=5));
+                buffer.push(Transition {
+                    obs: &obs,
+                    action: &action,
+                    reward: -1.0,
+                    next_obs: &next_obs,
+                    done,
+                    discount,
+                });
             }
             let (mut batch, mut update) = (Batch::default(), Update::default());
             let (mut replay_rng, mut update_rng) = (rng::seeded(2), rng::seeded(3));

@@ -86,3 +86,14 @@ fn td3_pendulum() {
     let spec = RunSpec { soft_target_tau: 0.005, ..study_pendulum(Algorithm::Td3) };
     learning_check("td3-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
 }
+
+/// D4PG on Pendulum-v0: better than −300 after 100 episodes, with its
+/// defaults (51 atoms, 5-step returns, one actor) on a support that spans
+/// Pendulum's returns ([−1500, 0]) and TD3's τ = 0.005 and lr 3·10⁻⁴.
+#[test]
+#[ignore = "long learning check: cargo xtask learn d4pg-pendulum"]
+fn d4pg_pendulum() {
+    let d4pg = rlsweep::spec::D4pgSpec { v_min: -1500.0, v_max: 0.0, ..Default::default() };
+    let spec = RunSpec { soft_target_tau: 0.005, d4pg, ..study_pendulum(Algorithm::D4pg) };
+    learning_check("d4pg-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
+}

@@ -14,6 +14,7 @@ fn push(buffer: &mut dyn ReplayBuffer, k: usize) {
         reward: x,
         next_obs: &[x + 1.0, x + 1.5],
         done: k % 2 == 0,
+        discount: 1.0 / (x + 2.0),
     });
 }
 
@@ -157,4 +158,48 @@ fn importance_weights_match_a_brute_force_computation() {
         push(&mut buffer, 5 + round);
     }
     assert_eq!(buffer.beta(), 1.0, "β reaches 1 after beta_frames steps and stays");
+}
+
+#[test]
+fn d4pg_buffers_keep_each_transitions_discount_through_wrap_around_and_checkpoints() {
+    use rlsweep::checkpoint::{self, StateWriter};
+    use rlsweep::replay;
+    use rlsweep::spec::{Algorithm, ReplayKind, RunSpec};
+    for kind in [ReplayKind::Uniform, ReplayKind::Prioritized] {
+        let d4pg = RunSpec {
+            algorithm: Algorithm::D4pg,
+            replay: kind,
+            batch_size: 5,
+            replay_min_size: 5,
+            replay_max_size: 7,
+            ..RunSpec::default()
+        };
+        let mut buffer = replay::make(&d4pg, 2, 1);
+        (0..12).for_each(|k| push(buffer.as_mut(), k));
+        let mut batch = Batch::default();
+        buffer.sample(64, &mut rng::seeded(3), &mut batch);
+        // Transition k has reward k and discount 1/(k + 2); only 5 … 11 are left.
+        for (r, g) in batch.rewards.iter().zip(&batch.discounts) {
+            assert!((5.0..12.0).contains(r), "{kind:?}: transition {r} was overwritten");
+            assert_eq!(*g, 1.0 / (r + 2.0), "{kind:?}: the discount stored with transition {r}");
+        }
+        assert_eq!(batch.discounts.len(), 64);
+        let mut saved = StateWriter::default();
+        buffer.save(&mut saved);
+        let mut restored = replay::make(&d4pg, 2, 1);
+        let bytes = checkpoint::encode(&checkpoint::Header { run_id: "x".into(), trajectory: 0, episode: 0 }, saved);
+        let (_, state) = checkpoint::decode(&bytes).unwrap();
+        let mut r = checkpoint::reader(state);
+        restored.restore(&mut r).unwrap();
+        r.finish().unwrap();
+        let mut again = Batch::default();
+        restored.sample(64, &mut rng::seeded(3), &mut again);
+        assert_eq!((&again.rewards, &again.discounts), (&batch.rewards, &batch.discounts), "{kind:?}");
+
+        // Other algorithms' buffers keep none: their targets use γ.
+        let mut one_step = replay::make(&RunSpec { algorithm: Algorithm::Ddpg, ..d4pg.clone() }, 2, 1);
+        (0..3).for_each(|k| push(one_step.as_mut(), k));
+        one_step.sample(4, &mut rng::seeded(3), &mut batch);
+        assert!(batch.discounts.is_empty());
+    }
 }

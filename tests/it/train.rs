@@ -69,6 +69,7 @@ fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
         (Algorithm::Td3, "critic_loss,actor_loss"),
         (Algorithm::Sac, "critic_loss,actor_loss,alpha,entropy"),
         (Algorithm::SacAutotune, "critic_loss,actor_loss,alpha,entropy"),
+        (Algorithm::D4pg, "critic_loss,actor_loss"),
     ];
     for (algorithm, extra) in columns {
         let spec = RunSpec { algorithm, ..tiny(7, ReplayKind::Prioritized) };
@@ -81,6 +82,30 @@ fn every_algorithm_is_bit_reproducible_and_writes_its_metrics() {
         let header = first.0.lines().next().unwrap();
         assert_eq!(header, format!("episode,steps,return,running_mean_100,{extra}"), "{algorithm}");
     }
+}
+
+/// D4PG's actors: a round of K episodes, actor 0 on the run's own
+/// generators (its first, random, episode is the one-actor run's), the
+/// others on theirs; the same bytes twice; n_step reaches the targets.
+#[test]
+fn d4pg_actors_step_in_rounds_on_their_own_generators() {
+    rlsweep::runtime::init();
+    let d4pg = |actors: usize, n_step: usize| RunSpec {
+        algorithm: Algorithm::D4pg,
+        d4pg: rlsweep::spec::D4pgSpec { actors, n_step, v_min: -1500.0, v_max: 0.0, ..Default::default() },
+        ..tiny(3, ReplayKind::Uniform)
+    };
+    let train = |spec: &RunSpec| rlsweep::train::train(spec, |_| {}).unwrap();
+    let (one, three) = (train(&d4pg(1, 5)), train(&d4pg(3, 5)));
+    assert_eq!(three, train(&d4pg(3, 5)), "the same bytes twice");
+    let numbers: Vec<usize> = three.episodes.iter().map(|e| e.episode).collect();
+    assert_eq!(numbers, [1, 2, 3, 4, 5, 6]);
+    assert_eq!(three.tests.iter().map(|t| t.episode).collect::<Vec<_>>(), [3, 6]);
+    assert_eq!(three.episodes[0].ret, one.episodes[0].ret, "actor 0 explores on the run's own streams");
+    assert_ne!(three.episodes[1].ret, three.episodes[0].ret, "actor 1 has streams of its own");
+    assert_ne!(three.episodes[2].ret, three.episodes[1].ret, "actor 2 has streams of its own");
+    let late = |r: &rlsweep::train::RunResult| r.episodes[3..].iter().map(|e| e.ret).collect::<Vec<_>>();
+    assert_ne!(late(&train(&d4pg(1, 1))), late(&one), "1- and 5-step targets learn differently");
 }
 
 #[test]
@@ -204,7 +229,7 @@ fn every_path_of_the_products_trains_the_same_bytes() {
     let paths = Kernel::all_available();
     let mut compared = 0;
     for env in [rlsweep::envs::EnvId::PendulumV0, rlsweep::envs::EnvId::MountainCarContinuousV0] {
-        for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune] {
+        for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune, Algorithm::D4pg] {
             for (replay, batch_size) in [(ReplayKind::Uniform, 30), (ReplayKind::Prioritized, 64)] {
                 let spec = RunSpec {
                     env,
@@ -243,5 +268,5 @@ fn every_path_of_the_products_trains_the_same_bytes() {
             }
         }
     }
-    assert_eq!(compared, 16 * (paths.len() - 1), "every vector path of this CPU against the scalar one");
+    assert_eq!(compared, 2 * 5 * 2 * (paths.len() - 1), "every vector path of this CPU against the scalar one");
 }

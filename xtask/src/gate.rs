@@ -16,19 +16,38 @@ pub const BASELINE: &str = "sweeps/baselines/gate.json";
 /// The configuration of the planted regression (its learning rates 3× too small).
 const SABOTAGED: &str = "algorithm=ddpg replay=uniform";
 
-/// The `overrides:` block that divides [`SABOTAGED`]'s learning rates (the
-/// gate's `params.actor_lr` and `params.critic_lr`) by 3.
+/// The gate sweep with an override that divides [`SABOTAGED`]'s learning
+/// rates (the gate's `params.actor_lr` and `params.critic_lr`) by 3: first in
+/// the file's own `overrides:` list (which must be a block list at the top
+/// level), or a new list at the end.
 fn sabotage(sweep: &str) -> Result<String> {
     let lr = |key: &str| -> Result<f64> {
         let line = sweep.lines().find(|l| l.trim_start().starts_with(&format!("{key}:")));
         let value = line.and_then(|l| l.split(':').nth(1)).map(|v| v.split('#').next().unwrap_or("").trim());
         value.and_then(|v| v.parse().ok()).with_context(|| format!("{SWEEP} sets no numeric `{key}` under params"))
     };
-    Ok(format!(
-        "overrides:\n  - match: {{algorithm: [ddpg], replay: [uniform]}}\n    set: {{actor_lr: {:e}, critic_lr: {:e}}}\n",
+    let item = format!(
+        "  - match: {{algorithm: [ddpg], replay: [uniform]}}\n    set: {{actor_lr: {:e}, critic_lr: {:e}}}\n",
         lr("actor_lr")? / 3.0,
         lr("critic_lr")? / 3.0
-    ))
+    );
+    let mut out = String::new();
+    let mut placed = false;
+    for line in sweep.split_inclusive('\n') {
+        out.push_str(line);
+        if line.trim_end() == "overrides:" {
+            out.push_str(&item);
+            placed = true;
+        } else if line.starts_with("overrides:") {
+            bail!("{SWEEP}'s `overrides:` must be a block list (one `- match:` item per entry) for the planted regression");
+        }
+    }
+    if !placed {
+        out.push_str(if out.ends_with('\n') || out.is_empty() { "" } else { "\n" });
+        out.push_str("overrides:\n");
+        out.push_str(&item);
+    }
+    Ok(out)
 }
 
 /// Runs `rlsweep ARGS` in `root`; its exit status.
@@ -121,11 +140,8 @@ fn partial_regression(root: &Path, gate: &Path) -> Result<()> {
     std::fs::create_dir_all(&runs)?;
     copy_tree(&gate.join("runs"), &runs)?;
     let text = std::fs::read_to_string(root.join(SWEEP)).with_context(|| format!("cannot read {SWEEP}"))?;
-    if text.lines().any(|l| l.starts_with("overrides:")) {
-        bail!("{SWEEP} has its own `overrides:`; the planted regression appends one and needs it absent");
-    }
     let sweep = root.join("target/ci-gate-partial.yaml");
-    std::fs::write(&sweep, format!("{text}{}", sabotage(&text)?))?;
+    std::fs::write(&sweep, sabotage(&text)?)?;
     let sweep = sweep.to_string_lossy().into_owned();
     if !rlsweep(root, &["sweep", &sweep, "--out", &out])?.success() {
         bail!("the planted partial regression's sweep failed");
@@ -178,4 +194,24 @@ pub fn verdicts(check_json: &Path) -> Result<Vec<Verdict>> {
 /// Verdict per configuration of a check.json.
 fn verdicts_of(check_json: &Path) -> Result<std::collections::BTreeMap<String, String>> {
     Ok(verdicts(check_json)?.into_iter().map(|(config, verdict, _)| (config, verdict)).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PARAMS: &str = "name: gate\nparams:\n  actor_lr: 3e-3\n  critic_lr: 6e-3\n";
+
+    #[test]
+    fn the_sabotage_is_the_first_override_or_a_new_list() {
+        let item = "  - match: {algorithm: [ddpg], replay: [uniform]}\n    set: {actor_lr: 1e-3, critic_lr: 2e-3}\n";
+        assert_eq!(sabotage(PARAMS).unwrap(), format!("{PARAMS}overrides:\n{item}"));
+        let own = "overrides:\n  - match: {algorithm: [d4pg]}\n    set: {d4pg: {atoms: 21}}\nreport: {}\n";
+        let got = sabotage(&format!("{PARAMS}{own}")).unwrap();
+        assert_eq!(
+            got,
+            format!("{PARAMS}overrides:\n{item}  - match: {{algorithm: [d4pg]}}\n    set: {{d4pg: {{atoms: 21}}}}\nreport: {{}}\n")
+        );
+        assert!(sabotage(&format!("{PARAMS}overrides: []\n")).is_err(), "an inline list is refused");
+    }
 }

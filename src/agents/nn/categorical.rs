@@ -12,6 +12,7 @@
 //! ends). The critic minimises the cross-entropy −Σ_k m_k log p_k to the
 //! projected target m; the actor maximises Q.
 
+use super::losses::PolicyObjective;
 use crate::math;
 
 /// The fixed support z_0 … z_{atoms−1} of the value distribution.
@@ -144,6 +145,29 @@ pub fn mean_value_objective(
         grad.extend(row.iter().enumerate().map(|(k, p)| -p * (support.atom(k) - qi) / n as f32));
     }
     -q.iter().map(|&v| f64::from(v)).sum::<f64>() / n as f64
+}
+
+/// The actor's objective through a distributional critic
+/// ([`mean_value_objective`]), with its scratch.
+#[derive(Debug)]
+pub struct MeanValue {
+    /// The critic's support.
+    pub support: Support,
+    probs: Vec<f32>,
+    q: Vec<f32>,
+}
+
+impl MeanValue {
+    /// The objective for a critic on `support`.
+    pub fn new(support: Support) -> Self {
+        MeanValue { support, probs: Vec::new(), q: Vec::new() }
+    }
+}
+
+impl PolicyObjective for MeanValue {
+    fn objective(&mut self, logits: &[f32], _rows: usize, grad: &mut Vec<f32>) -> f64 {
+        mean_value_objective(&self.support, logits, &mut self.probs, &mut self.q, grad)
+    }
 }
 
 #[cfg(test)]

@@ -118,7 +118,8 @@ impl PolicyObjective for NegativeMeanQ {
 }
 
 /// The deterministic policy step of DDPG and TD3 on `rows` observations `s`:
-/// J = −1/N Σ Q_1(s, μ(s)) ([`NegativeMeanQ`]); see [`policy_step`].
+/// J = −1/N Σ Q_1(s, μ(s)) ([`NegativeMeanQ`]), plus the saturation guard
+/// of weight `guard`; see [`policy_step`].
 #[allow(clippy::too_many_arguments)]
 pub fn deterministic_policy_step(
     actor: &Mlp,
@@ -126,19 +127,23 @@ pub fn deterministic_policy_step(
     s: &[f32],
     rows: usize,
     action: &ActionScale,
+    guard: f32,
     work: &mut PolicyWork,
     grads: &mut [f32],
 ) -> f64 {
-    policy_step(actor, critic, s, rows, action, &mut NegativeMeanQ, work, grads)
+    policy_step(actor, critic, s, rows, action, &mut NegativeMeanQ, guard, work, grads)
 }
 
 /// A deterministic actor's step on `rows` observations `s`: J of the first
 /// critic's outputs at (s, μ(s)) ([`PolicyObjective`]), μ(s) =
-/// tanh(x)·action_scale + action_bias for the actor's output x. Writes ∇J
-/// for the actor's parameters into `grads` and returns J, by the chain rule
-/// written out: ∂J/∂(outputs) from the objective, ∂J/∂μ from the critic
-/// ([`Critic::first_action_grad`]), then ∂J/∂x = ∂J/∂μ · action_scale ·
-/// (1 − tanh² x) and [`Mlp::backward`]. Unit tests compare it with autograd.
+/// tanh(x)·action_scale + action_bias for the actor's output x, plus the
+/// saturation guard λ·1/N Σ_i ‖x_i‖² on the pre-tanh outputs (λ = `guard`;
+/// rlkit's `policy_pre_activation_weight`: where tanh saturates its gradient
+/// vanishes, this one does not). Writes ∇J for the actor's parameters into
+/// `grads` and returns J, by the chain rule written out: ∂J/∂(outputs) from
+/// the objective, ∂J/∂μ from the critic ([`Critic::first_action_grad`]),
+/// then ∂J/∂x = ∂J/∂μ · action_scale · (1 − tanh² x) + 2λx/N and
+/// [`Mlp::backward`]. Unit tests compare it with autograd.
 #[allow(clippy::too_many_arguments)]
 pub fn policy_step(
     actor: &Mlp,
@@ -147,6 +152,7 @@ pub fn policy_step(
     rows: usize,
     action: &ActionScale,
     objective: &mut dyn PolicyObjective,
+    guard: f32,
     work: &mut PolicyWork,
     grads: &mut [f32],
 ) -> f64 {
@@ -158,7 +164,7 @@ pub fn policy_step(
     work.mu.clear();
     work.mu.extend(work.t.iter().enumerate().map(|(i, t)| t * action.action_scale[i % k] + action.action_bias[i % k]));
     critic.first_q(s, &work.mu, rows, &mut work.critic);
-    let loss = objective.objective(work.critic.output(), rows, &mut work.grad_q);
+    let mut loss = objective.objective(work.critic.output(), rows, &mut work.grad_q);
     critic.first_action_grad(&mut work.critic, &work.grad_q, &mut work.grad_mu);
     work.grad_x.clear();
     work.grad_x.extend(
@@ -168,6 +174,13 @@ pub fn policy_step(
             .enumerate()
             .map(|(i, (d, t))| (d * action.action_scale[i % k]) * (1.0 - t * t)),
     );
+    if guard != 0.0 {
+        let x = work.actor.output();
+        let squares: f64 = x.iter().map(|&x| f64::from(x) * f64::from(x)).sum();
+        loss += f64::from(guard) * squares / rows as f64;
+        let per_row = 2.0 * guard / rows as f32;
+        work.grad_x.iter_mut().zip(x).for_each(|(g, &x)| *g += per_row * x);
+    }
     actor.backward(&mut work.actor, rows, &work.grad_x, grads);
     loss
 }

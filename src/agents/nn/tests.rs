@@ -188,18 +188,21 @@ fn written_out_deterministic_policy_gradients_are_autograds() {
     let ts = matrix(&s, 7);
     let action = ActionScale { action_scale: vec![2.0], action_bias: vec![0.5] };
     let actor = mlp(3, &[16, 8], 1, 1, 9);
-    // DDPG's one critic, TD3's Q1 of two.
-    for members in [1, 2] {
+    // DDPG's one critic, TD3's Q1 of two; without and with the saturation guard.
+    for (members, guard) in [(1, 0.0), (2, 0.0), (1, 0.3), (2, 1e-3)] {
         let critic = Critic::new(3, 1, &[16, 8], members, 0.5, &mut rng);
         let torch_actor = TorchMlp::of(&actor, true);
-        let mu = torch_actor.forward(&ts, 0).tanh() * row(&action.action_scale) + row(&action.action_bias);
-        let loss = -TorchCritic::of(&critic, false).q(&ts, &mu, 0).mean(None);
+        let x = torch_actor.forward(&ts, 0);
+        let mu = x.tanh() * row(&action.action_scale) + row(&action.action_bias);
+        let penalty = x.square().sum_dim_intlist(1, false, Kind::Float).mean(None) * f64::from(guard);
+        let loss = -TorchCritic::of(&critic, false).q(&ts, &mu, 0).mean(None) + penalty;
         loss.backward();
         let mut grads = vec![0.0; actor.params().len()];
-        let got =
-            losses::deterministic_policy_step(&actor, &critic, &s, 7, &action, &mut PolicyWork::default(), &mut grads);
-        assert!((got - loss.double_value(&[])).abs() < 1e-6, "J with {members} critics");
-        assert_grads_close(&grads, &torch_actor.grads(), &format!("−mean Q1(s, μ(s)), {members} critics"));
+        let mut work = PolicyWork::default();
+        let got = losses::deterministic_policy_step(&actor, &critic, &s, 7, &action, guard, &mut work, &mut grads);
+        let what = format!("−mean Q1(s, μ(s)) + {guard}·mean ‖x‖², {members} critics");
+        assert!((got - loss.double_value(&[])).abs() < 1e-6, "J: {what}");
+        assert_grads_close(&grads, &torch_actor.grads(), &what);
         let mut squashed = Vec::new();
         action.squash(&forward(&actor, &s, 7), &mut squashed);
         assert_close(&squashed, &to_vec(&mu), 1e-6, "μ(s)");

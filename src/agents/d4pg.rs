@@ -1,0 +1,266 @@
+//! D4PG — Barth-Maron et al. 2018, "Distributed Distributional Deterministic
+//! Policy Gradients", Algorithm 1 (the learner).
+//!
+//! Actor π_θ and a distributional critic Z_w: `atoms` logits over the fixed
+//! support z_k = v_min + kΔz ([`Support`]), p_k = softmax, Q = Σ_k p_k z_k.
+//! Target copies θ', w'. Per update, on a minibatch of M N-step transitions
+//! (x_t, a_t, r_{t:t+N−1} = Σ_{i<N} γ^i r_{t+i}, x_{t+N}, d, γ^N) from replay:
+//!
+//!   Y_t = Φ(r_{t:t+N−1} + γ^N (1 − d) Z_w'(x_{t+N}, π_θ'(x_{t+N})))       (target distribution, projected)
+//!   δ_w = 1/M Σ_t w_t ∇_w (−Σ_k Y_tk log p_k(x_t, a_t))                   (critic: cross-entropy d(Y, Z))
+//!   δ_θ = 1/M Σ_t ∇_θ π_θ(x_t) E[∇_a Z_w(x_t, a)]|_{a=π_θ(x_t)}           (actor: through the mean Q)
+//!   w ← w − β δ_w,  θ ← θ + α δ_θ                                         (Adam, both)
+//!   θ' ← τθ + (1 − τ)θ',  w' ← τw + (1 − τ)w'                             (soft_update)
+//!   p_t ← d(Y_t, Z_w(x_t, a_t))                                           (priorities: each transition's loss)
+//!
+//! The paper copies the targets every t_target steps; here they move by
+//! Polyak averaging at τ, as DDPG's (t_target = 1/τ on average). N-step
+//! transitions are assembled by the replay side ([`crate::replay::NStep`]:
+//! windows cut by a terminal state end there, those cut by a time limit
+//! bootstrap with γ^m of their own length m); the K actors are K
+//! environments the training loop steps in lockstep, each exploring with
+//! clip(π(x) + σ·N(0, 1)·scale, bounds) from its own generator (σ =
+//! `exploration_noise`, TD3's). The gradients are written out
+//! ([`CrossEntropy`], [`MeanValue`], [`Critic::backward`]); the `nn` tests
+//! compare them with autograd.
+//!
+//! [`Critic::backward`]: super::nn::Critic::backward
+
+use super::actor_critic::{ActorCritic, Shape};
+use super::nn::categorical::{softmax, CrossEntropy, MeanValue, Support};
+use super::nn::losses::PolicyWork;
+use super::nn::Pass;
+use super::noise::Gaussian;
+use super::{ActionBounds, Agent, Update};
+use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::replay::Batch;
+use crate::rng::Rng;
+use crate::spec::RunSpec;
+
+/// A D4PG learner (its actors are the training loop's environments).
+pub struct D4pg {
+    pub(super) nets: ActorCritic,
+    bounds: ActionBounds,
+    tau: f64,
+    exploration: Gaussian,
+    clip_exploration: bool,
+    /// The actor's objective, holding the support.
+    objective: MeanValue,
+    work: Work,
+}
+
+/// The buffers of an update, reused from update to update.
+#[derive(Default)]
+struct Work {
+    target: Pass,
+    next_actions: Vec<f32>,
+    next_probs: Vec<f32>,
+    /// γ^N (1 − d) per transition.
+    discounts: Vec<f32>,
+    /// Y, the projected target distributions (M × atoms).
+    y: Vec<f32>,
+    critic: Pass,
+    loss: CrossEntropy,
+    policy: PolicyWork,
+}
+
+impl D4pg {
+    /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
+    pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
+        let d = &spec.d4pg;
+        D4pg {
+            nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::distributional(spec), init_rng),
+            bounds,
+            tau: spec.soft_target_tau,
+            exploration: Gaussian::new(spec.exploration_noise),
+            clip_exploration: spec.clip_exploration,
+            objective: MeanValue::new(Support::new(d.v_min as f32, d.v_max as f32, d.atoms)),
+            work: Work::default(),
+        }
+    }
+
+    fn support(&self) -> &Support {
+        &self.objective.support
+    }
+
+    /// Y = Φ(r + γ^N (1 − d) Z'(x', π'(x'))) into the work's `y`.
+    fn target(&mut self, batch: &Batch) {
+        let (s2, n, atoms) = (&batch.next_obs, batch.len(), self.support().atoms);
+        let w = &mut self.work;
+        self.nets.target_actions(s2, n, &mut w.target, &mut w.next_actions);
+        self.nets.critic.target().q(s2, &w.next_actions, n, &mut w.target);
+        softmax(w.target.output(), atoms, &mut w.next_probs);
+        w.discounts.clear();
+        w.discounts.extend(batch.discounts.iter().zip(&batch.dones).map(|(g, d)| g * (1.0 - d)));
+        self.objective.support.project(&batch.rewards, &w.discounts, &w.next_probs, &mut w.y);
+    }
+}
+
+/// Networks and targets and both optimisers (the exploration noise has no state).
+impl Persist for D4pg {
+    fn save(&self, w: &mut StateWriter) {
+        self.nets.save(w);
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        self.nets.restore(r)
+    }
+}
+
+impl Agent for D4pg {
+    fn metric_names(&self) -> &'static [&'static str] {
+        &["critic_loss", "actor_loss"]
+    }
+
+    fn act(&self, obs: &[f32]) -> Vec<f32> {
+        self.nets.act(obs)
+    }
+
+    fn start_episode(&mut self) {}
+
+    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
+        self.exploration.explore(&self.act(obs), &self.bounds, self.clip_exploration, rng)
+    }
+
+    fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
+        let (s, n, atoms) = (&batch.obs, batch.len(), self.support().atoms);
+        self.target(batch);
+
+        // Critic: minimise 1/M Σ w_t H(Y_t, Z(x_t, a_t)), its gradient written out (CrossEntropy).
+        let (critic, w) = (&mut self.nets.critic, &mut self.work);
+        critic.online.q(s, &batch.actions, n, &mut w.critic);
+        w.loss.compute(w.critic.output(), &w.y, &batch.weights, atoms);
+        critic.online.backward(&mut w.critic, &w.loss.grad, &mut critic.grad);
+        critic.step();
+
+        // Actor: minimise −1/M Σ Q(x_t, π(x_t)), Q the critic's mean (MeanValue).
+        let actor_loss = self.nets.policy_step(s, n, &mut self.objective, &mut w.policy);
+
+        // soft_update: θ' ← τθ + (1 − τ)θ', w' ← τw + (1 − τ)w'
+        self.nets.soft_update(self.tau);
+
+        out.metrics.clear();
+        out.metrics.extend([Some(w.loss.loss), Some(actor_loss)]);
+        out.td_errors.clear();
+        out.td_errors.extend_from_slice(&w.loss.per_row);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agents::testing::{critic_layers, fixed_batch, forward, layers, row, Layers};
+    use crate::rng;
+    use crate::spec::D4pgSpec;
+
+    fn agent(spec: &RunSpec, seed: u64) -> D4pg {
+        D4pg::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(seed))
+    }
+
+    /// A support the batch's targets leave at both ends: rewards −3.5 … −0.25.
+    fn spec(lr: f64) -> RunSpec {
+        let d4pg = D4pgSpec { atoms: 7, v_min: -3.0, v_max: 0.5, ..D4pgSpec::default() };
+        RunSpec {
+            algorithm: crate::spec::Algorithm::D4pg,
+            hidden: vec![5, 4],
+            actor_lr: lr,
+            critic_lr: lr,
+            d4pg,
+            ..RunSpec::default()
+        }
+    }
+
+    fn softmax64(x: &[f64]) -> Vec<f64> {
+        let max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let e: Vec<f64> = x.iter().map(|v| (v - max).exp()).collect();
+        let sum: f64 = e.iter().sum();
+        e.iter().map(|v| v / sum).collect()
+    }
+
+    /// The paper's projection (Bellemare et al. 2017, eq. 7), in f64:
+    /// (ΦTZ)_i = Σ_j [1 − |clip(r + γ z_j) − z_i| / Δz]₀¹ p_j.
+    fn projected(z: &[f64], r: f64, gamma: f64, p: &[f64]) -> Vec<f64> {
+        let (lo, hi, dz) = (z[0], z[z.len() - 1], z[1] - z[0]);
+        z.iter()
+            .map(|zi| {
+                let mass = |(zj, pj): (&f64, &f64)| {
+                    (1.0 - ((r + gamma * zj).clamp(lo, hi) - zi).abs() / dz).clamp(0.0, 1.0) * pj
+                };
+                z.iter().zip(p).map(mass).sum()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn losses_and_priorities_match_the_equations() {
+        // lr 0: the update computes everything but moves nothing, so the
+        // networks read afterwards are the ones the losses were computed with.
+        let mut agent = agent(&spec(0.0), 1);
+        let mut batch = fixed_batch();
+        // γ^N of 5-, 2- and 3-step transitions (γ = 0.9): the stored discounts, not spec.discount, bootstrap.
+        batch.discounts = vec![0.9f32.powi(5), 0.81, 0.729];
+        let mut update = Update::default();
+        agent.update(&batch, &mut rng::seeded(0), &mut update);
+
+        let (actor, critic) = (layers(&agent.nets.actor.online), critic_layers(&agent.nets.critic.online, 0));
+        let (actor_t, critic_t) = (layers(agent.nets.actor.target()), critic_layers(agent.nets.critic.target(), 0));
+        let z: Vec<f64> = (0..7).map(|k| -3.0 + k as f64 * 3.5 / 6.0).collect();
+        let mu = |net: &Layers, s: &[f64]| 2.0 * forward(net, s)[0].tanh();
+        let logits = |net: &Layers, s: &[f64], a: f64| forward(net, &[s[0], s[1], s[2], a]);
+        let (mut critic_loss, mut actor_loss) = (0.0, 0.0);
+        for i in 0..3 {
+            let (s, s2) = (row(&batch.obs, 3, i), row(&batch.next_obs, 3, i));
+            let p_next = softmax64(&logits(&critic_t, &s2, mu(&actor_t, &s2)));
+            let gamma = f64::from(batch.discounts[i]) * (1.0 - f64::from(batch.dones[i]));
+            let y = projected(&z, f64::from(batch.rewards[i]), gamma, &p_next);
+            assert!((y.iter().sum::<f64>() - 1.0).abs() < 1e-12, "Y conserves mass");
+            let p = softmax64(&logits(&critic, &s, f64::from(batch.actions[i])));
+            let h: f64 = -y.iter().zip(&p).map(|(y, p)| y * p.ln()).sum::<f64>();
+            assert!(
+                (f64::from(update.td_errors[i]) - h).abs() < 1e-5,
+                "priority[{i}]: {} vs H {h}",
+                update.td_errors[i]
+            );
+            critic_loss += f64::from(batch.weights[i]) * h / 3.0;
+            let p_mu = softmax64(&logits(&critic, &s, mu(&actor, &s)));
+            actor_loss -= p_mu.iter().zip(&z).map(|(p, z)| p * z).sum::<f64>() / 3.0;
+        }
+        let (got_critic, got_actor) = (update.metrics[0].unwrap(), update.metrics[1].unwrap());
+        assert!((got_critic - critic_loss).abs() < 1e-5, "critic loss {got_critic} vs {critic_loss}");
+        assert!((got_actor - actor_loss).abs() < 1e-5, "actor loss {got_actor} vs {actor_loss}");
+    }
+
+    #[test]
+    fn the_critic_learns_its_projected_target() {
+        // Repeated updates on one batch: the critic's distribution approaches
+        // the projected target, so the cross-entropy falls toward the target's entropy.
+        let mut agent = agent(&RunSpec { hidden: vec![16, 16], actor_lr: 0.0, ..spec(1e-2) }, 2);
+        let mut batch = fixed_batch();
+        batch.discounts = vec![0.99; 3];
+        let mut update = Update::default();
+        agent.update(&batch, &mut rng::seeded(0), &mut update);
+        let first = update.metrics[0].unwrap();
+        for _ in 0..300 {
+            agent.update(&batch, &mut rng::seeded(0), &mut update);
+        }
+        let entropy: f64 = (0..3)
+            .map(|i| {
+                let y = &agent.work.y[i * 7..(i + 1) * 7];
+                let h: f64 = y.iter().filter(|&&m| m > 0.0).map(|&m| -f64::from(m) * f64::from(m).ln()).sum();
+                f64::from(batch.weights[i]) * h / 3.0
+            })
+            .sum();
+        let last = update.metrics[0].unwrap();
+        assert!(last - entropy < 0.05 * (first - entropy), "cross-entropy {first} → {last}, floor {entropy}");
+    }
+
+    #[test]
+    fn the_critic_has_one_member_of_atoms_outputs_and_small_initial_logits() {
+        let agent = agent(&spec(1e-3), 3);
+        assert_eq!(agent.nets.critic.online.members(), 1);
+        let critic = critic_layers(&agent.nets.critic.online, 0);
+        assert_eq!(critic.last().unwrap().1.len(), 7, "one logit per atom");
+        assert!(critic.last().unwrap().0.iter().flatten().all(|w| w.abs() <= 3e-3), "DDPG's last-layer init");
+        assert_eq!(critic, critic_layers(agent.nets.critic.target(), 0), "w' = w at the start");
+    }
+}

@@ -1,18 +1,24 @@
-# The regression gate of `cargo xtask test`: all four algorithms × both replay
+# The regression gate of `cargo xtask test`: all five algorithms × both replay
 # buffers on short Pendulum-v0 runs, with raised learning rates so that they
 # learn within 8,000 steps (from ≈ −1300 at the first test phase to ≈ −150),
 # and enough seeds that the check sees a drop of 15% of that: with 40 seeds
-# the minimum detectable drop (α 0.01, power 0.9) is 1–12% of each
-# configuration's learning span (TD3 with uniform replay, the slowest learner
-# here, whose seeds that never swing up make it the widest; at 24 seeds it
-# was 19%). Shorter runs leave more seeds mid-swing-up and cost power.
-# ≈ 4 minutes on 2 cores.
+# the minimum detectable drop (α 0.01, power 0.9) is a few percent of each
+# configuration's learning span, at most 12% (TD3 with uniform replay, the
+# slowest learner here, whose seeds that never swing up make it the widest; at
+# 24 seeds it was 19%). Shorter runs leave more seeds mid-swing-up and cost power.
+#
+# D4PG's rows use a support that spans Pendulum's returns, 21 atoms (a third of
+# the cost of the paper's 51 here) and 1-step returns: in 40 episodes, 2-, 3-
+# and 5-step returns leave a quarter to a half of the seeds still at ≈ −1200
+# (final returns' σ 270–470 over 8 seeds, against 15 for 1-step), which would
+# cost the check its power. The n-step path has its own tests.
+# ≈ 4 minutes on 2 cores (3 min 42 s on an Ice Lake Xeon at 2.6 GHz).
 name: gate
-description: Regression gate — DDPG, TD3, SAC, SAC-autotune × uniform, prioritized replay, 40 seeds of 40 Pendulum-v0 episodes
+description: Regression gate — DDPG, TD3, SAC, SAC-autotune, D4PG × uniform, prioritized replay, 40 seeds of 40 Pendulum-v0 episodes
 env: Pendulum-v0
 seeds: 40
 grid:
-  algorithm: [ddpg, td3, sac, sac_autotune]
+  algorithm: [ddpg, td3, sac, sac_autotune, d4pg]
   replay: [uniform, prioritized]
 params:
   episodes: 40
@@ -28,3 +34,6 @@ params:
   test: {every_n_episode: 4, n_tests: 10}
 report:
   final_return: {last_tests: 3}
+overrides:
+  - match: {algorithm: [d4pg]}
+    set: {actor_lr: 1e-3, d4pg: {v_min: -1500, v_max: 0, atoms: 21, n_step: 1}}

@@ -159,7 +159,8 @@ fn update_rates(spec: &RunSpec) -> (f64, f64) {
     )
 }
 
-const ALGORITHMS: [Algorithm; 4] = [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune];
+const ALGORITHMS: [Algorithm; 5] =
+    [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune, Algorithm::D4pg];
 
 /// Gradient updates per second, hidden 256×256, for each algorithm and batch
 /// size, on rlsweep's products and on MKL's side by side (the same update code,
@@ -301,8 +302,8 @@ fn shipped_sweep(name: &str) -> (rlsweep::spec::sweep::Sweep, String) {
     (rlsweep::spec::sweep::parse_sweep(&source, &path).unwrap(), source)
 }
 
-/// Runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 on DDPG's
-/// settings), each alone on its thread — full length at its batch of 30, and
+/// Runs of `sweeps/pendulum.yaml` (seed 0, uniform replay; TD3 and D4PG on
+/// DDPG's settings, D4PG with its defaults), each alone on its thread — full length at its batch of 30, and
 /// the first 30 episodes at batch 256 — : the update rate inside the run (its
 /// updates over the time spent sampling and updating, as the run measures it
 /// for times.csv) against `update_rate` of the same spec just before and after.
@@ -313,7 +314,7 @@ fn run_throughput() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for (algorithm, batch_size) in ALGORITHMS.into_iter().flat_map(|a| [(a, 30), (a, 256)]) {
-        let like = if algorithm == Algorithm::Td3 { Algorithm::Ddpg } else { algorithm };
+        let like = if matches!(algorithm, Algorithm::Td3 | Algorithm::D4pg) { Algorithm::Ddpg } else { algorithm };
         let planned = sweep
             .runs
             .iter()

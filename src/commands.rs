@@ -339,8 +339,8 @@ pub fn write_baseline(dir: &Path, path: &Path, options: &crate::check::Options, 
 
 /// `rlsweep verify DIR [--sample K|all] [--seed S]`: re-runs a sample of the
 /// folder's complete runs; differing (or corrupt) runs are errors (exit 1).
-pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64) -> Result<(), Error> {
-    let v = crate::verify::verify(dir, sample, seed)?;
+pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64, episodes: Option<usize>) -> Result<(), Error> {
+    let v = crate::verify::verify(dir, sample, seed, episodes)?;
     for (run, outcome) in &v.runs {
         println!("{}", crate::verify::describe(run, outcome));
     }

@@ -146,6 +146,9 @@ enum Command {
         /// Seed of the generator that picks the sample
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Re-run only each run's first N episodes and compare those rows (program runs: whole)
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        episodes: Option<u64>,
     },
     /// Done / running / failed / to-do runs of a sweep folder
     Status {
@@ -238,7 +241,9 @@ fn dispatch(command: Command) -> Result<(), Error> {
                 None => commands::check(&dir, &baseline.unwrap_or_default(), &options)?,
             }
         }
-        Command::Verify { dir, sample, seed } => commands::verify(&dir, sample, seed)?,
+        Command::Verify { dir, sample, seed, episodes } => {
+            commands::verify(&dir, sample, seed, episodes.map(|n| n as usize))?
+        }
     }
     Ok(())
 }

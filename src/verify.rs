@@ -1,12 +1,16 @@
 //! `rlsweep verify DIR`: re-runs a seeded sample of a sweep folder's complete
 //! runs into a temporary folder and compares their CSVs' SHA-256 with the
 //! stored run.json — the user's proof that a report reproduces on their machine.
+//! With `--episodes N` each chosen run is re-run for its first N episodes only
+//! and compared with the first rows of its CSVs: a run's first N episodes do
+//! not depend on its length, so this checks the same trajectory at a fraction
+//! of the cost (program runs are always re-run whole).
 //! Runs of this binary's numerics version give the same bytes on any CPU; a
 //! run of another numerics version cannot be compared byte for byte.
 
 use crate::provenance::{self, Cpu};
-use crate::spec::short_id;
 use crate::spec::sweep::PlannedRun;
+use crate::spec::{short_id, RunSpec};
 use crate::store::{self, EpisodeEnd, RunInfo, RunState, Times};
 use crate::{rng, train, Error};
 use rayon::prelude::*;
@@ -71,8 +75,9 @@ pub fn choose(complete: &[PlannedRun], sample: Sample, seed: u64) -> Vec<Planned
     picked.into_iter().map(|i| complete[i].clone()).collect()
 }
 
-/// Re-runs the chosen runs of `dir` (in parallel, on rayon's pool) and compares them.
-pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Error> {
+/// Re-runs the chosen runs of `dir` (in parallel, on rayon's pool) and
+/// compares them: whole, or their first `episodes` episodes.
+pub fn verify(dir: &Path, sample: Sample, seed: u64, episodes: Option<usize>) -> Result<Verification, Error> {
     let sweep = store::read_plan(dir)?;
     let mut complete = Vec::new();
     let mut infos = std::collections::HashMap::new();
@@ -94,7 +99,7 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
         .map_err(|source| Error::Io { path: std::env::temp_dir(), source })?;
     eprintln!("rlsweep: re-running {} of {} complete runs into {}", chosen.len(), complete.len(), tmp.path().display());
     let outcomes: Vec<Result<Outcome, Error>> =
-        chosen.par_iter().map(|run| rerun(dir, tmp.path(), run, &infos[&run.id])).collect();
+        chosen.par_iter().map(|run| rerun(dir, tmp.path(), run, &infos[&run.id], episodes)).collect();
     let mut runs = Vec::new();
     for (run, outcome) in chosen.into_iter().zip(outcomes) {
         runs.push((run, outcome?));
@@ -102,19 +107,41 @@ pub fn verify(dir: &Path, sample: Sample, seed: u64) -> Result<Verification, Err
     Ok(Verification { runs, corrupt })
 }
 
-fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun, stored_info: &RunInfo) -> Result<Outcome, Error> {
+/// The spec of the first `episodes` (at least one round of actors) of
+/// `spec`'s run; `spec` itself for a program run or when it is no longer.
+pub fn prefix(spec: &RunSpec, episodes: usize) -> RunSpec {
+    let k = spec.actors().max(1);
+    let n = (episodes - episodes % k).max(k);
+    if spec.program.is_some() || n >= spec.episodes {
+        return spec.clone();
+    }
+    RunSpec { episodes: n, ..spec.clone() }
+}
+
+fn rerun(
+    dir: &Path,
+    tmp: &Path,
+    run: &PlannedRun,
+    stored_info: &RunInfo,
+    episodes: Option<usize>,
+) -> Result<Outcome, Error> {
+    let spec = episodes.map_or_else(|| run.spec.clone(), |n| prefix(&run.spec, n));
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
-    let result = train::train(&run.spec, |p| episode_ends.push(EpisodeEnd::now(&p)))?;
+    let result = train::train(&spec, |p| episode_ends.push(EpisodeEnd::now(&p)))?;
     let times = Times { started, finished: SystemTime::now(), episode_ends };
-    let new_dir = store::write_run(tmp, &run.spec, &result, times, store::Existing::Replace)?;
+    let new_dir = store::write_run(tmp, &spec, &result, times, store::Existing::Replace)?;
     let stored_dir = store::run_dir(dir, &run.id);
     for file in [store::EPISODES_CSV, store::TESTS_CSV] {
         let read = |d: &Path| {
             let path = d.join(file);
             std::fs::read_to_string(&path).map_err(|source| Error::ReadInput { path, source })
         };
-        let (stored, rerun) = (read(&stored_dir)?, read(&new_dir)?);
+        let (mut stored, rerun) = (read(&stored_dir)?, read(&new_dir)?);
+        if spec.episodes < run.spec.episodes {
+            // The stored rows of the re-run's episodes (and test phases) only.
+            stored = stored.split_inclusive('\n').take(rerun.lines().count()).collect();
+        }
         if stored != rerun {
             let (line, stored, rerun) = first_difference(&stored, &rerun);
             eprintln!("rlsweep: re-ran {}: {file} differs", short_id(&run.id));
@@ -125,7 +152,12 @@ fn rerun(dir: &Path, tmp: &Path, run: &PlannedRun, stored_info: &RunInfo) -> Res
             return Ok(Outcome::Differs { file, line, stored, rerun });
         }
     }
-    eprintln!("rlsweep: re-ran {}: same bytes", short_id(&run.id));
+    let part = if spec.episodes < run.spec.episodes {
+        format!(" (its first {} of {} episodes)", spec.episodes, run.spec.episodes)
+    } else {
+        String::new()
+    };
+    eprintln!("rlsweep: re-ran {}{part}: same bytes", short_id(&run.id));
     Ok(Outcome::Reproduced)
 }
 
@@ -196,5 +228,20 @@ mod tests {
         assert_eq!(choose(&sweep.runs, Sample::All, 0).len(), 10);
         assert_eq!(choose(&sweep.runs, Sample::Count(50), 0).len(), 10);
         assert!("0".parse::<Sample>().is_err() && "all".parse::<Sample>() == Ok(Sample::All));
+    }
+
+    #[test]
+    fn a_prefix_is_whole_rounds_and_never_longer_than_the_run() {
+        let spec = RunSpec { episodes: 300, ..RunSpec::default() };
+        assert_eq!(prefix(&spec, 30).episodes, 30);
+        assert_eq!(prefix(&spec, 500).episodes, 300);
+        let d4pg = RunSpec {
+            algorithm: crate::spec::Algorithm::D4pg,
+            d4pg: crate::spec::D4pgSpec { actors: 4, ..Default::default() },
+            ..spec
+        };
+        assert_eq!(prefix(&d4pg, 30).episodes, 28, "whole rounds of 4 actors");
+        assert_eq!(prefix(&d4pg, 2).episodes, 4, "at least one round");
+        assert!(prefix(&d4pg, 30).problems().is_empty());
     }
 }

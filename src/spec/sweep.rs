@@ -16,9 +16,11 @@
 //! report: {final_return: {last_tests: 3}, normalize: {Pendulum-v0: {min: -1600, max: -150}}}
 //! ```
 
+mod overrides;
 mod program;
 mod report;
 
+use overrides::{Changes, Override};
 pub use report::{ReportSpec, ScoreRange};
 
 use super::yaml::{self, Kind, Mark, Node};
@@ -34,7 +36,8 @@ pub const MAX_GRID_POINTS: usize = 10_000;
 /// Most runs (grid points × seeds) a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
 
-const TOP_KEYS: [&str; 9] = ["name", "description", "env", "seeds", "grid", "params", "overrides", "report", "program"];
+const TOP_KEYS: [&str; 10] =
+    ["name", "description", "env", "seeds", "grid", "exclude", "params", "overrides", "report", "program"];
 
 /// One run of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -100,13 +103,6 @@ struct Setting {
     mark: Mark,
 }
 
-#[derive(Debug)]
-struct Override {
-    mark: Mark,
-    when: Vec<(String, Vec<Value>)>,
-    set: Vec<Setting>,
-}
-
 #[derive(Default)]
 struct Validator {
     problems: BTreeSet<Located>,
@@ -149,7 +145,7 @@ impl Validator {
         let mut seeds = vec![0u64];
         let mut settings = Vec::new();
         let mut axes: Vec<(Setting, Vec<(Value, Mark)>)> = Vec::new();
-        let mut overrides = Vec::new();
+        let (mut overrides, mut excludes) = (Vec::new(), Vec::new());
         let mut report = ReportSpec::default();
         let program_node = entries.iter().find(|(key, ..)| key == "program").map(|(_, _, n)| n);
         self.program_mode = program_node.is_some();
@@ -169,6 +165,7 @@ impl Validator {
                 "grid" => axes = self.grid(node),
                 "params" => self.fields(node, "", &mut |v, path, n| settings.extend(v.setting(path, n))),
                 "overrides" => overrides = self.overrides(node),
+                "exclude" => excludes = self.excludes(node),
                 "report" => report = self.report(node).unwrap_or_default(),
                 "program" => {}
                 other => self.unknown(*key_mark, other, "top-level key", &TOP_KEYS),
@@ -194,7 +191,8 @@ impl Validator {
         if self.program_mode && template.is_none() {
             return None;
         }
-        let sweep = self.expand(name, description, seeds, settings, axes, overrides, report, template.as_ref())?;
+        let changes = Changes { excludes, overrides };
+        let sweep = self.expand(name, description, seeds, settings, axes, changes, report, template.as_ref())?;
         self.check_references(&sweep);
         Some(sweep)
     }
@@ -207,7 +205,7 @@ impl Validator {
         seeds: Vec<u64>,
         settings: Vec<Setting>,
         axes: Vec<(Setting, Vec<(Value, Mark)>)>,
-        overrides: Vec<Override>,
+        changes: Changes,
         report: ReportSpec,
         template: Option<&program::Template>,
     ) -> Option<Sweep> {
@@ -242,7 +240,9 @@ impl Validator {
             set_path(&mut base, &s.path, s.value.clone());
             origin.insert(s.path.clone(), s.mark);
         }
+        let Changes { excludes, overrides } = changes;
         let mut used = vec![false; overrides.len()];
+        let mut excluded = vec![false; excludes.len()];
         let mut runs = Vec::new();
         let mut ids = BTreeMap::new();
         for point in 0..points {
@@ -261,8 +261,15 @@ impl Validator {
                 origin.insert(axis.path.clone(), *mark);
                 label.push(format!("{}={}", axis.path, display(v)));
             }
+            let matches = |o: &Override, value: &Value| {
+                o.when.iter().all(|(path, any)| get_path(value, path).is_some_and(|v| any.contains(&v)))
+            };
+            if let Some(e) = excludes.iter().position(|e| matches(e, &value)) {
+                excluded[e] = true;
+                continue;
+            }
             for (o, used) in overrides.iter().zip(&mut used) {
-                if o.when.iter().all(|(path, any)| get_path(&value, path).is_some_and(|v| any.contains(&v))) {
+                if matches(o, &value) {
                     *used = true;
                     for s in &o.set {
                         set_path(&mut value, &s.path, s.value.clone());
@@ -310,6 +317,11 @@ impl Validator {
         for (o, used) in overrides.iter().zip(used) {
             if !used {
                 self.err(o.mark, "this override matches no grid point (check its `match` values)");
+            }
+        }
+        for (e, used) in excludes.iter().zip(excluded) {
+            if !used {
+                self.err(e.mark, "this exclude matches no grid point (check its values)");
             }
         }
         let axes = axes.into_iter().map(|(a, _)| a.path).collect();
@@ -396,54 +408,6 @@ impl Validator {
             self.err(node.mark, "`grid` has no axes; leave it out to run the params alone");
         }
         axes
-    }
-
-    fn overrides(&mut self, node: &Node) -> Vec<Override> {
-        let Kind::Seq(items) = &node.kind else {
-            self.err(node.mark, "`overrides` must be a list of {match: {...}, set: {...}}");
-            return Vec::new();
-        };
-        let mut out = Vec::new();
-        for item in items {
-            let Kind::Map(entries) = &item.kind else {
-                self.err(
-                    item.mark,
-                    format!("an override is a mapping {{match: ..., set: ...}}, not {}", item.type_name()),
-                );
-                continue;
-            };
-            let (mut when, mut set, mut has_match, mut has_set) = (Vec::new(), Vec::new(), false, false);
-            let mut unknown_keys = false;
-            for (key, mark, value) in entries {
-                match key.as_str() {
-                    "match" => {
-                        has_match = true;
-                        self.fields(value, "", &mut |v, path, n| {
-                            let items: Vec<&Node> = match &n.kind {
-                                Kind::Seq(items) => items.iter().collect(),
-                                _ => vec![n],
-                            };
-                            let any: Vec<Value> =
-                                items.iter().filter_map(|i| v.setting(path, i)).map(|s| s.value).collect();
-                            when.push((path.to_owned(), any));
-                        });
-                    }
-                    "set" => {
-                        has_set = true;
-                        self.fields(value, "", &mut |v, path, n| set.extend(v.setting(path, n)));
-                    }
-                    other => {
-                        unknown_keys = true;
-                        self.unknown(*mark, other, "override key", &["match", "set"]);
-                    }
-                }
-            }
-            if (!has_match || !has_set) && !unknown_keys {
-                self.err(item.mark, "an override needs both `match` and `set`");
-            }
-            out.push(Override { mark: item.mark, when, set });
-        }
-        out
     }
 
     /// Walks a mapping of fields (nested under struct fields, or dotted),

@@ -409,3 +409,37 @@ fn bad_inputs_exit_2_with_the_file_and_write_nothing() {
     let o = rlsweep(&["check", clean.to_str().unwrap(), "--baseline", bad.to_str().unwrap(), "--alpha", "2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
+
+#[test]
+fn verify_of_the_first_episodes_compares_those_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("tiny");
+    let file = tmp.path().join("tiny.yaml");
+    std::fs::write(
+        &file,
+        "name: tiny\nseeds: 2\nparams:\n  episodes: 6\n  episode_max_len: 50\n  random_episodes: 1\n  batch_size: 16\n  replay_min_size: 50\n  hidden: [16]\n  test: {every_n_episode: 3, n_tests: 2}\n",
+    )
+    .unwrap();
+    sweep(&file, &dir);
+    let verify = |extra: &[&str]| {
+        let mut args = vec!["verify", dir.to_str().unwrap(), "--sample", "all"];
+        args.extend_from_slice(extra);
+        rlsweep(&args)
+    };
+    let reproduced = |out: &str| out.lines().filter(|l| l.starts_with("reproduced")).count();
+    let o = verify(&["--episodes", "3"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(reproduced(&text(&o)), 2, "{}", text(&o));
+    assert!(text(&o).contains("(its first 3 of 6 episodes): same bytes"), "{}", text(&o));
+
+    // Episode 5 edited: outside the first 3, inside the whole run.
+    edit_consistently(&first_run(&dir), "episodes.csv", 5, 2, "-1.5");
+    assert!(verify(&["--episodes", "3"]).status.success());
+    assert_eq!(verify(&[]).status.code(), Some(1));
+    // Episode 2 edited: the prefix sees it, and points at its line.
+    let edited = edit_consistently(&first_run(&dir), "episodes.csv", 2, 2, "-2.5");
+    let o = verify(&["--episodes", "3"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("episodes.csv line 3") && text(&o).contains(&edited), "{}", text(&o));
+    assert_eq!(rlsweep(&["verify", dir.to_str().unwrap(), "--episodes", "0"]).status.code(), Some(2));
+}

@@ -418,3 +418,28 @@ fn runs_of_another_trajectory_version_are_named_kept_and_redone_with_rerun_stale
     assert!(std::fs::read_to_string(&info_path).unwrap().contains(&version));
     assert_eq!(all_csvs(&dir.path().join("out")), before, "the same code gives the same bytes");
 }
+
+#[test]
+fn excluded_grid_points_are_left_out_before_the_overrides() {
+    // DDPG with and without the guard beside SAC without it (SAC takes no guard).
+    let text = "name: x\nseeds: 2\ngrid:\n  algorithm: [ddpg, sac]\n  replay: [uniform, prioritized]\n  \
+                pre_activation_weight: [0, 1e-3]\nexclude:\n  - {algorithm: sac, pre_activation_weight: 1e-3}\n  \
+                - {algorithm: ddpg, replay: uniform, pre_activation_weight: [1e-3]}\noverrides:\n  \
+                - match: {algorithm: sac}\n    set: {alpha: 0.3}\n";
+    let sweep = parse_sweep(text, Path::new("x.yaml")).unwrap();
+    let configs: Vec<&str> = sweep.runs.iter().step_by(2).map(|r| r.config.as_str()).collect();
+    assert_eq!(
+        configs,
+        [
+            "algorithm=ddpg replay=uniform pre_activation_weight=0",
+            "algorithm=ddpg replay=prioritized pre_activation_weight=0",
+            "algorithm=ddpg replay=prioritized pre_activation_weight=0.001",
+            "algorithm=sac replay=uniform pre_activation_weight=0",
+            "algorithm=sac replay=prioritized pre_activation_weight=0",
+        ]
+    );
+    assert!(sweep.runs.iter().filter(|r| r.spec.algorithm == Algorithm::Sac).all(|r| r.spec.alpha == 0.3));
+    // The guard at 0 is the default: those runs keep the ids of a sweep without the axis.
+    let plain = parse_sweep("name: x\nseeds: 2\ngrid:\n  algorithm: [ddpg]\n  replay: [uniform]\n", Path::new("x.yaml"));
+    assert_eq!(plain.unwrap().runs[0].id, sweep.runs[0].id);
+}

@@ -3,7 +3,9 @@
 //! in a copy under target/: every file matches its manifest.json (but those
 //! .gitignore leaves out of the commit, the runs' TensorBoard files), the report
 //! re-made from the stored runs gives the committed summary CSVs byte for byte,
-//! and `rlsweep verify --sample 1` re-runs one run to the same bytes — when the
+//! and `rlsweep verify --sample 2 --episodes 30` re-runs the first 30 episodes
+//! of two runs to the same bytes as their first rows (a run's first episodes
+//! do not depend on its length; a whole MountainCar run takes minutes) — when the
 //! runs were trained by a binary that computes the same trajectories; when not,
 //! it says so and how to refresh them. Runs of this binary's numerics version
 //! re-run to the same bytes on any CPU.
@@ -138,20 +140,20 @@ pub fn check(root: &Path) -> Result<()> {
             continue;
         }
         let out = Command::new(&rlsweep)
-            .args(["verify", &copy.to_string_lossy(), "--sample", "1"])
+            .args(["verify", &copy.to_string_lossy(), "--sample", "2", "--episodes", "30"])
             .stderr(Stdio::inherit())
             .output()
             .context("cannot run rlsweep verify")?;
         let said = String::from_utf8_lossy(&out.stdout);
         print!("{said}");
         if !out.status.success() {
-            bail!("reports/{name}: `rlsweep verify --sample 1` did not reproduce the committed run");
+            bail!("reports/{name}: `rlsweep verify --sample 2 --episodes 30` did not reproduce the committed runs");
         }
         // A run of another numerics version cannot be compared byte for byte (verify says so).
         let rerun = if said.lines().any(|l| l.starts_with("not comparable")) {
-            "one run re-run, not comparable byte for byte: trained with another numerics version"
+            "two runs' first 30 episodes re-run, not comparable byte for byte: trained with another numerics version"
         } else {
-            "one run reproduced, same bytes"
+            "two runs' first 30 episodes reproduced, same bytes"
         };
         eprintln!(
             "xtask: reports/{name}: manifest holds ({left_out} listed files left out of the commit, as .gitignore \

@@ -181,7 +181,11 @@ impl ActorCritic {
         ActorCritic {
             actor: Trained::new(actor, shape.actor_target, spec.actor_lr, spec.weight_decay),
             critic: Trained::new(critic, true, spec.critic_lr, spec.weight_decay),
-            action: ActionScale { action_scale: bounds.scale(), action_bias: bounds.bias() },
+            action: ActionScale {
+                action_scale: bounds.scale(),
+                action_bias: bounds.bias(),
+                linear: spec.inverted_gradients,
+            },
             obs_dim,
             guard: spec.pre_activation_weight as f32,
         }

@@ -274,6 +274,13 @@ pub struct RunSpec {
     /// id) turns it off; the study's sweeps keep it off.
     #[serde(skip_serializing_if = "is_zero")]
     pub pre_activation_weight: f64,
+    /// DDPG, TD3, D4PG: the other saturation guard, Hausknecht & Stone's
+    /// (2016) inverted gradients: the actor's last layer is linear (its
+    /// action clipped to the bounds where it acts, not squashed by tanh), and
+    /// the policy gradient ∂J/∂a is scaled by the room left toward the bound
+    /// it pushes to. `false` (the default) is left out of the run id.
+    #[serde(skip_serializing_if = "is_false")]
+    pub inverted_gradients: bool,
     /// D4PG: the value distribution's support, n-step returns, actors. Left
     /// out of the run id at its defaults.
     #[serde(skip_serializing_if = "D4pgSpec::is_default")]
@@ -316,6 +323,10 @@ impl RunSpec {
 
 fn is_true(b: &bool) -> bool {
     *b
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -373,6 +384,7 @@ impl Default for RunSpec {
             exploration_noise: 0.1,
             critics: None,
             pre_activation_weight: 0.0,
+            inverted_gradients: false,
             d4pg: D4pgSpec::default(),
             checkpoint: CheckpointSpec::default(),
             program: None,
@@ -514,10 +526,21 @@ impl RunSpec {
             format!("prioritized.beta_frames must be > 0 (got {})", pr.beta_frames),
         );
         need(pr.eps > 0.0, &["prioritized.eps"], format!("prioritized.eps must be > 0 (got {})", pr.eps));
+        let sac = matches!(self.algorithm, Algorithm::Sac | Algorithm::SacAutotune);
+        for (field, set) in [
+            ("pre_activation_weight", self.pre_activation_weight != 0.0),
+            ("inverted_gradients", self.inverted_gradients),
+        ] {
+            need(
+                !(set && sac),
+                &[field, "algorithm"],
+                format!("{field} guards deterministic actors (ddpg, td3, d4pg); SAC's actor is stochastic"),
+            );
+        }
         need(
-            self.pre_activation_weight == 0.0 || !matches!(self.algorithm, Algorithm::Sac | Algorithm::SacAutotune),
-            &["pre_activation_weight", "algorithm"],
-            "pre_activation_weight guards deterministic actors (ddpg, td3, d4pg); SAC's actor is stochastic".into(),
+            !(self.inverted_gradients && self.pre_activation_weight != 0.0),
+            &["inverted_gradients", "pre_activation_weight"],
+            "inverted_gradients leaves no tanh to guard: pre_activation_weight must be 0 with it".into(),
         );
         if self.algorithm == Algorithm::D4pg && self.program.is_none() {
             p.extend(self.d4pg.problems(self));

@@ -500,6 +500,7 @@ fn leaf_fields() -> Vec<String> {
     out.push("critics".into());
     out.push("clip_exploration".into());
     out.push("pre_activation_weight".into());
+    out.push("inverted_gradients".into());
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
     out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));
     out.sort();

@@ -440,6 +440,7 @@ fn excluded_grid_points_are_left_out_before_the_overrides() {
     );
     assert!(sweep.runs.iter().filter(|r| r.spec.algorithm == Algorithm::Sac).all(|r| r.spec.alpha == 0.3));
     // The guard at 0 is the default: those runs keep the ids of a sweep without the axis.
-    let plain = parse_sweep("name: x\nseeds: 2\ngrid:\n  algorithm: [ddpg]\n  replay: [uniform]\n", Path::new("x.yaml"));
+    let plain =
+        parse_sweep("name: x\nseeds: 2\ngrid:\n  algorithm: [ddpg]\n  replay: [uniform]\n", Path::new("x.yaml"));
     assert_eq!(plain.unwrap().runs[0].id, sweep.runs[0].id);
 }

@@ -8,13 +8,17 @@ use crate::math;
 use crate::replay::Batch;
 
 /// tanh(x)·action_scale + action_bias per action dimension: a network output
-/// squashed into the action bounds.
+/// squashed into the action bounds; or, for an actor trained with inverted
+/// gradients (`linear`), x·action_scale + action_bias, clipped to the bounds
+/// where it acts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionScale {
     /// (high − low) / 2 per action dimension.
     pub action_scale: Vec<f32>,
     /// (high + low) / 2 per action dimension.
     pub action_bias: Vec<f32>,
+    /// A linear output layer kept in the bounds by inverted gradients, not tanh.
+    pub linear: bool,
 }
 
 impl ActionScale {
@@ -23,13 +27,29 @@ impl ActionScale {
         self.action_scale.len()
     }
 
-    /// tanh(x)·action_scale + action_bias per component of `x` (row-major), into `out`.
+    /// tanh(x)·action_scale + action_bias per component of `x` (row-major),
+    /// into `out`; linear: x·action_scale + action_bias clipped to the bounds.
     pub fn squash(&self, x: &[f32], out: &mut Vec<f32>) {
         let k = self.dims();
         out.clear();
-        out.extend(
-            x.iter().enumerate().map(|(i, &x)| math::tanh_f32(x) * self.action_scale[i % k] + self.action_bias[i % k]),
-        );
+        out.extend(x.iter().enumerate().map(|(i, &x)| {
+            let (scale, bias) = (self.action_scale[i % k], self.action_bias[i % k]);
+            if self.linear {
+                (x * scale + bias).clamp(bias - scale, bias + scale)
+            } else {
+                math::tanh_f32(x) * scale + bias
+            }
+        }));
+    }
+
+    /// Hausknecht & Stone's (2016) inverted gradient of ∂J/∂a = `grad` at an
+    /// unclipped action `a` of dimension `i`: scaled by (high − a)/(high − low)
+    /// where descending J raises a (`grad` < 0), by (a − low)/(high − low)
+    /// where it lowers a, so steps shrink toward a bound and reverse past it.
+    pub fn inverted(&self, i: usize, a: f32, grad: f32) -> f32 {
+        let (scale, bias) = (self.action_scale[i], self.action_bias[i]);
+        let room = if grad < 0.0 { bias + scale - a } else { a - (bias - scale) };
+        grad * (room / (2.0 * scale))
     }
 }
 
@@ -159,7 +179,8 @@ pub fn policy_step(
     work.actor.set_input(s, rows);
     actor.forward(&mut work.actor, 1);
     work.t.clear();
-    work.t.extend(work.actor.output().iter().map(|&x| math::tanh_f32(x)));
+    // t = tanh x, or x itself for a linear actor (whose μ is not clipped here: inverted gradients bound it).
+    work.t.extend(work.actor.output().iter().map(|&x| if action.linear { x } else { math::tanh_f32(x) }));
     let k = action.dims();
     work.mu.clear();
     work.mu.extend(work.t.iter().enumerate().map(|(i, t)| t * action.action_scale[i % k] + action.action_bias[i % k]));
@@ -167,13 +188,19 @@ pub fn policy_step(
     let mut loss = objective.objective(work.critic.output(), rows, &mut work.grad_q);
     critic.first_action_grad(&mut work.critic, &work.grad_q, &mut work.grad_mu);
     work.grad_x.clear();
-    work.grad_x.extend(
-        work.grad_mu
-            .iter()
-            .zip(&work.t)
-            .enumerate()
-            .map(|(i, (d, t))| (d * action.action_scale[i % k]) * (1.0 - t * t)),
-    );
+    if action.linear {
+        let inverted =
+            work.grad_mu.iter().zip(&work.mu).enumerate().map(|(i, (&d, &mu))| action.inverted(i % k, mu, d));
+        work.grad_x.extend(inverted.enumerate().map(|(i, d)| d * action.action_scale[i % k]));
+    } else {
+        work.grad_x.extend(
+            work.grad_mu
+                .iter()
+                .zip(&work.t)
+                .enumerate()
+                .map(|(i, (d, t))| (d * action.action_scale[i % k]) * (1.0 - t * t)),
+        );
+    }
     if guard != 0.0 {
         let x = work.actor.output();
         let squares: f64 = x.iter().map(|&x| f64::from(x) * f64::from(x)).sum();

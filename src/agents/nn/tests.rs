@@ -186,7 +186,7 @@ fn written_out_deterministic_policy_gradients_are_autograds() {
     let mut rng = crate::rng::seeded(6);
     let s = standard_normal_values(7 * 3, &mut rng);
     let ts = matrix(&s, 7);
-    let action = ActionScale { action_scale: vec![2.0], action_bias: vec![0.5] };
+    let action = ActionScale { action_scale: vec![2.0], action_bias: vec![0.5], linear: false };
     let actor = mlp(3, &[16, 8], 1, 1, 9);
     // DDPG's one critic, TD3's Q1 of two; without and with the saturation guard.
     for (members, guard) in [(1, 0.0), (2, 0.0), (1, 0.3), (2, 1e-3)] {
@@ -207,4 +207,53 @@ fn written_out_deterministic_policy_gradients_are_autograds() {
         action.squash(&forward(&actor, &s, 7), &mut squashed);
         assert_close(&squashed, &to_vec(&mu), 1e-6, "μ(s)");
     }
+}
+
+/// Inverted gradients (Hausknecht & Stone 2016, eq. 4) on a linear actor:
+/// ∂J/∂a from autograd through the critic, inverted by hand in f64 (scaled
+/// by (a_max − a)/(a_max − a_min) where descent raises a, by
+/// (a − a_min)/(a_max − a_min) where it lowers it), then through the actor by
+/// autograd again: the written-out step gives the same gradient.
+#[test]
+fn written_out_inverted_gradients_are_the_papers() {
+    let mut rng = crate::rng::seeded(8);
+    let s = standard_normal_values(9 * 3, &mut rng);
+    let ts = matrix(&s, 9);
+    let action = ActionScale { action_scale: vec![2.0], action_bias: vec![0.5], linear: true };
+    // A large last layer, so some actions leave [−1.5, 2.5] and their gradients reverse.
+    let shape = MlpShape {
+        inputs: 3,
+        hidden: &[16, 8],
+        outputs: 1,
+        members: 1,
+        activation: Activation::Relu,
+        final_bound: 6.0,
+    };
+    let actor = Mlp::new(&shape, &mut crate::rng::seeded(9));
+    let critic = Critic::new(3, 1, &[16, 8], 1, 0.5, &mut rng);
+    let torch_actor = TorchMlp::of(&actor, true);
+    let x = torch_actor.forward(&ts, 0);
+    let a = (&x * 2.0 + 0.5).detach().set_requires_grad(true);
+    let loss = -TorchCritic::of(&critic, false).q(&ts, &a, 0).mean(None);
+    loss.backward();
+    let (a_values, grad_a) = (to_vec(&a), to_vec(&a.grad()));
+    let inverted: Vec<f32> = a_values
+        .iter()
+        .zip(&grad_a)
+        .map(|(&a, &g)| {
+            let (a, g) = (f64::from(a), f64::from(g));
+            let room = if g < 0.0 { 2.5 - a } else { a + 1.5 };
+            (g * room / 4.0) as f32
+        })
+        .collect();
+    assert!(a_values.iter().any(|&a| !(-1.5..=2.5).contains(&a)), "some actions past the bounds: {a_values:?}");
+    // Σ (2x) · g̃ has the gradient g̃ with respect to a = 2x + 0.5.
+    ((&x * 2.0) * matrix(&inverted, 9)).sum(Kind::Float).backward();
+    let mut grads = vec![0.0; actor.params().len()];
+    losses::deterministic_policy_step(&actor, &critic, &s, 9, &action, 0.0, &mut PolicyWork::default(), &mut grads);
+    let expected = torch_actor.grads();
+    assert_grads_close(&grads, &expected, "inverted gradients through a linear actor");
+    let mut acted = Vec::new();
+    action.squash(&forward(&actor, &s, 9), &mut acted);
+    assert!(acted.iter().all(|a| (-1.5..=2.5).contains(a)), "acting clips to the bounds: {acted:?}");
 }

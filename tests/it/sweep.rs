@@ -136,12 +136,24 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.
     let gate = load_sweep(&sweeps.join("gate.yaml")).unwrap();
-    assert_eq!(gate.runs.len(), 4 * 2 * 40);
+    assert_eq!(gate.runs.len(), rlsweep::spec::Algorithm::NAMES.len() * 2 * 40);
     for algorithm in rlsweep::spec::Algorithm::NAMES {
         for replay in rlsweep::spec::ReplayKind::NAMES {
             let label = format!("algorithm={algorithm} replay={replay}");
             assert_eq!(gate.runs.iter().filter(|r| r.config == label).count(), 40, "{label}");
         }
+    }
+    // Past the study: the faithful DDPG's (and on Pendulum SAC's) runs are the study sweeps' own,
+    // the guard is DDPG's alone.
+    for (beyond, study, shared) in
+        [("beyond-pendulum.yaml", "pendulum.yaml", 40), ("beyond-mountaincar.yaml", "mountaincar.yaml", 40)]
+    {
+        let (beyond, study) = (load_sweep(&sweeps.join(beyond)).unwrap(), load_sweep(&sweeps.join(study)).unwrap());
+        let ids: std::collections::BTreeSet<&str> = study.runs.iter().map(|r| r.id.as_str()).collect();
+        assert_eq!(beyond.runs.iter().filter(|r| ids.contains(r.id.as_str())).count(), shared, "{}", beyond.name);
+        let guarded = beyond.runs.iter().filter(|r| r.spec.pre_activation_weight != 0.0);
+        assert!(guarded.clone().count() > 0 && guarded.clone().all(|r| r.spec.algorithm == Algorithm::Ddpg));
+        assert!(beyond.runs.iter().any(|r| r.spec.algorithm == Algorithm::D4pg));
     }
     // The study's table; SAC's learning rates and τ from the study's SAC code (pendulum.yaml), or
     // the table's (pendulum-sac-table.yaml), α = 0.2.

@@ -238,8 +238,10 @@ mod tests {
         let d4pg = RunSpec {
             algorithm: crate::spec::Algorithm::D4pg,
             d4pg: crate::spec::D4pgSpec { actors: 4, ..Default::default() },
+            test: crate::spec::TestSpec { every_n_episode: 4, n_tests: 10 },
             ..spec
         };
+        assert!(d4pg.problems().is_empty());
         assert_eq!(prefix(&d4pg, 30).episodes, 28, "whole rounds of 4 actors");
         assert_eq!(prefix(&d4pg, 2).episodes, 4, "at least one round");
         assert!(prefix(&d4pg, 30).problems().is_empty());

@@ -238,19 +238,59 @@ fn libyaml(text: &str) -> Result<Option<serde_json::Value>, String> {
     Ok(convert(&value))
 }
 
-/// Runs in the plan of a tree libyaml read: seeds (a count or a list) × the grid's axis lengths.
+/// Runs in the plan of a tree libyaml read: seeds (a count or a list) × the
+/// grid's points, less those an `exclude:` entry matches (each of its fields
+/// a grid axis equal to its value, or to one of its list); None where the
+/// count needs more than that (an exclude of a field that is not an axis).
 fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
-    let seeds = match serde_norway::from_str::<serde_norway::Value>(text).ok()?.get("seeds") {
+    use serde_norway::Value as Y;
+    let doc = serde_norway::from_str::<Y>(text).ok()?;
+    let seeds = match doc.get("seeds") {
         None => 1,
-        Some(serde_norway::Value::Number(n)) => n.as_u64()? as usize,
-        Some(serde_norway::Value::Sequence(s)) => s.len(),
+        Some(Y::Number(n)) => n.as_u64()? as usize,
+        Some(Y::Sequence(s)) => s.len(),
         Some(_) => return None,
     };
-    let grid = tree
-        .get("grid")
-        .and_then(|g| g.as_object())
-        .map_or(1, |g| g.values().map(|axis| axis.as_array().map_or(1, Vec::len)).product::<usize>());
-    Some(seeds * grid)
+    let Some(excludes) = doc.get("exclude") else {
+        let grid = tree
+            .get("grid")
+            .and_then(|g| g.as_object())
+            .map_or(1, |g| g.values().map(|axis| axis.as_array().map_or(1, Vec::len)).product::<usize>());
+        return Some(seeds * grid);
+    };
+    let axes: Vec<(String, Vec<Y>)> = match doc.get("grid")? {
+        Y::Mapping(m) => m
+            .iter()
+            .map(|(k, v)| Some((k.as_str()?.to_owned(), v.as_sequence()?.clone())))
+            .collect::<Option<_>>()?,
+        _ => return None,
+    };
+    let excludes: Vec<Vec<(usize, Vec<Y>)>> = excludes
+        .as_sequence()?
+        .iter()
+        .map(|e| {
+            e.as_mapping()?
+                .iter()
+                .map(|(k, v)| {
+                    let axis = axes.iter().position(|(a, _)| Some(a.as_str()) == k.as_str())?;
+                    Some((axis, v.as_sequence().cloned().unwrap_or_else(|| vec![v.clone()])))
+                })
+                .collect::<Option<Vec<_>>>()
+        })
+        .collect::<Option<_>>()?;
+    let points: usize = axes.iter().map(|(_, v)| v.len()).product();
+    let kept = (0..points)
+        .filter(|&point| {
+            let mut rest = point;
+            let mut choice = vec![0; axes.len()];
+            for (i, (_, values)) in axes.iter().enumerate().rev() {
+                choice[i] = rest % values.len();
+                rest /= values.len();
+            }
+            !excludes.iter().any(|e| e.iter().all(|(axis, any)| any.contains(&axes[*axis].1[choice[*axis]])))
+        })
+        .count();
+    Some(seeds * kept)
 }
 
 /// Files planned and refused by [`plans_what_it_says_or_is_located`].

@@ -9,6 +9,7 @@ fn value(axis: &str, v: &str) -> String {
         ("algorithm", "td3") => "TD3".into(),
         ("algorithm", "sac") => "SAC".into(),
         ("algorithm", "sac_autotune") => "SAC-autotune".into(),
+        ("algorithm", "d4pg") => "D4PG".into(),
         _ => v.to_owned(),
     }
 }
@@ -72,6 +73,7 @@ mod tests {
     fn labels_read_as_grid_values() {
         assert_eq!(config_label("algorithm=ddpg replay=prioritized"), "DDPG · prioritized");
         assert_eq!(config_label("algorithm=sac_autotune"), "SAC-autotune");
+        assert_eq!(config_label("algorithm=d4pg replay=uniform"), "D4PG · uniform");
         assert_eq!(config_label("gate"), "gate");
         assert_eq!(
             config_label("algorithm=sac batch_size=256 hidden=[64,64]"),

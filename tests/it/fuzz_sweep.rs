@@ -259,10 +259,9 @@ fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
         return Some(seeds * grid);
     };
     let axes: Vec<(String, Vec<Y>)> = match doc.get("grid")? {
-        Y::Mapping(m) => m
-            .iter()
-            .map(|(k, v)| Some((k.as_str()?.to_owned(), v.as_sequence()?.clone())))
-            .collect::<Option<_>>()?,
+        Y::Mapping(m) => {
+            m.iter().map(|(k, v)| Some((k.as_str()?.to_owned(), v.as_sequence()?.clone()))).collect::<Option<_>>()?
+        }
         _ => return None,
     };
     let excludes: Vec<Vec<(usize, Vec<Y>)>> = excludes

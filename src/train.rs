@@ -338,7 +338,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                 let action = if episode <= spec.random_episodes {
                     uniform_action(&bounds, rng)
                 } else {
-                    state.agent.explore(&lane.obs, episode, rng)
+                    state.agent.explore(&lane.obs, j, episode, rng)
                 };
                 let step = envs[j].step(&action);
                 let buffer = state.buffer.as_mut();

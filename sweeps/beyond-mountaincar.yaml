@@ -1,17 +1,20 @@
 # Past the study on MountainCarContinuous-v0, at its lengths: D4PG × both
-# replays, and DDPG with the saturation guard on prioritized replay, beside the
-# faithful DDPG (100 runs). DDPG is sweeps/mountaincar.yaml's own settings, so
+# replays, exploring with the paper's Gaussian noise and with the study's OU
+# noise, and DDPG with the saturation guard on prioritized replay, beside the
+# faithful DDPG (140 runs). DDPG is sweeps/mountaincar.yaml's own settings, so
 # its 40 runs are the committed reports/mountaincar/ runs, copied, not re-trained.
 name: beyond-mountaincar
-description: D4PG × uniform, prioritized replay and DDPG with the saturation guard on prioritized replay, beside the study's DDPG, on MountainCarContinuous-v0 (300 episodes)
+description: D4PG (Gaussian and OU exploration) × uniform, prioritized replay and DDPG with the saturation guard on prioritized replay, beside the study's DDPG, on MountainCarContinuous-v0 (300 episodes)
 env: MountainCarContinuous-v0
 seeds: 20
 grid:
   algorithm: [ddpg, d4pg]
   replay: [uniform, prioritized]
   pre_activation_weight: [0, 1e-3]
+  d4pg.exploration: [gaussian, ou]
 exclude:
   - {algorithm: d4pg, pre_activation_weight: 1e-3}
+  - {algorithm: ddpg, d4pg.exploration: ou}
   - {algorithm: ddpg, replay: uniform, pre_activation_weight: 1e-3}
 params:
   episodes: 300
@@ -41,8 +44,11 @@ report:
       batch 100, hidden 256×256, 10 random episodes, updates from 10,000 transitions,
       1,000-step episodes, exploratory actions stored unclipped), as sweeps/mountaincar.yaml;
       the DDPG runs are that committed folder's. D4PG has the paper's 51 atoms, 5-step
-      returns, one actor and Gaussian exploration of σ 0.3 (the paper's), on a support of
-      [−50, 100] (the car's discounted returns: −0.1·a² per step, +100 at the goal).
+      returns and one actor, on a support of [−50, 100] (the car's discounted returns:
+      −0.1·a² per step, +100 at the goal); it explores with the paper's Gaussian noise of
+      σ 0.3 (d4pg.exploration=gaussian) or with the study's DDPG noise, ε·OU
+      (d4pg.exploration=ou), so that D4PG's critic is compared with DDPG's on the same data
+      collection.
     - >-
       The saturation guard (pre_activation_weight 1e-3) adds 1e-3 · mean ‖x‖² of the
       actor's pre-tanh output x to DDPG's actor loss; everything else is the faithful DDPG's.

@@ -20,7 +20,8 @@
 //! bootstrap with γ^m of their own length m); the K actors are K
 //! environments the training loop steps in lockstep, each exploring with
 //! clip(π(x) + σ·N(0, 1)·scale, bounds) from its own generator (σ =
-//! `exploration_noise`, TD3's). The gradients are written out
+//! `exploration_noise`, TD3's), or with `d4pg.exploration: ou` with the
+//! study's DDPG noise, ε·OU, one process per actor. The gradients are written out
 //! ([`CrossEntropy`], [`MeanValue`], [`Critic::backward`]); the `nn` tests
 //! compare them with autograd.
 //!
@@ -30,19 +31,19 @@ use super::actor_critic::{ActorCritic, Shape};
 use super::nn::categorical::{softmax, CrossEntropy, MeanValue, Support};
 use super::nn::losses::PolicyWork;
 use super::nn::Pass;
-use super::noise::Gaussian;
+use super::noise::{Exploration, Gaussian};
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
-use crate::spec::RunSpec;
+use crate::spec::{D4pgNoise, RunSpec};
 
 /// A D4PG learner (its actors are the training loop's environments).
 pub struct D4pg {
     pub(super) nets: ActorCritic,
     bounds: ActionBounds,
     tau: f64,
-    exploration: Gaussian,
+    exploration: Exploration,
     clip_exploration: bool,
     /// The actor's objective, holding the support.
     objective: MeanValue,
@@ -68,11 +69,15 @@ impl D4pg {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
         let d = &spec.d4pg;
+        let exploration = match d.exploration {
+            D4pgNoise::Gaussian => Exploration::Gaussian(Gaussian::new(spec.exploration_noise)),
+            D4pgNoise::Ou => Exploration::study(&spec.ou, &spec.epsilon, bounds.low.len(), d.actors),
+        };
         D4pg {
             nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::distributional(spec), init_rng),
             bounds,
             tau: spec.soft_target_tau,
-            exploration: Gaussian::new(spec.exploration_noise),
+            exploration,
             clip_exploration: spec.clip_exploration,
             objective: MeanValue::new(Support::new(d.v_min as f32, d.v_max as f32, d.atoms)),
             work: Work::default(),
@@ -96,14 +101,16 @@ impl D4pg {
     }
 }
 
-/// Networks and targets and both optimisers (the exploration noise has no state).
+/// Networks and targets, both optimisers, the OU processes (Gaussian noise has no state).
 impl Persist for D4pg {
     fn save(&self, w: &mut StateWriter) {
         self.nets.save(w);
+        self.exploration.save(w);
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
-        self.nets.restore(r)
+        self.nets.restore(r)?;
+        self.exploration.restore(r)
     }
 }
 
@@ -116,10 +123,12 @@ impl Agent for D4pg {
         self.nets.act(obs)
     }
 
-    fn start_episode(&mut self) {}
+    fn start_episode(&mut self) {
+        self.exploration.reset();
+    }
 
-    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
-        self.exploration.explore(&self.act(obs), &self.bounds, self.clip_exploration, rng)
+    fn explore(&mut self, obs: &[f32], actor: usize, episode: usize, rng: &mut Rng) -> Vec<f32> {
+        self.exploration.explore(&self.act(obs), actor, episode, &self.bounds, self.clip_exploration, rng)
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {

@@ -22,12 +22,12 @@
 use super::actor_critic::{ActorCritic, Shape};
 use super::nn::losses::{self, CriticError, PolicyWork};
 use super::nn::Pass;
-use super::noise::{self, OrnsteinUhlenbeck};
+use super::noise::Exploration;
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
 use crate::replay::Batch;
 use crate::rng::Rng;
-use crate::spec::{EpsilonSpec, RunSpec};
+use crate::spec::RunSpec;
 
 /// A DDPG agent: networks, optimisers, exploration noise.
 pub struct Ddpg {
@@ -35,9 +35,8 @@ pub struct Ddpg {
     bounds: ActionBounds,
     discount: f64,
     tau: f64,
-    epsilon: EpsilonSpec,
     clip_exploration: bool,
-    noise: OrnsteinUhlenbeck,
+    noise: Exploration,
     work: Work,
 }
 
@@ -58,11 +57,10 @@ impl Ddpg {
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
         Ddpg {
             nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::deterministic(spec), init_rng),
-            noise: OrnsteinUhlenbeck::new(&spec.ou, bounds.low.len()),
+            noise: Exploration::study(&spec.ou, &spec.epsilon, bounds.low.len(), 1),
             bounds,
             discount: spec.discount,
             tau: spec.soft_target_tau,
-            epsilon: spec.epsilon.clone(),
             clip_exploration: spec.clip_exploration,
             work: Work::default(),
         }
@@ -95,11 +93,8 @@ impl Agent for Ddpg {
         self.noise.reset();
     }
 
-    fn explore(&mut self, obs: &[f32], episode: usize, rng: &mut Rng) -> Vec<f32> {
-        let mean = self.act(obs);
-        let eps = noise::epsilon(&self.epsilon, episode);
-        let ou = self.noise.sample(rng);
-        noise::explore(&mean, eps, ou, &self.bounds.low, &self.bounds.high, self.clip_exploration)
+    fn explore(&mut self, obs: &[f32], actor: usize, episode: usize, rng: &mut Rng) -> Vec<f32> {
+        self.noise.explore(&self.act(obs), actor, episode, &self.bounds, self.clip_exploration, rng)
     }
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
@@ -196,11 +191,11 @@ mod tests {
         let mut rng = rng::seeded(1);
         used.start_episode();
         for _ in 0..50 {
-            used.explore(&obs, 11, &mut rng);
+            used.explore(&obs, 0, 11, &mut rng);
         }
         used.start_episode();
         fresh.start_episode();
-        assert_eq!(used.explore(&obs, 11, &mut rng::seeded(9)), fresh.explore(&obs, 11, &mut rng::seeded(9)));
+        assert_eq!(used.explore(&obs, 0, 11, &mut rng::seeded(9)), fresh.explore(&obs, 0, 11, &mut rng::seeded(9)));
     }
 
     #[test]

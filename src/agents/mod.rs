@@ -62,10 +62,12 @@ pub trait Agent: Send + Persist {
     /// The deterministic (test-phase) action for each observation of a batch
     /// (row-major, rows × obs_dim); returns rows × action_dim.
     fn act(&self, obs: &[f32]) -> Vec<f32>;
-    /// Called at the start of every training episode (resets noise processes).
+    /// Called at the start of every training episode, or round of episodes
+    /// with several actors (resets noise processes).
     fn start_episode(&mut self);
-    /// The exploratory action for one observation in training episode `episode` (1-based).
-    fn explore(&mut self, obs: &[f32], episode: usize, rng: &mut Rng) -> Vec<f32>;
+    /// The exploratory action of actor `actor` (0-based: D4PG's lanes) for
+    /// one observation in training episode `episode` (1-based).
+    fn explore(&mut self, obs: &[f32], actor: usize, episode: usize, rng: &mut Rng) -> Vec<f32>;
     /// One gradient update on `batch`; any randomness comes from `rng`.
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update);
 }

@@ -1,4 +1,5 @@
-//! Exploration: Ornstein–Uhlenbeck and Gaussian noise, and the study's ε schedule.
+//! Exploration: Ornstein–Uhlenbeck and Gaussian noise, the study's ε schedule,
+//! and [`Exploration`], the choice of one.
 //!
 //! All draws come from the generator passed in (the run's own).
 
@@ -88,6 +89,65 @@ impl Gaussian {
     }
 }
 
+/// How an agent explores in training episodes.
+#[derive(Debug, Clone)]
+pub enum Exploration {
+    /// The study's: μ(s) + ε·OU, ε on its schedule, one OU process per actor.
+    Study { epsilon: EpsilonSpec, processes: Vec<OrnsteinUhlenbeck> },
+    /// TD3's and D4PG's papers': μ(s) + Gaussian noise in units of the action scale.
+    Gaussian(Gaussian),
+}
+
+impl Exploration {
+    /// The study's ε-scaled OU noise for `actors` actors of `dim` action components.
+    pub fn study(ou: &OuSpec, epsilon: &EpsilonSpec, dim: usize, actors: usize) -> Self {
+        Exploration::Study { epsilon: epsilon.clone(), processes: vec![OrnsteinUhlenbeck::new(ou, dim); actors] }
+    }
+
+    /// At the start of every training episode (round): every process back to μ.
+    pub fn reset(&mut self) {
+        if let Exploration::Study { processes, .. } = self {
+            processes.iter_mut().for_each(OrnsteinUhlenbeck::reset);
+        }
+    }
+
+    /// The exploratory action of actor `actor` for deterministic action `mean`
+    /// in training episode `episode` (1-based).
+    pub fn explore(
+        &mut self,
+        mean: &[f32],
+        actor: usize,
+        episode: usize,
+        bounds: &ActionBounds,
+        clip: bool,
+        rng: &mut Rng,
+    ) -> Vec<f32> {
+        match self {
+            Exploration::Study { epsilon: schedule, processes } => {
+                let eps = epsilon(schedule, episode);
+                explore(mean, eps, processes[actor].sample(rng), &bounds.low, &bounds.high, clip)
+            }
+            Exploration::Gaussian(g) => g.explore(mean, bounds, clip, rng),
+        }
+    }
+}
+
+/// The OU processes' states (Gaussian noise has none).
+impl Persist for Exploration {
+    fn save(&self, w: &mut StateWriter) {
+        if let Exploration::Study { processes, .. } = self {
+            processes.iter().for_each(|p| p.save(w));
+        }
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
+        if let Exploration::Study { processes, .. } = self {
+            processes.iter_mut().try_for_each(|p| p.restore(r))?;
+        }
+        Ok(())
+    }
+}
+
 /// `n` standard normal draws in f32 into `out` (replacing what it held):
 /// SAC's reparameterisation noise and TD3's target smoothing.
 pub fn standard_normal(n: usize, rng: &mut Rng, out: &mut Vec<f32>) {
@@ -161,6 +221,29 @@ mod tests {
         let expected = 0.09 / (1.0 - 0.85f64.powi(2));
         assert!(mean.abs() < 0.03, "mean {mean}");
         assert!((var / expected - 1.0).abs() < 0.05, "var {var} vs {expected}");
+    }
+
+    #[test]
+    fn each_actor_explores_with_its_own_ou_process_scaled_by_epsilon() {
+        // Two actors interleaved: actor 0's actions are a lone process's with
+        // the same draws, ε-scaled, and a reset sets both back to μ.
+        let (ou, eps) =
+            (OuSpec { mu: 0.1, sigma: 0.3, theta: 0.15 }, EpsilonSpec { start: 0.9, end: 0.2, decay: 300.0 });
+        let bounds = ActionBounds { low: vec![-1.0; 2], high: vec![1.0; 2] };
+        let (mut two, mut lone) = (Exploration::study(&ou, &eps, 2, 2), OrnsteinUhlenbeck::new(&ou, 2));
+        let (mut r0, mut r1, mut same) = (rng::seeded(1), rng::seeded(2), rng::seeded(1));
+        let mean = [0.25f32, -0.5];
+        for episode in [1, 150, 400] {
+            two.reset();
+            lone.reset();
+            for _ in 0..30 {
+                let a = two.explore(&mean, 0, episode, &bounds, false, &mut r0);
+                two.explore(&mean, 1, episode, &bounds, false, &mut r1);
+                let want =
+                    explore(&mean, epsilon(&eps, episode), lone.sample(&mut same), &bounds.low, &bounds.high, false);
+                assert_eq!(a, want, "episode {episode}");
+            }
+        }
     }
 
     #[test]

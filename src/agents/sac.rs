@@ -203,7 +203,7 @@ impl Agent for Sac {
 
     fn start_episode(&mut self) {}
 
-    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
+    fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {
         let mut xi = Vec::new();
         noise::standard_normal(self.act_dim, rng, &mut xi);
         let mut pass = Pass::default();

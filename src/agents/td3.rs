@@ -136,7 +136,7 @@ impl Agent for Td3 {
 
     fn start_episode(&mut self) {}
 
-    fn explore(&mut self, obs: &[f32], _episode: usize, rng: &mut Rng) -> Vec<f32> {
+    fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {
         self.exploration.explore(&self.act(obs), &self.bounds, self.clip_exploration, rng)
     }
 

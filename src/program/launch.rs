@@ -66,7 +66,8 @@ pub fn run(
     let log_path = dir.join(LOG_FILE);
     let log = File::create(&log_path).map_err(io(&log_path))?;
     let log_err = log.try_clone().map_err(io(&log_path))?;
-    let spawned = Command::new(&command[0])
+    let mut start = Command::new(&command[0]);
+    start
         .args(&command[1..])
         .current_dir(&work)
         .env("RLSWEEP_RUN_DIR", &work)
@@ -75,9 +76,8 @@ pub fn run(
         .stdout(log)
         .stderr(log_err)
         // Its own process group: a stop or a timeout reaches the program's children too.
-        .process_group(0)
-        .spawn();
-    let mut child = match spawned {
+        .process_group(0);
+    let mut child = match spawn_past_busy_text(&mut start) {
         Ok(child) => child,
         Err(e) => return Ok(Ended::Finished(failed(format!("cannot start `{}`: {e}", command[0])))),
     };
@@ -178,6 +178,27 @@ fn terminate(child: &mut std::process::Child) -> std::io::Result<std::process::E
 fn tail(log: &str) -> String {
     let lines: Vec<&str> = log.lines().collect();
     lines[lines.len().saturating_sub(LOG_TAIL_LINES)..].join("\n")
+}
+
+/// How long a start refused with "text file busy" is retried, in total.
+const BUSY_TEXT_PATIENCE: Duration = Duration::from_secs(5);
+
+/// Spawns `command`, retrying while the kernel says its executable is busy
+/// (ETXTBSY). A script just copied into the working folder is still open for
+/// writing in any child another worker thread forked before the copy was
+/// closed, until that child execs; the refusal lasts no longer than that.
+fn spawn_past_busy_text(command: &mut Command) -> std::io::Result<std::process::Child> {
+    let since = Instant::now();
+    let mut wait = Duration::from_millis(5);
+    loop {
+        match command.spawn() {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy && since.elapsed() < BUSY_TEXT_PATIENCE => {
+                std::thread::sleep(wait);
+                wait = (wait * 2).min(Duration::from_millis(200));
+            }
+            spawned => return spawned,
+        }
+    }
 }
 
 /// Copies each input into the working folder, checking it still has the

@@ -1,5 +1,5 @@
 //! D4PG's part of a RunSpec: the support of the value distribution, the
-//! length of the multi-step returns and the number of actors.
+//! length of the multi-step returns, the number of actors and their noise.
 
 use super::run_spec::count;
 use super::{Problem, RunSpec};
@@ -26,11 +26,33 @@ pub struct D4pgSpec {
     /// each of its steps.
     #[serde(deserialize_with = "count")]
     pub actors: usize,
+    /// How the actors explore: `gaussian` (the paper's, σ = `exploration_noise`)
+    /// or `ou` (the study's DDPG noise, ε·OU with the `ou` and `epsilon`
+    /// settings, one process per actor). Only `ou` enters the run id.
+    #[serde(skip_serializing_if = "Noise::is_gaussian")]
+    pub exploration: Noise,
+}
+
+/// D4PG's exploration noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Noise {
+    /// μ(s) + σ·N(0, 1) in units of the action scale.
+    #[default]
+    Gaussian,
+    /// μ(s) + ε·OU, as the study's DDPG.
+    Ou,
+}
+
+impl Noise {
+    fn is_gaussian(&self) -> bool {
+        *self == Noise::Gaussian
+    }
 }
 
 impl Default for D4pgSpec {
     fn default() -> Self {
-        D4pgSpec { atoms: 51, v_min: -150.0, v_max: 150.0, n_step: 5, actors: 1 }
+        D4pgSpec { atoms: 51, v_min: -150.0, v_max: 150.0, n_step: 5, actors: 1, exploration: Noise::Gaussian }
     }
 }
 
@@ -38,6 +60,30 @@ impl D4pgSpec {
     /// Whether every field has its default (the section is then left out of run ids).
     pub fn is_default(&self) -> bool {
         *self == D4pgSpec::default()
+    }
+
+    /// The problem of settings that differ from the defaults on a run that is
+    /// not D4PG's: they would change its id and nothing else.
+    pub fn misplaced(&self, spec: &RunSpec) -> Problem {
+        let d = D4pgSpec::default();
+        let mut fields: Vec<&'static str> = [
+            ("d4pg.atoms", self.atoms != d.atoms),
+            ("d4pg.v_min", self.v_min != d.v_min),
+            ("d4pg.v_max", self.v_max != d.v_max),
+            ("d4pg.n_step", self.n_step != d.n_step),
+            ("d4pg.actors", self.actors != d.actors),
+            ("d4pg.exploration", self.exploration != d.exploration),
+        ]
+        .into_iter()
+        .filter_map(|(field, differs)| differs.then_some(field))
+        .collect();
+        fields.push("algorithm");
+        let what =
+            if spec.program.is_some() { "a program run".to_string() } else { format!("a {} run", spec.algorithm) };
+        Problem {
+            fields,
+            message: format!("the d4pg settings are D4PG's (algorithm: d4pg); on {what} they would change the run id and nothing else"),
+        }
     }
 
     /// What makes these settings impossible to run in `spec`.

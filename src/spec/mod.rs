@@ -7,7 +7,7 @@ mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
-pub use d4pg::D4pgSpec;
+pub use d4pg::{D4pgSpec, Noise as D4pgNoise};
 pub use run_spec::{
     Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,
 };

@@ -544,6 +544,8 @@ impl RunSpec {
         );
         if self.algorithm == Algorithm::D4pg && self.program.is_none() {
             p.extend(self.d4pg.problems(self));
+        } else if !self.d4pg.is_default() {
+            p.push(self.d4pg.misplaced(self));
         }
         p
     }

@@ -503,6 +503,7 @@ fn leaf_fields() -> Vec<String> {
     out.push("inverted_gradients".into());
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
     out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));
+    out.push("d4pg.exploration".into());
     out.sort();
     out
 }

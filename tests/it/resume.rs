@@ -13,11 +13,12 @@ const BIN: &str = env!("CARGO_BIN_EXE_rlsweep");
 
 /// A Pendulum run of 30 short episodes that updates from its second episode;
 /// `every` = the checkpoint interval (0: none). D4PG's (5-step returns)
-/// with prioritized replay has two actors, whose rounds of two episodes are
-/// checkpointed every `2·every`.
+/// with prioritized replay has two actors exploring with the study's OU
+/// noise, a process each, whose rounds of two episodes are checkpointed
+/// every `2·every`.
 fn spec(algorithm: &str, replay: &str, every: usize) -> String {
     let (every, d4pg) = match (algorithm, replay) {
-        ("d4pg", "prioritized") => (2 * every, r#""d4pg":{"actors":2,"v_min":-1500,"v_max":0},"#),
+        ("d4pg", "prioritized") => (2 * every, r#""d4pg":{"actors":2,"v_min":-1500,"v_max":0,"exploration":"ou"},"#),
         ("d4pg", _) => (every, r#""d4pg":{"v_min":-1500,"v_max":0},"#),
         _ => (every, ""),
     };
@@ -171,7 +172,7 @@ resume_tests! {
     sac_autotune_uniform_resumes_to_the_same_bytes: "sac_autotune", "uniform", 7;
     sac_autotune_prioritized_resumes_to_the_same_bytes: "sac_autotune", "prioritized", 8;
     d4pg_uniform_resumes_to_the_same_bytes: "d4pg", "uniform", 9;
-    d4pg_prioritized_with_two_actors_resumes_to_the_same_bytes: "d4pg", "prioritized", 10;
+    d4pg_prioritized_with_two_ou_actors_resumes_to_the_same_bytes: "d4pg", "prioritized", 10;
 }
 
 const SWEEP: &str = "name: lockme\nseeds: 2\nparams: {episodes: 30, random_episodes: 1, replay_min_size: 200, \

@@ -4,7 +4,7 @@
 //! another trajectory version.
 
 use rlsweep::spec::sweep::{config_key, load_sweep, parse_sweep};
-use rlsweep::spec::{run_id, Algorithm, ReplayKind, RunSpec};
+use rlsweep::spec::{run_id, Algorithm, D4pgNoise, ReplayKind, RunSpec};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -94,6 +94,31 @@ fn a_boolean_field_is_a_grid_axis_and_its_default_keeps_the_run_ids() {
     // `true` is the default: the same run as a file that never names the field.
     assert_eq!(sweep.runs[0].id, parse_sweep("name: d\n", Path::new("d.yaml")).unwrap().runs[0].id);
     assert_ne!(sweep.runs[0].id, sweep.runs[1].id);
+}
+
+#[test]
+fn d4pgs_exploration_is_a_grid_axis_and_its_default_keeps_the_run_ids() {
+    let sweep = "name: e\ngrid:\n  algorithm: [ddpg, d4pg]\n  d4pg.exploration: [gaussian, ou]\n\
+                 exclude:\n  - {algorithm: ddpg, d4pg.exploration: ou}\n";
+    let sweep = parse_sweep(sweep, Path::new("e.yaml")).unwrap();
+    let noise: Vec<(Algorithm, D4pgNoise)> =
+        sweep.runs.iter().map(|r| (r.spec.algorithm, r.spec.d4pg.exploration)).collect();
+    assert_eq!(
+        noise,
+        [
+            (Algorithm::Ddpg, D4pgNoise::Gaussian),
+            (Algorithm::D4pg, D4pgNoise::Gaussian),
+            (Algorithm::D4pg, D4pgNoise::Ou)
+        ]
+    );
+    // Gaussian is the default: the same runs as files that never name the field.
+    let plain = |algorithm: &str| {
+        parse_sweep(&format!("name: p\nparams: {{algorithm: {algorithm}}}\n"), Path::new("p.yaml")).unwrap().runs[0]
+            .id
+            .clone()
+    };
+    assert_eq!([&sweep.runs[0].id, &sweep.runs[1].id], [&plain("ddpg"), &plain("d4pg")]);
+    assert_ne!(sweep.runs[1].id, sweep.runs[2].id);
 }
 
 #[test]

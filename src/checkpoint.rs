@@ -236,6 +236,14 @@ pub fn decode(bytes: &[u8]) -> Result<(Header, &[u8]), Corrupt> {
     Ok((Header { run_id, trajectory, episode }, &body[r.pos..]))
 }
 
+/// The same checkpoint addressed to run `run_id` (its hash re-computed):
+/// how a run continues from the last checkpoint of a shorter run of the same
+/// configuration ([`crate::search::continuation`] checks that it is one).
+pub fn readdress(bytes: &[u8], run_id: &str) -> Result<Vec<u8>, Corrupt> {
+    let (header, state) = decode(bytes)?;
+    Ok(encode(&Header { run_id: run_id.to_owned(), ..header }, StateWriter { buf: state.to_vec() }))
+}
+
 /// A reader over state bytes from [`decode`].
 pub fn reader(state: &[u8]) -> StateReader<'_> {
     StateReader { buf: state, pos: 0 }

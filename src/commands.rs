@@ -51,7 +51,12 @@ pub fn train_and_store(
     }
     crate::signals::install();
     let started = SystemTime::now();
-    let control = train::Control { stop: crate::signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
+    let control = train::Control {
+        stop: crate::signals::stop_flag(),
+        checkpoints: Some(in_flight.dir()),
+        resume,
+        checkpoint_last: false,
+    };
     let mut episode_ends = Vec::new();
     let mut progress = progress;
     let timed = |p: train::Progress| {

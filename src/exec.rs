@@ -185,7 +185,8 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        let control = Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume };
+        let control =
+            Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume, checkpoint_last: false };
         let progress = |p: Progress| {
             episode_ends.push(EpisodeEnd::now(&p));
             display.progress(worker, run, p)

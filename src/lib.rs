@@ -22,6 +22,7 @@ pub mod replay;
 pub mod report;
 pub mod rng;
 pub mod runtime;
+pub mod search;
 pub mod signals;
 pub mod slurm;
 pub mod spec;

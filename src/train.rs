@@ -119,7 +119,8 @@ impl UpdateClock {
 /// `failure` set; only set-up errors (libtorch refusing to build the agent) are `Err`.
 pub fn train(spec: &RunSpec, progress: impl FnMut(Progress)) -> Result<RunResult, Error> {
     let never = AtomicBool::new(false);
-    match train_with(spec, progress, Control { stop: &never, checkpoints: None, resume: None })? {
+    match train_with(spec, progress, Control { stop: &never, checkpoints: None, resume: None, checkpoint_last: false })?
+    {
         Ended::Finished(result) => Ok(result),
         Ended::Stopped { .. } => unreachable!("never stopped"),
     }
@@ -134,6 +135,9 @@ pub struct Control<'a> {
     pub checkpoints: Option<&'a Path>,
     /// A checkpoint (the file's bytes) to continue from.
     pub resume: Option<Resume>,
+    /// Also checkpoint the last episode, so a longer run of the same
+    /// configuration can continue from it (a search's promotion).
+    pub checkpoint_last: bool,
 }
 
 /// A checkpoint to continue a run from.
@@ -405,16 +409,20 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             progress(Progress { episode, episodes: spec.episodes, last_return: ret, test_mean, updates: Some(clock) });
         }
         let episode = first + k - 1;
-        if episode == spec.episodes {
+        let last = episode == spec.episodes;
+        if last && !control.checkpoint_last {
             break;
         }
         let stop = control.stop.load(Ordering::SeqCst);
         let every = spec.checkpoint.every_n_episodes;
-        let due = every > 0 && episode % every == 0;
+        let due = last || (every > 0 && episode % every == 0);
         let mut written = None;
         if let Some(dir) = control.checkpoints.filter(|_| stop || due) {
             let header = Header { run_id: run_id.clone(), trajectory: spec::TRAJECTORY_VERSION, episode };
             written = Some(checkpoint::write(dir, &checkpoint::encode(&header, state.save()))?);
+        }
+        if last {
+            break;
         }
         if stop {
             return Ok(Ended::Stopped { episode, checkpoint: written });

@@ -7,6 +7,7 @@ mod common;
 mod allocations;
 mod check;
 mod cli;
+mod continuation;
 mod envs;
 mod fuzz_sweep;
 mod learn;

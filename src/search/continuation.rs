@@ -1,0 +1,43 @@
+//! Exact continuation: a run promoted to a longer budget trains on from the
+//! last checkpoint of its shorter self instead of from scratch.
+//!
+//! Nothing of a built-in run's first E episodes depends on how many episodes
+//! it has in all (the ε schedule, the β schedule and the test phases have
+//! their own lengths), so the checkpoint a run of E episodes writes after its
+//! last one ([`crate::train::Control::checkpoint_last`]) is the state a run of
+//! E' > E episodes of the same configuration has after episode E, and the
+//! longer run continued from it writes the bytes it writes from scratch.
+
+use crate::checkpoint::{self, Corrupt};
+use crate::spec::{self, RunSpec};
+
+/// The checkpoint `bytes`, written by run `from` after its last episode,
+/// addressed to run `to`, so that `to` continues from it: `to` must be `from`
+/// with as many episodes or more (and any checkpoint interval), and the
+/// checkpoint `from`'s own, at its last episode, of this trajectory version.
+pub fn continuation(bytes: &[u8], from: &RunSpec, to: &RunSpec) -> Result<Vec<u8>, Corrupt> {
+    if from.program.is_some() || to.program.is_some() {
+        return Err(Corrupt("a program run restarts: rlsweep cannot continue the user's own program".into()));
+    }
+    let same = RunSpec { episodes: from.episodes, checkpoint: from.checkpoint.clone(), ..to.clone() };
+    if same != *from {
+        return Err(Corrupt("the runs differ in more than their number of episodes".into()));
+    }
+    if to.episodes < from.episodes {
+        return Err(Corrupt(format!("a run of {} episodes cannot continue one of {}", to.episodes, from.episodes)));
+    }
+    let (header, _) = checkpoint::decode(bytes)?;
+    let want = spec::run_id(from);
+    if header.run_id != want || header.episode != from.episodes || header.trajectory != spec::TRAJECTORY_VERSION {
+        return Err(Corrupt(format!(
+            "it is of run {} at episode {} (trajectory version {}), not of run {want} at its last episode {} \
+             (trajectory version {})",
+            header.run_id,
+            header.episode,
+            header.trajectory,
+            from.episodes,
+            spec::TRAJECTORY_VERSION
+        )));
+    }
+    checkpoint::readdress(bytes, &spec::run_id(to))
+}

@@ -1,0 +1,10 @@
+//! Hyperparameter search: the space a search samples and its samplers
+//! (independent draws, scrambled Sobol), and the exact continuation of a
+//! promoted run from its shorter self.
+
+pub mod continuation;
+pub mod sobol;
+pub mod space;
+
+pub use continuation::continuation;
+pub use space::{Distribution, Sampler, Space};

@@ -1,8 +1,10 @@
 //! Hyperparameter search: the space a search samples and its samplers
-//! (independent draws, scrambled Sobol), and the exact continuation of a
-//! promoted run from its shorter self.
+//! (independent draws, scrambled Sobol), successive halving's rungs and
+//! decisions, and the exact continuation of a promoted run from its shorter
+//! self.
 
 pub mod continuation;
+pub mod halving;
 pub mod sobol;
 pub mod space;
 

@@ -1,10 +1,11 @@
 //! Hyperparameter search: the space a search samples and its samplers
-//! (independent draws, scrambled Sobol), successive halving's rungs and
-//! decisions, and the exact continuation of a promoted run from its shorter
-//! self.
+//! (independent draws, scrambled Sobol), the objective, successive halving's
+//! rungs and decisions, and the exact continuation of a promoted run from its
+//! shorter self.
 
 pub mod continuation;
 pub mod halving;
+pub mod objective;
 pub mod sobol;
 pub mod space;
 

@@ -1,0 +1,88 @@
+//! What a search maximises for one run at a budget: the test return of its
+//! last K test phases (the report's final return), or the area under its test
+//! curve (the mean over every test phase so far, which rewards learning early
+//! as well as ending high).
+
+/// A search's objective, read from a run's test phases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// Mean test return of the last K test phases up to the budget.
+    LastTests(usize),
+    /// Mean test return over every test phase up to the budget.
+    Area,
+}
+
+impl Objective {
+    /// The objective of a run whose test phases are `tests` (training episode,
+    /// mean test return), counting those up to episode `budget`; `None` when
+    /// it has fewer phases than it needs, or a non-finite one.
+    pub fn of(&self, tests: &[(usize, f64)], budget: usize) -> Option<f64> {
+        let upto: Vec<f64> = tests.iter().filter(|(e, _)| *e <= budget).map(|&(_, m)| m).collect();
+        let used = match *self {
+            Objective::LastTests(k) if k >= 1 && upto.len() >= k => &upto[upto.len() - k..],
+            Objective::Area if !upto.is_empty() => &upto[..],
+            _ => return None,
+        };
+        let value = used.iter().sum::<f64>() / used.len() as f64;
+        value.is_finite().then_some(value)
+    }
+
+    /// Test phases a run needs for the objective to be defined.
+    pub fn phases_needed(&self) -> usize {
+        match *self {
+            Objective::LastTests(k) => k,
+            Objective::Area => 1,
+        }
+    }
+}
+
+/// Why a ladder of budgets cannot be judged by `objective` on runs tested
+/// every `every` episodes, with `actors` episodes per round: each rung must
+/// end on a test phase and a round, and hold the phases the objective reads.
+pub fn rung_problems(rungs: &[usize], objective: Objective, every: usize, actors: usize) -> Vec<String> {
+    let mut problems = Vec::new();
+    for &e in rungs {
+        if every == 0 || e % every != 0 {
+            problems
+                .push(format!("a rung of {e} episodes does not end on a test phase (test.every_n_episode is {every})"));
+        } else if e / every < objective.phases_needed() {
+            problems.push(format!(
+                "a rung of {e} episodes holds {} test phase(s); the objective reads {}",
+                e / every,
+                objective.phases_needed()
+            ));
+        }
+        if actors > 1 && e % actors != 0 {
+            problems.push(format!("a rung of {e} episodes is not a whole number of rounds of {actors} actors"));
+        }
+    }
+    problems
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_objectives_read_the_test_phases_up_to_the_budget() {
+        let tests = [(10, -900.0), (20, -500.0), (30, -300.0), (40, -200.0)];
+        assert_eq!(Objective::LastTests(2).of(&tests, 40), Some(-250.0));
+        assert_eq!(Objective::LastTests(2).of(&tests, 30), Some(-400.0), "phases after the budget are not read");
+        assert_eq!(Objective::LastTests(2).of(&tests, 35), Some(-400.0));
+        assert_eq!(Objective::Area.of(&tests, 40), Some(-475.0));
+        assert_eq!(Objective::Area.of(&tests, 20), Some(-700.0));
+        assert_eq!(Objective::LastTests(3).of(&tests, 20), None, "too few phases");
+        assert_eq!(Objective::Area.of(&tests, 5), None);
+        assert_eq!(Objective::Area.of(&[(10, f64::NAN)], 10), None);
+    }
+
+    #[test]
+    fn rungs_must_end_on_test_phases_and_rounds() {
+        assert!(rung_problems(&[20, 60, 180], Objective::LastTests(2), 10, 1).is_empty());
+        let p = rung_problems(&[25, 20, 60], Objective::LastTests(3), 10, 1);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert!(p[0].contains("25 episodes does not end on a test phase"), "{p:?}");
+        assert!(p[1].contains("20 episodes holds 2 test phase(s); the objective reads 3"), "{p:?}");
+        assert!(rung_problems(&[12], Objective::Area, 4, 8)[0].contains("rounds of 8 actors"));
+    }
+}

@@ -27,7 +27,9 @@ pub struct Schedule {
 
 impl Schedule {
     /// Episodes of each rung: min, min·η, min·η², … below max, then max.
+    /// Panics unless min ≥ 1 and η ≥ 2 (a sweep file's are validated first).
     pub fn rungs(&self) -> Vec<usize> {
+        assert!(self.min_episodes >= 1 && self.eta >= 2, "a ladder needs min_episodes ≥ 1 and η ≥ 2: {self:?}");
         let mut rungs = Vec::new();
         let mut e = self.min_episodes;
         while e < self.max_episodes {

@@ -78,11 +78,12 @@ impl D4pgSpec {
         .filter_map(|(field, differs)| differs.then_some(field))
         .collect();
         fields.push("algorithm");
-        let what =
-            if spec.program.is_some() { "a program run".to_string() } else { format!("a {} run", spec.algorithm) };
         Problem {
             fields,
-            message: format!("the d4pg settings are D4PG's (algorithm: d4pg); on {what} they would change the run id and nothing else"),
+            message: format!(
+                "the d4pg settings are D4PG's (algorithm: d4pg); on a {} run they would change the run id and nothing else",
+                spec.algorithm
+            ),
         }
     }
 

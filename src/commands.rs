@@ -40,6 +40,18 @@ pub fn train_and_store(
     existing: store::Existing,
     progress: impl FnMut(Progress),
 ) -> Result<PathBuf, Error> {
+    train_and_keep(spec, out, existing, false, progress)
+}
+
+/// [`train_and_store`]; with `keep_checkpoint`, the checkpoint written after
+/// the last episode is kept for a longer run to continue from (a search's rung).
+fn train_and_keep(
+    spec: &RunSpec,
+    out: &Path,
+    existing: store::Existing,
+    keep_checkpoint: bool,
+    progress: impl FnMut(Progress),
+) -> Result<PathBuf, Error> {
     let id = spec::run_id(spec);
     let in_flight = match store::begin_run(out, &id)? {
         store::Begun::Mine(in_flight) => in_flight,
@@ -55,7 +67,7 @@ pub fn train_and_store(
         stop: crate::signals::stop_flag(),
         checkpoints: Some(in_flight.dir()),
         resume,
-        checkpoint_last: false,
+        checkpoint_last: keep_checkpoint,
     };
     let mut episode_ends = Vec::new();
     let mut progress = progress;
@@ -75,6 +87,11 @@ pub fn train_and_store(
             return Err(Error::Stopped { done: 0, checkpointed: usize::from(checkpoint.is_some()) });
         }
     };
+    if keep_checkpoint && result.failure.is_none() {
+        if let Err(e) = store::in_flight::keep_last_checkpoint(out, &id, &in_flight) {
+            eprintln!("rlsweep: run {id}: its last checkpoint is not kept: {e}");
+        }
+    }
     let times = Times { started, finished: SystemTime::now(), episode_ends };
     let dir = store::write_run(out, spec, &result, times, existing)?;
     match result.failure {
@@ -116,6 +133,9 @@ pub fn status(out: &Path) -> Result<(), Error> {
     let sweep = store::read_plan(out)?;
     println!("sweep {} in {}", sweep.name, out.display());
     print_states(&sweep, out);
+    if let Some(record) = crate::search::driver::read(out) {
+        print_search(&record);
+    }
     Ok(())
 }
 
@@ -184,6 +204,9 @@ pub fn sweep(
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
     let options = exec::Options { jobs: jobs.unwrap_or_else(exec::default_jobs), force, rerun_stale };
+    if sweep.search.is_some() {
+        return search(&sweep, &source, &out, &options);
+    }
     eprintln!(
         "rlsweep: sweep {}: {} runs into {} ({} jobs)",
         sweep.name,
@@ -223,6 +246,75 @@ pub fn sweep(
         return Err(Error::RunsFailed { failed });
     }
     reported.map(|_| ())
+}
+
+/// A sweep file with a `search:` section: the search, rung by rung, then the
+/// report; failed runs are the search's to judge (their configurations stop).
+fn search(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<(), Error> {
+    let plan = sweep.search.as_ref().expect("a search");
+    eprintln!(
+        "rlsweep: search {}: {} configurations × {} tuning seeds, rungs of {:?} episodes, then the best {} on {} \
+         held-out seeds, into {} ({} jobs)",
+        sweep.name,
+        plan.configs.len(),
+        plan.tuning_seeds.len(),
+        plan.rungs(),
+        plan.top,
+        plan.final_seeds.len(),
+        out.display(),
+        options.jobs
+    );
+    let outcome = crate::search::driver::run(sweep, source, out, options)?;
+    let s = &outcome.summary;
+    eprintln!(
+        "rlsweep: {} run(s) completed now, {} failed; {:.1} s wall, {:.1} s of training",
+        s.completed,
+        s.failed.len(),
+        s.wall_seconds,
+        s.run_seconds
+    );
+    for (r, reason) in &s.failed {
+        eprintln!("rlsweep:   failed {}  {} seed {}: {reason}", short_id(&r.id), r.config, r.seed);
+    }
+    print_search(&outcome.record);
+    report(out)?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+/// The rungs of a search record, its choice and its budget.
+fn print_search(record: &crate::search::driver::Record) {
+    for rung in &record.rungs {
+        let noisy = rung.decisions.iter().filter(|d| d.decision.within_noise).count();
+        println!(
+            "rung {} ({} episodes): {} scored, {} unscored; keeps {}{}",
+            rung.rung,
+            rung.episodes,
+            rung.decisions.len(),
+            rung.unscored.len(),
+            rung.keep,
+            if noisy > 0 { format!(" ({noisy} decision(s) within noise)") } else { String::new() }
+        );
+        for d in rung.decisions.iter().take(rung.keep.max(3)) {
+            let e = &d.decision.estimate;
+            let mark = if d.decision.promoted { "+" } else { " " };
+            println!("  {mark} {:>3}. {:>9.1} [{:.1}, {:.1}]  {}", d.decision.rank, e.value, e.low, e.high, d.label);
+        }
+    }
+    let b = &record.budget;
+    if !record.chosen.is_empty() {
+        println!(
+            "tuning: {} episodes, {} env steps, {:.0} s of training ({:.1}% of the {} episodes of the same space as a grid); \
+             held-out: {} episodes on seeds {:?}",
+            b.tuning_episodes,
+            b.tuning_env_steps,
+            b.tuning_cpu_s,
+            100.0 * b.tuning_episodes as f64 / b.grid_episodes.max(1) as f64,
+            b.grid_episodes,
+            b.final_episodes,
+            record.final_seeds
+        );
+    }
 }
 
 /// `rlsweep sweep FILE --backend slurm …`: submits the missing runs as one job
@@ -283,7 +375,7 @@ pub fn run_from_plan(path: &Path, id: &str, out: Option<&Path>, force: bool) -> 
         return Ok(store::run_dir(&out, &run.id));
     }
     eprintln!("rlsweep: run {}: {} seed {}", run.id, run.config, run.seed);
-    train_and_store(&run.spec, &out, store::Existing::from_force(force), print_progress)
+    train_and_keep(&run.spec, &out, store::Existing::from_force(force), run.keep_checkpoint, print_progress)
 }
 
 /// `rlsweep report DIR`: summary CSVs, figures, index.html and manifest.json.

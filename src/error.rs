@@ -57,6 +57,10 @@ pub enum Error {
     /// Another live process trains this run.
     #[error("run {id} is being trained by another process ({owner})")]
     RunBusy { id: String, owner: String },
+    /// A search that cannot go on: every configuration of a rung failed, or
+    /// the objective does not tell them apart. What is stored is kept.
+    #[error("the search in {} ended at rung {rung}: {message}", dir.display())]
+    SearchEnded { dir: PathBuf, rung: usize, message: String },
     /// Some runs of a sweep failed (each is recorded in its run.json).
     #[error("{} run(s) failed:\n{}", failed.len(), failed.join("\n"))]
     RunsFailed { failed: Vec<String> },
@@ -132,6 +136,7 @@ impl Error {
             | Error::RunFailed { .. }
             | Error::RunBusy { .. }
             | Error::RunsFailed { .. }
+            | Error::SearchEnded { .. }
             | Error::Corrupt { .. }
             | Error::Regressed { .. }
             | Error::NotReproduced { .. } => 1,

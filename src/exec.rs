@@ -185,8 +185,12 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        let control =
-            Control { stop: signals::stop_flag(), checkpoints: Some(in_flight.dir()), resume, checkpoint_last: false };
+        let control = Control {
+            stop: signals::stop_flag(),
+            checkpoints: Some(in_flight.dir()),
+            resume,
+            checkpoint_last: run.keep_checkpoint,
+        };
         let progress = |p: Progress| {
             episode_ends.push(EpisodeEnd::now(&p));
             display.progress(worker, run, p)
@@ -199,6 +203,12 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
         Ok(Err(e)) => failed_result(e.to_string()),
         Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
     };
+    if run.keep_checkpoint && result.failure.is_none() {
+        if let Err(e) = store::in_flight::keep_last_checkpoint(out, &run.id, &in_flight) {
+            // The longer run that would continue it trains from the start instead.
+            eprintln!("rlsweep: run {}: its last checkpoint is not kept: {e}", short_id(&run.id));
+        }
+    }
     let times = Times { started, finished: SystemTime::now(), episode_ends };
     let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
     let failure = result.failure.clone();

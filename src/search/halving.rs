@@ -13,9 +13,10 @@
 
 use crate::rng::Rng;
 use crate::stats::robust::{self, Estimate};
+use serde::{Deserialize, Serialize};
 
 /// The budgets of successive halving, in training episodes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Schedule {
     /// The first rung's episodes.
     pub min_episodes: usize,
@@ -69,7 +70,8 @@ impl Schedule {
 }
 
 /// How a configuration's tuning seeds are pooled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Aggregate {
     /// Interquartile mean (the report's).
     Iqm,
@@ -90,7 +92,7 @@ impl Aggregate {
 }
 
 /// What a rung decided about one configuration.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decision {
     /// The configuration's number in the search.
     pub config: usize,

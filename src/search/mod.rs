@@ -4,8 +4,10 @@
 //! shorter self.
 
 pub mod continuation;
+pub mod driver;
 pub mod halving;
 pub mod objective;
+pub mod plan;
 pub mod sobol;
 pub mod space;
 

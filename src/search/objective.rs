@@ -4,7 +4,8 @@
 //! as well as ending high).
 
 /// A search's objective, read from a run's test phases.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// Mean test return of the last K test phases up to the budget.
     LastTests(usize),

@@ -12,10 +12,12 @@ use super::sobol::{self, Sobol};
 use crate::math;
 use crate::rng::Rng;
 use rand::Rng as _;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 /// How one parameter is drawn.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Distribution {
     /// Uniform on [low, high).
     Uniform { low: f64, high: f64 },
@@ -55,7 +57,8 @@ impl Distribution {
 }
 
 /// Where a search's configurations lie in the unit cube.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Sampler {
     /// Independent uniform draws.
     Random,

@@ -19,7 +19,9 @@
 mod overrides;
 mod program;
 mod report;
+mod search;
 
+use crate::search::plan::{Role, SearchPlan};
 use overrides::{Changes, Override};
 pub use report::{ReportSpec, ScoreRange};
 
@@ -36,8 +38,8 @@ pub const MAX_GRID_POINTS: usize = 10_000;
 /// Most runs (grid points × seeds) a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
 
-const TOP_KEYS: [&str; 10] =
-    ["name", "description", "env", "seeds", "grid", "exclude", "params", "overrides", "report", "program"];
+const TOP_KEYS: [&str; 11] =
+    ["name", "description", "env", "seeds", "grid", "exclude", "params", "overrides", "report", "program", "search"];
 
 /// One run of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +54,13 @@ pub struct PlannedRun {
     pub seed: u64,
     /// The resolved spec.
     pub spec: RunSpec,
+    /// A search's run: a rung's or a held-out one (absent in a grid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub role: Option<Role>,
+    /// Keep the checkpoint written after the last episode (a rung run that
+    /// may be continued), in `runs/<id>.last.partial/`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub keep_checkpoint: bool,
 }
 
 /// A validated, expanded sweep.
@@ -66,7 +75,12 @@ pub struct Sweep {
     /// Report settings.
     pub report: ReportSpec,
     /// Every run: grid points in order (last axis fastest), seeds within each.
+    /// A search's are the runs planned so far: its first rung's, then each
+    /// rung's as it is decided, then the held-out runs.
     pub runs: Vec<PlannedRun>,
+    /// The search, when the file has a `search:` section.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<SearchPlan>,
 }
 
 /// Reads, validates and expands a sweep file. Every problem is reported at
@@ -147,6 +161,7 @@ impl Validator {
         let mut axes: Vec<(Setting, Vec<(Value, Mark)>)> = Vec::new();
         let (mut overrides, mut excludes) = (Vec::new(), Vec::new());
         let mut report = ReportSpec::default();
+        let (mut section, mut seeds_mark) = (None, None);
         let program_node = entries.iter().find(|(key, ..)| key == "program").map(|(_, _, n)| n);
         self.program_mode = program_node.is_some();
         let template = program_node.and_then(|n| self.program(n));
@@ -161,7 +176,11 @@ impl Validator {
                     _ => self.err(node.mark, format!("`description` must be a string, not {}", node.type_name())),
                 },
                 "env" => settings.extend(self.setting("env", node)),
-                "seeds" => seeds = self.seeds(node).unwrap_or_default(),
+                "seeds" => {
+                    seeds_mark = Some(node.mark);
+                    seeds = self.seeds(node).unwrap_or_default();
+                }
+                "search" => section = self.search(node),
                 "grid" => axes = self.grid(node),
                 "params" => self.fields(node, "", &mut |v, path, n| settings.extend(v.setting(path, n))),
                 "overrides" => overrides = self.overrides(node),
@@ -192,6 +211,30 @@ impl Validator {
             return None;
         }
         let changes = Changes { excludes, overrides };
+        if let Some(section) = section {
+            if let Some(mark) = seeds_mark {
+                self.err(mark, "a search's seeds are `search.tuning_seeds` and `search.final.seeds`; leave `seeds` out");
+            }
+            if let Some(s) = settings.iter().find(|s| s.path == section.unit) {
+                self.err(s.mark, format!("`{}` is set by the search's scheduler; leave it out", s.path));
+                return None;
+            }
+            let default_objective = crate::search::objective::Objective::LastTests(report.last_tests);
+            let template = template.as_ref();
+            let mut expand = |v: &mut Self, with: Vec<Setting>| {
+                let (name, description) = (name.clone(), description.clone());
+                v.expand(name, description, vec![0], with, axes.clone(), changes.clone(), report.clone(), template)
+            };
+            let (plan, mut axes) = self.search_plan(&section, &settings, &mut expand, default_objective)?;
+            let all: Vec<usize> = (0..plan.configs.len()).collect();
+            let runs = plan.rung_runs(0, &all);
+            for p in &plan.params {
+                axes.extend(p.sets.iter().filter(|s| !axes.contains(s)).cloned().collect::<Vec<_>>());
+            }
+            let sweep = Sweep { name, description, axes, report, runs, search: Some(plan) };
+            self.check_references(&sweep);
+            return Some(sweep);
+        }
         let sweep = self.expand(name, description, seeds, settings, axes, changes, report, template.as_ref())?;
         self.check_references(&sweep);
         Some(sweep)
@@ -311,7 +354,15 @@ impl Validator {
                         format!("grid points `{other}` and `{config}` resolve to the same run (seed {seed})"),
                     );
                 }
-                runs.push(PlannedRun { id, config_key: key.clone(), config: config.clone(), seed, spec });
+                runs.push(PlannedRun {
+                    id,
+                    config_key: key.clone(),
+                    config: config.clone(),
+                    seed,
+                    spec,
+                    role: None,
+                    keep_checkpoint: false,
+                });
             }
         }
         for (o, used) in overrides.iter().zip(used) {
@@ -325,7 +376,7 @@ impl Validator {
             }
         }
         let axes = axes.into_iter().map(|(a, _)| a.path).collect();
-        Some(Sweep { name, description, axes, report, runs })
+        Some(Sweep { name, description, axes, report, runs, search: None })
     }
 
     fn name(&mut self, node: &Node) -> Option<String> {
@@ -450,16 +501,8 @@ impl Validator {
             // A program's parameter is any value; the program judges it.
             return Some(Setting { path: path.to_owned(), value: node.to_json(), mark: node.mark });
         }
-        let mut value = serde_json::to_value(RunSpec::default()).expect("a RunSpec serialises");
-        set_path(&mut value, path, node.to_json());
-        match serde_json::from_value::<RunSpec>(value) {
-            Ok(spec) => {
-                // A field left out of the JSON when it holds its default keeps the value as written.
-                let normalised = get_path(&serde_json::to_value(spec).expect("serialises"), path)
-                    .cloned()
-                    .unwrap_or_else(|| node.to_json());
-                Some(Setting { path: path.to_owned(), value: normalised, mark: node.mark })
-            }
+        match normalised(path, node.to_json()) {
+            Ok(value) => Some(Setting { path: path.to_owned(), value, mark: node.mark }),
             Err(e) => {
                 self.err(node.mark, format!("`{path}`: {e}"));
                 None
@@ -506,6 +549,16 @@ fn leaf_fields() -> Vec<String> {
     out.push("d4pg.exploration".into());
     out.sort();
     out
+}
+
+/// `value` as field `path` of a RunSpec serialises it (so `1e-4` and
+/// `0.0001` compare equal), or why the field cannot hold it.
+fn normalised(path: &str, value: Value) -> Result<Value, String> {
+    let mut spec = serde_json::to_value(RunSpec::default()).expect("a RunSpec serialises");
+    set_path(&mut spec, path, value.clone());
+    let spec = serde_json::from_value::<RunSpec>(spec).map_err(|e| e.to_string())?;
+    // A field left out of the JSON when it holds its default keeps the value as written.
+    Ok(get_path(&serde_json::to_value(spec).expect("serialises"), path).cloned().unwrap_or(value))
 }
 
 fn set_path(value: &mut Value, path: &str, new: Value) {

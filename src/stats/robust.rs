@@ -66,7 +66,7 @@ pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
 }
 
 /// A point estimate with its 95% confidence interval.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
     /// The statistic on the data.
     pub value: f64,

@@ -71,3 +71,26 @@ pub fn begin_run(out: &Path, id: &str) -> Result<Begun, Error> {
         Err(owner) => Begun::Busy(owner),
     })
 }
+
+/// `<out>/runs/<id>.last.partial/`: where a finished rung run of a search
+/// keeps the checkpoint it wrote after its last episode, for the longer run
+/// that continues it. Like an in-flight folder it is neither hashed, nor in
+/// the manifest, nor committed, and a sweep's clean-up keeps it.
+pub fn kept_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(format!("{id}.last.partial"))
+}
+
+/// Moves the checkpoint written after the last episode from `in_flight` to
+/// [`kept_dir`] (before [`super::write_run`] removes the in-flight folder).
+pub fn keep_last_checkpoint(out: &Path, id: &str, in_flight: &InFlight) -> Result<(), Error> {
+    let from = in_flight.dir.join(checkpoint::FILE);
+    let dir = kept_dir(out, id);
+    fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+    let to = dir.join(checkpoint::FILE);
+    fs::rename(&from, &to).map_err(io_err(&from))
+}
+
+/// The checkpoint run `id` kept after its last episode, if any.
+pub fn kept_checkpoint(out: &Path, id: &str) -> Option<Vec<u8>> {
+    fs::read(kept_dir(out, id).join(checkpoint::FILE)).ok()
+}

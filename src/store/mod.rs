@@ -24,7 +24,7 @@ pub mod state;
 pub mod sweep_folder;
 
 pub use files::{sha256_hex, write_atomic, AtomicFile};
-pub use in_flight::{begin_run, partial_dir, Begun, InFlight, RUN_LOCK};
+pub use in_flight::{begin_run, kept_checkpoint, kept_dir, partial_dir, Begun, InFlight, RUN_LOCK};
 pub use run_folder::{
     episodes_csv, read_info, run_dir, tests_csv, times_csv, write_run, EpisodeEnd, Existing, RunInfo, Status, Times,
     Versions,

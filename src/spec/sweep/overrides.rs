@@ -7,7 +7,7 @@ use crate::spec::yaml::{Kind, Mark, Node};
 use serde_json::Value;
 
 /// An override (`when` → `set`), or an exclude (`when` alone).
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub(super) struct Override {
     pub mark: Mark,
     /// (field path, the values any of which matches) — all must match.
@@ -16,6 +16,7 @@ pub(super) struct Override {
 }
 
 /// What changes the grid's points: excludes first, then overrides in order.
+#[derive(Clone)]
 pub(super) struct Changes {
     pub excludes: Vec<Override>,
     pub overrides: Vec<Override>,

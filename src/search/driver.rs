@@ -1,0 +1,297 @@
+//! Running a search, rung by rung: train the rung's runs (those not stored
+//! yet, a promoted one continuing its shorter self), score each on its tuning
+//! seeds, promote the best 1/η, and at the end re-run the chosen
+//! configurations on the held-out seeds. Every decision is recomputed from
+//! the stored runs, so a search started again — after a kill, or by a second
+//! user — reaches the same decisions and trains only what is missing.
+//! `search.json` in the folder records the decisions and the budget.
+
+use super::continuation;
+use super::halving::{self, Decision};
+use super::plan::{Role, SearchPlan};
+use crate::exec::{self, Summary};
+use crate::spec::sweep::{PlannedRun, Sweep};
+use crate::store::{self, RunState};
+use crate::{checkpoint, rng, Error};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The decisions of a search folder.
+pub const SEARCH_JSON: &str = "search.json";
+
+/// Bootstrap resamples behind each promotion's interval.
+const REPS: usize = 2000;
+
+/// What `search.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Every rung decided so far.
+    pub rungs: Vec<Rung>,
+    /// The configurations chosen for the held-out seeds (once the last rung is decided).
+    pub chosen: Vec<usize>,
+    /// The held-out seeds.
+    pub final_seeds: Vec<u64>,
+    /// What the search cost, and what the same space as a grid would have.
+    pub budget: Budget,
+}
+
+/// One rung's decisions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rung {
+    /// 0 for the smallest budget.
+    pub rung: usize,
+    /// Its budget, in episodes (or the program's budget unit).
+    pub episodes: usize,
+    /// Configurations it promotes (or, at the last rung, chooses).
+    pub keep: usize,
+    /// Each scored configuration, best first.
+    pub decisions: Vec<Scored>,
+    /// Configurations with a failed run, or no score: stopped, with why.
+    pub unscored: Vec<Unscored>,
+}
+
+/// A decision with the configuration's label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scored {
+    /// The configuration's label.
+    pub label: String,
+    #[serde(flatten)]
+    pub decision: Decision,
+}
+
+/// A configuration that could not be scored at a rung.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Unscored {
+    pub config: usize,
+    pub label: String,
+    pub reason: String,
+}
+
+/// Environment steps and training time, from the stored runs.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Budget {
+    /// Training episodes of the tuning runs (each configuration's highest rung, with continuation).
+    pub tuning_episodes: usize,
+    /// Their environment steps.
+    pub tuning_env_steps: u64,
+    /// Seconds the tuning runs trained (each continued run counts its own part).
+    pub tuning_cpu_s: f64,
+    /// Episodes of the same configurations and tuning seeds as a full grid at the largest budget.
+    pub grid_episodes: usize,
+    /// Its environment steps, at the tuning runs' steps per episode.
+    pub grid_env_steps: u64,
+    /// Episodes, environment steps and seconds of the held-out runs.
+    pub final_episodes: usize,
+    pub final_env_steps: u64,
+    pub final_cpu_s: f64,
+}
+
+/// What a search did.
+pub struct Outcome {
+    /// The record, as written to search.json.
+    pub record: Record,
+    /// The sum of each step's executor summary.
+    pub summary: Summary,
+}
+
+/// Runs (or continues) the search of `sweep` in `out`.
+pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<Outcome, Error> {
+    let plan = sweep.search.as_ref().expect("a search sweep");
+    let rungs = plan.rungs();
+    let survivors = plan.schedule.survivors(plan.configs.len());
+    let mut total = Summary::default();
+    let mut planned: Vec<PlannedRun> = Vec::new();
+    let mut record = Record { rungs: Vec::new(), chosen: Vec::new(), final_seeds: plan.final_seeds.clone(), budget: Budget::default() };
+    let mut alive: Vec<usize> = (0..plan.configs.len()).collect();
+    for (r, &episodes) in rungs.iter().enumerate() {
+        let runs = plan.rung_runs(r, &alive);
+        if r > 0 {
+            hand_over(plan, out, r, &alive)?;
+        }
+        planned.extend(runs.iter().cloned());
+        step(sweep, &planned, source, out, options, &mut total)?;
+        let keep = if r + 1 == rungs.len() { plan.top } else { survivors[r + 1] };
+        let rung = decide(plan, out, r, episodes, &alive, keep)?;
+        alive = rung.decisions.iter().filter(|d| d.decision.promoted).map(|d| d.decision.config).collect();
+        record.rungs.push(rung);
+        record.budget = budget(plan, out, &planned);
+        write(out, &record)?;
+    }
+    record.chosen = alive.clone();
+    planned.extend(plan.final_runs(&alive));
+    step(sweep, &planned, source, out, options, &mut total)?;
+    record.budget = budget(plan, out, &planned);
+    write(out, &record)?;
+    Ok(Outcome { record, summary: total })
+}
+
+/// Trains what is missing of `planned` (the plan so far, written as the folder's plan.json).
+fn step(
+    sweep: &Sweep,
+    planned: &[PlannedRun],
+    source: &str,
+    out: &Path,
+    options: &exec::Options,
+    total: &mut Summary,
+) -> Result<(), Error> {
+    let now = Sweep { runs: planned.to_vec(), ..sweep.clone() };
+    let s = exec::run_sweep(&now, source, out, options)?;
+    total.total = s.total;
+    total.skipped += s.skipped;
+    total.completed += s.completed;
+    total.failed.extend(s.failed);
+    total.checkpointed += s.checkpointed;
+    total.stale.extend(s.stale);
+    total.run_seconds += s.run_seconds;
+    total.wall_seconds += s.wall_seconds;
+    if s.interrupted {
+        return Err(Error::Stopped { done: total.completed, checkpointed: total.checkpointed });
+    }
+    Ok(())
+}
+
+/// Gives each promoted run of rung `r` that has not started the last
+/// checkpoint of its run at rung `r − 1`, addressed to it; without one (not
+/// kept, or refused) the run trains from its first episode, to the same bytes.
+fn hand_over(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize]) -> Result<(), Error> {
+    let (budget, before) = (plan.rungs()[r], plan.rungs()[r - 1]);
+    for &c in alive {
+        for &seed in &plan.tuning_seeds {
+            let to = plan.run(c, seed, budget, Role::Rung { rung: r });
+            let partial = store::partial_dir(out, &to.id);
+            if store::is_complete(out, &to.id) || checkpoint::episode_in(&partial).is_some() {
+                continue;
+            }
+            let from = plan.run(c, seed, before, Role::Rung { rung: r - 1 });
+            let Some(bytes) = store::kept_checkpoint(out, &from.id) else { continue };
+            match continuation(&bytes, &from.spec, &to.spec) {
+                Ok(bytes) => {
+                    std::fs::create_dir_all(&partial).map_err(|source| Error::Io { path: partial.clone(), source })?;
+                    checkpoint::write(&partial, &bytes)?;
+                }
+                Err(e) => eprintln!("rlsweep: {} seed {seed} trains from its start: {e}", to.config),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Scores the configurations `alive` at rung `r` and promotes `keep`.
+fn decide(plan: &SearchPlan, out: &Path, r: usize, episodes: usize, alive: &[usize], keep: usize) -> Result<Rung, Error> {
+    let mut scores = Vec::new();
+    let mut unscored = Vec::new();
+    for &c in alive {
+        let label = plan.configs[c].label.clone();
+        let seeds: Result<Vec<f64>, String> = plan
+            .tuning_seeds
+            .iter()
+            .map(|&seed| {
+                let run = plan.run(c, seed, episodes, Role::Rung { rung: r });
+                let tests = read_tests(out, &run.id).map_err(|why| format!("seed {seed}: {why}"))?;
+                plan.objective.of(&tests, episodes).ok_or_else(|| format!("seed {seed}: no objective (too few or non-finite test phases)"))
+            })
+            .collect();
+        match seeds {
+            Ok(x) => scores.push((c, x)),
+            Err(reason) => unscored.push(Unscored { config: c, label, reason }),
+        }
+    }
+    let dir = out.to_path_buf();
+    if scores.is_empty() {
+        let first = unscored.first().map(|u| format!("{}: {}", u.label, u.reason)).unwrap_or_default();
+        return Err(Error::SearchEnded {
+            dir,
+            rung: r,
+            message: format!("no configuration could be scored ({} failed; the first: {first})", unscored.len()),
+        });
+    }
+    let mut rng = rng::seeded(plan.seed.wrapping_add(1 + r as u64));
+    let decisions = halving::decide(&scores, keep, plan.aggregate, REPS, &mut rng);
+    let first = decisions[0].estimate.value;
+    if decisions.len() > keep.min(decisions.len()) && decisions.iter().all(|d| d.estimate.value == first) {
+        return Err(Error::SearchEnded {
+            dir,
+            rung: r,
+            message: format!(
+                "the objective is {first} for every configuration, so it cannot rank them: \
+                 check that the runs are tested (test.every_n_episode) and that the objective reads what they log"
+            ),
+        });
+    }
+    let decisions =
+        decisions.into_iter().map(|d| Scored { label: plan.configs[d.config].label.clone(), decision: d }).collect();
+    Ok(Rung { rung: r, episodes, keep, decisions, unscored })
+}
+
+/// A stored run's test phases (training episode, mean test return), or why not.
+pub fn read_tests(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
+    match store::stored(out, id) {
+        RunState::Done(_) => {}
+        RunState::Failed(info) => return Err(format!("failed: {}", info.reason.unwrap_or_default())),
+        other => return Err(format!("not trained ({})", other.name())),
+    }
+    let path = store::run_dir(out, id).join(store::TESTS_CSV);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let mut cells = line.split(',');
+            let episode = cells.next().and_then(|c| c.parse().ok());
+            let mean = cells.next().and_then(|c| c.parse().ok());
+            episode.zip(mean).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
+        })
+        .collect()
+}
+
+/// Episodes and environment steps of a stored run's episodes.csv, and its training seconds.
+fn cost(out: &Path, id: &str) -> (usize, u64, f64) {
+    let Some(info) = store::read_info(out, id) else { return (0, 0, 0.0) };
+    let text = std::fs::read_to_string(store::run_dir(out, id).join(store::EPISODES_CSV)).unwrap_or_default();
+    let steps: u64 = text.lines().skip(1).filter_map(|l| l.split(',').nth(1)?.parse::<u64>().ok()).sum();
+    (text.lines().count().saturating_sub(1), steps, info.duration_s)
+}
+
+/// The budget of the runs planned so far.
+fn budget(plan: &SearchPlan, out: &Path, planned: &[PlannedRun]) -> Budget {
+    let mut b = Budget { grid_episodes: plan.grid_budget(), ..Budget::default() };
+    // Each (configuration, seed)'s highest rung holds every episode it trained.
+    let mut highest: std::collections::BTreeMap<(String, u64), (usize, &PlannedRun)> = Default::default();
+    for run in planned {
+        match run.role {
+            Some(Role::Rung { rung }) => {
+                b.tuning_cpu_s += cost(out, &run.id).2;
+                let entry = highest.entry((run.config.clone(), run.seed)).or_insert((rung, run));
+                if rung >= entry.0 {
+                    *entry = (rung, run);
+                }
+            }
+            Some(Role::Final) => {
+                let (episodes, steps, seconds) = cost(out, &run.id);
+                b.final_episodes += episodes;
+                b.final_env_steps += steps;
+                b.final_cpu_s += seconds;
+            }
+            None => {}
+        }
+    }
+    for (_, run) in highest.values() {
+        let (episodes, steps, _) = cost(out, &run.id);
+        b.tuning_episodes += episodes;
+        b.tuning_env_steps += steps;
+    }
+    if b.tuning_episodes > 0 {
+        b.grid_env_steps = (b.grid_episodes as f64 * b.tuning_env_steps as f64 / b.tuning_episodes as f64) as u64;
+    }
+    b
+}
+
+fn write(out: &Path, record: &Record) -> Result<(), Error> {
+    let mut text = serde_json::to_string_pretty(record).expect("a search record serialises");
+    text.push('\n');
+    store::write_atomic(&out.join(SEARCH_JSON), text.as_bytes())
+}
+
+/// The record of a search folder, if it has one.
+pub fn read(out: &Path) -> Option<Record> {
+    serde_json::from_str(&std::fs::read_to_string(out.join(SEARCH_JSON)).ok()?).ok()
+}

@@ -50,6 +50,17 @@ impl Distribution {
         }
     }
 
+    /// The values at the ends of its range (every value of a choice).
+    pub fn ends(&self) -> Vec<Value> {
+        match self {
+            Distribution::Uniform { low, high } | Distribution::LogUniform { low, high } => {
+                vec![Value::from(*low), Value::from(*high)]
+            }
+            Distribution::Int { low, high } => vec![Value::from(*low), Value::from(*high)],
+            Distribution::Choice(values) => values.clone(),
+        }
+    }
+
     /// Whether the parameter is drawn on a log scale (plots use log axes).
     pub fn is_log(&self) -> bool {
         matches!(self, Distribution::LogUniform { .. })

@@ -18,6 +18,7 @@ mod report_browser;
 mod resume;
 mod robust_stats;
 mod runtime;
+mod search;
 mod slurm;
 mod sweep;
 mod tensorboard;

@@ -59,6 +59,8 @@ impl Validator {
             self.err(node.mark, format!("`search` must be a mapping of {}, not {}", KEYS.join(", "), node.type_name()));
             return None;
         };
+        // A section with a problem is not expanded: its configurations would only repeat it.
+        let before = self.problems.len();
         let mut s = Section {
             params: Vec::new(),
             sampler: Sampler::Sobol,
@@ -119,7 +121,7 @@ impl Validator {
                 self.err(node.mark, format!("the search has no {what}"));
             }
         }
-        (has_space && has_configs && has_scheduler).then_some(s)
+        (self.problems.len() == before).then_some(s)
     }
 
     /// A whole number in `lo ..= hi`.
@@ -167,7 +169,7 @@ impl Validator {
             );
             return None;
         };
-        let (mut distribution, mut sets) = (None, vec![name.to_owned()]);
+        let (mut distribution, mut sets, mut unknown) = (None, vec![name.to_owned()], false);
         for (key, mark, value) in entries {
             let pair = || match &value.kind {
                 Kind::Seq(items) if items.len() == 2 => Some((items[0].to_json(), items[1].to_json())),
@@ -214,7 +216,8 @@ impl Validator {
                 other => {
                     let mut keys = DISTRIBUTIONS.to_vec();
                     keys.push("set");
-                    self.unknown(*mark, other, &format!("distribution of `{name}`"), &keys);
+                    self.unknown(*mark, other, "distribution", &keys);
+                    unknown = true;
                     None
                 }
             };
@@ -224,12 +227,8 @@ impl Validator {
                 }
             }
         }
-        if distribution.is_none() && !entries.is_empty() {
-            let given = entries.iter().any(|(k, ..)| DISTRIBUTIONS.contains(&k.as_str()));
-            if !given {
-                self.err(node.mark, format!("parameter `{name}` has no distribution; give it one of {}", DISTRIBUTIONS.join(", ")));
-            }
-        } else if entries.is_empty() {
+        let given = entries.iter().any(|(k, ..)| DISTRIBUTIONS.contains(&k.as_str()));
+        if !given && !unknown {
             self.err(node.mark, format!("parameter `{name}` has no distribution; give it one of {}", DISTRIBUTIONS.join(", ")));
         }
         Some((distribution?, sets))
@@ -250,9 +249,16 @@ impl Validator {
             self.unknown(mark, path, "parameter", &choices);
             return;
         }
-        for u in [0.0, 1.0 - 1e-12] {
-            if let Err(e) = normalised(path, d.at(u)) {
-                self.err(mark, format!("`{path}` cannot take {} ({e})", display(&d.at(u))));
+        // The ends of the range, each alone in an otherwise default run.
+        for end in d.ends() {
+            let mut spec = serde_json::to_value(crate::spec::RunSpec::default()).expect("a RunSpec serialises");
+            super::set_path(&mut spec, path, end.clone());
+            let why = match serde_json::from_value::<crate::spec::RunSpec>(spec) {
+                Err(e) => Some(e.to_string()),
+                Ok(spec) => spec.problems().into_iter().find(|p| p.fields.first() == Some(&path)).map(|p| p.message),
+            };
+            if let Some(why) = why {
+                self.err(mark, format!("`{path}` cannot take {}: {why}", display(&end)));
                 return;
             }
         }

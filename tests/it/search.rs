@@ -1,0 +1,245 @@
+//! Searches: successive halving on the tuning seeds, promoted runs continued
+//! from their shorter selves, the chosen configurations re-run on held-out
+//! seeds, a killed search started again, and searches that cannot rank.
+
+use rlsweep::search::driver::Record;
+use rlsweep::search::plan::Role;
+use rlsweep::spec::sweep::Sweep;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn rlsweep(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).current_dir(dir).output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// DDPG and SAC × 4 sampled learning rates and batch sizes, 2 tuning seeds,
+/// rungs of 4, 8 and 16 episodes, the best 2 on 3 held-out seeds.
+const SEARCH: &str = "
+name: tiny-search
+env: Pendulum-v0
+grid:
+  algorithm: [ddpg, sac]
+params:
+  episode_max_len: 40
+  random_episodes: 2
+  replay_min_size: 80
+  hidden: [16, 16]
+  test: {every_n_episode: 2, n_tests: 2}
+search:
+  space:
+    lr: {log_uniform: [1e-4, 1e-2], set: [actor_lr, critic_lr]}
+    batch_size: {int: [16, 64]}
+  configurations: 4
+  tuning_seeds: 2
+  objective: area
+  aggregate: mean
+  scheduler: {min_episodes: 4, max_episodes: 16, eta: 2}
+  final: {top: 2, seeds: 3}
+";
+
+fn plan(out: &Path) -> Sweep {
+    serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap()
+}
+
+fn record(out: &Path) -> Record {
+    serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap()
+}
+
+fn read(out: &Path, id: &str, file: &str) -> String {
+    std::fs::read_to_string(out.join("runs").join(id).join(file)).unwrap()
+}
+
+/// (run id → (episodes.csv, tests.csv)) of every complete run of a folder.
+fn csvs(out: &Path) -> BTreeMap<String, (String, String)> {
+    std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .flatten()
+        .filter(|e| !e.file_name().to_string_lossy().contains('.'))
+        .map(|e| {
+            let id = e.file_name().to_string_lossy().into_owned();
+            let pair = (read(out, &id, "episodes.csv"), read(out, &id, "tests.csv"));
+            (id, pair)
+        })
+        .collect()
+}
+
+#[test]
+fn a_search_promotes_on_its_tuning_seeds_continues_promoted_runs_and_holds_out_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("search.yaml"), SEARCH).unwrap();
+    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("out");
+    let (sweep, record) = (plan(&out), record(&out));
+    let search = sweep.search.as_ref().unwrap();
+    assert_eq!(search.configs.len(), 8, "4 sampled points × 2 algorithms");
+    // The ladder: 8 → 4 → 2 configurations, and the last rung chooses final.top.
+    let sizes: Vec<(usize, usize, usize)> = record
+        .rungs
+        .iter()
+        .map(|r| (r.episodes, r.decisions.len(), r.decisions.iter().filter(|d| d.decision.promoted).count()))
+        .collect();
+    assert_eq!(sizes, [(4, 8, 4), (8, 4, 2), (16, 2, 2)]);
+    for (r, rung) in record.rungs.iter().enumerate() {
+        for d in &rung.decisions {
+            // Each score is the objective recomputed from the run's tests.csv:
+            // the mean test return over every phase up to the rung's budget.
+            for (&seed, &score) in search.tuning_seeds.iter().zip(&d.decision.scores) {
+                let run = search.run(d.decision.config, seed, rung.episodes, Role::Rung { rung: r });
+                let means: Vec<f64> = read(&out, &run.id, "tests.csv")
+                    .lines()
+                    .skip(1)
+                    .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+                    .collect();
+                assert_eq!(means.len(), rung.episodes / 2);
+                assert!((score - means.iter().sum::<f64>() / means.len() as f64).abs() < 1e-9);
+            }
+            let mean = d.decision.scores.iter().sum::<f64>() / d.decision.scores.len() as f64;
+            assert!((d.decision.estimate.value - mean).abs() < 1e-9, "aggregated by the mean over the seeds");
+            assert!(d.decision.estimate.low <= mean && mean <= d.decision.estimate.high);
+        }
+        let values: Vec<f64> = rung.decisions.iter().map(|d| d.decision.estimate.value).collect();
+        assert!(values.windows(2).all(|w| w[0] >= w[1]), "best first: {values:?}");
+        // The promoted configurations, and only they, are trained at the next rung.
+        let promoted: BTreeSet<usize> =
+            rung.decisions.iter().filter(|d| d.decision.promoted).map(|d| d.decision.config).collect();
+        let next: BTreeSet<usize> = match record.rungs.get(r + 1) {
+            Some(next) => next.decisions.iter().map(|d| d.decision.config).collect(),
+            None => record.chosen.iter().copied().collect(),
+        };
+        assert_eq!(promoted, next, "rung {r}");
+    }
+    // Held-out seeds: disjoint from the tuning seeds, and only the chosen configurations run on them.
+    let tuning: BTreeSet<u64> = search.tuning_seeds.iter().copied().collect();
+    let held_out: BTreeSet<u64> = search.final_seeds.iter().copied().collect();
+    assert_eq!(tuning, BTreeSet::from([0, 1]));
+    assert_eq!(held_out, BTreeSet::from([2, 3, 4]));
+    let finals: Vec<_> = sweep.runs.iter().filter(|r| r.role == Some(Role::Final)).collect();
+    assert_eq!(finals.len(), 2 * 3);
+    assert!(finals.iter().all(|r| held_out.contains(&r.seed) && r.spec.episodes == 16));
+    let rung_seeds: BTreeSet<u64> =
+        sweep.runs.iter().filter(|r| matches!(r.role, Some(Role::Rung { .. }))).map(|r| r.seed).collect();
+    assert!(rung_seeds.is_subset(&tuning) && tuning.is_disjoint(&held_out));
+    // Promoted runs continued: a rung-r run trained only the episodes after rung r − 1's budget …
+    for run in &sweep.runs {
+        if let Some(Role::Rung { rung: r @ 1.. }) = run.role {
+            let first = read(&out, &run.id, "times.csv").lines().nth(1).unwrap().split(',').next().unwrap().to_owned();
+            assert_eq!(first, (record.rungs[r - 1].episodes + 1).to_string(), "{} seed {}", run.config, run.seed);
+        }
+    }
+    // … and every run, continued or not, is what a fresh run of its spec writes.
+    let o = rlsweep(&["verify", "out", "--sample", "all"], dir.path());
+    assert!(o.status.success() && text(&o).contains(&format!("{n} of {n} re-run(s) reproduced", n = sweep.runs.len())), "{}", text(&o));
+    let status = rlsweep(&["status", "out"], dir.path());
+    assert!(text(&status).contains("rung 1 (8 episodes): 4 scored, 0 unscored; keeps 2"), "{}", text(&status));
+}
+
+#[test]
+fn a_killed_search_started_again_ends_with_the_same_decisions_and_bytes() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("search.yaml"), SEARCH).unwrap();
+    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "1", "--out", "ref"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    // Killed (SIGKILL: no checkpoint, no clean-up) once the first rung is decided.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["sweep", "search.yaml", "--jobs", "1", "--out", "out"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let decided = dir.path().join("out/search.json");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !decided.exists() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "killed before the end");
+    let out = dir.path().join("out");
+    assert!(record(&out).chosen.is_empty(), "killed mid-search: {:?}", record(&out).rungs.len());
+    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "1", "--out", "out"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (record(&dir.path().join("ref")), record(&out));
+    assert_eq!(a.rungs, b.rungs, "the same decisions");
+    assert_eq!((a.chosen, a.final_seeds), (b.chosen, b.final_seeds));
+    assert_eq!(csvs(&dir.path().join("ref")), csvs(&out), "the same runs, byte for byte");
+}
+
+#[test]
+fn a_search_whose_every_run_fails_ends_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let diverging = SEARCH.replace("[1e-4, 1e-2], set: [actor_lr, critic_lr]", "[1e29, 1e30], set: [critic_lr]");
+    std::fs::write(dir.path().join("search.yaml"), diverging).unwrap();
+    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("ended at rung 0: no configuration could be scored (8 failed; the first: #0"), "{t}");
+    assert!(t.contains("non-finite"), "the runs' reason is given: {t}");
+    assert!(!t.contains("panicked"), "{t}");
+}
+
+/// A program that logs `{episodes}` training episodes and a test phase every
+/// 2, its test return −100·(x − 0.3)² (or a constant, with `flat`).
+fn program_search(flat: bool) -> String {
+    let ret = if flat { "-50" } else { "-100*({x}-0.3)*({x}-0.3)" };
+    format!(
+        "
+name: program-search
+seeds: [0]
+program:
+  command:
+    - sh
+    - -c
+    - >-
+      echo episode,return > ep.csv && echo episode,mean > te.csv &&
+      awk 'BEGIN {{{{ for (e = 1; e <= {{episodes}}; e++) {{{{ print e \",\" ({ret}); if (e % 2 == 0) print e \",\" ({ret}) >> \"te.csv\" }}}} }}}}' >> ep.csv
+  metrics: {{format: csv, path: ep.csv, test_path: te.csv, x: episode, episode_return: return, test_return: mean}}
+search:
+  space:
+    x: {{uniform: [0, 1]}}
+  configurations: 8
+  tuning_seeds: 2
+  objective: {{last_tests: 1}}
+  scheduler: {{min_episodes: 2, max_episodes: 8, eta: 2}}
+  final: {{top: 1, seeds: 1}}
+"
+    )
+}
+
+#[test]
+fn a_program_search_fills_the_budget_placeholder_and_a_flat_objective_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.yaml"), program_search(false).replace("seeds: [0]\n", "")).unwrap();
+    let o = rlsweep(&["sweep", "p.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("out");
+    let (sweep, record) = (plan(&out), record(&out));
+    // Each rung's runs were given its budget: 2, 4, then 8 episodes.
+    for run in &sweep.runs {
+        let program = run.spec.program.as_ref().unwrap();
+        let episodes = program.params["episodes"].as_u64().unwrap() as usize;
+        let want = match run.role.unwrap() {
+            Role::Rung { rung } => record.rungs[rung].episodes,
+            Role::Final => 8,
+        };
+        assert_eq!(episodes, want);
+        assert_eq!(read(&out, &run.id, "episodes.csv").lines().count(), 1 + want, "the program trained its budget");
+    }
+    // The best x is the one nearest 0.3 of the sampled eight.
+    let search = sweep.search.as_ref().unwrap();
+    let x = |c: usize| search.configs[c].values[0].1.as_f64().unwrap();
+    let nearest = (0..8).min_by(|&a, &b| (x(a) - 0.3).abs().total_cmp(&(x(b) - 0.3).abs())).unwrap();
+    assert_eq!(record.chosen, [nearest]);
+
+    std::fs::write(dir.path().join("flat.yaml"), program_search(true).replace("seeds: [0]\n", "")).unwrap();
+    let o = rlsweep(&["sweep", "flat.yaml", "--out", "flat"], dir.path());
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("ended at rung 0: the objective is -50 for every configuration"), "{}", text(&o));
+}

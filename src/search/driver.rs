@@ -101,7 +101,12 @@ pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> 
     let survivors = plan.schedule.survivors(plan.configs.len());
     let mut total = Summary::default();
     let mut planned: Vec<PlannedRun> = Vec::new();
-    let mut record = Record { rungs: Vec::new(), chosen: Vec::new(), final_seeds: plan.final_seeds.clone(), budget: Budget::default() };
+    let mut record = Record {
+        rungs: Vec::new(),
+        chosen: Vec::new(),
+        final_seeds: plan.final_seeds.clone(),
+        budget: Budget::default(),
+    };
     let mut alive: Vec<usize> = (0..plan.configs.len()).collect();
     for (r, &episodes) in rungs.iter().enumerate() {
         let runs = plan.rung_runs(r, &alive);
@@ -177,7 +182,14 @@ fn hand_over(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize]) -> Result
 }
 
 /// Scores the configurations `alive` at rung `r` and promotes `keep`.
-fn decide(plan: &SearchPlan, out: &Path, r: usize, episodes: usize, alive: &[usize], keep: usize) -> Result<Rung, Error> {
+fn decide(
+    plan: &SearchPlan,
+    out: &Path,
+    r: usize,
+    episodes: usize,
+    alive: &[usize],
+    keep: usize,
+) -> Result<Rung, Error> {
     let mut scores = Vec::new();
     let mut unscored = Vec::new();
     for &c in alive {
@@ -188,7 +200,9 @@ fn decide(plan: &SearchPlan, out: &Path, r: usize, episodes: usize, alive: &[usi
             .map(|&seed| {
                 let run = plan.run(c, seed, episodes, Role::Rung { rung: r });
                 let tests = read_tests(out, &run.id).map_err(|why| format!("seed {seed}: {why}"))?;
-                plan.objective.of(&tests, episodes).ok_or_else(|| format!("seed {seed}: no objective (too few or non-finite test phases)"))
+                plan.objective
+                    .of(&tests, episodes)
+                    .ok_or_else(|| format!("seed {seed}: no objective (too few or non-finite test phases)"))
             })
             .collect();
         match seeds {

@@ -92,8 +92,8 @@ impl SearchPlan {
             (Some(param), Some(program)) => _ = program.params.insert(param.clone(), Value::from(budget)),
             _ => spec.episodes = budget,
         }
-        let keep_checkpoint = matches!(role, Role::Rung { rung } if rung + 1 < self.rungs().len())
-            && spec.program.is_none();
+        let keep_checkpoint =
+            matches!(role, Role::Rung { rung } if rung + 1 < self.rungs().len()) && spec.program.is_none();
         PlannedRun {
             id: run_id(&spec),
             config_key: config_key(&spec),
@@ -108,13 +108,19 @@ impl SearchPlan {
     /// The runs of rung `rung` for the configurations `alive`, tuning seeds within each.
     pub fn rung_runs(&self, rung: usize, alive: &[usize]) -> Vec<PlannedRun> {
         let budget = self.rungs()[rung];
-        alive.iter().flat_map(|&c| self.tuning_seeds.iter().map(move |&s| self.run(c, s, budget, Role::Rung { rung }))).collect()
+        alive
+            .iter()
+            .flat_map(|&c| self.tuning_seeds.iter().map(move |&s| self.run(c, s, budget, Role::Rung { rung })))
+            .collect()
     }
 
     /// The held-out runs of the chosen configurations.
     pub fn final_runs(&self, chosen: &[usize]) -> Vec<PlannedRun> {
         let budget = self.schedule.max_episodes;
-        chosen.iter().flat_map(|&c| self.final_seeds.iter().map(move |&s| self.run(c, s, budget, Role::Final))).collect()
+        chosen
+            .iter()
+            .flat_map(|&c| self.final_seeds.iter().map(move |&s| self.run(c, s, budget, Role::Final)))
+            .collect()
     }
 
     /// Tuning episodes (or budget units) of the whole ladder, with continuation.
@@ -140,7 +146,11 @@ pub fn short(v: &Value) -> String {
                 digits += 1;
             }
             let s = format!("{x:.digits$}");
-            if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_owned() } else { s }
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_owned()
+            } else {
+                s
+            }
         }
         Value::String(s) => s.clone(),
         other => other.to_string(),

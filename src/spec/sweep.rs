@@ -213,7 +213,10 @@ impl Validator {
         let changes = Changes { excludes, overrides };
         if let Some(section) = section {
             if let Some(mark) = seeds_mark {
-                self.err(mark, "a search's seeds are `search.tuning_seeds` and `search.final.seeds`; leave `seeds` out");
+                self.err(
+                    mark,
+                    "a search's seeds are `search.tuning_seeds` and `search.final.seeds`; leave `seeds` out",
+                );
             }
             if let Some(s) = settings.iter().find(|s| s.path == section.unit) {
                 self.err(s.mark, format!("`{}` is set by the search's scheduler; leave it out", s.path));

@@ -242,10 +242,24 @@ fn libyaml(text: &str) -> Result<Option<serde_json::Value>, String> {
 /// grid's points, less those an `exclude:` entry matches (each of its fields
 /// a grid axis equal to its value, or to one of its list); None where the
 /// count needs more than that (an exclude of a field that is not an axis).
+/// A search plans its first rung: every configuration on its tuning seeds
+/// (3 unless given) at every grid point.
 fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
     use serde_norway::Value as Y;
     let doc = serde_norway::from_str::<Y>(text).ok()?;
+    let search = doc.get("search");
+    let seeds = match (search, doc.get("seeds")) {
+        (Some(s), _) => {
+            let tuning = s.get("tuning_seeds").map_or(Some(3), Y::as_u64)? as usize;
+            s.get("configurations")?.as_u64()? as usize * tuning
+        }
+        (None, None) => 1,
+        (None, Some(Y::Number(n))) => n.as_u64()? as usize,
+        (None, Some(Y::Sequence(s))) => s.len(),
+        (None, Some(_)) => return None,
+    };
     let seeds = match doc.get("seeds") {
+        _ if search.is_some() => seeds,
         None => 1,
         Some(Y::Number(n)) => n.as_u64()? as usize,
         Some(Y::Sequence(s)) => s.len(),

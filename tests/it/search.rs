@@ -134,7 +134,11 @@ fn a_search_promotes_on_its_tuning_seeds_continues_promoted_runs_and_holds_out_s
     }
     // … and every run, continued or not, is what a fresh run of its spec writes.
     let o = rlsweep(&["verify", "out", "--sample", "all"], dir.path());
-    assert!(o.status.success() && text(&o).contains(&format!("{n} of {n} re-run(s) reproduced", n = sweep.runs.len())), "{}", text(&o));
+    assert!(
+        o.status.success() && text(&o).contains(&format!("{n} of {n} re-run(s) reproduced", n = sweep.runs.len())),
+        "{}",
+        text(&o)
+    );
     let status = rlsweep(&["status", "out"], dir.path());
     assert!(text(&status).contains("rung 1 (8 episodes): 4 scored, 0 unscored; keeps 2"), "{}", text(&status));
 }

@@ -91,8 +91,8 @@ impl Validator {
                 "seed" => s.seed = self.count(value, "search.seed", 0, u64::MAX).unwrap_or_default(),
                 "configurations" => {
                     has_configs = true;
-                    s.configurations = self.count(value, "search.configurations", 1, MAX_CONFIGS as u64).unwrap_or(1)
-                        as usize;
+                    s.configurations =
+                        self.count(value, "search.configurations", 1, MAX_CONFIGS as u64).unwrap_or(1) as usize;
                 }
                 "tuning_seeds" => {
                     s.tuning_seeds = self.count(value, "search.tuning_seeds", 1, 1000).unwrap_or(1) as usize;
@@ -129,7 +129,10 @@ impl Validator {
         match node.to_json().as_u64() {
             Some(n) if (lo..=hi).contains(&n) => Some(n),
             _ => {
-                self.err(node.mark, format!("`{what}` must be a whole number from {lo} to {hi}, not {}", display(&node.to_json())));
+                self.err(
+                    node.mark,
+                    format!("`{what}` must be a whole number from {lo} to {hi}, not {}", display(&node.to_json())),
+                );
                 None
             }
         }
@@ -148,14 +151,20 @@ impl Validator {
             let Some((distribution, sets)) = self.distribution(name, value) else { continue };
             for path in &sets {
                 if let Some((other, _)) = params.iter().find(|(p, _)| p.sets.contains(path)) {
-                    self.err(*mark, format!("`{path}` is set by two parameters of the space (`{}` and `{name}`)", other.name));
+                    self.err(
+                        *mark,
+                        format!("`{path}` is set by two parameters of the space (`{}` and `{name}`)", other.name),
+                    );
                 }
                 self.check_field(path, &distribution, value.mark);
             }
             params.push((Param { name: name.clone(), distribution, sets }, *mark));
         }
         if params.len() > Space::MAX_SOBOL_PARAMS {
-            self.err(node.mark, format!("the space has {} parameters; at most {}", params.len(), Space::MAX_SOBOL_PARAMS));
+            self.err(
+                node.mark,
+                format!("the space has {} parameters; at most {}", params.len(), Space::MAX_SOBOL_PARAMS),
+            );
         }
         params
     }
@@ -165,7 +174,10 @@ impl Validator {
         let Kind::Map(entries) = &node.kind else {
             self.err(
                 node.mark,
-                format!("parameter `{name}` must be a mapping like {{log_uniform: [1e-4, 1e-3]}}, not {}", node.type_name()),
+                format!(
+                    "parameter `{name}` must be a mapping like {{log_uniform: [1e-4, 1e-3]}}, not {}",
+                    node.type_name()
+                ),
             );
             return None;
         };
@@ -179,7 +191,7 @@ impl Validator {
                 "set" => {
                     match value.to_json() {
                         Value::Array(items) if !items.is_empty() && items.iter().all(Value::is_string) => {
-                            sets = items.iter().map(|v| display(v)).collect();
+                            sets = items.iter().map(display).collect();
                         }
                         Value::String(one) => sets = vec![one],
                         _ => self.err(value.mark, format!("`set` of `{name}` is a list of the fields it sets")),
@@ -202,7 +214,10 @@ impl Validator {
                 "int" => match pair().and_then(|(a, b)| Some((a.as_i64()?, b.as_i64()?))) {
                     Some((low, high)) if low <= high => Some(Distribution::Int { low, high }),
                     _ => {
-                        self.err(value.mark, format!("`int` of `{name}` is [low, high], whole numbers with low ≤ high"));
+                        self.err(
+                            value.mark,
+                            format!("`int` of `{name}` is [low, high], whole numbers with low ≤ high"),
+                        );
                         None
                     }
                 },
@@ -223,13 +238,22 @@ impl Validator {
             };
             if let Some(d) = made {
                 if distribution.replace(d).is_some() {
-                    self.err(*mark, format!("parameter `{name}` has two distributions; give it one of {}", DISTRIBUTIONS.join(", ")));
+                    self.err(
+                        *mark,
+                        format!(
+                            "parameter `{name}` has two distributions; give it one of {}",
+                            DISTRIBUTIONS.join(", ")
+                        ),
+                    );
                 }
             }
         }
         let given = entries.iter().any(|(k, ..)| DISTRIBUTIONS.contains(&k.as_str()));
         if !given && !unknown {
-            self.err(node.mark, format!("parameter `{name}` has no distribution; give it one of {}", DISTRIBUTIONS.join(", ")));
+            self.err(
+                node.mark,
+                format!("parameter `{name}` has no distribution; give it one of {}", DISTRIBUTIONS.join(", ")),
+            );
         }
         Some((distribution?, sets))
     }
@@ -240,7 +264,10 @@ impl Validator {
             return;
         }
         if path == "seed" || path == "episodes" {
-            self.err(mark, format!("`{path}` is the search's own (`tuning_seeds`, `scheduler`); it cannot be searched"));
+            self.err(
+                mark,
+                format!("`{path}` is the search's own (`tuning_seeds`, `scheduler`); it cannot be searched"),
+            );
             return;
         }
         let fields = super::leaf_fields();
@@ -267,9 +294,9 @@ impl Validator {
     fn objective(&mut self, node: &Node) -> Option<Objective> {
         match (&node.kind, node.to_json()) {
             (_, Value::String(s)) if s == "area" => Some(Objective::Area),
-            (Kind::Map(entries), _) if entries.len() == 1 && entries[0].0 == "last_tests" => {
-                self.count(&entries[0].2, "search.objective.last_tests", 1, 10_000).map(|k| Objective::LastTests(k as usize))
-            }
+            (Kind::Map(entries), _) if entries.len() == 1 && entries[0].0 == "last_tests" => self
+                .count(&entries[0].2, "search.objective.last_tests", 1, 10_000)
+                .map(|k| Objective::LastTests(k as usize)),
             _ => {
                 self.err(node.mark, "`objective` is `area` (the mean over every test phase) or {last_tests: K}");
                 None
@@ -341,11 +368,12 @@ impl Validator {
         let points = space.sample(s.sampler, s.configurations, &mut crate::rng::seeded(s.seed));
         let mut configs: Vec<Config> = Vec::new();
         let mut axes = Vec::new();
-        for (n, values) in points.into_iter().enumerate() {
+        for values in points {
             let mut with = settings.to_vec();
             for ((param, mark), (_, value)) in s.params.iter().zip(&values) {
                 for path in &param.sets {
-                    let value = if self.program_mode { Some(value.clone()) } else { normalised(path, value.clone()).ok() };
+                    let value =
+                        if self.program_mode { Some(value.clone()) } else { normalised(path, value.clone()).ok() };
                     with.push(Setting { path: path.clone(), value: value?, mark: *mark });
                 }
             }
@@ -356,9 +384,11 @@ impl Validator {
             let shown: Vec<String> =
                 values.iter().map(|(name, v)| format!("{name}={}", crate::search::plan::short(v))).collect();
             for run in sweep.runs.iter().filter(|r| r.seed == 0) {
-                let grid: Vec<String> = if sweep.axes.is_empty() { Vec::new() } else { run.config.split(' ').map(str::to_owned).collect() };
+                let grid: Vec<String> =
+                    if sweep.axes.is_empty() { Vec::new() } else { run.config.split(' ').map(str::to_owned).collect() };
                 let number = configs.len();
-                let label = std::iter::once(format!("#{number}")).chain(shown.iter().cloned()).chain(grid.iter().cloned());
+                let label =
+                    std::iter::once(format!("#{number}")).chain(shown.iter().cloned()).chain(grid.iter().cloned());
                 configs.push(Config {
                     number,
                     label: label.collect::<Vec<_>>().join(" "),
@@ -368,10 +398,12 @@ impl Validator {
                 });
             }
             if configs.len() > MAX_CONFIGS {
-                self.err(s.mark, format!("the search has over {MAX_CONFIGS} configurations (sampled points × grid points)"));
+                self.err(
+                    s.mark,
+                    format!("the search has over {MAX_CONFIGS} configurations (sampled points × grid points)"),
+                );
                 return None;
             }
-            let _ = n;
         }
         let keys: Vec<String> = configs.iter().map(|c| super::config_key(&c.spec)).collect();
         for (i, key) in keys.iter().enumerate() {

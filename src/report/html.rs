@@ -41,7 +41,8 @@ pub(super) fn n1(x: f64) -> String {
 
 /// The page.
 /// The page; `chart_data` is the interactive charts' JSON ([`super::chart_data`]).
-pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data: &str) -> String {
+/// `search` is a search's headline and its details ([`super::search_section`]), empty for a grid.
+pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data: &str, search: [&str; 2]) -> String {
     let mut h = String::new();
     let title = format!("rlsweep report: {}", s.sweep.name);
     let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", esc(&title));
@@ -64,6 +65,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data
     // The first screen answers the question: the final returns, then the
     // overlay of the test return (the study's curves beside it); the rest follows.
     stale_note(&mut h, s);
+    h.push_str(search[0]);
     final_table(&mut h, s);
     let overlay =
         |metric: crate::stats::Metric| figures.iter().find(|f| f.section == metric.name() && f.name.ends_with("_all"));
@@ -78,6 +80,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data
     toc(&mut h, s);
     notes(&mut h, s);
     super::reference_tables::reference_tables(&mut h, s);
+    h.push_str(search[1]);
     for (metric, heading) in metric_sections() {
         let _ = writeln!(h, "<h2 id=\"{}\">{heading}</h2>", metric.name());
         // The overlay, interactive (the first screen's is not drawn twice); its static PNG/SVG stay for papers.
@@ -127,10 +130,17 @@ fn toc(h: &mut String, s: &Summary) {
     if !s.sweep.report.notes.is_empty() {
         entries.push(("notes", "Notes"));
     }
+    if s.sweep.search.is_some() {
+        entries.push(("search", "Search: the answer and its cost"));
+    }
     entries.push(("summary", "Final returns per configuration"));
     entries.push(("overview", "All configurations overlaid"));
     if !s.references.is_empty() {
         entries.push(("references", "Beside the reference curves"));
+    }
+    if s.sweep.search.is_some() {
+        entries.push(("search-rungs", "Search: every rung's decisions"));
+        entries.push(("search-parameters", "Search: score against each parameter"));
     }
     entries.extend(metric_sections().iter().map(|(m, heading)| (m.name(), *heading)));
     entries.extend([

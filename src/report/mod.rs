@@ -7,6 +7,7 @@ mod html;
 mod labels;
 mod reference_tables;
 mod run_curves;
+mod search_section;
 
 pub use figures::Figure;
 
@@ -91,7 +92,13 @@ pub fn report(dir: &Path) -> Result<Written, Error> {
     let charts = chart_data::chart_data(&summary, &runs_out);
     drop(runs_out);
     let index = dir.join("index.html");
-    let page = html::page(&summary, &figures, &provenance, &charts);
+    let (mut headline, mut details) = (String::new(), String::new());
+    if let Some(csv) = search_section::csv(dir, &summary) {
+        write_hashed(&mut hashes, summary_dir.join("search.csv"), csv.as_bytes())?;
+        search_section::headline(&mut headline, dir, &summary);
+        search_section::details(&mut details, dir, &summary);
+    }
+    let page = html::page(&summary, &figures, &provenance, &charts, [&headline, &details]);
     drop(charts);
     write_hashed(&mut hashes, index.clone(), page.as_bytes())?;
     let written = Written {

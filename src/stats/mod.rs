@@ -191,7 +191,17 @@ pub fn summarize_with(
     batch_runs: usize,
     each: &mut dyn FnMut(&Batch<'_>) -> Result<(), Error>,
 ) -> Result<Summary, Error> {
-    let sweep = store::read_plan(dir)?;
+    let mut sweep = store::read_plan(dir)?;
+    // A search's report is of its held-out runs (of its highest rung until they are planned); its
+    // rungs are the search section's.
+    if sweep.search.is_some() {
+        use crate::search::plan::Role;
+        let highest = sweep.runs.iter().filter_map(|r| r.role).max_by_key(|role| match role {
+            Role::Rung { rung } => *rung,
+            Role::Final => usize::MAX,
+        });
+        sweep.runs.retain(|r| r.role == highest);
+    }
     let by_steps = sweep
         .runs
         .iter()

@@ -325,6 +325,9 @@ pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm
         .map_err(|source| Error::ReadInput { path: sweep_path.to_owned(), source })?;
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
+    if sweep.search.is_some() {
+        return search_slurm(&sweep, &source, &out, options);
+    }
     match crate::slurm::sweep(&sweep, &source, &out, options)? {
         crate::slurm::Submitted::DryRun(paths) => {
             let paths: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
@@ -346,6 +349,39 @@ pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm
     if !incomplete.is_empty() {
         return Err(Error::RunsFailed { failed: incomplete });
     }
+    Ok(())
+}
+
+/// A search through Slurm: each rung's missing runs as one job array, which
+/// this process follows before it decides the next rung (so it must wait:
+/// run it where it may live as long as the search, such as a job of its own).
+fn search_slurm(sweep: &Sweep, source: &str, out: &Path, options: &crate::slurm::Options) -> Result<(), Error> {
+    if options.no_wait {
+        return Err(Error::Slurm {
+            message: "a search decides each rung from the one before, so it follows its job arrays: drop --no-wait \
+                      (and run the search itself where it may live as long as it does, e.g. in a job or tmux)"
+                .into(),
+        });
+    }
+    if options.dry_run {
+        // The first rung's array, as it would be submitted.
+        return match crate::slurm::sweep(sweep, source, out, options)? {
+            crate::slurm::Submitted::DryRun(_) | crate::slurm::Submitted::NothingToDo => Ok(()),
+            crate::slurm::Submitted::Job { .. } => unreachable!("a dry run submits nothing"),
+        };
+    }
+    let mut failed = Vec::new();
+    let record = crate::search::driver::run_with(sweep, out, &mut |now| {
+        crate::slurm::sweep(now, source, out, options)?;
+        failed = crate::slurm::incomplete(now, out);
+        Ok(())
+    })?;
+    for line in &failed {
+        eprintln!("rlsweep:   {line}");
+    }
+    print_search(&record);
+    report(out)?;
+    println!("{}", out.display());
     Ok(())
 }
 

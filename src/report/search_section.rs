@@ -32,11 +32,8 @@ pub fn held_out(dir: &Path, plan: &SearchPlan, record: &Record) -> Vec<HeldOut> 
         .chosen
         .iter()
         .map(|&c| {
-            let scores: Vec<f64> = plan
-                .final_runs(&[c])
-                .iter()
-                .filter_map(|run| plan.objective.of(&driver::read_tests(dir, &run.id).ok()?, run.spec.episodes.max(1)))
-                .collect();
+            let scores: Vec<f64> =
+                plan.final_runs(&[c]).iter().filter_map(|run| driver::score(plan, dir, run).ok()).collect();
             let estimate = match plan.aggregate {
                 _ if scores.is_empty() => Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN },
                 Aggregate::Iqm => robust::bootstrap(&scores, robust::iqm, 2000, &mut rng),
@@ -49,8 +46,12 @@ pub fn held_out(dir: &Path, plan: &SearchPlan, record: &Record) -> Vec<HeldOut> 
 
 fn objective_text(plan: &SearchPlan) -> String {
     let what = match plan.objective {
-        crate::search::objective::Objective::Area => "the area under the test curve (mean test return over every test phase)".to_owned(),
-        crate::search::objective::Objective::LastTests(k) => format!("the mean test return of the last {k} test phase(s)"),
+        crate::search::objective::Objective::Area => {
+            "the area under the test curve (mean test return over every test phase)".to_owned()
+        }
+        crate::search::objective::Objective::LastTests(k) => {
+            format!("the mean test return of the last {k} test phase(s)")
+        }
     };
     let agg = match plan.aggregate {
         Aggregate::Iqm => "IQM",
@@ -81,7 +82,8 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     );
     let last = record.rungs.last().filter(|r| r.rung + 1 == plan.rungs().len());
     if record.chosen.is_empty() {
-        let _ = writeln!(h, "<p><b>In progress</b>: {} of {} rungs decided.</p>", record.rungs.len(), plan.rungs().len());
+        let _ =
+            writeln!(h, "<p><b>In progress</b>: {} of {} rungs decided.</p>", record.rungs.len(), plan.rungs().len());
     } else {
         h.push_str("<table id=\"search-answer\"><tr><th class=\"l\">chosen configuration</th><th>tuning score [95% CI]</th><th>held-out score [95% CI]</th><th>held-out runs</th></tr>\n");
         for held in held_out(dir, plan, &record) {
@@ -153,7 +155,12 @@ pub fn details(h: &mut String, dir: &Path, s: &Summary) {
             );
         }
         for u in &rung.unscored {
-            let _ = writeln!(h, "<tr><td>—</td><td class=\"l\">{}</td><td colspan=\"2\">{}</td><td class=\"l\">stopped</td></tr>", esc(&u.label), esc(&u.reason));
+            let _ = writeln!(
+                h,
+                "<tr><td>—</td><td class=\"l\">{}</td><td colspan=\"2\">{}</td><td class=\"l\">stopped</td></tr>",
+                esc(&u.label),
+                esc(&u.reason)
+            );
         }
         h.push_str("</table>\n");
     }
@@ -177,7 +184,11 @@ fn scatter(plan: &SearchPlan, record: &Record, p: usize) -> String {
             Some(values) => values.iter().position(|c| c == v).unwrap_or(0) as f64,
             None => {
                 let x = v.as_f64().unwrap_or(f64::NAN);
-                if log { crate::math::ln(x) } else { x }
+                if log {
+                    crate::math::ln(x)
+                } else {
+                    x
+                }
             }
         }
     };
@@ -185,18 +196,23 @@ fn scatter(plan: &SearchPlan, record: &Record, p: usize) -> String {
         .rungs
         .iter()
         .flat_map(|r| {
-            r.decisions.iter().map(move |d| (r.rung, x_of(&plan.configs[d.decision.config].values[p].1), d.decision.estimate.value))
+            r.decisions
+                .iter()
+                .map(move |d| (r.rung, x_of(&plan.configs[d.decision.config].values[p].1), d.decision.estimate.value))
         })
         .filter(|(_, x, y)| x.is_finite() && y.is_finite())
         .collect();
     let (lo, hi) = match (&choices, &param.distribution) {
         (Some(values), _) => (-0.5, values.len() as f64 - 0.5),
         (None, crate::search::Distribution::Uniform { low, high }) => (*low, *high),
-        (None, crate::search::Distribution::LogUniform { low, high }) => (crate::math::ln(*low), crate::math::ln(*high)),
+        (None, crate::search::Distribution::LogUniform { low, high }) => {
+            (crate::math::ln(*low), crate::math::ln(*high))
+        }
         (None, crate::search::Distribution::Int { low, high }) => (*low as f64 - 0.5, *high as f64 + 0.5),
         _ => (0.0, 1.0),
     };
-    let (ymin, ymax) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, _, y)| (a.min(y), b.max(y)));
+    let (ymin, ymax) =
+        points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, _, y)| (a.min(y), b.max(y)));
     let (ymin, ymax) = if ymin < ymax { (ymin, ymax) } else { (ymin - 1.0, ymin + 1.0) };
     let (w, hgt, left, bottom, top, right) = (380.0, 250.0, 56.0, 36.0, 22.0, 12.0);
     let sx = |x: f64| left + (x - lo) / (hi - lo) * (w - left - right);
@@ -222,10 +238,22 @@ fn scatter(plan: &SearchPlan, record: &Record, p: usize) -> String {
         None => vec![lo, (lo + hi) / 2.0, hi],
     };
     for t in ticks {
-        let _ = write!(svg, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"middle\">{}</text>", sx(t), hgt - bottom + 13.0, esc(&x_label(t)));
+        let _ = write!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"middle\">{}</text>",
+            sx(t),
+            hgt - bottom + 13.0,
+            esc(&x_label(t))
+        );
     }
     for y in [ymin, (ymin + ymax) / 2.0, ymax] {
-        let _ = write!(svg, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\">{}</text>", left - 4.0, sy(y) + 3.0, n1(y));
+        let _ = write!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" text-anchor=\"end\">{}</text>",
+            left - 4.0,
+            sy(y) + 3.0,
+            n1(y)
+        );
     }
     let _ = write!(
         svg,

@@ -94,12 +94,25 @@ pub struct Outcome {
     pub summary: Summary,
 }
 
-/// Runs (or continues) the search of `sweep` in `out`.
+/// Runs (or continues) the search of `sweep` in `out` on this machine.
 pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<Outcome, Error> {
+    let mut total = Summary::default();
+    let record = run_with(sweep, out, &mut |now| step(now, source, out, options, &mut total))?;
+    Ok(Outcome { record, summary: total })
+}
+
+/// Runs (or continues) the search of `sweep` in `out`, each rung's runs
+/// trained by `train` — given the plan so far (the sweep with every run
+/// planned until now), it trains what of it is missing and returns once the
+/// rung is over (this machine's workers, or a Slurm job array it follows).
+pub fn run_with(
+    sweep: &Sweep,
+    out: &Path,
+    train: &mut dyn FnMut(&Sweep) -> Result<(), Error>,
+) -> Result<Record, Error> {
     let plan = sweep.search.as_ref().expect("a search sweep");
     let rungs = plan.rungs();
     let survivors = plan.schedule.survivors(plan.configs.len());
-    let mut total = Summary::default();
     let mut planned: Vec<PlannedRun> = Vec::new();
     let mut record = Record {
         rungs: Vec::new(),
@@ -114,7 +127,7 @@ pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> 
             hand_over(plan, out, r, &alive)?;
         }
         planned.extend(runs.iter().cloned());
-        step(sweep, &planned, source, out, options, &mut total)?;
+        train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
         let keep = if r + 1 == rungs.len() { plan.top } else { survivors[r + 1] };
         let rung = decide(plan, out, r, episodes, &alive, keep)?;
         alive = rung.decisions.iter().filter(|d| d.decision.promoted).map(|d| d.decision.config).collect();
@@ -124,23 +137,15 @@ pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> 
     }
     record.chosen = alive.clone();
     planned.extend(plan.final_runs(&alive));
-    step(sweep, &planned, source, out, options, &mut total)?;
+    train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
     record.budget = budget(plan, out, &planned);
     write(out, &record)?;
-    Ok(Outcome { record, summary: total })
+    Ok(record)
 }
 
-/// Trains what is missing of `planned` (the plan so far, written as the folder's plan.json).
-fn step(
-    sweep: &Sweep,
-    planned: &[PlannedRun],
-    source: &str,
-    out: &Path,
-    options: &exec::Options,
-    total: &mut Summary,
-) -> Result<(), Error> {
-    let now = Sweep { runs: planned.to_vec(), ..sweep.clone() };
-    let s = exec::run_sweep(&now, source, out, options)?;
+/// Trains what is missing of `now` (the plan so far, written as the folder's plan.json) here.
+fn step(now: &Sweep, source: &str, out: &Path, options: &exec::Options, total: &mut Summary) -> Result<(), Error> {
+    let s = exec::run_sweep(now, source, out, options)?;
     total.total = s.total;
     total.skipped += s.skipped;
     total.completed += s.completed;
@@ -199,10 +204,7 @@ fn decide(
             .iter()
             .map(|&seed| {
                 let run = plan.run(c, seed, episodes, Role::Rung { rung: r });
-                let tests = read_tests(out, &run.id).map_err(|why| format!("seed {seed}: {why}"))?;
-                plan.objective
-                    .of(&tests, episodes)
-                    .ok_or_else(|| format!("seed {seed}: no objective (too few or non-finite test phases)"))
+                score(plan, out, &run).map_err(|why| format!("seed {seed}: {why}"))
             })
             .collect();
         match seeds {
@@ -235,6 +237,40 @@ fn decide(
     let decisions =
         decisions.into_iter().map(|d| Scored { label: plan.configs[d.config].label.clone(), decision: d }).collect();
     Ok(Rung { rung: r, episodes, keep, decisions, unscored })
+}
+
+/// A run's objective at its budget: on its test phases, or — for a program
+/// that logs none — on its training episodes' returns in their place.
+pub fn score(plan: &SearchPlan, out: &Path, run: &PlannedRun) -> Result<f64, String> {
+    let tests = read_tests(out, &run.id)?;
+    // A budget in environment steps ends the program; its curve is read whole.
+    let budget = match (&run.spec.program, plan.budget_param.as_deref()) {
+        (None, _) => run.spec.episodes,
+        (Some(p), Some("episodes")) => {
+            p.params.get("episodes").and_then(|e| e.as_u64()).map_or(usize::MAX, |e| e as usize)
+        }
+        (Some(_), _) => usize::MAX,
+    };
+    let (points, what) = match tests.is_empty() {
+        false => (tests, "test phases"),
+        true => (read_returns(out, &run.id)?, "training episodes (the run logs no test phase)"),
+    };
+    plan.objective.of(&points, budget).ok_or_else(|| format!("no objective: too few or non-finite {what}"))
+}
+
+/// A stored run's training episodes (episode, return).
+fn read_returns(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
+    let path = store::run_dir(out, id).join(store::EPISODES_CSV);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let episode = cells.first().and_then(|c| c.parse().ok());
+            let ret = cells.get(2).and_then(|c| c.parse().ok());
+            episode.zip(ret).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
+        })
+        .collect()
 }
 
 /// A stored run's test phases (training episode, mean test return), or why not.

@@ -247,3 +247,48 @@ fn a_program_search_fills_the_budget_placeholder_and_a_flat_objective_is_refused
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("ended at rung 0: the objective is -50 for every configuration"), "{}", text(&o));
 }
+
+#[test]
+fn a_program_without_test_phases_is_judged_on_its_training_returns_at_its_timestep_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = "
+name: timesteps
+program:
+  command:
+    - sh
+    - -c
+    - >-
+      echo episode,return > ep.csv &&
+      awk 'BEGIN {{ for (e = 1; e <= {total_timesteps} / 2; e++) print e \",\" (-100*({x}-0.3)*({x}-0.3)) }}' >> ep.csv
+  metrics: {format: csv, path: ep.csv, x: episode, episode_return: return}
+search:
+  space:
+    x: {uniform: [0, 1]}
+  configurations: 8
+  tuning_seeds: 2
+  objective: {last_tests: 2}
+  scheduler: {min_timesteps: 4, max_timesteps: 16, eta: 2}
+  final: {top: 1, seeds: 1}
+";
+    std::fs::write(dir.path().join("t.yaml"), file).unwrap();
+    let o = rlsweep(&["sweep", "t.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("out");
+    let (sweep, record) = (plan(&out), record(&out));
+    assert_eq!(record.rungs.iter().map(|r| r.episodes).collect::<Vec<_>>(), [4, 8, 16], "budgets in timesteps");
+    for run in &sweep.runs {
+        let steps = run.spec.program.as_ref().unwrap().params["total_timesteps"].as_u64().unwrap() as usize;
+        assert_eq!(read(&out, &run.id, "episodes.csv").lines().count(), 1 + steps / 2, "the program ran its budget");
+    }
+    let search = sweep.search.as_ref().unwrap();
+    let x = |c: usize| search.configs[c].values[0].1.as_f64().unwrap();
+    for rung in &record.rungs {
+        for d in &rung.decisions {
+            // The last 2 training returns, each −100·(x − 0.3)².
+            let want = -100.0 * (x(d.decision.config) - 0.3).powi(2);
+            assert!(d.decision.scores.iter().all(|s| (s - want).abs() < 1e-3), "{:?} vs {want}", d.decision.scores);
+        }
+    }
+    let nearest = (0..8).min_by(|&a, &b| (x(a) - 0.3).abs().total_cmp(&(x(b) - 0.3).abs())).unwrap();
+    assert_eq!(record.chosen, [nearest]);
+}

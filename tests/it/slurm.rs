@@ -306,3 +306,62 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
     );
     assert!(csvs(&local) == csvs(&slurm), "the requeued run's CSVs differ from the uninterrupted run's");
 }
+
+#[test]
+fn a_search_through_slurm_runs_each_rung_as_an_array_and_decides_as_the_local_backend() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !slurm_here() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("search.yaml");
+    std::fs::write(
+        &file,
+        "
+name: slurm-search
+env: Pendulum-v0
+grid:
+  algorithm: [ddpg, sac]
+params:
+  episode_max_len: 40
+  random_episodes: 2
+  replay_min_size: 80
+  hidden: [16, 16]
+  test: {every_n_episode: 2, n_tests: 2}
+search:
+  space:
+    lr: {log_uniform: [1e-4, 1e-2], set: [actor_lr, critic_lr]}
+  configurations: 2
+  tuning_seeds: 2
+  objective: area
+  scheduler: {min_episodes: 4, max_episodes: 8, eta: 2}
+  final: {top: 1, seeds: 2}
+",
+    )
+    .unwrap();
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--no-wait", "--out", s(&tmp.path().join("x"))]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("drop --no-wait"), "{}", text(&o));
+    let (local, slurm) = (tmp.path().join("local"), tmp.path().join("slurm"));
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Rungs of 4 and 8 episodes, then the held-out runs: three arrays, one after the other.
+    assert_eq!(text(&o).matches("submitted Slurm job array").count(), 3, "{}", text(&o));
+    let record = |out: &Path| -> rlsweep::search::driver::Record {
+        serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (record(&local), record(&slurm));
+    assert_eq!((a.rungs, a.chosen), (b.rungs, b.chosen), "the same decisions");
+    assert_eq!(csvs(&local), csvs(&slurm), "the same runs, byte for byte");
+    // The rung-1 tasks continued their rung-0 runs: each trained episodes 5 to 8 only.
+    let plan: rlsweep::spec::sweep::Sweep =
+        serde_json::from_str(&std::fs::read_to_string(slurm.join("plan.json")).unwrap()).unwrap();
+    let continued = plan.runs.iter().filter(|r| r.role == Some(rlsweep::search::plan::Role::Rung { rung: 1 }));
+    for run in continued {
+        let times = std::fs::read_to_string(slurm.join("runs").join(&run.id).join("times.csv")).unwrap();
+        assert!(times.lines().nth(1).unwrap().starts_with("5,"), "{}: {times}", run.config);
+    }
+    assert!(slurm.join("index.html").exists());
+}

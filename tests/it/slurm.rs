@@ -2,7 +2,7 @@
 //! starts a one-node cluster on 127.0.0.1 and sets SLURM_CONF; without one
 //! these tests say so and pass, unless RLSWEEP_REQUIRE_SLURM is set).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Mutex;
@@ -347,8 +347,14 @@ search:
     assert!(o.status.success(), "{}", text(&o));
     let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
     assert!(o.status.success(), "{}", text(&o));
-    // Rungs of 4 and 8 episodes, then the held-out runs: three arrays, one after the other.
-    assert_eq!(text(&o).matches("submitted Slurm job array").count(), 3, "{}", text(&o));
+    // Rungs of 4 and 8 episodes, then the held-out runs: three submissions, one after the other
+    // (`slurm-search-N.sbatch`, or `-N-K` where a submission's indices pass the test cluster's MaxArraySize 10).
+    let submissions: BTreeSet<String> = std::fs::read_dir(slurm.join("slurm"))
+        .unwrap()
+        .flatten()
+        .filter_map(|e| e.file_name().to_string_lossy().strip_suffix(".sbatch")?.split('-').nth(2).map(str::to_owned))
+        .collect();
+    assert_eq!(submissions.len(), 3, "{submissions:?}: {}", text(&o));
     let record = |out: &Path| -> rlsweep::search::driver::Record {
         serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap()
     };

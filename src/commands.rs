@@ -2,6 +2,7 @@
 
 use crate::exec;
 use crate::spec::short_id;
+use crate::search::plan::Role;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
 use crate::store::{self, EpisodeEnd, RunState, Times};
@@ -145,7 +146,24 @@ fn print_states(sweep: &Sweep, out: &Path) {
     let mut counts = [0usize; 6];
     for run in &sweep.runs {
         let state = store::run_state(out, &run.id);
+        // A search's promoted run handed its shorter self's last checkpoint has not started yet.
+        let handed_over = match (&state, run.role, &sweep.search) {
+            (RunState::Abandoned { checkpoint: Some(e) }, Some(Role::Rung { rung: r @ 1.. }), Some(plan)) => {
+                plan.rungs()[r - 1] == *e
+            }
+            _ => false,
+        };
         let (i, name) = match state {
+            RunState::Abandoned { checkpoint: Some(episode) } if handed_over => {
+                counts[3] += 1;
+                println!(
+                    "{:<12}  {:<width$}  {:>6}  todo (continues its shorter run from episode {episode})",
+                    short_id(&run.id),
+                    run.config,
+                    run.seed
+                );
+                continue;
+            }
             RunState::Done(_) => (0, "done"),
             RunState::Failed(_) => (1, "failed"),
             RunState::Running => (2, "running"),

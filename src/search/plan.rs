@@ -156,3 +156,17 @@ pub fn short(v: &Value) -> String {
         other => other.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_show_three_significant_digits() {
+        let shown: Vec<String> =
+            [0.000312345, 117.0, 0.1, 2.5e-5, 1234.5, 0.0].iter().map(|&x| short(&Value::from(x))).collect();
+        assert_eq!(shown, ["0.000312", "117", "0.1", "0.000025", "1234", "0"]);
+        assert_eq!(short(&Value::from(64)), "64");
+        assert_eq!(short(&Value::from("sac")), "sac");
+    }
+}

@@ -1,8 +1,8 @@
 //! What each subcommand does, called by `main.rs` after parsing.
 
 use crate::exec;
-use crate::spec::short_id;
 use crate::search::plan::Role;
+use crate::spec::short_id;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
 use crate::store::{self, EpisodeEnd, RunState, Times};
@@ -135,7 +135,7 @@ pub fn status(out: &Path) -> Result<(), Error> {
     println!("sweep {} in {}", sweep.name, out.display());
     print_states(&sweep, out);
     if let Some(record) = crate::search::driver::read(out) {
-        print_search(&record);
+        print_search(&record, sweep.search.as_ref().map_or("episodes", |p| p.unit()));
     }
     Ok(())
 }
@@ -271,12 +271,13 @@ pub fn sweep(
 fn search(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<(), Error> {
     let plan = sweep.search.as_ref().expect("a search");
     eprintln!(
-        "rlsweep: search {}: {} configurations × {} tuning seeds, rungs of {:?} episodes, then the best {} on {} \
+        "rlsweep: search {}: {} configurations × {} tuning seeds, rungs of {:?} {}, then the best {} on {} \
          held-out seeds, into {} ({} jobs)",
         sweep.name,
         plan.configs.len(),
         plan.tuning_seeds.len(),
         plan.rungs(),
+        plan.unit(),
         plan.top,
         plan.final_seeds.len(),
         out.display(),
@@ -294,18 +295,18 @@ fn search(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> R
     for (r, reason) in &s.failed {
         eprintln!("rlsweep:   failed {}  {} seed {}: {reason}", short_id(&r.id), r.config, r.seed);
     }
-    print_search(&outcome.record);
+    print_search(&outcome.record, plan.unit());
     report(out)?;
     println!("{}", out.display());
     Ok(())
 }
 
 /// The rungs of a search record, its choice and its budget.
-fn print_search(record: &crate::search::driver::Record) {
+fn print_search(record: &crate::search::driver::Record, unit: &str) {
     for rung in &record.rungs {
         let noisy = rung.decisions.iter().filter(|d| d.decision.within_noise).count();
         println!(
-            "rung {} ({} episodes): {} scored, {} unscored; keeps {}{}",
+            "rung {} ({} {unit}): {} scored, {} unscored; keeps {}{}",
             rung.rung,
             rung.episodes,
             rung.decisions.len(),
@@ -322,13 +323,13 @@ fn print_search(record: &crate::search::driver::Record) {
     let b = &record.budget;
     if !record.chosen.is_empty() {
         println!(
-            "tuning: {} episodes, {} env steps, {:.0} s of training ({:.1}% of the {} episodes of the same space as a grid); \
-             held-out: {} episodes on seeds {:?}",
+            "tuning: {} episodes, {} env steps, {:.0} s of training ({:.1}% of the {} env steps of the same space as a \
+             grid at the largest budget); held-out: {} episodes on seeds {:?}",
             b.tuning_episodes,
             b.tuning_env_steps,
             b.tuning_cpu_s,
-            100.0 * b.tuning_episodes as f64 / b.grid_episodes.max(1) as f64,
-            b.grid_episodes,
+            100.0 * b.tuning_env_steps as f64 / b.grid_env_steps.max(1) as f64,
+            b.grid_env_steps,
             b.final_episodes,
             record.final_seeds
         );
@@ -397,7 +398,7 @@ fn search_slurm(sweep: &Sweep, source: &str, out: &Path, options: &crate::slurm:
     for line in &failed {
         eprintln!("rlsweep:   {line}");
     }
-    print_search(&record);
+    print_search(&record, sweep.search.as_ref().map_or("episodes", |p| p.unit()));
     report(out)?;
     println!("{}", out.display());
     Ok(())

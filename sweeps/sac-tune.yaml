@@ -39,3 +39,5 @@ search:
   final: {top: 1, seeds: 10}
 report:
   final_return: {last_tests: 3}
+  references:                 # the grid's best on the same held-out seeds, beside the chosen configuration
+    - {label: "grid's best", file: ../reports/sac-search-grid-best/summary/tests.csv, metric: test_return, config: {}, runs: 10}

@@ -69,13 +69,14 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
     let _ = writeln!(
         h,
-        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}) judged on tuning seeds {:?} by {}; successive halving over {:?} episodes (η {}); the best {} re-run on the held-out seeds {:?}.</p>",
+        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}) judged on tuning seeds {:?} by {}; successive halving over {:?} {} (η {}); the best {} re-run on the held-out seeds {:?}.</p>",
         plan.configs.len(),
         plan.configs.iter().filter(|c| c.grid == plan.configs[0].grid).count(),
         if plan.configs[0].grid.is_empty() { String::new() } else { " × the grid".to_owned() },
         plan.tuning_seeds,
         objective_text(plan),
         plan.rungs(),
+        plan.unit(),
         plan.schedule.eta,
         plan.top,
         plan.final_seeds
@@ -131,9 +132,10 @@ pub fn details(h: &mut String, dir: &Path, s: &Summary) {
     for rung in &record.rungs {
         let _ = writeln!(
             h,
-            "<h3>Rung {} — {} episodes: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate [95% CI]</th><th class=\"l\">decision</th></tr>",
+            "<h3>Rung {} — {} {}: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate [95% CI]</th><th class=\"l\">decision</th></tr>",
             rung.rung,
             rung.episodes,
+            plan.unit(),
             rung.decisions.len() + rung.unscored.len(),
             rung.keep
         );

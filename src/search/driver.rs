@@ -76,9 +76,10 @@ pub struct Budget {
     pub tuning_env_steps: u64,
     /// Seconds the tuning runs trained (each continued run counts its own part).
     pub tuning_cpu_s: f64,
-    /// Episodes of the same configurations and tuning seeds as a full grid at the largest budget.
+    /// Episodes of the same configurations and tuning seeds as a full grid at the largest budget
+    /// (for a budget in timesteps, at the tuning runs' steps per episode).
     pub grid_episodes: usize,
-    /// Its environment steps, at the tuning runs' steps per episode.
+    /// Its environment steps (for a budget in episodes, at the tuning runs' steps per episode).
     pub grid_env_steps: u64,
     /// Episodes, environment steps and seconds of the held-out runs.
     pub final_episodes: usize,
@@ -304,6 +305,9 @@ fn cost(out: &Path, id: &str) -> (usize, u64, f64) {
 /// The budget of the runs planned so far.
 fn budget(plan: &SearchPlan, out: &Path, planned: &[PlannedRun]) -> Budget {
     let mut b = Budget { grid_episodes: plan.grid_budget(), ..Budget::default() };
+    if plan.unit() == "timesteps" {
+        b.grid_episodes = 0;
+    }
     // Each (configuration, seed)'s highest rung holds every episode it trained.
     let mut highest: std::collections::BTreeMap<(String, u64), (usize, &PlannedRun)> = Default::default();
     for run in planned {
@@ -329,8 +333,13 @@ fn budget(plan: &SearchPlan, out: &Path, planned: &[PlannedRun]) -> Budget {
         b.tuning_episodes += episodes;
         b.tuning_env_steps += steps;
     }
-    if b.tuning_episodes > 0 {
-        b.grid_env_steps = (b.grid_episodes as f64 * b.tuning_env_steps as f64 / b.tuning_episodes as f64) as u64;
+    // The grid's cost in the budget's own unit, the other at the tuning runs' steps per episode.
+    let per_episode = b.tuning_env_steps as f64 / b.tuning_episodes.max(1) as f64;
+    if plan.unit() == "timesteps" {
+        b.grid_env_steps = plan.grid_budget() as u64;
+        b.grid_episodes = if per_episode > 0.0 { (b.grid_env_steps as f64 / per_episode) as usize } else { 0 };
+    } else {
+        b.grid_env_steps = (b.grid_episodes as f64 * per_episode) as u64;
     }
     b
 }

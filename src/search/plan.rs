@@ -77,6 +77,14 @@ pub enum Role {
 }
 
 impl SearchPlan {
+    /// What a budget counts: `episodes`, or a program's `timesteps`.
+    pub fn unit(&self) -> &'static str {
+        match self.budget_param.as_deref() {
+            Some("total_timesteps") => "timesteps",
+            _ => "episodes",
+        }
+    }
+
     /// Episodes of each rung.
     pub fn rungs(&self) -> Vec<usize> {
         self.schedule.rungs()

@@ -132,6 +132,7 @@ pub fn run_with(
         let keep = if r + 1 == rungs.len() { plan.top } else { survivors[r + 1] };
         let rung = decide(plan, out, r, episodes, &alive, keep)?;
         alive = rung.decisions.iter().filter(|d| d.decision.promoted).map(|d| d.decision.config).collect();
+        prune(plan, out, r, &alive, &planned);
         record.rungs.push(rung);
         record.budget = budget(plan, out, &planned);
         write(out, &record)?;
@@ -185,6 +186,19 @@ fn hand_over(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize]) -> Result
         }
     }
     Ok(())
+}
+
+/// Removes the kept checkpoints no later rung continues from, once rung `r`
+/// is decided: all but those of rung `r`'s runs of the promoted `alive`
+/// (a stopped configuration's, and those the rung's runs have continued).
+fn prune(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize], planned: &[PlannedRun]) {
+    for run in planned {
+        let Some(Role::Rung { rung }) = run.role else { continue };
+        let config = plan.configs.iter().position(|c| c.label == run.config);
+        if rung != r || !config.is_some_and(|c| alive.contains(&c)) {
+            let _ = std::fs::remove_dir_all(store::kept_dir(out, &run.id));
+        }
+    }
 }
 
 /// Scores the configurations `alive` at rung `r` and promotes `keep`.

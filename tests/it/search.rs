@@ -132,6 +132,14 @@ fn a_search_promotes_on_its_tuning_seeds_continues_promoted_runs_and_holds_out_s
             assert_eq!(first, (record.rungs[r - 1].episodes + 1).to_string(), "{} seed {}", run.config, run.seed);
         }
     }
+    // … no kept checkpoint outlives its use (the last rung's runs keep none) …
+    let kept: Vec<String> = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".last.partial"))
+        .collect();
+    assert!(kept.is_empty(), "{kept:?}");
     // … and every run, continued or not, is what a fresh run of its spec writes.
     let o = rlsweep(&["verify", "out", "--sample", "all"], dir.path());
     assert!(

@@ -45,7 +45,14 @@ pub fn held_out(dir: &Path, plan: &SearchPlan, record: &Record) -> Vec<HeldOut> 
 }
 
 fn objective_text(plan: &SearchPlan) -> String {
+    let untested = plan.configs.iter().any(|c| c.spec.program.as_ref().is_some_and(|p| p.metrics.test_path.is_none()));
     let what = match plan.objective {
+        crate::search::objective::Objective::Area if untested => {
+            "the mean training return over every episode (the program logs no test phase)".to_owned()
+        }
+        crate::search::objective::Objective::LastTests(k) if untested => {
+            format!("the mean training return of the last {k} episode(s) (the program logs no test phase)")
+        }
         crate::search::objective::Objective::Area => {
             "the area under the test curve (mean test return over every test phase)".to_owned()
         }
@@ -102,20 +109,26 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
         h.push_str("</table>\n");
     }
     let b = &record.budget;
+    let program = plan.configs.iter().any(|c| c.spec.program.is_some());
     let pct = |x: f64, of: f64| if of > 0.0 { format!("{:.1}%", 100.0 * x / of) } else { "—".into() };
     let _ = writeln!(
         h,
         "<table id=\"search-budget\"><tr><th class=\"l\"></th><th>training episodes</th><th>environment steps</th><th>training time</th></tr>\n\
-         <tr><td class=\"l\">tuning (with continuation)</td><td>{}</td><td>{}</td><td>{:.0} s</td></tr>\n\
-         <tr><td class=\"l\">the same space as a full grid at {} episodes</td><td>{}</td><td>{} (at the tuning runs' steps per episode)</td><td>—</td></tr>\n\
+         <tr><td class=\"l\">tuning ({})</td><td>{}</td><td>{}</td><td>{:.0} s</td></tr>\n\
+         <tr><td class=\"l\">the same space as a full grid at {} {}</td><td>{}</td><td>{}</td><td>—</td></tr>\n\
          <tr><td class=\"l\">tuning ÷ grid</td><td>{}</td><td>{}</td><td></td></tr>\n\
          <tr><td class=\"l\">held-out runs</td><td>{}</td><td>{}</td><td>{:.0} s</td></tr></table>",
+        if program { "each rung restarts the program" } else { "with continuation" },
         b.tuning_episodes,
         b.tuning_env_steps,
         b.tuning_cpu_s,
         plan.schedule.max_episodes,
+        plan.unit(),
         b.grid_episodes,
-        b.grid_env_steps,
+        match plan.unit() {
+            "timesteps" => b.grid_env_steps.to_string(),
+            _ => format!("{} (at the tuning runs' steps per episode)", b.grid_env_steps),
+        },
         pct(b.tuning_episodes as f64, b.grid_episodes as f64),
         pct(b.tuning_env_steps as f64, b.grid_env_steps as f64),
         b.final_episodes,

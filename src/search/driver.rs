@@ -70,7 +70,8 @@ pub struct Unscored {
 /// Environment steps and training time, from the stored runs.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
-    /// Training episodes of the tuning runs (each configuration's highest rung, with continuation).
+    /// Training episodes of the tuning runs (each configuration's highest rung, with continuation;
+    /// every rung's run of a program, which restarts).
     pub tuning_episodes: usize,
     /// Their environment steps.
     pub tuning_env_steps: u64,
@@ -322,10 +323,17 @@ fn budget(plan: &SearchPlan, out: &Path, planned: &[PlannedRun]) -> Budget {
     if plan.unit() == "timesteps" {
         b.grid_episodes = 0;
     }
-    // Each (configuration, seed)'s highest rung holds every episode it trained.
+    // Each (configuration, seed)'s highest rung holds every episode it trained; a program
+    // restarts at every rung, so each of its runs counts.
     let mut highest: std::collections::BTreeMap<(String, u64), (usize, &PlannedRun)> = Default::default();
     for run in planned {
         match run.role {
+            Some(Role::Rung { .. }) if run.spec.program.is_some() => {
+                let (episodes, steps, seconds) = cost(out, &run.id);
+                b.tuning_episodes += episodes;
+                b.tuning_env_steps += steps;
+                b.tuning_cpu_s += seconds;
+            }
             Some(Role::Rung { rung }) => {
                 b.tuning_cpu_s += cost(out, &run.id).2;
                 let entry = highest.entry((run.config.clone(), run.seed)).or_insert((rung, run));

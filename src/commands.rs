@@ -154,16 +154,7 @@ fn print_states(sweep: &Sweep, out: &Path) {
             _ => false,
         };
         let (i, name) = match state {
-            RunState::Abandoned { checkpoint: Some(episode) } if handed_over => {
-                counts[3] += 1;
-                println!(
-                    "{:<12}  {:<width$}  {:>6}  todo (continues its shorter run from episode {episode})",
-                    short_id(&run.id),
-                    run.config,
-                    run.seed
-                );
-                continue;
-            }
+            _ if handed_over => (3, "todo"),
             RunState::Done(_) => (0, "done"),
             RunState::Failed(_) => (1, "failed"),
             RunState::Running => (2, "running"),
@@ -175,6 +166,9 @@ fn print_states(sweep: &Sweep, out: &Path) {
         let reason = match &state {
             RunState::Failed(info) => info.reason.as_ref().map(|r| format!(" ({r})")),
             RunState::Corrupt(reason) => Some(format!(" ({reason})")),
+            RunState::Abandoned { checkpoint: Some(episode) } if handed_over => {
+                Some(format!(" (continues its shorter run from episode {episode})"))
+            }
             RunState::Abandoned { checkpoint: Some(episode) } => {
                 Some(format!(" (checkpoint after episode {episode}: the next sweep resumes it)"))
             }

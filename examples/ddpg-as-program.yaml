@@ -3,7 +3,7 @@
 # `rlsweep run` on it ({rlsweep} is this rlsweep executable); rlsweep then
 # reads the CSVs that run wrote like any program's. Its report equals
 # ddpg.yaml's byte for byte, run ids and configuration keys aside.
-name: ddpg-twin
+name: ddpg-twin-program   # its own folder (reports/ddpg-twin-program/) beside ddpg.yaml's
 description: DDPG on Pendulum-v0, 12 episodes, 3 seeds × 2 actor learning rates
 env: Pendulum-v0
 seeds: 3

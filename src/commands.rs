@@ -14,6 +14,30 @@ use std::time::SystemTime;
 /// Default output folder of `rlsweep run`.
 pub const DEFAULT_RUN_OUT: &str = "reports/runs";
 
+/// `rlsweep frames SPEC [--out DIR] [--size WxH] [--steps N]`: writes the
+/// pictures of the run's first test episode (see [`crate::frames`]) into `out`
+/// (default: `frames/` beside the spec) and prints what it wrote.
+pub fn frames(spec_path: &Path, out: Option<&Path>, size: (usize, usize), steps: Option<usize>) -> Result<(), Error> {
+    let spec = spec::load_run_spec(spec_path)?;
+    if spec.program.is_some() {
+        let problem = format!("{}: a program run has no built-in environment to draw", spec_path.display());
+        return Err(Error::InvalidSpec { path: spec_path.to_owned(), problems: vec![problem] });
+    }
+    let out = out.map_or_else(|| spec_path.parent().unwrap_or(Path::new(".")).join("frames"), Path::to_owned);
+    let written =
+        crate::frames::write_test_episode(&spec, &out, size.0, size.1, steps.unwrap_or(spec.episode_max_len))?;
+    println!(
+        "rlsweep: {} frames of {} at {}x{} in {} ({}: all of them, animated)",
+        written.frames.len(),
+        spec.env,
+        size.0,
+        size.1,
+        out.display(),
+        written.animation.display()
+    );
+    Ok(())
+}
+
 /// `rlsweep run SPEC [--out DIR] [--force]`: trains the run of a RunSpec file
 /// (JSON or YAML) into `<out>/runs/<id>/`. A run already complete there is not
 /// redone unless `force`. Returns the run folder; a run that fails is written

@@ -68,8 +68,9 @@ pub enum Error {
     /// non-numeric cell or a missing column, a malformed JSON).
     #[error("{}: {message}", path.display())]
     BadData { path: PathBuf, message: String },
-    /// A spec that parses but cannot be run.
-    #[error("{}: invalid run spec:\n  - {}", path.display(), problems.join("\n  - "))]
+    /// A run file that parses but cannot be run: one `file:line:column: message`
+    /// per problem.
+    #[error("{} problem(s) in {}:\n{}", problems.len(), path.display(), problems.join("\n"))]
     InvalidSpec { path: PathBuf, problems: Vec<String> },
     /// A folder without plan.json given where a sweep output folder is expected.
     #[error("{} is not a sweep output folder (it has no plan.json); give the folder `rlsweep sweep` wrote, e.g. reports/<name>", dir.display())]

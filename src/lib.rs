@@ -13,6 +13,7 @@ pub mod commands;
 pub mod envs;
 pub mod error;
 pub mod exec;
+pub mod frames;
 pub mod integrity;
 pub mod lock;
 pub mod math;

@@ -87,7 +87,7 @@ enum Command {
         #[arg(long, value_name = "N", help_heading = "Slurm backend")]
         max_array_size: Option<usize>,
     },
-    /// Train one run, from a RunSpec (JSON) or one run of a sweep file
+    /// Train one run, from a RunSpec (YAML or JSON) or one run of a sweep file
     Run {
         /// A RunSpec (.json or .yaml); with --run, a sweep file or a sweep folder's plan.json
         spec: PathBuf,
@@ -100,6 +100,23 @@ enum Command {
         /// Redo the run even if it is already complete there
         #[arg(long)]
         force: bool,
+    },
+    /// Draw a run's first test episode as its pictures: one PNG per step and an animated PNG
+    ///
+    /// The environment's picture as gymnasium renders it, at the observation size; the
+    /// agent acting is the run's, as initialised (untrained).
+    Frames {
+        /// A RunSpec (.yaml or .json)
+        spec: PathBuf,
+        /// Output folder (default: frames/ beside the spec)
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Picture size in pixels, WIDTHxHEIGHT
+        #[arg(long, default_value = "64x64", value_parser = size)]
+        size: (usize, usize),
+        /// At most this many steps (default: the episode's length)
+        #[arg(long)]
+        steps: Option<usize>,
     },
     /// Aggregate stored runs into summary CSVs, figures and index.html
     Report {
@@ -164,6 +181,14 @@ fn unit_interval(s: &str) -> Result<f64, String> {
     }
 }
 
+fn size(s: &str) -> Result<(usize, usize), String> {
+    let parsed = s.split_once('x').and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)));
+    match parsed {
+        Some((w, h)) if (1..=4096).contains(&w) && (1..=4096).contains(&h) => Ok((w, h)),
+        _ => Err(format!("`{s}` is not WIDTHxHEIGHT with each from 1 to 4096, e.g. 64x64")),
+    }
+}
+
 fn non_negative(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
@@ -198,6 +223,7 @@ fn dispatch(command: Command) -> Result<(), Error> {
             println!("{}", dir.display());
         }
         Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
+        Command::Frames { spec, out, size, steps } => commands::frames(&spec, out.as_deref(), size, steps)?,
         Command::Sweep { sweep, jobs, force, rerun_stale, out, backend: Backend::Local, .. } => {
             commands::sweep(&sweep, out.as_deref(), jobs, force, rerun_stale)?;
         }

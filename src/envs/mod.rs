@@ -5,6 +5,7 @@
 
 mod mountain_car;
 mod pendulum;
+pub mod render;
 
 pub use mountain_car::MountainCarContinuous;
 pub use pendulum::{Pendulum, PendulumVersion};
@@ -47,6 +48,8 @@ pub trait Env: Send {
     /// Applies `action` (length [`Env::action_dim`]). Stepping past the time
     /// limit is allowed and keeps reporting `truncated`.
     fn step(&mut self, action: &[f32]) -> Step;
+    /// Paints the current picture, as gymnasium's `rgb_array` render shows it.
+    fn draw(&self, canvas: &mut render::Canvas);
 }
 
 /// The environment ids a RunSpec may name.

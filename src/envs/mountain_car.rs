@@ -11,7 +11,7 @@
 //! every later one in float32 (`force·power` is float32 throughout, since the
 //! action is). The cosine is always taken in float64.
 
-use super::{Env, EnvId, Step};
+use super::{render, Env, EnvId, Step};
 use crate::math;
 use crate::rng::Rng;
 use rand::Rng as _;
@@ -155,5 +155,13 @@ impl Env for MountainCarContinuous {
             terminated,
             truncated: self.steps >= self.max_episode_steps,
         }
+    }
+
+    fn draw(&self, canvas: &mut render::Canvas) {
+        let position = match self.state {
+            State::F64 { position, .. } => position,
+            State::F32 { position, .. } => f64::from(position),
+        };
+        render::mountain_car(canvas, position);
     }
 }

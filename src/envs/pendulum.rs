@@ -7,7 +7,7 @@
 //! v1 (gymnasium) clips θ̇ first. v1 also computes `3u` and `0.001u²` in float32
 //! (its u is float32); v0 computed everything in float64.
 
-use super::{Env, EnvId, Step};
+use super::{render, Env, EnvId, Step};
 use crate::math;
 use crate::rng::Rng;
 use rand::Rng as _;
@@ -36,21 +36,29 @@ pub struct Pendulum {
     max_episode_steps: usize,
     theta: f64,
     theta_dot: f64,
+    /// The last clipped torque, drawn as the picture's arrow (none after a reset).
+    last_u: Option<f32>,
     steps: usize,
 }
 
 impl Pendulum {
     /// A pendulum truncated after `max_episode_steps` steps; call `reset` before stepping.
     pub fn new(version: PendulumVersion, max_episode_steps: usize) -> Self {
-        Pendulum { version, max_episode_steps, theta: 0.0, theta_dot: 0.0, steps: 0 }
+        Pendulum { version, max_episode_steps, theta: 0.0, theta_dot: 0.0, last_u: None, steps: 0 }
     }
 
     /// Starts an episode from a given state (θ in rad, θ̇ in rad/s); returns the observation.
     pub fn reset_to(&mut self, theta: f64, theta_dot: f64) -> Vec<f32> {
         self.theta = theta;
         self.theta_dot = theta_dot;
+        self.last_u = None;
         self.steps = 0;
         self.observation()
+    }
+
+    /// Sets the last torque the picture's arrow shows (as `step` does).
+    pub fn set_last_u(&mut self, last_u: Option<f32>) {
+        self.last_u = last_u;
     }
 
     /// The current state (θ, θ̇).
@@ -120,6 +128,7 @@ impl Env for Pendulum {
         let cost = angle_normalize(th).powi(2) + 0.1 * thdot.powi(2) + torque_cost;
         self.theta = new_th;
         self.theta_dot = new_thdot;
+        self.last_u = Some(u);
         self.steps += 1;
         Step {
             observation: self.observation(),
@@ -127,5 +136,9 @@ impl Env for Pendulum {
             terminated: false,
             truncated: self.steps >= self.max_episode_steps,
         }
+    }
+
+    fn draw(&self, canvas: &mut render::Canvas) {
+        render::pendulum(canvas, self.theta, self.last_u);
     }
 }

@@ -118,11 +118,33 @@ pub fn load_run_spec(path: &Path) -> Result<RunSpec, Error> {
             Error::Parse { path: path.to_owned(), line, column, message: strip_location(&e.to_string()) }
         })?
     };
-    let problems: Vec<String> = spec.problems().into_iter().map(|p| p.message).collect();
+    let problems = spec.problems();
     if !problems.is_empty() {
-        return Err(Error::InvalidSpec { path: path.to_owned(), problems });
+        return Err(Error::InvalidSpec { path: path.to_owned(), problems: locate(path, &text, problems) });
     }
     Ok(spec)
+}
+
+/// Each problem as `file:line:column: message`, at the value of the first of
+/// its fields the file sets (JSON is read as the YAML it also is for this), in
+/// file order; `file: message` where the file sets none of them, and
+/// `file: at `field`: message` for a JSON file that is not also YAML (tabs in
+/// its indentation).
+fn locate(path: &Path, text: &str, problems: Vec<Problem>) -> Vec<String> {
+    let root = yaml::parse(text).ok().flatten();
+    let file = path.display();
+    let mut located: Vec<(Option<yaml::Mark>, String)> = problems
+        .into_iter()
+        .map(|p| match &root {
+            Some(root) => match p.fields.iter().find_map(|f| root.mark_of(f)) {
+                Some(m) => (Some(m), format!("{file}:{}:{}: {}", m.line, m.column, p.message)),
+                None => (None, format!("{file}: {}", p.message)),
+            },
+            None => (None, format!("{file}: at `{}`: {}", p.fields.first().copied().unwrap_or("?"), p.message)),
+        })
+        .collect();
+    located.sort_by_key(|(mark, _)| *mark);
+    located.into_iter().map(|(_, line)| line).collect()
 }
 
 /// A parser message without its trailing " at line L column C".

@@ -63,6 +63,18 @@ impl Node {
         }
     }
 
+    /// Where the value at a dotted path of mapping keys (`d4pg.actors`) starts,
+    /// if the document has it.
+    pub fn mark_of(&self, dotted: &str) -> Option<Mark> {
+        dotted
+            .split('.')
+            .try_fold(self, |node, key| match &node.kind {
+                Kind::Map(entries) => entries.iter().find(|(k, _, _)| k == key).map(|(_, _, v)| v),
+                _ => None,
+            })
+            .map(|node| node.mark)
+    }
+
     /// A short name of the node's type, for messages.
     pub fn type_name(&self) -> &'static str {
         match &self.kind {

@@ -61,6 +61,40 @@ fn bad_run_specs_exit_2_with_file_line_column_and_choices() {
 }
 
 #[test]
+fn run_files_value_errors_name_the_line_and_column_of_the_field() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad_runs");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
+    files.retain(|f| f.extension().is_some_and(|e| e == "yaml" || e == "json"));
+    files.sort();
+    assert!(files.len() >= 6, "only {} bad run files", files.len());
+    let out_dir = tempfile::tempdir().unwrap();
+    for file in files {
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let expected: Vec<String> = match name.as_str() {
+            "replay_min_below_batch.json" => {
+                vec![format!("{name}:4:22: replay_min_size (32) must be at least batch_size (64)")]
+            }
+            // Tabs make it JSON but not YAML: the field's path instead of its place.
+            "tab_indented.json" => {
+                vec![format!("{name}: at `replay_min_size`: replay_min_size (32) must be at least batch_size (64)")]
+            }
+            _ => text.lines().filter_map(|l| l.strip_prefix("# expect: ")).map(|e| format!("{name}:{e}")).collect(),
+        };
+        assert!(!expected.is_empty(), "{name} states no expectation");
+        let out = rlsweep(&["run", &name, "--out", &out_dir.path().to_string_lossy()], &dir);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        for e in &expected {
+            assert!(err.lines().any(|l| l == e), "{name}: `{e}` missing from:\n{err}");
+        }
+        assert_eq!(err.lines().filter(|l| l.starts_with(&format!("{name}:"))).count(), expected.len(), "{name}: {err}");
+    }
+    assert!(std::fs::read_dir(out_dir.path()).unwrap().next().is_none(), "nothing is written for bad input");
+}
+
+#[test]
 fn run_trains_once_then_reports_the_run_as_complete() {
     let dir = tempfile::tempdir().unwrap();
     let spec = "seed: 2\nepisodes: 2\nepisode_max_len: 20\nrandom_episodes: 1\nbatch_size: 8\nreplay_min_size: 10\n\

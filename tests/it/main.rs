@@ -12,6 +12,7 @@ mod envs;
 mod fuzz_sweep;
 mod learn;
 mod program;
+mod render;
 mod replay;
 mod report;
 mod report_browser;

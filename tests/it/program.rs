@@ -58,7 +58,7 @@ fn rlsweep_as_a_program_gives_the_built_in_report_byte_for_byte() {
     let (a, b) = (ids(&builtin), ids(&program));
     assert_eq!(a.len(), 6);
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
-    let mut rename: Vec<(String, String)> = Vec::new();
+    let mut rename: Vec<(String, String)> = vec![("ddpg-twin-program".into(), "ddpg-twin".into())];
     for (run, (id_a, key_a)) in &a {
         let (id_b, key_b) = &b[run];
         assert_ne!(id_a, id_b, "a program run is a run of its own");

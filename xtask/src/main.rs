@@ -26,10 +26,11 @@ usage: cargo xtask <command>
 commands:
   sweep FILE [ARGS...]  build, then `rlsweep sweep FILE ARGS...` (which trains, then writes the report)
                         ($RLSWEEP_BIN: use that rlsweep binary instead of building one)
-  test                  provision, run every test, then the regression gate (sweeps/gate.yaml; what CI runs)
+  test                  provision, run every test, the terminal check and the committed reports' check, then
+                        the regression gate (sweeps/gate.yaml, 400 runs; what CI runs)
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
-  reports               check the sweep folders committed under reports/ (manifest, re-made summary, one run
-                        re-run)
+  reports               check the sweep folders committed under reports/ (manifest, re-made summary, the
+                        first 30 episodes of two runs re-run)
   bench                 provision, then run the throughput benchmarks against MKL and the scale benchmark
                         (synthetic sweeps of 2,000 and 10,000 runs: plan, status, report; see BENCHMARKS.md)
   peers [--steps N] [--reps N] [--core N] [--no-write]
@@ -84,6 +85,7 @@ fn run(args: &[String]) -> Result<ExitCode> {
             if tested != ExitCode::SUCCESS {
                 return Ok(tested);
             }
+            readme_build_needs_no_libtorch(&root)?;
             sweep::check_under_a_terminal(&root)?;
             committed::check(&root)?;
             gate::run(&root)
@@ -223,6 +225,39 @@ const TEST_IT: [&str; 5] = ["test", "--workspace", "--release", "--test", "it"];
 /// unify features with rlsweep's), so after `cargo xtask test` this build
 /// finds every dependency fresh; without it some of them are rebuilt.
 pub(crate) const BUILD_RLSWEEP: [&str; 5] = ["build", "--release", "--workspace", "--bin", "rlsweep"];
+
+/// README's build line (`cargo build` + [`BUILD_RLSWEEP`]'s arguments) builds the
+/// binary, and what it compiles holds no libtorch: neither `tch` nor `torch-sys`
+/// among rlsweep's normal and build dependencies (the tests' oracle is a
+/// dev-dependency), so the line works on a machine without libtorch.
+fn readme_build_needs_no_libtorch(root: &Path) -> Result<()> {
+    let line = format!("cargo {}", BUILD_RLSWEEP.join(" "));
+    let readme = std::fs::read_to_string(root.join("README.md")).context("cannot read README.md")?;
+    if !readme.lines().any(|l| l.trim_start().starts_with(&line)) {
+        bail!("README.md does not show the build line `{line}` that this check holds true");
+    }
+    let tree = cargo_command()
+        .args(["tree", "-p", "rlsweep", "-e", "normal,build", "--prefix", "none", "--format", "{p}"])
+        .current_dir(root)
+        .output()
+        .context("cannot run cargo tree")?;
+    if !tree.status.success() {
+        bail!("cargo tree failed: {}", String::from_utf8_lossy(&tree.stderr));
+    }
+    let linked: Vec<String> = String::from_utf8_lossy(&tree.stdout)
+        .lines()
+        .filter(|l| l.starts_with("tch ") || l.starts_with("torch-sys "))
+        .map(str::to_owned)
+        .collect();
+    if !linked.is_empty() {
+        bail!("`{line}` would need libtorch: rlsweep depends on {} outside its dev-dependencies", linked.join(", "));
+    }
+    if cargo(root, &BUILD_RLSWEEP)? != ExitCode::SUCCESS {
+        bail!("README's build line `{line}` failed");
+    }
+    println!("xtask: README's build line `{line}` builds rlsweep, and nothing it compiles needs libtorch");
+    Ok(())
+}
 
 /// Runs the same cargo that runs us, in the workspace root; passes its exit code on.
 fn cargo(root: &Path, args: &[&str]) -> Result<ExitCode> {

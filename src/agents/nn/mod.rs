@@ -13,15 +13,18 @@
 //! [`soft_update`] are loops over whole buffers; [`losses`] holds the critic
 //! loss, the Bellman target and the deterministic policy step;
 //! [`squashed_gaussian`] SAC's policy; [`categorical`] the value distribution
-//! of D4PG's critic.
+//! of D4PG's critic. [`Conv2d`] (im2col onto the same products) and
+//! [`LayerNorm`] are the layers of the pixel encoder.
 
 mod activation;
 mod adam;
 mod buffer;
 pub mod categorical;
+mod conv;
 mod critic;
 mod dense;
 pub mod gemm;
+mod layer_norm;
 pub mod losses;
 mod mlp;
 mod polyak;
@@ -32,10 +35,14 @@ pub mod squashed_gaussian;
 pub use activation::Activation;
 pub use adam::Adam;
 pub use buffer::Buffer;
+pub use conv::{Conv2d, ConvShape};
 pub use critic::{Critic, MinWork};
 pub use dense::Dense;
+pub use layer_norm::{LayerNorm, NormPass};
 pub use mlp::{default_bound, Mlp, MlpShape, Pass};
 pub use polyak::soft_update;
 
+#[cfg(test)]
+mod conv_tests;
 #[cfg(test)]
 mod tests;

@@ -38,20 +38,33 @@ fn layer(shape: ConvShape, seed: u64) -> (Conv2d, Vec<f32>) {
     (conv, theta)
 }
 
-const SHAPES: [(usize, usize, usize, usize, usize, usize, usize, usize); 6] = [
-    // (batch, height, width, channels, filters, kernel, stride, padding)
-    (2, 9, 9, 3, 4, 3, 2, 0),
-    (3, 8, 11, 2, 5, 3, 1, 1),
-    (1, 7, 6, 4, 3, 2, 2, 1),
-    (2, 12, 12, 9, 8, 3, 2, 0),
-    (2, 5, 5, 1, 2, 5, 1, 2),
-    (4, 6, 9, 3, 6, 1, 3, 0),
+/// A batch size and a geometry.
+#[allow(clippy::too_many_arguments)]
+const fn case(
+    batch: usize,
+    height: usize,
+    width: usize,
+    channels: usize,
+    filters: usize,
+    kernel: usize,
+    stride: usize,
+    padding: usize,
+) -> (usize, ConvShape) {
+    (batch, ConvShape { height, width, channels, filters, kernel, stride, padding })
+}
+
+/// Odd and even sizes, strides 1–3, paddings 0–2, kernels 1–5, one channel to nine.
+const SHAPES: [(usize, ConvShape); 6] = [
+    case(2, 9, 9, 3, 4, 3, 2, 0),
+    case(3, 8, 11, 2, 5, 3, 1, 1),
+    case(1, 7, 6, 4, 3, 2, 2, 1),
+    case(2, 12, 12, 9, 8, 3, 2, 0),
+    case(2, 5, 5, 1, 2, 5, 1, 2),
+    case(4, 6, 9, 3, 6, 1, 3, 0),
 ];
 
 fn shapes() -> impl Iterator<Item = (usize, ConvShape)> {
-    SHAPES.iter().map(|&(b, height, width, channels, filters, kernel, stride, padding)| {
-        (b, ConvShape { height, width, channels, filters, kernel, stride, padding })
-    })
+    SHAPES.into_iter()
 }
 
 #[test]

@@ -159,3 +159,62 @@ fn a_layer_norm_and_its_gradients_are_libtorchs() {
         assert_close(&grads[norm.beta_at..][..n], &to_vec(&bt.grad()), 1e-5, "layer norm ∂β");
     }
 }
+
+#[test]
+fn the_encoder_and_its_gradients_are_libtorchs() {
+    let shape = EncoderShape {
+        height: 15,
+        width: 13,
+        channels: 6,
+        convs: vec![ConvLayer { filters: 5, kernel: 3, stride: 2 }, ConvLayer { filters: 4, kernel: 3, stride: 1 }],
+        features: 7,
+    };
+    let enc = Encoder::new(&shape, &mut crate::rng::seeded(11));
+    let batch = 3;
+    let mut rng = crate::rng::seeded(12);
+    let x: Vec<f32> =
+        standard_normal_values(batch * enc.input_len(), &mut rng).iter().map(|v| v.abs().min(1.0)).collect();
+    let r = standard_normal_values(batch * shape.features, &mut rng);
+    let mut pass = EncoderPass::default();
+    pass.input_mut(x.len(), batch).copy_from_slice(&x);
+    enc.forward(&mut pass);
+    let mut grads = vec![0.0; enc.params().len()];
+    enc.backward(&mut pass, &r, &mut grads);
+
+    let theta = enc.params();
+    let leaf = |v: Vec<f32>, dims: &[i64]| Tensor::from_slice(&v).view(dims).set_requires_grad(true);
+    let convs: Vec<(Tensor, Tensor)> = enc
+        .convs()
+        .iter()
+        .map(|c| {
+            let s = c.shape;
+            let dims = [s.filters as i64, s.channels as i64, s.kernel as i64, s.kernel as i64];
+            (leaf(c.oihw(theta), &dims), leaf(c.bias(theta).to_vec(), &[s.filters as i64]))
+        })
+        .collect();
+    let head = enc.head();
+    let hw = leaf(head.weight_out_in(theta, 0), &[head.outputs as i64, head.inputs as i64]);
+    let hb = leaf(head.bias(theta, 0).to_vec(), &[head.outputs as i64]);
+    let norm = enc.norm();
+    let n = norm.features;
+    let gamma = leaf(theta[norm.gamma_at..][..n].to_vec(), &[n as i64]);
+    let beta = leaf(theta[norm.beta_at..][..n].to_vec(), &[n as i64]);
+    let first = enc.convs()[0].shape;
+    let mut h = nchw(&x, batch, &first);
+    for ((w, b), c) in convs.iter().zip(enc.convs()) {
+        h = h.conv2d(w, Some(b), [c.shape.stride as i64; 2], [0, 0], [1, 1], 1).relu();
+    }
+    let flat = h.permute([0, 2, 3, 1]).contiguous().view([batch as i64, -1]);
+    let y = flat.linear(&hw, Some(&hb)).layer_norm([n as i64], Some(&gamma), Some(&beta), 1e-5, false).tanh();
+    assert_close(pass.features(), &to_vec(&y), 1e-5, "encoder features");
+    (y * Tensor::from_slice(&r).view([batch as i64, n as i64])).sum(tch::Kind::Float).backward();
+
+    for ((w, b), c) in convs.iter().zip(enc.convs()) {
+        assert_close(&c.oihw(&grads), &to_vec(&w.grad()), 1e-4, "encoder conv ∂W");
+        assert_close(c.bias(&grads), &to_vec(&b.grad()), 1e-4, "encoder conv ∂b");
+    }
+    assert_close(&head.weight_out_in(&grads, 0), &to_vec(&hw.grad()), 1e-4, "encoder head ∂W");
+    assert_close(head.bias(&grads, 0), &to_vec(&hb.grad()), 1e-4, "encoder head ∂b");
+    assert_close(&grads[norm.gamma_at..][..n], &to_vec(&gamma.grad()), 1e-4, "encoder ∂γ");
+    assert_close(&grads[norm.beta_at..][..n], &to_vec(&beta.grad()), 1e-4, "encoder ∂β");
+}

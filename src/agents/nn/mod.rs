@@ -14,7 +14,7 @@
 //! loss, the Bellman target and the deterministic policy step;
 //! [`squashed_gaussian`] SAC's policy; [`categorical`] the value distribution
 //! of D4PG's critic. [`Conv2d`] (im2col onto the same products) and
-//! [`LayerNorm`] are the layers of the pixel encoder.
+//! [`LayerNorm`] are the layers of the pixel [`Encoder`].
 
 mod activation;
 mod adam;
@@ -23,6 +23,7 @@ pub mod categorical;
 mod conv;
 mod critic;
 mod dense;
+mod encoder;
 pub mod gemm;
 mod layer_norm;
 pub mod losses;
@@ -38,6 +39,7 @@ pub use buffer::Buffer;
 pub use conv::{Conv2d, ConvShape};
 pub use critic::{Critic, MinWork};
 pub use dense::Dense;
+pub use encoder::{ConvLayer, Encoder, EncoderPass, EncoderShape};
 pub use layer_norm::{LayerNorm, NormPass};
 pub use mlp::{default_bound, Mlp, MlpShape, Pass};
 pub use polyak::soft_update;

@@ -2,6 +2,7 @@
 //! they share (`actor_critic`) and the networks they train (`nn`).
 
 mod actor_critic;
+pub mod augment;
 mod d4pg;
 mod ddpg;
 pub mod flops;

@@ -5,6 +5,7 @@
 
 mod mountain_car;
 mod pendulum;
+pub mod pixels;
 pub mod render;
 
 pub use mountain_car::MountainCarContinuous;

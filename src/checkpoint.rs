@@ -69,6 +69,12 @@ impl StateWriter {
         }
     }
 
+    /// A length, then the bytes.
+    pub fn bytes(&mut self, v: &[u8]) {
+        self.u64(v.len() as u64);
+        self.buf.extend_from_slice(v);
+    }
+
     /// A length, then the values.
     pub fn f64s(&mut self, v: &[f64]) {
         self.u64(v.len() as u64);
@@ -152,6 +158,12 @@ impl<'a> StateReader<'a> {
         }
         out.copy_from_slice(&values);
         Ok(())
+    }
+
+    /// Bytes written by [`StateWriter::bytes`].
+    pub fn bytes(&mut self) -> Result<&'a [u8], Corrupt> {
+        let n = self.len()?;
+        self.take(n)
     }
 
     /// Values written by [`StateWriter::f64s`].

@@ -1,11 +1,13 @@
 //! Experience replay: a `ReplayBuffer` trait and its two kinds.
 
+mod frames;
 mod n_step;
 mod prioritized;
 mod ring;
 mod sum_tree;
 mod uniform;
 
+pub use frames::FrameStore;
 pub use n_step::NStep;
 pub use prioritized::PrioritizedReplay;
 pub use ring::Ring;

@@ -17,7 +17,7 @@ fn help_lists_every_subcommand() {
     let out = rlsweep(&["--help"], dir.path());
     assert!(out.status.success());
     let help = String::from_utf8_lossy(&out.stdout);
-    for cmd in ["plan", "sweep", "run", "report", "check", "verify", "status"] {
+    for cmd in ["plan", "sweep", "run", "frames", "report", "check", "verify", "status"] {
         assert!(help.contains(&format!("  {cmd} ")), "--help lacks {cmd}:\n{help}");
     }
 }

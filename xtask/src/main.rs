@@ -104,9 +104,11 @@ fn run(args: &[String]) -> Result<ExitCode> {
         }
         "bench" => {
             libtorch::provision(&root)?;
-            let throughput = cargo(&root, &["bench", "--workspace", "--bench", "throughput"])?;
-            if throughput != ExitCode::SUCCESS {
-                return Ok(throughput);
+            for bench in ["throughput", "pixels"] {
+                let ran = cargo(&root, &["bench", "--workspace", "--bench", bench])?;
+                if ran != ExitCode::SUCCESS {
+                    return Ok(ran);
+                }
             }
             cargo(&root, &["bench", "--workspace", "--bench", "scale"])
         }

@@ -7,8 +7,10 @@
 //! y = f(P·W + b), W k × filters, which is NHWC again (batch·oh·ow rows of
 //! `filters`). So every multiply-add is one of [`gemm`]'s: the convolution's
 //! bits are the definition's on every path, as the dense layers' are. The
-//! backward pass is written out: ∂W = Pᵀ·g, ∂b = Σ_rows g, and ∂x is the
-//! col2im of g·Wᵀ (each patch element added back onto the pixel it came
+//! backward pass is written out: ∂W = Σₙ Pₙᵀ·gₙ (one product per image n,
+//! added in image order: a sum over one image's oh·ow positions stays in
+//! cache, where one over the whole batch's would stream), ∂b = Σ_rows g, and
+//! ∂x is the col2im of g·Wᵀ (each patch element added back onto the pixel it came
 //! from, in one fixed order), times ReLU's mask of the input when the input
 //! was a ReLU's output.
 
@@ -191,13 +193,19 @@ impl Conv2d {
         gemm(false, false, (rows, s.filters, s.patch_len()), patches, self.weight(theta), epilogue, y);
     }
 
-    /// ∂L/∂W = Pᵀ·g and ∂L/∂b = Σ_rows g, for g = ∂L/∂y (batch·oh·ow ×
+    /// ∂L/∂W = Σₙ Pₙᵀ·gₙ and ∂L/∂b = Σ_rows g, for g = ∂L/∂y (batch·oh·ow ×
     /// filters, after the activation's derivative), into `grads` at the
     /// parameters' offsets.
     pub fn param_grads(&self, g: &[f32], patches: &[f32], batch: usize, grads: &mut [f32]) {
         let s = self.shape;
-        let (rows, f, kl) = (batch * s.out_height() * s.out_width(), s.filters, s.patch_len());
-        gemm(true, false, (kl, f, rows), patches, g, Epilogue::Store, &mut grads[self.weight_at..][..kl * f]);
+        let (positions, f, kl) = (s.out_height() * s.out_width(), s.filters, s.patch_len());
+        let rows = batch * positions;
+        let dw = &mut grads[self.weight_at..][..kl * f];
+        for n in 0..batch {
+            let epilogue = if n == 0 { Epilogue::Store } else { Epilogue::Accumulate };
+            let (p, g) = (&patches[n * positions * kl..], &g[n * positions * f..]);
+            gemm(true, false, (kl, f, positions), p, g, epilogue, dw);
+        }
         let db = &mut grads[self.bias_at..][..f];
         db.fill(0.0);
         for row in g.chunks_exact(f).take(rows) {

@@ -9,8 +9,9 @@ use std::process::{Command, Stdio};
 use std::time::Instant;
 
 /// Sweeps measured: (configurations, seeds, episodes). Many configurations
-/// of few seeds, as a search writes them, and the study's seed count.
-const SHAPES: [(usize, usize, usize); 2] = [(100, 20, 100), (500, 20, 300)];
+/// of few seeds, as a search writes them, and the study's seed count; and
+/// few configurations of many seeds (every pairwise statistic at its largest).
+const SHAPES: [(usize, usize, usize); 3] = [(100, 20, 100), (500, 20, 300), (4, 2500, 300)];
 
 /// Runs `rlsweep ARGS` to the end; its wall time in seconds and peak resident memory in MB.
 #[allow(clippy::zombie_processes)] // reaped by wait4

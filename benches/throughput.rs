@@ -73,9 +73,11 @@ fn env_throughput() {
 }
 
 /// Single-core libtorch matmul throughput in FLOP/s for an (m × 256) · (256 × 256)
-/// product into a preallocated output: the machine's practical FLOP bound.
+/// product into a preallocated output: the machine's practical FLOP bound, on
+/// one thread (libtorch would use every core, and measure above one's peak).
 fn matmul_flops(m: i64) -> f64 {
     const PRODUCTS: u64 = 2_000;
+    tch::set_num_threads(1);
     let mut rng = rng::seeded(2);
     let mut random = |rows: i64, cols: i64| {
         let values: Vec<f32> = (0..rows * cols).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -88,6 +90,41 @@ fn matmul_flops(m: i64) -> f64 {
         }
     });
     rate * 2.0 * (m * 256 * 256) as f64
+}
+
+/// One core's fused multiply-add peak in FLOP/s: 12 independent chains of
+/// 8-float FMAs (enough to cover two FMA units' latency), 2 FLOPs each, on
+/// AVX2; 0 where the CPU has no FMA.
+fn fma_peak_flops() -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+            return 0.0;
+        }
+        const ROUNDS: u64 = 20_000_000;
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn chains(rounds: u64) -> f32 {
+            use std::arch::x86_64::*;
+            let (a, b) = (_mm256_set1_ps(0.999_999), _mm256_set1_ps(1e-7));
+            let mut acc = [_mm256_set1_ps(1.0); 12];
+            for _ in 0..rounds {
+                for x in acc.iter_mut() {
+                    *x = _mm256_fmadd_ps(*x, a, b);
+                }
+            }
+            let mut sum = [0.0f32; 8];
+            let total = acc.iter().fold(_mm256_setzero_ps(), |s, &x| _mm256_add_ps(s, x));
+            _mm256_storeu_ps(sum.as_mut_ptr(), total);
+            sum.iter().sum()
+        }
+        // SAFETY: the CPU has AVX2 and FMA (checked above).
+        let rate = best_rate(ROUNDS, || {
+            black_box(unsafe { chains(black_box(ROUNDS)) });
+        });
+        rate * 12.0 * 8.0 * 2.0
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    0.0
 }
 
 /// An agent of `spec` with a 10,000-transition uniform buffer of
@@ -172,6 +209,7 @@ fn update_throughput() {
     let peak_30 = matmul_flops(30);
     println!("| matmul_throughput | shape | GFLOP/s |");
     println!("|---|---|---|");
+    println!("| matmul_throughput | one core's 256-bit FMA peak | {:.1} |", fma_peak_flops() / 1e9);
     println!("| matmul_throughput | 256×256 · 256×256 | {:.1} |", peak_256 / 1e9);
     println!("| matmul_throughput | 30×256 · 256×256 | {:.1} |", peak_30 / 1e9);
     println!();

@@ -48,21 +48,32 @@ pub fn iqm(x: &[f64]) -> f64 {
     mean(&s[cut..s.len() - cut])
 }
 
-/// Probability of improvement P(X > Y) = Mann–Whitney U / (n·m), ties counting ½.
+/// Probability of improvement P(X > Y) = Mann–Whitney U / (n·m), ties counting ½
+/// (under `total_cmp`), from the ranks: both samples sorted, then merged, in
+/// O((n + m) log(n + m)). The wins are counted in halves as an integer, so the
+/// value is the pairwise count's to the bit.
 pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
-    let wins: f64 = x
-        .iter()
-        .map(|a| {
-            y.iter()
-                .map(|b| match a.total_cmp(b) {
-                    std::cmp::Ordering::Greater => 1.0,
-                    std::cmp::Ordering::Equal => 0.5,
-                    std::cmp::Ordering::Less => 0.0,
-                })
-                .sum::<f64>()
-        })
-        .sum();
-    wins / (x.len() * y.len()) as f64
+    improvement_sorting(&mut x.to_vec(), &mut y.to_vec())
+}
+
+/// [`probability_of_improvement`] of `x` and `y`, sorting them in place.
+fn improvement_sorting(x: &mut [f64], y: &mut [f64]) -> f64 {
+    use std::cmp::Ordering::{Greater, Less};
+    x.sort_unstable_by(f64::total_cmp);
+    y.sort_unstable_by(f64::total_cmp);
+    // For each a of x in increasing order: y[..below] < a ≤ y[below..], y[..upto] ≤ a.
+    let (mut below, mut upto, mut half_wins) = (0usize, 0usize, 0u64);
+    for a in x.iter() {
+        while below < y.len() && y[below].total_cmp(a) == Less {
+            below += 1;
+        }
+        upto = upto.max(below);
+        while upto < y.len() && y[upto].total_cmp(a) != Greater {
+            upto += 1;
+        }
+        half_wins += 2 * below as u64 + (upto - below) as u64;
+    }
+    (half_wins as f64 / 2.0) / (x.len() * y.len()) as f64
 }
 
 /// A point estimate with its 95% confidence interval.
@@ -209,7 +220,7 @@ pub fn bootstrap_improvement(x: &[f64], y: &[f64], reps: usize, rng: &mut Rng) -
         .map(|_| {
             resample(x, &mut words, &mut sx);
             resample(y, &mut words, &mut sy);
-            probability_of_improvement(&sx, &sy)
+            improvement_sorting(&mut sx, &mut sy)
         })
         .collect();
     let (low, high) = percentile_interval(values);
@@ -445,6 +456,43 @@ mod tests {
                 assert_eq!(c.to_bits(), s.to_bits(), "n = {n}: {counted:?} vs {sorted:?}");
             }
             assert_eq!(a.random::<u64>(), b.random::<u64>(), "n = {n}: the same draws");
+        }
+    }
+
+    /// P(X > Y) by its definition: every pair compared, ties ½.
+    fn improvement_pairwise(x: &[f64], y: &[f64]) -> f64 {
+        let wins: f64 = x
+            .iter()
+            .map(|a| {
+                y.iter()
+                    .map(|b| match a.total_cmp(b) {
+                        std::cmp::Ordering::Greater => 1.0,
+                        std::cmp::Ordering::Equal => 0.5,
+                        std::cmp::Ordering::Less => 0.0,
+                    })
+                    .sum::<f64>()
+            })
+            .sum();
+        wins / (x.len() * y.len()) as f64
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_ranked_probability_of_improvement_is_the_pairwise_one_to_the_bit(
+            // Few distinct values (ties within and across the samples), signed zeros and
+            // large magnitudes among them.
+            x in proptest::collection::vec(proptest::sample::select(vec![-3.0, -0.0, 0.0, 0.5, 1.0, 1e300, -7.25, 2.0]), 1..60),
+            y in proptest::collection::vec(proptest::sample::select(vec![-3.0, 0.0, 0.5, 1.0, 1.5, -1e300, 2.0]), 1..60),
+            spread in proptest::collection::vec(-1e3f64..1e3, 0..40),
+        ) {
+            let mut y = y;
+            y.extend(&spread);
+            let ranked = probability_of_improvement(&x, &y);
+            proptest::prop_assert_eq!(ranked.to_bits(), improvement_pairwise(&x, &y).to_bits());
+            proptest::prop_assert_eq!(
+                improvement_sorting(&mut y.clone(), &mut x.clone()).to_bits(),
+                improvement_pairwise(&y, &x).to_bits()
+            );
         }
     }
 

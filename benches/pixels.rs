@@ -9,28 +9,12 @@ use rlsweep::envs::pixels::{PixelEnv, PixelSettings};
 use rlsweep::envs::render::Frame;
 use rlsweep::envs::{self, EnvId};
 use rlsweep::rng;
+use rlsweep_testkit::timing::best_times;
 use std::hint::black_box;
-use std::time::{Duration, Instant};
 use tch::{Kind, Tensor};
 
 /// Repetitions per measurement; the fastest one is reported.
 const REPS: usize = 5;
-
-/// Best seconds of `reps` runs of `a` and `b`, alternated.
-fn best_times(reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (f64, f64) {
-    a();
-    b();
-    let (mut best_a, mut best_b) = (Duration::MAX, Duration::MAX);
-    for _ in 0..reps {
-        let start = Instant::now();
-        a();
-        best_a = best_a.min(start.elapsed());
-        let start = Instant::now();
-        b();
-        best_b = best_b.min(start.elapsed());
-    }
-    (best_a.as_secs_f64(), best_b.as_secs_f64())
-}
 
 /// Pictures drawn per second, and agent steps per second of the frame stack
 /// (3 RGB frames, action repeat 2) with the pictures, at 64 and 84 pixels.

@@ -32,19 +32,9 @@ fn best_rate(units: u64, mut work: impl FnMut()) -> f64 {
 /// Runs `a` and `b` (each `units` units of work) alternately `reps` times
 /// each, so that a host that speeds up or slows down moves both alike; the
 /// best units/s of each.
-fn best_rates(units: u64, reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (f64, f64) {
-    a(); // warm-up
-    b();
-    let (mut best_a, mut best_b) = (Duration::MAX, Duration::MAX);
-    for _ in 0..reps {
-        let start = Instant::now();
-        a();
-        best_a = best_a.min(start.elapsed());
-        let start = Instant::now();
-        b();
-        best_b = best_b.min(start.elapsed());
-    }
-    (units as f64 / best_a.as_secs_f64(), units as f64 / best_b.as_secs_f64())
+fn best_rates(units: u64, reps: usize, a: impl FnMut(), b: impl FnMut()) -> (f64, f64) {
+    let (a, b) = common::timing::best_times(reps, a, b);
+    (units as f64 / a, units as f64 / b)
 }
 
 /// Environment steps per second, resetting at the time limit or a terminal

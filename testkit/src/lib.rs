@@ -3,6 +3,7 @@
 //! products to measure rlsweep's against ([`mkl`]).
 
 pub mod mkl;
+pub mod timing;
 
 use rlsweep::spec::sweep::parse_sweep;
 use rlsweep::store::{self, EpisodeEnd, Times};

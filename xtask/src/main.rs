@@ -31,8 +31,9 @@ commands:
   gate-audit [BUG...]   plant each bug of xtask/gate-audit/ in turn and see whether the gates catch it
   reports               check the sweep folders committed under reports/ (manifest, re-made summary, the
                         first 30 episodes of two runs re-run)
-  bench                 provision, then run the throughput benchmarks against MKL and the scale benchmark
-                        (synthetic sweeps of 2,000 and 10,000 runs: plan, status, report; see BENCHMARKS.md)
+  bench                 provision, then run the throughput benchmarks against MKL, the pixel ones (rendering,
+                        the encoder against libtorch's convolutions) and the scale benchmark
+                        (synthetic sweeps of 2,000 and twice 10,000 runs: plan, status, report; see BENCHMARKS.md)
   peers [--steps N] [--reps N] [--core N] [--no-write]
                         rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), one
                         pinned core (default: the last), N steps a run (6000), N repetitions (2); installs the

@@ -26,9 +26,11 @@ pub struct D4pgSpec {
     /// each of its steps.
     #[serde(deserialize_with = "count")]
     pub actors: usize,
-    /// How the actors explore: `gaussian` (the paper's, σ = `exploration_noise`)
-    /// or `ou` (the study's DDPG noise, ε·OU with the `ou` and `epsilon`
-    /// settings, one process per actor). Only `ou` enters the run id.
+    /// How the actors explore: `gaussian` (the paper's kind, σ =
+    /// `exploration_noise`: 0.1 of the action scale by default, TD3's; the
+    /// paper and acme use 0.3) or `ou` (the study's DDPG noise, ε·OU with the
+    /// `ou` and `epsilon` settings, one process per actor). Only `ou` enters
+    /// the run id.
     #[serde(skip_serializing_if = "Noise::is_gaussian")]
     pub exploration: Noise,
 }
@@ -96,10 +98,24 @@ impl D4pgSpec {
             }
         };
         need(self.atoms >= 2, &["d4pg.atoms"], format!("d4pg.atoms must be at least 2 (got {})", self.atoms));
+        let ordered = self.v_min.is_finite() && self.v_max.is_finite() && self.v_min < self.v_max;
         need(
-            self.v_min.is_finite() && self.v_max.is_finite() && self.v_min < self.v_max,
+            ordered,
             &["d4pg.v_min", "d4pg.v_max"],
             format!("d4pg.v_min ({}) must be below d4pg.v_max ({}), both finite", self.v_min, self.v_max),
+        );
+        // The support is built in float32: its ends and its first and last steps must stay apart there.
+        let (lo, hi) = (self.v_min as f32, self.v_max as f32);
+        let delta = (hi - lo) / (self.atoms.max(2) - 1) as f32;
+        let apart = lo.is_finite() && hi.is_finite() && delta > 0.0 && lo + delta > lo && hi - delta < hi;
+        need(
+            !ordered || apart,
+            &["d4pg.v_min", "d4pg.v_max"],
+            format!(
+                "d4pg.v_min ({}) and d4pg.v_max ({}) with {} atoms are too close for float32, the support's precision \
+                 (its atoms would coincide): widen the interval, or use fewer atoms",
+                self.v_min, self.v_max, self.atoms
+            ),
         );
         need(self.n_step >= 1, &["d4pg.n_step"], format!("d4pg.n_step must be at least 1 (got {})", self.n_step));
         need(self.actors >= 1, &["d4pg.actors"], format!("d4pg.actors must be at least 1 (got {})", self.actors));

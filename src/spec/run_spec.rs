@@ -224,7 +224,9 @@ pub struct RunSpec {
     pub discount: f64,
     /// Polyak rate τ of the target networks: θ' ← τθ + (1 − τ)θ'.
     pub soft_target_tau: f64,
-    /// Updates per environment step once `replay_min_size` is reached.
+    /// Updates per environment step once `replay_min_size` is reached; with
+    /// D4PG's `actors` K > 1, per lockstep round of the K environments' steps
+    /// (n/K per environment step).
     #[serde(deserialize_with = "count")]
     pub n_updates_per_step: usize,
     /// Widths of the hidden layers of every network.

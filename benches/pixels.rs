@@ -7,7 +7,7 @@ use rand::Rng as _;
 use rlsweep::agents::nn::{Encoder, EncoderPass, EncoderShape};
 use rlsweep::envs::pixels::{PixelEnv, PixelSettings};
 use rlsweep::envs::render::Frame;
-use rlsweep::envs::{self, EnvId};
+use rlsweep::envs::{self, Env as _, EnvId};
 use rlsweep::rng;
 use rlsweep_testkit::timing::best_times;
 use std::hint::black_box;

@@ -26,12 +26,13 @@ pub fn frames(spec_path: &Path, out: Option<&Path>, size: (usize, usize), steps:
     let out = out.map_or_else(|| spec_path.parent().unwrap_or(Path::new(".")).join("frames"), Path::to_owned);
     let written =
         crate::frames::write_test_episode(&spec, &out, size.0, size.1, steps.unwrap_or(spec.episode_max_len))?;
+    let (width, height) = spec.pixel_settings().map_or(size, |p| (p.size, p.size));
     println!(
         "rlsweep: {} frames of {} at {}x{} in {} ({}: all of them, animated)",
         written.frames.len(),
         spec.env,
-        size.0,
-        size.1,
+        width,
+        height,
         out.display(),
         written.animation.display()
     );

@@ -64,6 +64,13 @@ pub enum Error {
     /// Some runs of a sweep failed (each is recorded in its run.json).
     #[error("{} run(s) failed:\n{}", failed.len(), failed.join("\n"))]
     RunsFailed { failed: Vec<String> },
+    /// A sweep whose pixel runs, `jobs` at a time, would need more memory than the machine has.
+    #[error(
+        "sweep {sweep}: {jobs} pixel run(s) in parallel would need {:.1} GB (their replays' pictures and encoder \
+         passes), more than this machine's {:.1} GB: lower --jobs, replay_max_size or pixels.size",
+        *needed as f64 / 1e9, *available as f64 / 1e9
+    )]
+    TooMuchMemory { sweep: String, jobs: usize, needed: u64, available: u64 },
     /// A stored file that cannot be read as what it should be (a CSV with a
     /// non-numeric cell or a missing column, a malformed JSON).
     #[error("{}: {message}", path.display())]
@@ -131,7 +138,8 @@ impl Error {
             | Error::WeakBaseline { .. }
             | Error::SweepBusy { .. }
             | Error::Kernel(_)
-            | Error::BadData { .. } => 2,
+            | Error::BadData { .. }
+            | Error::TooMuchMemory { .. } => 2,
             Error::Stopped { .. } => STOPPED_EXIT,
             Error::Io { .. }
             | Error::RunFailed { .. }

@@ -58,6 +58,20 @@ pub struct Summary {
     pub interrupted: bool,
 }
 
+/// Refuses a sweep whose `jobs` largest pixel runs together need more memory than the machine has.
+fn fits_in_memory(sweep: &Sweep, jobs: usize) -> Result<(), Error> {
+    let mut needs: Vec<u64> = sweep.runs.iter().map(|r| r.spec.pixel_memory_bytes()).filter(|&b| b > 0).collect();
+    needs.sort_unstable_by(|a, b| b.cmp(a));
+    let jobs = jobs.clamp(1, needs.len().max(1));
+    let needed: u64 = needs.iter().take(jobs).sum();
+    match crate::runtime::memory_bytes() {
+        Some(available) if needed > available => {
+            Err(Error::TooMuchMemory { sweep: sweep.name.clone(), jobs, needed, available })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The number of cores, the default for `--jobs`.
 pub fn default_jobs() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
@@ -65,6 +79,7 @@ pub fn default_jobs() -> usize {
 
 /// Writes the plan into `out` and trains every run that is not complete there.
 pub fn run_sweep(sweep: &Sweep, source: &str, out: &Path, options: &Options) -> Result<Summary, Error> {
+    fits_in_memory(sweep, options.jobs)?;
     let _lock = store::lock_sweep(out)?;
     store::prepare_sweep_dir(out, sweep, source)?;
     // One look at each stored run (its hashes are checked): complete? of another trajectory version?

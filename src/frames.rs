@@ -1,6 +1,9 @@
 //! `rlsweep frames`: what a pixel agent would see — one test episode of a run
 //! spec drawn at the observation size, as a PNG per step and one animated PNG.
 //!
+//! A pixel run's pictures are its observations: `pixels.size`, grey when the
+//! run's are, one per agent step (every `pixels.action_repeat` environment steps).
+//!
 //! The episode is the run's first test episode (its initial state from the
 //! run's test generator) acted in by the run's agent as initialised, before
 //! any training: the pictures, not the policy, are the point.
@@ -41,15 +44,23 @@ pub fn write_test_episode(
         move |e: std::io::Error| Error::Io { path, source: e }
     };
     std::fs::create_dir_all(out).map_err(io(out))?;
-    let mut env = envs::make(spec.env, spec.episode_max_len);
+    let mut env = envs::observed(spec);
     let bounds = ActionBounds { low: env.action_low().to_vec(), high: env.action_high().to_vec() };
     let agent = agents::make(spec, env.observation_dim(), bounds, &mut rng::stream(spec.seed, Stream::Init));
     let mut obs = env.reset(&mut rng::stream(spec.seed, Stream::Test));
+    // A pixel run's pictures are its observations' (their size, grey or not, one per agent step).
+    let pixels = spec.pixel_settings();
+    let (width, height) = pixels.map_or((width, height), |p| (p.size, p.size));
+    let color = if pixels.is_some_and(|p| p.grayscale) { png::ColorType::Grayscale } else { png::ColorType::Rgb };
     let mut frame = Frame::new(width, height);
-    let mut pictures = vec![frame.render(env.as_ref()).to_vec()];
+    let mut picture = |env: &dyn envs::Env| match env.picture() {
+        Some(seen) => seen.to_vec(),
+        None => frame.render(env).to_vec(),
+    };
+    let mut pictures = vec![picture(env.as_ref())];
     for _ in 0..max_steps {
         let step = env.step(&agent.act(&obs));
-        pictures.push(frame.render(env.as_ref()).to_vec());
+        pictures.push(picture(env.as_ref()));
         obs = step.observation;
         if step.terminated || step.truncated {
             break;
@@ -58,19 +69,23 @@ pub fn write_test_episode(
     let mut frames = Vec::with_capacity(pictures.len());
     for (i, rgb) in pictures.iter().enumerate() {
         let path = out.join(format!("frame_{i:04}.png"));
-        write_png(&path, width, height, std::slice::from_ref(rgb)).map_err(io(&path))?;
+        write_png(&path, (width, height, color), std::slice::from_ref(rgb)).map_err(io(&path))?;
         frames.push(path);
     }
     let animation = out.join("episode.png");
-    write_png(&animation, width, height, &pictures).map_err(io(&animation))?;
+    write_png(&animation, (width, height, color), &pictures).map_err(io(&animation))?;
     Ok(Written { frames, animation })
 }
 
-/// An RGB PNG of one picture, or an animated PNG (APNG) of several, looping.
-fn write_png(path: &Path, width: usize, height: usize, pictures: &[Vec<u8>]) -> std::io::Result<()> {
+/// A PNG of one picture (RGB or grey), or an animated PNG (APNG) of several, looping.
+fn write_png(
+    path: &Path,
+    (width, height, color): (usize, usize, png::ColorType),
+    pictures: &[Vec<u8>],
+) -> std::io::Result<()> {
     let file = BufWriter::new(File::create(path)?);
     let mut encoder = png::Encoder::new(file, width as u32, height as u32);
-    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_color(color);
     encoder.set_depth(png::BitDepth::Eight);
     if pictures.len() > 1 {
         encoder.set_animated(pictures.len() as u32, 0).map_err(std::io::Error::other)?;

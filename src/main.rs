@@ -103,15 +103,16 @@ enum Command {
     },
     /// Draw a run's first test episode as its pictures: one PNG per step and an animated PNG
     ///
-    /// The environment's picture as gymnasium renders it, at the observation size; the
-    /// agent acting is the run's, as initialised (untrained).
+    /// The environment's picture as gymnasium renders it, at the observation size (a pixel
+    /// run's: what its agent sees, one per agent step); the agent acting is the run's, as
+    /// initialised (untrained).
     Frames {
         /// A RunSpec (.yaml or .json)
         spec: PathBuf,
         /// Output folder (default: frames/ beside the spec)
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Picture size in pixels, WIDTHxHEIGHT
+        /// Picture size in pixels, WIDTHxHEIGHT (a pixel run's are its observations' size)
         #[arg(long, default_value = "64x64", value_parser = size)]
         size: (usize, usize),
         /// At most this many steps (default: the episode's length)

@@ -21,6 +21,14 @@ pub fn init() {
     });
 }
 
+/// The machine's memory in bytes (`MemTotal` of /proc/meminfo), where it can be read.
+pub fn memory_bytes() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// Checks `RLSWEEP_KERNEL` (the products' path, see
 /// [`crate::agents::nn::gemm::Kernel::from_env`]) before any product: a name
 /// that is not a path, or one this CPU lacks, is an error naming the choices.

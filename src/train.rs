@@ -15,13 +15,19 @@
 //! each actor steps once, in order, then the updates of that step are done.
 //! An actor whose episode ended waits for the round's end.
 //!
+//! On a pixel run (`observation: pixels`) the environments are seen through
+//! their pictures ([`envs::observed`]): an agent step repeats its action
+//! `pixels.action_repeat` times (an episode's steps still count each one, and
+//! updates follow agent steps), each picture goes once into the replay's store,
+//! and transitions refer to their pictures ([`replay::PixelReplay`]).
+//!
 //! A run can be stopped and checkpointed at any round boundary and resumed
 //! from there ([`train_with`]); the resumed run writes the same bytes.
 
 use crate::agents::{self, ActionBounds, Agent, Update};
 use crate::checkpoint::{self, Corrupt, Header, StateReader, StateWriter};
 use crate::envs::{self, Env};
-use crate::replay::{self, Batch, NStep, ReplayBuffer};
+use crate::replay::{self, Batch, FrameStore, NStep, ReplayBuffer};
 use crate::rng::{self, Rng, Stream};
 use crate::spec::{self, RunSpec};
 use crate::Error;
@@ -293,9 +299,8 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
         return crate::program::run(spec, program, progress, control);
     }
     crate::runtime::flush_denormals();
-    let mut envs = vec![envs::make(spec.env, spec.episode_max_len)];
-    let mut test_envs: Vec<Box<dyn Env>> =
-        (0..spec.test.n_tests).map(|_| envs::make(spec.env, spec.episode_max_len)).collect();
+    let mut envs = vec![envs::observed(spec)];
+    let mut test_envs: Vec<Box<dyn Env>> = (0..spec.test.n_tests).map(|_| envs::observed(spec)).collect();
     let (obs_dim, act_dim) = (envs[0].observation_dim(), envs[0].action_dim());
     let bounds = ActionBounds { low: envs[0].action_low().to_vec(), high: envs[0].action_high().to_vec() };
     let run_id = spec::run_id(spec);
@@ -325,15 +330,21 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     let mut update = Update::default();
     let mut clock = UpdateClock::default();
     let k = state.actors.len();
-    envs.extend((1..k).map(|_| envs::make(spec.env, spec.episode_max_len)));
-    let mut windows: Vec<NStep> = (0..k).map(|_| NStep::new(spec.n_step(), spec.discount, obs_dim, act_dim)).collect();
+    envs.extend((1..k).map(|_| envs::observed(spec)));
+    let stored_dim = if spec.pixel_settings().is_some() { replay::REFERENCE_LEN } else { obs_dim };
+    let mut windows: Vec<NStep> =
+        (0..k).map(|_| NStep::new(spec.n_step(), spec.discount, stored_dim, act_dim)).collect();
 
     // A round: one episode per actor, all stepped together; k = 1 is one episode at a time.
     for first in (done + 1..=spec.episodes).step_by(k) {
         let mut lanes: Vec<Lane> = envs
             .iter_mut()
             .zip(&mut state.actors)
-            .map(|(env, rngs)| Lane::new(env.reset(&mut rngs.env), state.result.metric_names.len()))
+            .map(|(env, rngs)| {
+                let obs = env.reset(&mut rngs.env);
+                let stored = stored(state.buffer.as_mut(), env.as_ref(), &obs, true);
+                Lane::new(obs, stored, state.result.metric_names.len())
+            })
             .collect();
         state.agent.start_episode();
         while lanes.iter().any(|l| l.running) {
@@ -346,15 +357,17 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                 };
                 let step = envs[j].step(&action);
                 let buffer = state.buffer.as_mut();
-                windows[j].step(&lane.obs, &action, step.reward, &step.observation, step.terminated, buffer);
+                let next = stored(buffer, envs[j].as_ref(), &step.observation, false);
+                windows[j].step(&lane.stored, &action, step.reward, &next, step.terminated, buffer);
                 if step.terminated || step.truncated {
-                    windows[j].end_episode(&step.observation, buffer);
+                    windows[j].end_episode(&next, buffer);
                     lane.running = false;
                 }
                 lane.ret += step.reward;
-                lane.steps += 1;
+                lane.steps += step.env_steps;
                 lane.stepped = true;
                 lane.obs = step.observation;
+                lane.stored = next;
             }
             if state.buffer.len() >= spec.replay_min_size {
                 let timer = std::time::Instant::now();
@@ -431,9 +444,24 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     Ok(Ended::Finished(state.result))
 }
 
+/// The observation as the replay stores it: the observation itself, or on a
+/// pixel run a reference to its newest picture, which goes into the replay's
+/// store (the first of an episode when `first`).
+fn stored(buffer: &mut dyn ReplayBuffer, env: &dyn Env, obs: &[f32], first: bool) -> Vec<f32> {
+    match (buffer.frames_mut(), env.picture()) {
+        (Some(store), Some(picture)) => {
+            let id = if first { store.begin_episode(picture) } else { store.push(picture) };
+            FrameStore::reference(id).to_vec()
+        }
+        _ => obs.to_vec(),
+    }
+}
+
 /// One actor's episode in progress.
 struct Lane {
     obs: Vec<f32>,
+    /// `obs` as the replay stores it ([`stored`]).
+    stored: Vec<f32>,
     ret: f64,
     steps: usize,
     /// Sum and count of each update metric over the updates of this episode.
@@ -444,8 +472,9 @@ struct Lane {
 }
 
 impl Lane {
-    fn new(obs: Vec<f32>, metrics: usize) -> Self {
-        Lane { obs, ret: 0.0, steps: 0, metric_sums: vec![(0.0, 0); metrics], running: true, stepped: false }
+    fn new(obs: Vec<f32>, stored: Vec<f32>, metrics: usize) -> Self {
+        let metric_sums = vec![(0.0, 0); metrics];
+        Lane { obs, stored, ret: 0.0, steps: 0, metric_sums, running: true, stepped: false }
     }
 
     /// Counts one update's metrics in this episode.
@@ -489,7 +518,7 @@ fn test_phase(agent: &dyn Agent, envs: &mut [Box<dyn Env>], rng: &mut Rng, episo
             let step = envs[i].step(&actions[row * act_dim..(row + 1) * act_dim]);
             row += 1;
             returns[i] += step.reward;
-            steps[i] += 1;
+            steps[i] += step.env_steps;
             obs[i] = step.observation;
             !(step.terminated || step.truncated)
         });

@@ -81,10 +81,19 @@ impl Trained<Critic> {
     /// One Adam step of the critics on J = `coefficient` · Σ_c 1/N Σ w (Q_c(s, a) − y)²
     /// over the batch (see [`CriticError`]), the gradient written out
     /// ([`Critic::backward`]); δ and J stay in `error`.
-    pub fn fit(&mut self, batch: &Batch, y: &[f32], coefficient: f32, pass: &mut Pass, error: &mut CriticError) {
+    /// With `grad_s`, ∂J/∂s goes into it too ([`Critic::backward`]).
+    pub fn fit(
+        &mut self,
+        batch: &Batch,
+        y: &[f32],
+        coefficient: f32,
+        pass: &mut Pass,
+        error: &mut CriticError,
+        grad_s: Option<&mut Vec<f32>>,
+    ) {
         self.online.q(&batch.obs, &batch.actions, batch.len(), pass);
         error.compute(pass.output(), y, &batch.weights, coefficient);
-        self.online.backward(pass, &error.grad, &mut self.grad);
+        self.online.backward(pass, &error.grad, &mut self.grad, grad_s);
         self.step();
     }
 }
@@ -159,6 +168,9 @@ pub struct ActorCritic {
     pub obs_dim: usize,
     /// Weight λ of the deterministic actor's saturation guard (0: none).
     pub guard: f32,
+    /// ∂J_Q/∂s of the last critic step, batch × obs_dim, when kept (for an
+    /// encoder below the agent: [`super::Agent::keep_state_grad`]).
+    pub state_grad: Option<Vec<f32>>,
 }
 
 impl ActorCritic {
@@ -188,6 +200,7 @@ impl ActorCritic {
             },
             obs_dim,
             guard: spec.pre_activation_weight as f32,
+            state_grad: None,
         }
     }
 
@@ -236,6 +249,16 @@ impl ActorCritic {
         let loss = losses::policy_step(online, &critic.online, s, rows, action, objective, *guard, work, grad);
         actor.step();
         loss
+    }
+
+    /// Keeps ∂J_Q/∂s of every later critic step ([`state_grad`](Self::state_grad)).
+    pub fn keep_state_grad(&mut self) {
+        self.state_grad.get_or_insert_with(Vec::new);
+    }
+
+    /// ∂J_Q/∂s of the last critic step (empty unless kept).
+    pub fn state_grad(&self) -> &[f32] {
+        self.state_grad.as_deref().unwrap_or(&[])
     }
 
     /// soft_update of both targets: θ' ← τθ + (1 − τ)θ'.

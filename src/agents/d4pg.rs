@@ -93,7 +93,7 @@ impl D4pg {
         let (s2, n, atoms) = (&batch.next_obs, batch.len(), self.support().atoms);
         let w = &mut self.work;
         self.nets.target_actions(s2, n, &mut w.target, &mut w.next_actions);
-        self.nets.critic.target().q(s2, &w.next_actions, n, &mut w.target);
+        self.nets.critic.target().q(batch.critic_next_obs(), &w.next_actions, n, &mut w.target);
         softmax(w.target.output(), atoms, &mut w.next_probs);
         w.discounts.clear();
         w.discounts.extend(batch.discounts.iter().zip(&batch.dones).map(|(g, d)| g * (1.0 - d)));
@@ -123,6 +123,14 @@ impl Agent for D4pg {
         self.nets.act(obs)
     }
 
+    fn keep_state_grad(&mut self) {
+        self.nets.keep_state_grad();
+    }
+
+    fn state_grad(&self) -> &[f32] {
+        self.nets.state_grad()
+    }
+
     fn start_episode(&mut self) {
         self.exploration.reset();
     }
@@ -139,7 +147,7 @@ impl Agent for D4pg {
         let (critic, w) = (&mut self.nets.critic, &mut self.work);
         critic.online.q(s, &batch.actions, n, &mut w.critic);
         w.loss.compute(w.critic.output(), &w.y, &batch.weights, atoms);
-        critic.online.backward(&mut w.critic, &w.loss.grad, &mut critic.grad);
+        critic.online.backward(&mut w.critic, &w.loss.grad, &mut critic.grad, self.nets.state_grad.as_mut());
         critic.step();
 
         // Actor: minimise −1/M Σ Q(x_t, π(x_t)), Q the critic's mean (MeanValue).

@@ -89,6 +89,14 @@ impl Agent for Ddpg {
         self.nets.act(obs)
     }
 
+    fn keep_state_grad(&mut self) {
+        self.nets.keep_state_grad();
+    }
+
+    fn state_grad(&self) -> &[f32] {
+        self.nets.state_grad()
+    }
+
     fn start_episode(&mut self) {
         self.noise.reset();
     }
@@ -103,11 +111,11 @@ impl Agent for Ddpg {
 
         // y = r + γ(1 − d) Q'(s', μ'(s'))   (the minimum over Q' with more than one critic)
         self.nets.target_actions(s2, n, &mut w.target, &mut w.next_actions);
-        self.nets.critic.target().min_q(s2, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        self.nets.critic.target().min_q(batch.critic_next_obs(), &w.next_actions, n, &mut w.target, &mut w.next_q);
         losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
 
         // Critic: minimise 1/N Σ w (y − Q(s, a))² (its gradient written out: Critic::backward).
-        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error);
+        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error, self.nets.state_grad.as_mut());
 
         // Actor: minimise −1/N Σ Q(s, μ(s)) (the chain rule written out: losses::deterministic_policy_step).
         let actor_loss = self.nets.deterministic_policy_step(s, n, &mut w.policy);

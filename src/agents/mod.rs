@@ -8,6 +8,7 @@ mod ddpg;
 pub mod flops;
 pub mod nn;
 pub mod noise;
+mod pixel_agent;
 mod sac;
 mod td3;
 #[cfg(test)]
@@ -15,6 +16,7 @@ mod testing;
 
 pub use d4pg::D4pg;
 pub use ddpg::Ddpg;
+pub use pixel_agent::PixelAgent;
 pub use sac::Sac;
 pub use td3::Td3;
 
@@ -69,12 +71,29 @@ pub trait Agent: Send + Persist {
     /// The exploratory action of actor `actor` (0-based: D4PG's lanes) for
     /// one observation in training episode `episode` (1-based).
     fn explore(&mut self, obs: &[f32], actor: usize, episode: usize, rng: &mut Rng) -> Vec<f32>;
-    /// One gradient update on `batch`; any randomness comes from `rng`.
+    /// One gradient update on `batch`; any randomness comes from `rng`. The
+    /// target critics read s' from [`Batch::critic_next_obs`], the actor from `next_obs`.
     fn update(&mut self, batch: &Batch, rng: &mut Rng, out: &mut Update);
+    /// From now on, keep ∂J_Q/∂s — the critic loss's gradient with respect to
+    /// the batch's observations — of every update, for an encoder below the
+    /// agent ([`PixelAgent`]).
+    fn keep_state_grad(&mut self);
+    /// ∂J_Q/∂s of the last update (batch × obs_dim), once kept.
+    fn state_grad(&self) -> &[f32];
 }
 
-/// The agent a RunSpec asks for, its networks drawn from `init_rng`.
+/// The agent a RunSpec asks for, its networks drawn from `init_rng`; on a
+/// pixel run, the algorithm on the features of an encoder ([`PixelAgent`]).
 pub fn make(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Box<dyn Agent> {
+    if spec.pixel_settings().is_some() {
+        let algorithm = |features: usize, rng: &mut Rng| make_algorithm(spec, features, bounds, rng);
+        return Box::new(PixelAgent::new(spec, init_rng, algorithm));
+    }
+    make_algorithm(spec, obs_dim, bounds, init_rng)
+}
+
+/// The algorithm of `spec` on observations of `obs_dim` values.
+fn make_algorithm(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Box<dyn Agent> {
     match spec.algorithm {
         Algorithm::Ddpg => Box::new(Ddpg::new(spec, obs_dim, bounds, init_rng)),
         Algorithm::Td3 => Box::new(Td3::new(spec, obs_dim, bounds, init_rng)),

@@ -115,7 +115,7 @@ impl Sac {
         let w = &mut self.work;
         let on_s2 = &w.pi.output()[n * 2 * self.act_dim..];
         w.next.draw(on_s2, &w.xi_next, &self.nets.action);
-        self.nets.critic.target().min_q(&batch.next_obs, &w.next.actions, n, &mut w.target, &mut w.next_q);
+        self.nets.critic.target().min_q(batch.critic_next_obs(), &w.next.actions, n, &mut w.target, &mut w.next_q);
         w.y.clear();
         w.y.extend((0..n).map(|i| {
             let soft_q = f64::from(w.next_q[i]) - alpha * w.next.log_probs[i];
@@ -201,6 +201,14 @@ impl Agent for Sac {
         self.nets.act(obs)
     }
 
+    fn keep_state_grad(&mut self) {
+        self.nets.keep_state_grad();
+    }
+
+    fn state_grad(&self) -> &[f32] {
+        self.nets.state_grad()
+    }
+
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {
@@ -228,7 +236,7 @@ impl Agent for Sac {
         // Critics: J_Q = Σ_i ½ mean(w (Q_i(s, a) − y)²).
         self.target(batch, alpha);
         let w = &mut self.work;
-        self.nets.critic.fit(batch, &w.y, 0.5, &mut w.critic, &mut w.error);
+        self.nets.critic.fit(batch, &w.y, 0.5, &mut w.critic, &mut w.error, self.nets.state_grad.as_mut());
 
         // Policy: J_π = mean(α log π(ã|s) − min_i Q_i(s, ã)), through the actor only.
         let pi_loss = self.policy_step(s, alpha);

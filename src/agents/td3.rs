@@ -88,7 +88,7 @@ impl Td3 {
             let eps = self.smoothing.noise(w.xi[i], action_scale[i % k]);
             *a = (*a + eps).max(low[i % k]).min(high[i % k]);
         }
-        self.nets.critic.target().min_q(&batch.next_obs, &w.next_actions, n, &mut w.target, &mut w.next_q);
+        self.nets.critic.target().min_q(batch.critic_next_obs(), &w.next_actions, n, &mut w.target, &mut w.next_q);
         losses::bellman_target(batch, &w.next_q, self.discount, &mut w.y);
     }
 }
@@ -134,6 +134,14 @@ impl Agent for Td3 {
         self.nets.act(obs)
     }
 
+    fn keep_state_grad(&mut self) {
+        self.nets.keep_state_grad();
+    }
+
+    fn state_grad(&self) -> &[f32] {
+        self.nets.state_grad()
+    }
+
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {
@@ -147,7 +155,7 @@ impl Agent for Td3 {
 
         // Every critic: L = Σ_i 1/N Σ w (y − Q_i(s, a))², the gradient written out (Critic::backward).
         let w = &mut self.work;
-        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error);
+        self.nets.critic.fit(batch, &w.y, 1.0, &mut w.critic, &mut w.error, self.nets.state_grad.as_mut());
         self.updates += 1;
 
         let mut actor_loss = None;

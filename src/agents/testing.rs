@@ -53,6 +53,7 @@ pub fn fixed_batch() -> Batch {
         discounts: Vec::new(),
         weights: vec![1.0, 0.5, 0.25],
         indices: vec![0, 1, 2],
+        ..Batch::default()
     }
 }
 

@@ -26,6 +26,8 @@ pub struct Step {
     pub terminated: bool,
     /// The episode was cut by the time limit (not a terminal state).
     pub truncated: bool,
+    /// Environment steps taken (1; up to the action repeat for [`pixels::PixelEnv`]).
+    pub env_steps: usize,
 }
 
 /// A continuous-control environment.
@@ -51,6 +53,11 @@ pub trait Env: Send {
     fn step(&mut self, action: &[f32]) -> Step;
     /// Paints the current picture, as gymnasium's `rgb_array` render shows it.
     fn draw(&self, canvas: &mut render::Canvas);
+    /// The newest picture of an environment observed through its pictures
+    /// ([`pixels::PixelEnv`]), as the replay stores it; `None` for the others.
+    fn picture(&self) -> Option<&[u8]> {
+        None
+    }
 }
 
 /// The environment ids a RunSpec may name.
@@ -102,6 +109,16 @@ impl FromStr for EnvId {
             "MountainCarContinuous-v0" => Ok(EnvId::MountainCarContinuousV0),
             _ => Err(crate::Error::UnknownEnv { given: s.to_owned() }),
         }
+    }
+}
+
+/// The environment a run observes: `spec.env` truncated at
+/// `spec.episode_max_len` steps, seen through its pictures on a pixel run.
+pub fn observed(spec: &crate::spec::RunSpec) -> Box<dyn Env> {
+    let env = make(spec.env, spec.episode_max_len);
+    match spec.pixel_settings() {
+        Some(settings) => Box::new(pixels::PixelEnv::new(env, settings)),
+        None => env,
     }
 }
 

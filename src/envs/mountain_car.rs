@@ -154,6 +154,7 @@ impl Env for MountainCarContinuous {
             reward: goal_reward - f64::from(action[0]).powi(2) * 0.1,
             terminated,
             truncated: self.steps >= self.max_episode_steps,
+            env_steps: 1,
         }
     }
 

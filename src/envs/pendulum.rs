@@ -135,6 +135,7 @@ impl Env for Pendulum {
             reward: -cost,
             terminated: false,
             truncated: self.steps >= self.max_episode_steps,
+            env_steps: 1,
         }
     }
 

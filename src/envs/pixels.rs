@@ -8,8 +8,8 @@
 //! summed, stopping early at a terminal state or the time limit — so an
 //! episode's length and return still count every environment step.
 
-use super::render::Frame;
-use super::Env;
+use super::render::{Canvas, Frame};
+use super::{Env, Step};
 use crate::rng::Rng;
 use std::collections::VecDeque;
 
@@ -55,25 +55,17 @@ pub fn grey(rgb: &[u8], out: &mut [u8]) {
     }
 }
 
-/// The result of one agent step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PixelStep {
-    /// The rewards of the environment steps taken, summed.
-    pub reward: f64,
-    /// Environment steps taken (1 to `action_repeat`).
-    pub env_steps: usize,
-    /// The episode reached a terminal state.
-    pub terminated: bool,
-    /// The episode was cut by the time limit.
-    pub truncated: bool,
-}
-
-/// An environment seen through its stacked pictures.
+/// An environment seen through its stacked pictures: its observation is
+/// the stack interleaved ([`PixelEnv::observation`]) as values in [0, 1]
+/// (byte / 255), each step applies the action up to `action_repeat` times.
 pub struct PixelEnv {
     env: Box<dyn Env>,
     settings: PixelSettings,
     renderer: Frame,
     stack: VecDeque<Vec<u8>>,
+    image: Vec<u8>,
+    low: Vec<f32>,
+    high: Vec<f32>,
 }
 
 impl PixelEnv {
@@ -81,7 +73,16 @@ impl PixelEnv {
     pub fn new(env: Box<dyn Env>, settings: PixelSettings) -> Self {
         assert!(settings.frames >= 1 && settings.action_repeat >= 1 && settings.size >= 1, "{settings:?}");
         let renderer = Frame::new(settings.size, settings.size);
-        PixelEnv { env, settings, renderer, stack: VecDeque::with_capacity(settings.frames) }
+        let len = settings.frame_len() * settings.frames;
+        PixelEnv {
+            env,
+            settings,
+            renderer,
+            stack: VecDeque::with_capacity(settings.frames),
+            image: vec![0; len],
+            low: vec![0.0; len],
+            high: vec![1.0; len],
+        }
     }
 
     /// The settings.
@@ -94,44 +95,15 @@ impl PixelEnv {
         self.env.as_ref()
     }
 
-    /// The picture of the environment now, as the observation holds it.
-    fn picture(&mut self) -> Vec<u8> {
+    /// The picture of the environment now, as the observation holds it, into `out`.
+    fn render_into(&mut self, out: &mut Vec<u8>) {
         let rgb = self.renderer.render(self.env.as_ref());
+        out.resize(self.settings.frame_len(), 0);
         if self.settings.grayscale {
-            let mut g = vec![0; rgb.len() / 3];
-            grey(rgb, &mut g);
-            g
+            grey(rgb, out);
         } else {
-            rgb.to_vec()
+            out.copy_from_slice(rgb);
         }
-    }
-
-    /// Starts an episode (initial state from `rng`); every slot of the stack
-    /// holds the reset's picture.
-    pub fn reset(&mut self, rng: &mut Rng) {
-        self.env.reset(rng);
-        let first = self.picture();
-        self.stack.clear();
-        self.stack.extend(std::iter::repeat_n(first, self.settings.frames));
-    }
-
-    /// Applies `action` up to `action_repeat` times; the newest picture joins the stack.
-    pub fn step(&mut self, action: &[f32]) -> PixelStep {
-        let mut out = PixelStep { reward: 0.0, env_steps: 0, terminated: false, truncated: false };
-        for _ in 0..self.settings.action_repeat {
-            let step = self.env.step(action);
-            out.reward += step.reward;
-            out.env_steps += 1;
-            out.terminated = step.terminated;
-            out.truncated = step.truncated;
-            if step.terminated || step.truncated {
-                break;
-            }
-        }
-        let newest = self.picture();
-        self.stack.pop_front();
-        self.stack.push_back(newest);
-        out
     }
 
     /// The stacked pictures, oldest first, each size × size × channels_per_frame.
@@ -143,16 +115,94 @@ impl PixelEnv {
     /// frames × channels_per_frame channels (per pixel, the oldest picture's
     /// channels first), its bytes into `out`.
     pub fn observation(&self, out: &mut [u8]) {
-        interleave(self.frames(), self.settings.channels_per_frame(), out);
+        interleave(self.frames(), self.settings.frames, self.settings.channels_per_frame(), out);
+    }
+
+    /// The observation as values in [0, 1].
+    fn observation_values(&mut self) -> Vec<f32> {
+        let mut image = std::mem::take(&mut self.image);
+        self.observation(&mut image);
+        let values = image.iter().map(|&v| f32::from(v) / 255.0).collect();
+        self.image = image;
+        values
     }
 }
 
-/// Pictures (each pixels × `channels`) interleaved into one image of
-/// pictures × `channels` channels per pixel, the first picture's first.
-pub fn interleave<'a>(pictures: impl Iterator<Item = &'a [u8]>, channels: usize, out: &mut [u8]) {
-    let pictures: Vec<&[u8]> = pictures.collect();
-    let depth = pictures.len() * channels;
-    for (f, picture) in pictures.iter().enumerate() {
+impl Env for PixelEnv {
+    fn id(&self) -> super::EnvId {
+        self.env.id()
+    }
+
+    fn observation_dim(&self) -> usize {
+        self.low.len()
+    }
+
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+
+    fn action_low(&self) -> &[f32] {
+        self.env.action_low()
+    }
+
+    fn action_high(&self) -> &[f32] {
+        self.env.action_high()
+    }
+
+    fn observation_low(&self) -> &[f32] {
+        &self.low
+    }
+
+    fn observation_high(&self) -> &[f32] {
+        &self.high
+    }
+
+    /// Starts an episode (initial state from `rng`); every slot of the stack
+    /// holds the reset's picture.
+    fn reset(&mut self, rng: &mut Rng) -> Vec<f32> {
+        self.env.reset(rng);
+        let mut first = self.stack.pop_front().unwrap_or_default();
+        self.render_into(&mut first);
+        self.stack.clear();
+        self.stack.extend(std::iter::repeat_n(first, self.settings.frames));
+        self.observation_values()
+    }
+
+    /// Applies `action` up to `action_repeat` times, stopping at a terminal
+    /// state or the time limit, the rewards summed; the newest picture joins the stack.
+    fn step(&mut self, action: &[f32]) -> Step {
+        let mut out = Step { observation: Vec::new(), reward: 0.0, terminated: false, truncated: false, env_steps: 0 };
+        for _ in 0..self.settings.action_repeat {
+            let step = self.env.step(action);
+            out.reward += step.reward;
+            out.env_steps += 1;
+            out.terminated = step.terminated;
+            out.truncated = step.truncated;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        let mut newest = self.stack.pop_front().expect("a reset before the first step");
+        self.render_into(&mut newest);
+        self.stack.push_back(newest);
+        out.observation = self.observation_values();
+        out
+    }
+
+    fn draw(&self, canvas: &mut Canvas) {
+        self.env.draw(canvas);
+    }
+
+    fn picture(&self) -> Option<&[u8]> {
+        self.stack.back().map(Vec::as_slice)
+    }
+}
+
+/// `frames` pictures (each pixels × `channels`) interleaved into one image
+/// of frames × `channels` channels per pixel, the first picture's first.
+pub fn interleave<'a>(pictures: impl Iterator<Item = &'a [u8]>, frames: usize, channels: usize, out: &mut [u8]) {
+    let depth = frames * channels;
+    for (f, picture) in pictures.enumerate() {
         for (p, px) in picture.chunks_exact(channels).enumerate() {
             out[p * depth + f * channels..][..channels].copy_from_slice(px);
         }

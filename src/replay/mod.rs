@@ -2,13 +2,15 @@
 
 mod frames;
 mod n_step;
+mod pixel_replay;
 mod prioritized;
 mod ring;
 mod sum_tree;
 mod uniform;
 
-pub use frames::FrameStore;
+pub use frames::{FrameStore, REFERENCE_LEN};
 pub use n_step::NStep;
+pub use pixel_replay::PixelReplay;
 pub use prioritized::PrioritizedReplay;
 pub use ring::Ring;
 pub use sum_tree::SumTree;
@@ -56,6 +58,14 @@ pub struct Batch {
     pub weights: Vec<f32>,
     /// Slots of the sampled transitions, for `update_priorities`.
     pub indices: Vec<usize>,
+    /// A pixel run's stacks of s, assembled when sampled ([`PixelReplay`]):
+    /// batch × size × size × channels bytes (else empty).
+    pub pixels: Vec<u8>,
+    /// A pixel run's stacks of s', as `pixels`.
+    pub next_pixels: Vec<u8>,
+    /// s' as the target critics read it, where it differs from `next_obs`
+    /// (a pixel agent's target encoder's features; else empty).
+    pub target_next_obs: Vec<f32>,
 }
 
 impl Batch {
@@ -67,6 +77,15 @@ impl Batch {
     /// Whether the batch is empty.
     pub fn is_empty(&self) -> bool {
         self.indices.is_empty()
+    }
+
+    /// s' for the target critics: `target_next_obs`, or `next_obs` where that is empty.
+    pub fn critic_next_obs(&self) -> &[f32] {
+        if self.target_next_obs.is_empty() {
+            &self.next_obs
+        } else {
+            &self.target_next_obs
+        }
     }
 }
 
@@ -82,6 +101,15 @@ pub trait ReplayBuffer: Send + Persist {
     }
     /// Maximum number of transitions stored.
     fn capacity(&self) -> usize;
+    /// The observation of the oldest transition held, the next to be
+    /// overwritten (`None` when empty or not known).
+    fn oldest_obs(&self) -> Option<&[f32]> {
+        None
+    }
+    /// A pixel run's store of pictures, which its transitions refer to (`None`: observations are stored whole).
+    fn frames_mut(&mut self) -> Option<&mut FrameStore> {
+        None
+    }
     /// Fills `batch` with `batch_size` transitions drawn from `rng`, with their
     /// importance weights and slots. Panics if the buffer is empty.
     fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch);
@@ -90,11 +118,18 @@ pub trait ReplayBuffer: Send + Persist {
     fn update_priorities(&mut self, indices: &[usize], td_errors: &[f32]);
 }
 
-/// The replay buffer a RunSpec asks for; D4PG's keeps each transition's discount.
+/// The replay buffer a RunSpec asks for; D4PG's keeps each transition's
+/// discount. A pixel run's stores references to its pictures ([`PixelReplay`]).
 pub fn make(spec: &RunSpec, obs_dim: usize, action_dim: usize) -> Box<dyn ReplayBuffer> {
-    let ring = Ring::new(spec.replay_max_size, obs_dim, action_dim, spec.algorithm == Algorithm::D4pg);
-    match spec.replay {
+    let pixels = spec.pixel_settings();
+    let stored_dim = if pixels.is_some() { REFERENCE_LEN } else { obs_dim };
+    let ring = Ring::new(spec.replay_max_size, stored_dim, action_dim, spec.algorithm == Algorithm::D4pg);
+    let buffer: Box<dyn ReplayBuffer> = match spec.replay {
         ReplayKind::Uniform => Box::new(UniformReplay::with_ring(ring)),
         ReplayKind::Prioritized => Box::new(PrioritizedReplay::with_ring(ring, &spec.prioritized)),
+    };
+    match pixels {
+        Some(settings) => Box::new(PixelReplay::new(buffer, settings)),
+        None => buffer,
     }
 }

@@ -77,6 +77,10 @@ impl ReplayBuffer for PrioritizedReplay {
         self.ring.capacity()
     }
 
+    fn oldest_obs(&self) -> Option<&[f32]> {
+        self.ring.oldest_obs()
+    }
+
     fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch) {
         assert!(self.ring.len() > 0, "sampling from an empty replay buffer");
         let total = self.tree.total();

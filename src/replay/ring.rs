@@ -85,6 +85,12 @@ impl Ring {
         self.capacity
     }
 
+    /// The observation of the oldest transition held (the next overwritten).
+    pub fn oldest_obs(&self) -> Option<&[f32]> {
+        let slot = if self.len < self.capacity { 0 } else { self.next };
+        (self.len > 0).then(|| &self.obs[slot * self.obs_dim..][..self.obs_dim])
+    }
+
     /// Length of an observation.
     pub fn obs_dim(&self) -> usize {
         self.obs_dim

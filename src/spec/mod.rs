@@ -2,12 +2,14 @@
 //! loading from files.
 
 mod d4pg;
+mod pixels;
 pub mod reference;
 mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
 pub use d4pg::{D4pgSpec, Noise as D4pgNoise};
+pub use pixels::{Observation, PixelSpec};
 pub use run_spec::{
     Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,
 };

@@ -4,6 +4,7 @@
 //! file only states what differs. Unknown fields are rejected.
 
 use super::d4pg::D4pgSpec;
+use super::pixels::{Observation, PixelSpec};
 use crate::envs::EnvId;
 use crate::program::ProgramSpec;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -287,6 +288,14 @@ pub struct RunSpec {
     /// out of the run id at its defaults.
     #[serde(skip_serializing_if = "D4pgSpec::is_default")]
     pub d4pg: D4pgSpec,
+    /// What the agent sees: `state` (the default, left out of the run id) or
+    /// `pixels`, the rendered pictures of [`pixels`](Self::pixels).
+    #[serde(skip_serializing_if = "Observation::is_state")]
+    pub observation: Observation,
+    /// A pixel run's frame stack, encoder and augmentation. Left out of the
+    /// run id at its defaults.
+    #[serde(skip_serializing_if = "PixelSpec::is_default")]
+    pub pixels: PixelSpec,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
     /// A program run: the user's command trains in place of a built-in agent,
@@ -312,6 +321,16 @@ impl RunSpec {
         } else {
             1
         }
+    }
+
+    /// The frame stack of a pixel run (`None`: the run observes the state).
+    pub fn pixel_settings(&self) -> Option<crate::envs::pixels::PixelSettings> {
+        (self.observation == Observation::Pixels).then(|| self.pixels.settings())
+    }
+
+    /// Bytes a pixel run needs beyond a state run's ([`PixelSpec::memory_bytes`]); 0 for a state run.
+    pub fn pixel_memory_bytes(&self) -> u64 {
+        self.pixel_settings().map_or(0, |_| self.pixels.memory_bytes(self))
     }
 
     /// The size of the critic ensemble: `critics`, or the algorithm's own.
@@ -388,6 +407,8 @@ impl Default for RunSpec {
             pre_activation_weight: 0.0,
             inverted_gradients: false,
             d4pg: D4pgSpec::default(),
+            observation: Observation::State,
+            pixels: PixelSpec::default(),
             checkpoint: CheckpointSpec::default(),
             program: None,
         }
@@ -548,6 +569,16 @@ impl RunSpec {
             p.extend(self.d4pg.problems(self));
         } else if !self.d4pg.is_default() {
             p.push(self.d4pg.misplaced(self));
+        }
+        match self.observation {
+            Observation::Pixels if self.program.is_some() => p.push(Problem {
+                fields: vec!["observation", "program"],
+                message: "a program run observes what its program does: observation: pixels is the built-in agents'"
+                    .into(),
+            }),
+            Observation::Pixels => p.extend(self.pixels.problems(self)),
+            Observation::State if !self.pixels.is_default() => p.push(self.pixels.misplaced()),
+            Observation::State => {}
         }
         p
     }

@@ -526,7 +526,7 @@ impl Validator {
 }
 
 /// RunSpec fields that are themselves structs (may be written nested).
-const STRUCT_FIELDS: [&str; 6] = ["test", "epsilon", "ou", "prioritized", "checkpoint", "d4pg"];
+const STRUCT_FIELDS: [&str; 7] = ["test", "epsilon", "ou", "prioritized", "checkpoint", "d4pg", "pixels"];
 
 /// Every settable leaf field of a RunSpec, as a dotted path.
 fn leaf_fields() -> Vec<String> {
@@ -550,6 +550,9 @@ fn leaf_fields() -> Vec<String> {
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
     out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));
     out.push("d4pg.exploration".into());
+    out.push("observation".into());
+    let pixels = serde_json::to_value(super::PixelSpec::default()).expect("the pixel settings serialise");
+    out.extend(pixels.as_object().expect("an object").keys().map(|k| format!("pixels.{k}")));
     out.sort();
     out
 }

@@ -102,3 +102,57 @@ fn an_update_allocates_nothing() {
         }
     }
 }
+
+/// A pixel run's hot path too: the stacks assembled from the replay's store,
+/// the random shift, three encoder passes, the algorithm's update on the
+/// features and the encoder's backward pass and steps.
+#[test]
+fn a_pixel_update_allocates_nothing() {
+    use rlsweep::replay::FrameStore;
+    for (algorithm, replay_kind) in
+        [(Algorithm::SacAutotune, ReplayKind::Prioritized), (Algorithm::Td3, ReplayKind::Uniform)]
+    {
+        let pixels = rlsweep::spec::PixelSpec { size: 24, ..Default::default() };
+        let spec = RunSpec {
+            algorithm,
+            replay: replay_kind,
+            hidden: vec![32],
+            batch_size: 16,
+            observation: rlsweep::spec::Observation::Pixels,
+            pixels: pixels.clone(),
+            ..RunSpec::default()
+        };
+        let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
+        let len = pixels.settings().frame_len();
+        let mut agent = agents::make(&spec, len * 3, bounds, &mut rng::seeded(0));
+        let mut buffer = replay::make(&spec, len * 3, 1);
+        let mut data = rng::seeded(1);
+        let mut picture = || -> Vec<u8> { (0..len).map(|_| data.random::<u8>()).collect() };
+        let first = picture();
+        let mut previous = FrameStore::reference(buffer.frames_mut().unwrap().begin_episode(&first));
+        for _ in 0..200 {
+            let seen = picture();
+            let next = FrameStore::reference(buffer.frames_mut().unwrap().push(&seen));
+            let t = Transition {
+                obs: &previous,
+                action: &[0.5],
+                reward: -1.0,
+                next_obs: &next,
+                done: false,
+                discount: 0.99,
+            };
+            buffer.push(t);
+            previous = next;
+        }
+        let (mut batch, mut update) = (Batch::default(), Update::default());
+        let (mut replay_rng, mut update_rng) = (rng::seeded(2), rng::seeded(3));
+        let mut step = || {
+            buffer.sample(spec.batch_size, &mut replay_rng, &mut batch);
+            agent.update(&batch, &mut update_rng, &mut update);
+            buffer.update_priorities(&batch.indices, &update.td_errors);
+        };
+        (0..4).for_each(|_| step());
+        let n = allocations(|| (0..10).for_each(|_| step()));
+        assert_eq!(n, 0, "{algorithm} on pixels, {replay_kind:?} replay: {n} allocations in 10 updates");
+    }
+}

@@ -143,6 +143,10 @@ fn frames_match_gymnasiums_at_every_fixture_state() {
 /// A PNG's frames as (width, height, RGB bytes), and how many frames its
 /// animation control chunk announces (`None` for a still image).
 fn read_png(path: &std::path::Path) -> (u32, u32, Vec<Vec<u8>>, Option<u32>) {
+    read_png_of(path, png::ColorType::Rgb)
+}
+
+fn read_png_of(path: &std::path::Path, color: png::ColorType) -> (u32, u32, Vec<Vec<u8>>, Option<u32>) {
     let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
     let mut reader = decoder.read_info().unwrap();
     let (w, h) = (reader.info().width, reader.info().height);
@@ -150,7 +154,7 @@ fn read_png(path: &std::path::Path) -> (u32, u32, Vec<Vec<u8>>, Option<u32>) {
     let mut frames = Vec::new();
     let mut buf = vec![0; reader.output_buffer_size()];
     while let Ok(info) = reader.next_frame(&mut buf) {
-        assert_eq!(info.color_type, png::ColorType::Rgb);
+        assert_eq!(info.color_type, color);
         frames.push(buf[..info.buffer_size()].to_vec());
     }
     (w, h, frames, announced)
@@ -181,4 +185,27 @@ fn rlsweep_frames_writes_a_test_episode_as_pngs_and_an_animation() {
     env.reset(&mut rlsweep::rng::stream(4, rlsweep::rng::Stream::Test));
     assert_eq!(animated[0], Frame::new(48, 40).render(&env));
     assert_ne!(animated[0], animated[12], "the pendulum moves");
+}
+
+#[test]
+fn a_pixel_runs_frames_are_what_its_agent_sees() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("pixels.yaml");
+    let yaml = "env: MountainCarContinuous-v0\nalgorithm: sac\nseed: 2\nepisode_max_len: 9\nobservation: pixels\n\
+                pixels: {size: 24, grayscale: true, action_repeat: 4}\n";
+    std::fs::write(&spec, yaml).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+        .args(["frames", spec.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("at 24x24"), "{}", String::from_utf8_lossy(&out.stdout));
+    let (w, h, animated, announced) = read_png_of(&dir.path().join("frames/episode.png"), png::ColorType::Grayscale);
+    // Nine environment steps in agent steps of four: 4, 4, 1, after the reset's picture.
+    assert_eq!((w, h, announced, animated.len()), (24, 24, Some(4), 4));
+    let mut env = rlsweep::envs::MountainCarContinuous::new(9);
+    env.reset(&mut rlsweep::rng::stream(2, rlsweep::rng::Stream::Test));
+    let mut grey = vec![0; 24 * 24];
+    rlsweep::envs::pixels::grey(Frame::new(24, 24).render(&env), &mut grey);
+    assert_eq!(animated[0], grey, "the reset's picture, in grey");
 }

@@ -16,18 +16,24 @@ const BIN: &str = env!("CARGO_BIN_EXE_rlsweep");
 /// with prioritized replay has two actors exploring with the study's OU
 /// noise, a process each, whose rounds of two episodes are checkpointed
 /// every `2·every`.
-fn spec(algorithm: &str, replay: &str, every: usize) -> String {
+///
+/// `extra` adds fields: a pixel run's (16 × 16 pictures, short episodes, a
+/// replay small enough that pictures are released before the end).
+fn spec(algorithm: &str, replay: &str, every: usize, extra: &str) -> String {
     let (every, d4pg) = match (algorithm, replay) {
         ("d4pg", "prioritized") => (2 * every, r#""d4pg":{"actors":2,"v_min":-1500,"v_max":0,"exploration":"ou"},"#),
         ("d4pg", _) => (every, r#""d4pg":{"v_min":-1500,"v_max":0},"#),
         _ => (every, ""),
     };
     format!(
-        r#"{{"algorithm":"{algorithm}","replay":"{replay}","seed":7,"episodes":30,"random_episodes":1,{d4pg}
+        r#"{{"algorithm":"{algorithm}","replay":"{replay}","seed":7,"episodes":30,"random_episodes":1,{d4pg}{extra}
 "replay_min_size":200,"batch_size":64,"hidden":[64,64],"n_updates_per_step":2,
 "test":{{"every_n_episode":4,"n_tests":3}},"checkpoint":{{"every_n_episodes":{every}}}}}"#
     )
 }
+
+/// The pixel fields of [`spec`].
+const PIXELS: &str = r#""observation":"pixels","pixels":{"size":16},"episode_max_len":60,"replay_max_size":300,"#;
 
 fn run_folder(out: &Path) -> PathBuf {
     let runs: Vec<PathBuf> = std::fs::read_dir(out.join("runs"))
@@ -82,11 +88,11 @@ fn wait_for_checkpoint(child: &mut Child, out: &Path, target: usize) -> bool {
 /// killed with SIGKILL at three random episodes, stopped with SIGTERM once and
 /// resumed from the checkpoint before a torn newest one, and compares the CSVs
 /// byte for byte.
-fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed: u64) {
+fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed: u64, extra: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let (plain, every) = (tmp.path().join("plain.json"), tmp.path().join("every.json"));
-    std::fs::write(&plain, spec(algorithm, replay, 0)).unwrap();
-    std::fs::write(&every, spec(algorithm, replay, 1)).unwrap();
+    std::fs::write(&plain, spec(algorithm, replay, 0, extra)).unwrap();
+    std::fs::write(&every, spec(algorithm, replay, 1, extra)).unwrap();
     let (reference, resumed) = (tmp.path().join("reference"), tmp.path().join("resumed"));
     let status = Command::new(BIN)
         .args(["run", plain.to_str().unwrap(), "--out", reference.to_str().unwrap()])
@@ -154,10 +160,10 @@ fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed:
 }
 
 macro_rules! resume_tests {
-    ($($name:ident: $algorithm:literal, $replay:literal, $seed:literal;)*) => {$(
+    ($($name:ident: $algorithm:literal, $replay:literal, $seed:literal $(, $extra:expr)?;)*) => {$(
         #[test]
         fn $name() {
-            killed_and_resumed_run_is_byte_identical($algorithm, $replay, $seed);
+            killed_and_resumed_run_is_byte_identical($algorithm, $replay, $seed, &(String::new() $(+ $extra)?));
         }
     )*};
 }
@@ -173,6 +179,7 @@ resume_tests! {
     sac_autotune_prioritized_resumes_to_the_same_bytes: "sac_autotune", "prioritized", 8;
     d4pg_uniform_resumes_to_the_same_bytes: "d4pg", "uniform", 9;
     d4pg_prioritized_with_two_ou_actors_resumes_to_the_same_bytes: "d4pg", "prioritized", 10;
+    sac_autotune_on_pixels_resumes_to_the_same_bytes: "sac_autotune", "prioritized", 11, PIXELS;
 }
 
 const SWEEP: &str = "name: lockme\nseeds: 2\nparams: {episodes: 30, random_episodes: 1, replay_min_size: 200, \

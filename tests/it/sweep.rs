@@ -4,7 +4,7 @@
 //! another trajectory version.
 
 use rlsweep::spec::sweep::{config_key, load_sweep, parse_sweep};
-use rlsweep::spec::{run_id, Algorithm, D4pgNoise, ReplayKind, RunSpec};
+use rlsweep::spec::{run_id, Algorithm, D4pgNoise, Observation, ReplayKind, RunSpec};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -119,6 +119,34 @@ fn d4pgs_exploration_is_a_grid_axis_and_its_default_keeps_the_run_ids() {
     };
     assert_eq!([&sweep.runs[0].id, &sweep.runs[1].id], [&plain("ddpg"), &plain("d4pg")]);
     assert_ne!(sweep.runs[1].id, sweep.runs[2].id);
+}
+
+#[test]
+fn observation_is_a_grid_axis_its_default_keeps_the_run_ids_and_pixel_settings_apply_to_pixel_runs() {
+    let sweep = "name: o\ngrid:\n  observation: [state, pixels]\noverrides:\n  \
+                 - match: {observation: pixels}\n    set: {pixels.size: 32}\n";
+    let sweep = parse_sweep(sweep, Path::new("o.yaml")).unwrap();
+    let seen: Vec<(Observation, usize)> = sweep.runs.iter().map(|r| (r.spec.observation, r.spec.pixels.size)).collect();
+    assert_eq!(seen, [(Observation::State, 64), (Observation::Pixels, 32)]);
+    assert_eq!(sweep.runs[0].id, parse_sweep("name: d\n", Path::new("d.yaml")).unwrap().runs[0].id);
+    assert_ne!(sweep.runs[0].id, sweep.runs[1].id);
+    // Pixel settings on a state run are refused (they would change its id and nothing else).
+    let err = parse_sweep("name: m\nparams: {pixels: {size: 32}}\n", Path::new("m.yaml")).unwrap_err().to_string();
+    assert!(err.contains("the pixels settings are a pixel run's"), "{err}");
+}
+
+#[test]
+fn a_sweep_whose_parallel_pixel_runs_would_not_fit_in_memory_is_refused_with_the_number() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A million episodes of 100 agent steps, all kept: some 1.2 TB of pictures per run.
+    let file = tmp.path().join("huge.yaml");
+    let yaml = "name: huge\nseeds: 2\nparams: {observation: pixels, episodes: 1e6, replay_max_size: 1e9}\n";
+    std::fs::write(&file, yaml).unwrap();
+    let out = rlsweep(&["sweep", file.to_str().unwrap(), "--jobs", "2", "--out", "out"], tmp.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("2 pixel run(s) in parallel would need") && stderr.contains("GB"), "{stderr}");
+    assert!(!tmp.path().join("out").exists(), "refused before anything is written");
 }
 
 #[test]

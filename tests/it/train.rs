@@ -221,17 +221,18 @@ fn a_diverging_run_is_recorded_as_failed_with_what_it_has() {
 /// (`RLSWEEP_KERNEL`): the same CSV bytes from each. Batches of 30 and 64
 /// rows and widths of 48 and 64 take every strategy of the vector paths
 /// (in-place and packed B, the transposed weight read both ways, masked
-/// edges, one-row acting).
+/// edges, one-row acting); two pixel runs add the encoder's products.
 #[test]
 fn every_path_of_the_products_trains_the_same_bytes() {
     use rlsweep::agents::nn::gemm::Kernel;
     let tmp = tempfile::tempdir().unwrap();
     let paths = Kernel::all_available();
     let mut compared = 0;
+    let mut specs = Vec::new();
     for env in [rlsweep::envs::EnvId::PendulumV0, rlsweep::envs::EnvId::MountainCarContinuousV0] {
         for algorithm in [Algorithm::Ddpg, Algorithm::Td3, Algorithm::Sac, Algorithm::SacAutotune, Algorithm::D4pg] {
             for (replay, batch_size) in [(ReplayKind::Uniform, 30), (ReplayKind::Prioritized, 64)] {
-                let spec = RunSpec {
+                specs.push(RunSpec {
                     env,
                     algorithm,
                     replay,
@@ -243,30 +244,49 @@ fn every_path_of_the_products_trains_the_same_bytes() {
                     hidden: vec![64, 48],
                     test: TestSpec { every_n_episode: 3, n_tests: 2 },
                     ..RunSpec::default()
-                };
-                let file = tmp.path().join(format!("{env}-{algorithm}-{replay}.json"));
-                std::fs::write(&file, serde_json::to_string(&spec).unwrap()).unwrap();
-                let bytes: Vec<(String, String)> = paths
-                    .iter()
-                    .map(|kernel| {
-                        let out = tmp.path().join(format!("{env}-{algorithm}-{replay}-{}", kernel.name()));
-                        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rlsweep"))
-                            .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
-                            .env("RLSWEEP_KERNEL", kernel.name())
-                            .output()
-                            .unwrap();
-                        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-                        let dir = out.join("runs").join(spec::run_id(&spec));
-                        assert_eq!(info(&dir).versions.kernel.as_deref(), Some(kernel.name()));
-                        csvs(&dir)
-                    })
-                    .collect();
-                for (kernel, b) in paths.iter().zip(&bytes).skip(1) {
-                    assert!(b == &bytes[0], "{env} {algorithm} {replay}: {} differs from scalar", kernel.name());
-                    compared += 1;
-                }
+                });
             }
         }
     }
-    assert_eq!(compared, 2 * 5 * 2 * (paths.len() - 1), "every vector path of this CPU against the scalar one");
+    // Pixel runs: the encoder's convolutions (im2col products of 7 × 7 and 3 × 3 positions per
+    // image, ∂W per image, ∂x) and LayerNorm, with a 4-step action repeat so few steps cost little.
+    for (env, algorithm, replay, batch_size) in [
+        (rlsweep::envs::EnvId::PendulumV0, Algorithm::SacAutotune, ReplayKind::Prioritized, 30),
+        (rlsweep::envs::EnvId::MountainCarContinuousV0, Algorithm::Td3, ReplayKind::Uniform, 64),
+    ] {
+        let pixels = rlsweep::spec::PixelSpec { size: 16, action_repeat: 4, ..Default::default() };
+        specs.push(RunSpec {
+            observation: rlsweep::spec::Observation::Pixels,
+            pixels,
+            episode_max_len: 120,
+            replay_min_size: 64,
+            ..RunSpec { env, algorithm, replay, batch_size, ..specs[0].clone() }
+        });
+    }
+    for spec in &specs {
+        let pixels = if spec.observation == rlsweep::spec::Observation::Pixels { "-pixels" } else { "" };
+        let name = format!("{}{pixels}-{}-{}", spec.env, spec.algorithm, spec.replay);
+        let file = tmp.path().join(format!("{name}.json"));
+        std::fs::write(&file, serde_json::to_string(spec).unwrap()).unwrap();
+        let bytes: Vec<(String, String)> = paths
+            .iter()
+            .map(|kernel| {
+                let out = tmp.path().join(format!("{name}-{}", kernel.name()));
+                let o = std::process::Command::new(env!("CARGO_BIN_EXE_rlsweep"))
+                    .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                    .env("RLSWEEP_KERNEL", kernel.name())
+                    .output()
+                    .unwrap();
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                let dir = out.join("runs").join(spec::run_id(spec));
+                assert_eq!(info(&dir).versions.kernel.as_deref(), Some(kernel.name()));
+                csvs(&dir)
+            })
+            .collect();
+        for (kernel, b) in paths.iter().zip(&bytes).skip(1) {
+            assert!(b == &bytes[0], "{name}: {} differs from scalar", kernel.name());
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, (2 * 5 * 2 + 2) * (paths.len() - 1), "every vector path of this CPU against the scalar one");
 }

@@ -70,10 +70,24 @@ impl Critic {
         self.net.forward(pass, members);
     }
 
-    /// ∂L/∂θ into `grads` for g = ∂L/∂Q (members × rows) of a [`q`](Self::q) pass.
-    pub fn backward(&self, pass: &mut Pass, grad_q: &[f32], grads: &mut [f32]) {
+    /// ∂L/∂θ into `grads` for g = ∂L/∂Q (members × rows) of a [`q`](Self::q)
+    /// pass; with `grad_s`, also ∂L/∂s (rows × obs_dim, the members' summed
+    /// from the first, as autograd adds them) into it.
+    pub fn backward(&self, pass: &mut Pass, grad_q: &[f32], grads: &mut [f32], grad_s: Option<&mut Vec<f32>>) {
         let rows = pass.rows();
-        self.net.backward(pass, rows, grad_q, grads);
+        let Some(grad_s) = grad_s else {
+            return self.net.backward(pass, rows, grad_q, grads);
+        };
+        let members = self.members();
+        let inputs = self.net.inputs();
+        let g = self.net.backward_to_input(pass, rows, grad_q, grads);
+        let obs_dim = inputs - self.act_dim;
+        grad_s.clear();
+        for i in 0..rows {
+            for j in 0..obs_dim {
+                grad_s.push((0..members).fold(0.0, |sum, c| sum + g[(c * rows + i) * inputs + j]));
+            }
+        }
     }
 
     /// min_c Q_c(s, a) per row into `min` (NaN where any is NaN, as libtorch's `minimum`).

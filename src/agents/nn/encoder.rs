@@ -109,6 +109,11 @@ impl EncoderPass {
         self.input.sized(len)
     }
 
+    /// The input images.
+    pub fn input(&self) -> &[f32] {
+        &self.input
+    }
+
     /// The features of the last forward pass, batch × features.
     pub fn features(&self) -> &[f32] {
         &self.features

@@ -129,6 +129,23 @@ impl Mlp {
     /// member (rows are independent samples, so a prefix of a pass is the pass
     /// on those rows).
     pub fn backward(&self, pass: &mut Pass, rows: usize, grad_output: &[f32], grads: &mut [f32]) {
+        self.backward_through(pass, rows, grad_output, grads, false);
+    }
+
+    /// [`backward`](Self::backward), and ∂L/∂(network input) (members × rows ×
+    /// inputs) returned: what a layer below the network (an encoder) needs.
+    pub fn backward_to_input<'p>(
+        &self,
+        pass: &'p mut Pass,
+        rows: usize,
+        grad_output: &[f32],
+        grads: &mut [f32],
+    ) -> &'p [f32] {
+        self.backward_through(pass, rows, grad_output, grads, true);
+        &pass.grad
+    }
+
+    fn backward_through(&self, pass: &mut Pass, rows: usize, grad_output: &[f32], grads: &mut [f32], input: bool) {
         assert_eq!(pass.members, self.members, "a backward pass through every member");
         assert!(rows == pass.rows || self.members == 1, "a prefix of rows of a single network");
         assert_eq!(grads.len(), self.theta.len(), "a gradient buffer shaped as the parameters");
@@ -136,7 +153,7 @@ impl Mlp {
         pass.grad.extend_from_slice(grad_output);
         for k in (0..self.layers.len()).rev() {
             self.layers[k].param_grads(&pass.grad, &pass.inputs[k], rows, grads);
-            if k > 0 {
+            if k > 0 || input {
                 self.input_grad(pass, k, rows);
             }
         }

@@ -123,9 +123,10 @@ fn written_out_critic_gradients_are_autograds() {
     let (s, a) = (standard_normal_values(7 * 3, &mut rng), standard_normal_values(7, &mut rng));
     let y = standard_normal_values(7, &mut rng);
     let weights = [0.5f32, 1.0, 0.25, 2.0, 1.0, 0.75, 1.5];
-    let (ts, ta, ty, w) = (matrix(&s, 7), matrix(&a, 7), matrix(&y, 7), matrix(&weights, 7));
+    let (ta, ty, w) = (matrix(&a, 7), matrix(&y, 7), matrix(&weights, 7));
     // DDPG (one critic), TD3 (Σ of the members' MSE), SAC (½ Σ), a REDQ-sized ensemble.
     for (members, coefficient) in [(1, 1.0f32), (2, 1.0), (2, 0.5), (3, 1.0)] {
+        let ts = matrix(&s, 7).set_requires_grad(true);
         let critic = Critic::new(3, 1, &[16, 8], members, 0.1, &mut rng);
         let torch = TorchCritic::of(&critic, true);
         let loss: Tensor = (0..members)
@@ -143,8 +144,14 @@ fn written_out_critic_gradients_are_autograds() {
         let td: Vec<f32> = q.iter().enumerate().map(|(k, q)| q - y[k % 7]).collect();
         assert_eq!(error.td, td, "{what}: δ = Q − y");
         let mut grads = vec![0.0; critic.net().params().len()];
-        critic.backward(&mut pass, &error.grad, &mut grads);
+        critic.backward(&mut pass, &error.grad, &mut grads, None);
         assert_grads_close(&grads, &torch.0.grads(), &what);
+        // With ∂J/∂s (what a pixel encoder below the critics is trained by): the same ∂J/∂θ.
+        let mut grad_s = Vec::new();
+        critic.q(&s, &a, 7, &mut pass);
+        critic.backward(&mut pass, &error.grad, &mut grads, Some(&mut grad_s));
+        assert_grads_close(&grads, &torch.0.grads(), &what);
+        assert_grads_close(&grad_s, &to_vec(&ts.grad()), &format!("{what}: ∂J/∂s"));
         let mut mean_abs = Vec::new();
         error.mean_abs_over_members(7, &mut mean_abs);
         let expected: Vec<f32> =

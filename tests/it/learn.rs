@@ -11,6 +11,17 @@ use std::sync::Mutex;
 /// prints every seed's test-phase means, and asserts that the mean over seeds
 /// of the last test phase is above `threshold`.
 fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
+    let results = train_seeds(name, &base, seeds);
+    let last: Vec<f64> = results.iter().map(|(_, r)| r.tests.last().unwrap().mean).collect();
+    let mean = last.iter().sum::<f64>() / last.len() as f64;
+    let sd = (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
+    println!("{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})", last.len());
+    assert!(mean > threshold, "{name}: mean of the last test phase {mean:.1} is not above {threshold}");
+}
+
+/// Trains `base` for each seed (as many in parallel as there are cores) and
+/// prints every seed's test-phase means; returns the runs by seed.
+fn train_seeds(name: &str, base: &RunSpec, seeds: &[u64]) -> Vec<(u64, train::RunResult)> {
     rlsweep::runtime::init();
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::new());
@@ -37,11 +48,7 @@ fn learning_check(name: &str, base: RunSpec, seeds: &[u64], threshold: f64) {
         let means: Vec<String> = result.tests.iter().map(|t| format!("{:>8.1}", t.mean)).collect();
         println!("{seed:>4} | {}", means.join(" "));
     }
-    let last: Vec<f64> = results.iter().map(|(_, r)| r.tests.last().unwrap().mean).collect();
-    let mean = last.iter().sum::<f64>() / last.len() as f64;
-    let sd = (last.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (last.len() - 1) as f64).sqrt();
-    println!("{name}: last test phase, mean over {} seeds: {mean:.1} ± {sd:.1} (pass: > {threshold})", last.len());
-    assert!(mean > threshold, "{name}: mean of the last test phase {mean:.1} is not above {threshold}");
+    results
 }
 
 /// DDPG on Pendulum-v0 with the study's defaults, 150 episodes, 5 seeds:
@@ -96,4 +103,25 @@ fn d4pg_pendulum() {
     let d4pg = rlsweep::spec::D4pgSpec { v_min: -1500.0, v_max: 0.0, ..Default::default() };
     let spec = RunSpec { soft_target_tau: 0.005, d4pg, ..study_pendulum(Algorithm::D4pg) };
     learning_check("d4pg-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
+}
+
+/// SAC-autotune from pixels on Pendulum-v0: sweeps/pixels-pendulum.yaml's
+/// DrQ configuration (64 × 64 pictures, 3 stacked frames, action repeat 2,
+/// the random shift), 5 seeds of 100 episodes: the IQM over the seeds of the
+/// final return (the mean of the last 3 test phases) is at least −170 (the
+/// same agent on the state: about −146; random: about −1,200). Each seed is
+/// tens of minutes on one core.
+#[test]
+#[ignore = "long learning check: cargo xtask learn pixels-pendulum"]
+fn pixels_pendulum() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/pixels-pendulum.yaml");
+    let sweep = rlsweep::spec::sweep::load_sweep(&file).unwrap();
+    let config = "observation=pixels pixels.shift=4";
+    let base = sweep.runs.iter().find(|r| r.config == config).expect("the DrQ configuration").spec.clone();
+    let results = train_seeds("pixels-pendulum", &base, &[0, 1, 2, 3, 4]);
+    let finals: Vec<f64> =
+        results.iter().map(|(_, r)| r.tests.iter().rev().take(3).map(|t| t.mean).sum::<f64>() / 3.0).collect();
+    let iqm = rlsweep::stats::robust::iqm(&finals);
+    println!("pixels-pendulum: final returns {finals:.1?}, IQM {iqm:.1} (pass: ≥ −170)");
+    assert!(iqm >= -170.0, "pixels-pendulum: the IQM of the final returns {iqm:.1} is below −170");
 }

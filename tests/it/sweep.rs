@@ -185,6 +185,12 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert_eq!(count("pendulum.yaml"), 3 * 2 * 20);
     assert_eq!(count("mountaincar.yaml"), 2 * 20);
     assert_eq!(count("td3.yaml"), 4 * 2 * 20);
+    // From pictures: the DrQ configuration, one without the shift, and the state runs beside them.
+    let pixels = load_sweep(&sweeps.join("pixels-pendulum.yaml")).unwrap();
+    let seen = |o: Observation| pixels.runs.iter().filter(|r| r.spec.observation == o).count();
+    assert_eq!((seen(Observation::State), seen(Observation::Pixels)), (10, 20));
+    assert!(pixels.runs.iter().all(|r| r.spec.observation == Observation::State || r.spec.pixels.size == 64));
+    assert_eq!(count("pixels-mountaincar.yaml"), 10);
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.

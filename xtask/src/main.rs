@@ -45,8 +45,8 @@ commands:
 ";
 
 /// The learning checks of tests/it/learn.rs (test `ddpg_pendulum` is `ddpg-pendulum`).
-const LEARN_CHECKS: [&str; 5] =
-    ["ddpg-pendulum", "sac-pendulum", "sac-autotune-pendulum", "td3-pendulum", "d4pg-pendulum"];
+const LEARN_CHECKS: [&str; 6] =
+    ["ddpg-pendulum", "sac-pendulum", "sac-autotune-pendulum", "td3-pendulum", "d4pg-pendulum", "pixels-pendulum"];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

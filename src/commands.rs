@@ -5,11 +5,10 @@ use crate::search::plan::Role;
 use crate::spec::short_id;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
-use crate::store::{self, EpisodeEnd, RunState, Times};
+use crate::store::{self, RunState};
 use crate::train::{self, Progress};
 use crate::Error;
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
 
 /// Default output folder of `rlsweep run`.
 pub const DEFAULT_RUN_OUT: &str = "reports/runs";
@@ -88,17 +87,16 @@ fn train_and_keep(
         eprintln!("rlsweep: resuming run {id} after episode {}", header.episode);
     }
     crate::signals::install();
-    let started = SystemTime::now();
+    let mut clock = store::RunClock::start(in_flight.dir());
     let control = train::Control {
         stop: crate::signals::stop_flag(),
         checkpoints: Some(in_flight.dir()),
         resume,
         checkpoint_last: keep_checkpoint,
     };
-    let mut episode_ends = Vec::new();
     let mut progress = progress;
     let timed = |p: train::Progress| {
-        episode_ends.push(EpisodeEnd::now(&p));
+        clock.episode(&p);
         progress(p)
     };
     let result = match train::train_with(spec, timed, control)? {
@@ -118,8 +116,7 @@ fn train_and_keep(
             eprintln!("rlsweep: run {id}: its last checkpoint is not kept: {e}");
         }
     }
-    let times = Times { started, finished: SystemTime::now(), episode_ends };
-    let dir = store::write_run(out, spec, &result, times, existing)?;
+    let dir = store::write_run(out, spec, &result, clock.finish(), existing)?;
     match result.failure {
         None => Ok(dir),
         Some(reason) => Err(Error::RunFailed { id: spec::run_id(spec), reason, dir }),

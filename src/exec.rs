@@ -13,7 +13,7 @@
 use crate::signals;
 use crate::spec::short_id;
 use crate::spec::sweep::{PlannedRun, Sweep};
-use crate::store::{self, EpisodeEnd, Times};
+use crate::store;
 use crate::train::{self, Control, Ended, Progress, RunResult};
 use crate::Error;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -22,7 +22,7 @@ use std::panic::AssertUnwindSafe;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use std::time::{Instant, SystemTime};
+use std::time::Instant;
 
 /// How to run a sweep.
 #[derive(Debug, Clone)]
@@ -197,8 +197,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
         run,
         resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode),
     );
-    let started = SystemTime::now();
-    let mut episode_ends = Vec::new();
+    let mut clock = store::RunClock::start(in_flight.dir());
     let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
         let control = Control {
             stop: signals::stop_flag(),
@@ -207,7 +206,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
             checkpoint_last: run.keep_checkpoint,
         };
         let progress = |p: Progress| {
-            episode_ends.push(EpisodeEnd::now(&p));
+            clock.episode(&p);
             display.progress(worker, run, p)
         };
         train::train_with(&run.spec, progress, control)
@@ -224,8 +223,8 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
             eprintln!("rlsweep: run {}: its last checkpoint is not kept: {e}", short_id(&run.id));
         }
     }
-    let times = Times { started, finished: SystemTime::now(), episode_ends };
-    let seconds = times.finished.duration_since(started).unwrap_or_default().as_secs_f64();
+    let times = clock.finish();
+    let seconds = times.duration_s();
     let failure = result.failure.clone();
     match store::write_run(out, &run.spec, &result, times, existing) {
         Err(e) => Outcome::Error(e.to_string()),

@@ -129,7 +129,7 @@ fn rerun(
     let started = SystemTime::now();
     let mut episode_ends = Vec::new();
     let result = train::train(&spec, |p| episode_ends.push(EpisodeEnd::now(&p)))?;
-    let times = Times { started, finished: SystemTime::now(), episode_ends };
+    let times = Times::of_one_process(started, episode_ends);
     let new_dir = store::write_run(tmp, &spec, &result, times, store::Existing::Replace)?;
     let stored_dir = store::run_dir(dir, &run.id);
     for file in [store::EPISODES_CSV, store::TESTS_CSV] {

@@ -26,7 +26,8 @@ pub struct RunCurves {
     /// Test phases: (episode after which it ran, mean return).
     pub tests: Vec<(i64, f64)>,
     /// Seconds from the run's start to the end of each episode, when every
-    /// episode has one in times.csv (not for a resumed run, nor a folder without the file).
+    /// episode has one in times.csv (not for a run continued from a search's
+    /// shorter rung, nor a folder without the file).
     pub elapsed: Option<Vec<f64>>,
 }
 

@@ -13,18 +13,21 @@
 //! to run.json, with the SHA-256 of both CSVs.
 //!
 //! The module owns both folders and how they are written: [`run_folder`]
-//! (a finished run), [`in_flight`] (a run while it trains), [`sweep_folder`]
+//! (a finished run), [`in_flight`] (a run while it trains), [`run_clock`] (its
+//! time across the processes that train it), [`sweep_folder`]
 //! (plan, lock, manifest), [`files`] (synced and atomic writes), and
 //! [`state`] (the one [`RunState`] of a stored run, hash checks included).
 
 pub mod files;
 pub mod in_flight;
+pub mod run_clock;
 pub mod run_folder;
 pub mod state;
 pub mod sweep_folder;
 
 pub use files::{sha256_hex, write_atomic, AtomicFile};
 pub use in_flight::{begin_run, kept_checkpoint, kept_dir, partial_dir, Begun, InFlight, RUN_LOCK};
+pub use run_clock::{RunClock, TimeRow};
 pub use run_folder::{
     episodes_csv, read_info, run_dir, tests_csv, times_csv, write_run, EpisodeEnd, Existing, RunInfo, Status, Times,
     Versions,

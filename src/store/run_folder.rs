@@ -3,6 +3,7 @@
 
 use super::files::{io_err, sha256_hex, write_synced};
 use super::in_flight::partial_dir;
+use super::run_clock::TimeRow;
 use super::{EPISODES_CSV, RUN_JSON, SPEC_JSON, TENSORBOARD_DIR, TESTS_CSV, TIMES_CSV};
 use crate::lock;
 use crate::provenance::{self, Cpu};
@@ -70,8 +71,11 @@ pub struct RunInfo {
     pub started: String,
     /// End time, RFC 3339 UTC.
     pub finished: String,
-    /// Wall-clock duration of training, in seconds.
+    /// Wall-clock duration of training, in seconds: every process's, for a resumed run.
     pub duration_s: f64,
+    /// Processes that trained the run, when more than one (it was resumed).
+    #[serde(skip_serializing_if = "is_one", default = "one")]
+    pub processes: usize,
     /// SHA-256 (hex) of episodes.csv and tests.csv.
     pub sha256: BTreeMap<String, String>,
     /// What produced the run.
@@ -83,12 +87,38 @@ pub struct RunInfo {
 /// Wall-clock span of a run.
 #[derive(Debug, Clone)]
 pub struct Times {
-    /// When training started.
+    /// When this process started training it.
     pub started: SystemTime,
     /// When it ended.
     pub finished: SystemTime,
-    /// When each episode trained by this process ended (times.csv, TensorBoard's wall time).
+    /// When each episode trained by this process ended (TensorBoard's wall time).
     pub episode_ends: Vec<EpisodeEnd>,
+    /// times.csv's rows, every process's ([`super::RunClock`]).
+    pub rows: Vec<TimeRow>,
+    /// Seconds the earlier processes spent on the episodes this one continued from.
+    pub earlier_s: f64,
+    /// Processes that trained the run (1 unless it was resumed).
+    pub processes: usize,
+}
+
+impl Times {
+    /// The times of a run one process trained from its first episode, ending now.
+    pub fn of_one_process(started: SystemTime, episode_ends: Vec<EpisodeEnd>) -> Self {
+        let rows = episode_ends
+            .iter()
+            .map(|e| TimeRow {
+                episode: e.episode,
+                elapsed_s: e.at.duration_since(started).unwrap_or_default().as_secs_f64(),
+                updates: e.updates.map(|u| (u.updates, u.seconds)),
+            })
+            .collect();
+        Times { started, finished: SystemTime::now(), episode_ends, rows, earlier_s: 0.0, processes: 1 }
+    }
+
+    /// Seconds of training, every process's.
+    pub fn duration_s(&self) -> f64 {
+        self.earlier_s + self.finished.duration_since(self.started).unwrap_or_default().as_secs_f64()
+    }
 }
 
 /// The end of one episode trained by this process.
@@ -107,6 +137,14 @@ impl EpisodeEnd {
     pub fn now(progress: &Progress) -> Self {
         EpisodeEnd { episode: progress.episode, at: SystemTime::now(), updates: progress.updates }
     }
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+fn one() -> usize {
+    1
 }
 
 /// `<out>/runs/<id>`.
@@ -142,21 +180,16 @@ pub fn episodes_csv(result: &RunResult) -> String {
     out
 }
 
-/// times.csv: `episode,elapsed_s,updates,update_s`, for the episodes this
-/// process trained (a resumed run has none for the episodes before its
-/// checkpoint): seconds since the start, and the updates done and seconds
-/// spent in them by then (empty for a program run).
+/// times.csv's header.
+pub const TIMES_HEADER: &str = "episode,elapsed_s,updates,update_s\n";
+
+/// times.csv: `episode,elapsed_s,updates,update_s`, a row for every episode
+/// (a resumed run's earlier processes' included): seconds of training by its
+/// end, and the updates done and seconds spent in them by then (empty for a
+/// program run).
 pub fn times_csv(times: &Times) -> String {
-    let mut out = String::from("episode,elapsed_s,updates,update_s\n");
-    for end in &times.episode_ends {
-        let elapsed = end.at.duration_since(times.started).unwrap_or_default().as_secs_f64();
-        let _ = write!(out, "{},{elapsed:.3},", end.episode);
-        match end.updates {
-            Some(u) => writeln!(out, "{},{:.3}", u.updates, u.seconds),
-            None => writeln!(out, ","),
-        }
-        .unwrap_or_default();
-    }
+    let mut out = String::from(TIMES_HEADER);
+    times.rows.iter().for_each(|r| out.push_str(&r.csv()));
     out
 }
 
@@ -234,7 +267,6 @@ pub fn write_run(
     let events = crate::tensorboard::run_events(result, times.started, &times.episode_ends);
     write_synced(&tb.join(crate::tensorboard::file_name(times.started)), &events)?;
 
-    let elapsed = times.finished.duration_since(times.started).unwrap_or_default();
     let info = RunInfo {
         id: id.clone(),
         status: if result.failure.is_none() { Status::Completed } else { Status::Failed },
@@ -242,7 +274,8 @@ pub fn write_run(
         episodes_done: result.episodes.len(),
         started: humantime::format_rfc3339_millis(times.started).to_string(),
         finished: humantime::format_rfc3339_millis(times.finished).to_string(),
-        duration_s: elapsed.as_secs_f64(),
+        duration_s: times.duration_s(),
+        processes: times.processes,
         sha256: BTreeMap::from([
             (EPISODES_CSV.to_owned(), sha256_hex(episodes.as_bytes())),
             (TESTS_CSV.to_owned(), sha256_hex(tests.as_bytes())),

@@ -65,7 +65,10 @@ pub fn synthetic_folder(out: &Path, yaml: &str, runs: &[Synthetic]) {
         let episode_ends = (1..=run.returns.len())
             .map(|e| EpisodeEnd { episode: e, at: started + Duration::from_millis(500 * e as u64), updates: None })
             .collect();
-        let times = Times { started, finished: started + Duration::from_secs(10 + i as u64), episode_ends };
+        let times = Times {
+            finished: started + Duration::from_secs(10 + i as u64),
+            ..Times::of_one_process(started, episode_ends)
+        };
         store::write_run(out, &planned.spec, &result, times, store::Existing::Replace).unwrap();
     }
 }

@@ -149,6 +149,21 @@ fn killed_and_resumed_run_is_byte_identical(algorithm: &str, replay: &str, seed:
     let (want, got) = (csvs(&run_folder(&reference)), csvs(&run_folder(&resumed)));
     assert!(want.0 == got.0, "{algorithm} {replay}: episodes.csv differs after kills at {targets:?}");
     assert!(want.1 == got.1, "{algorithm} {replay}: tests.csv differs after kills at {targets:?}");
+    // Its time is every process's: a times.csv row for each episode, counted on across the five
+    // processes, the updates as many as the uninterrupted run's, and run.json's duration their sum.
+    let rows = |dir: &Path| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(dir.join("times.csv")).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').map(|c| c.parse().unwrap()).collect()).collect()
+    };
+    let (plain_rows, resumed_rows) = (rows(&run_folder(&reference)), rows(&run_folder(&resumed)));
+    let episodes: Vec<f64> = resumed_rows.iter().map(|r| r[0]).collect();
+    assert_eq!(episodes, (1..=30).map(f64::from).collect::<Vec<_>>(), "a row for every episode");
+    assert!(resumed_rows.windows(2).all(|w| w[1][1] >= w[0][1] && w[1][2] >= w[0][2]), "{resumed_rows:?}");
+    assert_eq!(resumed_rows[29][2], plain_rows[29][2], "the updates of every process");
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_folder(&resumed).join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["processes"], 5, "four starts stopped, the fifth finished");
+    assert!(info["duration_s"].as_f64().unwrap() + 1e-3 >= resumed_rows[29][1], "{info} (rows to the ms)");
     // Nothing is left behind once the run is complete.
     let leftovers: Vec<String> = std::fs::read_dir(resumed.join("runs"))
         .unwrap()

@@ -5,8 +5,8 @@
 //! counts only on the thread that asks it to.
 
 use rand::Rng as _;
-use rlsweep::agents::{self, ActionBounds, Update};
-use rlsweep::replay::{self, Batch, Transition};
+use rlsweep::agents::{self, ActionBounds, Agent, Update};
+use rlsweep::replay::{self, Batch, ReplayBuffer, Transition};
 use rlsweep::rng;
 use rlsweep::spec::{Algorithm, ReplayKind, RunSpec};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -56,6 +56,26 @@ fn allocations(work: impl FnOnce()) -> usize {
     ALLOCATIONS.with(|c| c.replace(None)).expect("counting")
 }
 
+/// Heap allocations of `updates` steps of sampling, updating and writing
+/// priorities back, after a warm-up in which every buffer reaches its size
+/// (TD3's actor step comes every 2nd update).
+fn update_allocations(
+    agent: &mut dyn Agent,
+    buffer: &mut dyn ReplayBuffer,
+    batch_size: usize,
+    updates: usize,
+) -> usize {
+    let (mut batch, mut update) = (Batch::default(), Update::default());
+    let (mut replay_rng, mut update_rng) = (rng::seeded(2), rng::seeded(3));
+    let mut step = || {
+        buffer.sample(batch_size, &mut replay_rng, &mut batch);
+        agent.update(&batch, &mut update_rng, &mut update);
+        buffer.update_priorities(&batch.indices, &update.td_errors);
+    };
+    (0..4).for_each(|_| step());
+    allocations(|| (0..updates).for_each(|_| step()))
+}
+
 #[test]
 fn an_update_allocates_nothing() {
     assert_eq!(allocations(|| drop(std::hint::black_box(vec![0u8; 16]))), 1, "the counter sees an allocation");
@@ -88,16 +108,7 @@ fn an_update_allocates_nothing() {
                     discount,
                 });
             }
-            let (mut batch, mut update) = (Batch::default(), Update::default());
-            let (mut replay_rng, mut update_rng) = (rng::seeded(2), rng::seeded(3));
-            let mut step = || {
-                buffer.sample(spec.batch_size, &mut replay_rng, &mut batch);
-                agent.update(&batch, &mut update_rng, &mut update);
-                buffer.update_priorities(&batch.indices, &update.td_errors);
-            };
-            // Warm-up: every buffer reaches its size (TD3's actor step comes every 2nd update).
-            (0..4).for_each(|_| step());
-            let n = allocations(|| (0..20).for_each(|_| step()));
+            let n = update_allocations(agent.as_mut(), buffer.as_mut(), spec.batch_size, 20);
             assert_eq!(n, 0, "{algorithm}, {replay_kind:?} replay: {n} allocations in 20 updates");
         }
     }
@@ -144,15 +155,7 @@ fn a_pixel_update_allocates_nothing() {
             buffer.push(t);
             previous = next;
         }
-        let (mut batch, mut update) = (Batch::default(), Update::default());
-        let (mut replay_rng, mut update_rng) = (rng::seeded(2), rng::seeded(3));
-        let mut step = || {
-            buffer.sample(spec.batch_size, &mut replay_rng, &mut batch);
-            agent.update(&batch, &mut update_rng, &mut update);
-            buffer.update_priorities(&batch.indices, &update.td_errors);
-        };
-        (0..4).for_each(|_| step());
-        let n = allocations(|| (0..10).for_each(|_| step()));
+        let n = update_allocations(agent.as_mut(), buffer.as_mut(), spec.batch_size, 10);
         assert_eq!(n, 0, "{algorithm} on pixels, {replay_kind:?} replay: {n} allocations in 10 updates");
     }
 }

@@ -68,7 +68,7 @@ struct Work {
 impl D4pg {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
-        let d = &spec.d4pg;
+        let (d, (v_min, v_max)) = (&spec.d4pg, spec.d4pg_support());
         let exploration = match d.exploration {
             D4pgNoise::Gaussian => Exploration::Gaussian(Gaussian::new(spec.exploration_noise)),
             D4pgNoise::Ou => Exploration::study(&spec.ou, &spec.epsilon, bounds.low.len(), d.actors),
@@ -79,7 +79,7 @@ impl D4pg {
             tau: spec.soft_target_tau,
             exploration,
             clip_exploration: spec.clip_exploration,
-            objective: MeanValue::new(Support::new(d.v_min as f32, d.v_max as f32, d.atoms)),
+            objective: MeanValue::new(Support::new(v_min as f32, v_max as f32, d.atoms)),
             work: Work::default(),
         }
     }
@@ -176,7 +176,7 @@ mod tests {
 
     /// A support the batch's targets leave at both ends: rewards −3.5 … −0.25.
     fn spec(lr: f64) -> RunSpec {
-        let d4pg = D4pgSpec { atoms: 7, v_min: -3.0, v_max: 0.5, ..D4pgSpec::default() };
+        let d4pg = D4pgSpec { atoms: 7, v_min: Some(-3.0), v_max: Some(0.5), ..D4pgSpec::default() };
         RunSpec {
             algorithm: crate::spec::Algorithm::D4pg,
             hidden: vec![5, 4],

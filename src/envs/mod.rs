@@ -84,6 +84,24 @@ impl EnvId {
         }
     }
 
+    /// The lowest and highest discounted return from any state, for agent
+    /// steps of `repeat` environment steps discounted by `discount` each, the
+    /// time limit bootstrapped (not an end): over 1/(1 − γ) agent steps, or
+    /// `max_steps` of them at γ = 1. Pendulum gains nothing and costs at most
+    /// π² + 0.1·8² + 0.001·2² a step (|θ| ≤ π, |θ̇| ≤ 8, |u| ≤ 2); MountainCar
+    /// costs at most 0.1 a step at the action bounds and pays 100 once, at the goal.
+    pub fn return_bounds(self, discount: f64, repeat: usize, max_steps: usize) -> (f64, f64) {
+        let horizon = if discount < 1.0 { 1.0 / (1.0 - discount) } else { max_steps as f64 };
+        let repeat = repeat as f64;
+        match self {
+            EnvId::PendulumV0 | EnvId::PendulumV1 => {
+                let cost = std::f64::consts::PI.powi(2) + 0.1 * 8.0f64.powi(2) + 0.001 * 2.0f64.powi(2);
+                (-cost * repeat * horizon, 0.0)
+            }
+            EnvId::MountainCarContinuousV0 => (-0.1 * repeat * horizon, 100.0),
+        }
+    }
+
     /// gym's default time limit of the environment, in steps.
     pub fn default_max_episode_steps(self) -> usize {
         match self {

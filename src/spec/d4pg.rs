@@ -14,10 +14,14 @@ pub struct D4pgSpec {
     /// Atoms of the value distribution (the paper's 51).
     #[serde(deserialize_with = "count")]
     pub atoms: usize,
-    /// The lowest value of the support.
-    pub v_min: f64,
-    /// The highest value of the support.
-    pub v_max: f64,
+    /// The lowest value of the support, in units of return; absent: the
+    /// environment's lowest discounted return ([`RunSpec::d4pg_support`]),
+    /// written into the resolved spec (spec.json, the run id).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v_min: Option<f64>,
+    /// The highest value of the support; absent: the environment's highest discounted return.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<f64>,
     /// Rewards summed into one transition before bootstrapping (the paper's 5).
     #[serde(deserialize_with = "count")]
     pub n_step: usize,
@@ -54,7 +58,7 @@ impl Noise {
 
 impl Default for D4pgSpec {
     fn default() -> Self {
-        D4pgSpec { atoms: 51, v_min: -150.0, v_max: 150.0, n_step: 5, actors: 1, exploration: Noise::Gaussian }
+        D4pgSpec { atoms: 51, v_min: None, v_max: None, n_step: 5, actors: 1, exploration: Noise::Gaussian }
     }
 }
 
@@ -98,14 +102,15 @@ impl D4pgSpec {
             }
         };
         need(self.atoms >= 2, &["d4pg.atoms"], format!("d4pg.atoms must be at least 2 (got {})", self.atoms));
-        let ordered = self.v_min.is_finite() && self.v_max.is_finite() && self.v_min < self.v_max;
+        let (v_min, v_max) = spec.d4pg_support();
+        let ordered = v_min.is_finite() && v_max.is_finite() && v_min < v_max;
         need(
             ordered,
             &["d4pg.v_min", "d4pg.v_max"],
-            format!("d4pg.v_min ({}) must be below d4pg.v_max ({}), both finite", self.v_min, self.v_max),
+            format!("d4pg.v_min ({v_min}) must be below d4pg.v_max ({v_max}), both finite"),
         );
         // The support is built in float32: its ends and its first and last steps must stay apart there.
-        let (lo, hi) = (self.v_min as f32, self.v_max as f32);
+        let (lo, hi) = (v_min as f32, v_max as f32);
         let delta = (hi - lo) / (self.atoms.max(2) - 1) as f32;
         let apart = lo.is_finite() && hi.is_finite() && delta > 0.0 && lo + delta > lo && hi - delta < hi;
         need(
@@ -114,7 +119,7 @@ impl D4pgSpec {
             format!(
                 "d4pg.v_min ({}) and d4pg.v_max ({}) with {} atoms are too close for float32, the support's precision \
                  (its atoms would coincide): widen the interval, or use fewer atoms",
-                self.v_min, self.v_max, self.atoms
+                v_min, v_max, self.atoms
             ),
         );
         need(self.n_step >= 1, &["d4pg.n_step"], format!("d4pg.n_step must be at least 1 (got {})", self.n_step));
@@ -137,5 +142,38 @@ impl D4pgSpec {
             format!("D4PG has one distributional critic (got critics: {})", spec.critics.unwrap_or(1)),
         );
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::envs::EnvId;
+    use crate::spec::{canonical_json, run_id, Algorithm, D4pgSpec, Observation, RunSpec};
+
+    fn d4pg(env: EnvId, d4pg: D4pgSpec) -> RunSpec {
+        RunSpec { env, algorithm: Algorithm::D4pg, d4pg, ..RunSpec::default() }
+    }
+
+    #[test]
+    fn the_default_support_holds_the_environments_discounted_returns_and_is_written_into_the_id() {
+        // Pendulum: −(π² + 0.1·8² + 0.001·2²) a step for 1/(1 − 0.99) steps, nothing gained.
+        let pendulum = d4pg(EnvId::PendulumV0, D4pgSpec::default());
+        let (lo, hi) = pendulum.d4pg_support();
+        assert!((lo + 1627.36044).abs() < 1e-3 && hi == 0.0, "({lo}, {hi})");
+        // MountainCar: −0.1 a step at the action bounds, 100 once at the goal.
+        let (car_lo, car_hi) = d4pg(EnvId::MountainCarContinuousV0, D4pgSpec::default()).d4pg_support();
+        assert!((car_lo + 10.0).abs() < 1e-9 && car_hi == 100.0, "({car_lo}, {car_hi})");
+        // Each agent step of a pixel run sums `action_repeat` rewards.
+        let pixels = RunSpec { observation: Observation::Pixels, ..pendulum.clone() };
+        assert!((pixels.d4pg_support().0 - 2.0 * lo).abs() < 1e-9);
+        // The derived support is written into the resolved spec: the same run as one that states it.
+        let stated = d4pg(EnvId::PendulumV0, D4pgSpec { v_min: Some(lo), v_max: Some(hi), ..D4pgSpec::default() });
+        assert_eq!(run_id(&pendulum), run_id(&stated));
+        assert!(canonical_json(&pendulum).contains(&format!(r#""v_max":0.0,"v_min":{lo}"#)));
+        // A user's values win, one end at a time.
+        let narrow = d4pg(EnvId::PendulumV0, D4pgSpec { v_max: Some(-10.0), ..D4pgSpec::default() });
+        assert_eq!(narrow.d4pg_support(), (lo, -10.0));
+        // Other algorithms' ids do not carry a support.
+        assert!(!canonical_json(&RunSpec::default()).contains("v_min"));
     }
 }

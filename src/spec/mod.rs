@@ -41,12 +41,13 @@ pub const TRAJECTORY_VERSION: u32 = 2;
 /// numbers as serde_json prints them (shortest round-trip form), so two files
 /// that resolve to the same run give the same bytes.
 ///
-/// `checkpoint` is left out: it says when state is saved, not what the run
+/// A D4PG run's support is written in where the spec derives it
+/// ([`RunSpec::d4pg_support`]). `checkpoint` is left out: it says when state is saved, not what the run
 /// computes (a resumed run writes the same bytes), so it is not part of the id.
 /// A program run is its `program` (less `source_dir`, where the inputs are
 /// read from) and its `seed` alone: the built-in agents' fields do not apply.
 pub fn canonical_json(spec: &RunSpec) -> String {
-    let mut value = serde_json::to_value(spec).expect("a RunSpec always serialises");
+    let mut value = serde_json::to_value(resolved(spec)).expect("a RunSpec always serialises");
     let object = value.as_object_mut().expect("a RunSpec is an object");
     object.remove("checkpoint");
     if let Some(mut program) = object.remove("program") {
@@ -56,6 +57,18 @@ pub fn canonical_json(spec: &RunSpec) -> String {
     let mut out = String::new();
     write_canonical(&value, &mut out);
     out
+}
+
+/// `spec` with what it leaves to be derived written in: a D4PG run's support
+/// ([`RunSpec::d4pg_support`]), so its id and spec.json say what ran.
+fn resolved(spec: &RunSpec) -> std::borrow::Cow<'_, RunSpec> {
+    if spec.algorithm != Algorithm::D4pg || spec.program.is_some() {
+        return std::borrow::Cow::Borrowed(spec);
+    }
+    let (v_min, v_max) = spec.d4pg_support();
+    let mut spec = spec.clone();
+    (spec.d4pg.v_min, spec.d4pg.v_max) = (Some(v_min), Some(v_max));
+    std::borrow::Cow::Owned(spec)
 }
 
 fn write_canonical(value: &Value, out: &mut String) {

@@ -227,7 +227,8 @@ pub struct RunSpec {
     pub soft_target_tau: f64,
     /// Updates per environment step once `replay_min_size` is reached; with
     /// D4PG's `actors` K > 1, per lockstep round of the K environments' steps
-    /// (n/K per environment step).
+    /// (n/K per environment step); on a pixel run, per agent step (every
+    /// `pixels.action_repeat` environment steps).
     #[serde(deserialize_with = "count")]
     pub n_updates_per_step: usize,
     /// Widths of the hidden layers of every network.
@@ -321,6 +322,15 @@ impl RunSpec {
         } else {
             1
         }
+    }
+
+    /// D4PG's support (v_min, v_max): the spec's, or where it gives none the
+    /// environment's lowest and highest discounted return
+    /// ([`EnvId::return_bounds`] at `discount`, the action repeat, the time limit).
+    pub fn d4pg_support(&self) -> (f64, f64) {
+        let repeat = self.pixel_settings().map_or(1, |p| p.action_repeat.max(1));
+        let (lo, hi) = self.env.return_bounds(self.discount, repeat, self.episode_max_len.div_ceil(repeat));
+        (self.d4pg.v_min.unwrap_or(lo), self.d4pg.v_max.unwrap_or(hi))
     }
 
     /// The frame stack of a pixel run (`None`: the run observes the state).

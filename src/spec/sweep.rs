@@ -542,15 +542,12 @@ fn leaf_fields() -> Vec<String> {
         }
     }
     // Fields absent from the default's JSON.
-    out.push("target_entropy".into());
-    out.push("critics".into());
-    out.push("clip_exploration".into());
-    out.push("pre_activation_weight".into());
-    out.push("inverted_gradients".into());
+    let absent = ["target_entropy", "critics", "clip_exploration", "pre_activation_weight", "inverted_gradients"];
+    out.extend(
+        absent.into_iter().chain(["d4pg.exploration", "d4pg.v_min", "d4pg.v_max", "observation"]).map(String::from),
+    );
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
     out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));
-    out.push("d4pg.exploration".into());
-    out.push("observation".into());
     let pixels = serde_json::to_value(super::PixelSpec::default()).expect("the pixel settings serialise");
     out.extend(pixels.as_object().expect("an object").keys().map(|k| format!("pixels.{k}")));
     out.sort();

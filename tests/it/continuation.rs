@@ -12,7 +12,13 @@ use std::sync::atomic::AtomicBool;
 
 /// A short Pendulum run that updates from its third episode and tests every two.
 fn run(algorithm: Algorithm, replay: ReplayKind, episodes: usize) -> RunSpec {
-    let d4pg = D4pgSpec { actors: 2, v_min: -1500.0, v_max: 0.0, exploration: D4pgNoise::Ou, ..Default::default() };
+    let d4pg = D4pgSpec {
+        actors: 2,
+        v_min: Some(-1500.0),
+        v_max: Some(0.0),
+        exploration: D4pgNoise::Ou,
+        ..Default::default()
+    };
     RunSpec {
         algorithm,
         replay,

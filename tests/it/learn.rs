@@ -100,7 +100,7 @@ fn td3_pendulum() {
 #[test]
 #[ignore = "long learning check: cargo xtask learn d4pg-pendulum"]
 fn d4pg_pendulum() {
-    let d4pg = rlsweep::spec::D4pgSpec { v_min: -1500.0, v_max: 0.0, ..Default::default() };
+    let d4pg = rlsweep::spec::D4pgSpec { v_min: Some(-1500.0), v_max: Some(0.0), ..Default::default() };
     let spec = RunSpec { soft_target_tau: 0.005, d4pg, ..study_pendulum(Algorithm::D4pg) };
     learning_check("d4pg-pendulum", spec, &[0, 1, 2, 3, 4], -300.0);
 }

@@ -92,7 +92,7 @@ fn d4pg_actors_step_in_rounds_on_their_own_generators() {
     rlsweep::runtime::init();
     let d4pg = |actors: usize, n_step: usize| RunSpec {
         algorithm: Algorithm::D4pg,
-        d4pg: rlsweep::spec::D4pgSpec { actors, n_step, v_min: -1500.0, v_max: 0.0, ..Default::default() },
+        d4pg: rlsweep::spec::D4pgSpec { actors, n_step, v_min: Some(-1500.0), v_max: Some(0.0), ..Default::default() },
         ..tiny(3, ReplayKind::Uniform)
     };
     let train = |spec: &RunSpec| rlsweep::train::train(spec, |_| {}).unwrap();

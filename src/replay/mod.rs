@@ -101,6 +101,8 @@ pub trait ReplayBuffer: Send + Persist {
     }
     /// Maximum number of transitions stored.
     fn capacity(&self) -> usize;
+    /// Bytes the buffer holds: its transitions, their priorities, a pixel replay's pictures.
+    fn bytes(&self) -> usize;
     /// The observation of the oldest transition held, the next to be
     /// overwritten (`None` when empty or not known).
     fn oldest_obs(&self) -> Option<&[f32]> {

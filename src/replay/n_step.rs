@@ -126,6 +126,9 @@ mod tests {
         fn capacity(&self) -> usize {
             usize::MAX
         }
+        fn bytes(&self) -> usize {
+            0
+        }
         fn sample(&mut self, _: usize, _: &mut Rng, _: &mut Batch) {}
         fn update_priorities(&mut self, _: &[usize], _: &[f32]) {}
     }

@@ -65,6 +65,10 @@ impl ReplayBuffer for PixelReplay {
         self.buffer.oldest_obs()
     }
 
+    fn bytes(&self) -> usize {
+        self.buffer.bytes() + self.store.picture_bytes()
+    }
+
     fn frames_mut(&mut self) -> Option<&mut FrameStore> {
         Some(&mut self.store)
     }
@@ -145,5 +149,46 @@ mod tests {
         episode(&mut replay, &[30, 31, 32]);
         // The oldest transition is now 21 → 22: 20 is kept as its stack's padding, 10 … 12 are gone.
         assert_eq!(replay.picture_bytes(), 7 * 4, "20 … 23, then 30 … 32");
+    }
+}
+
+#[cfg(test)]
+mod memory {
+    use super::*;
+    use crate::replay::{PrioritizedReplay, REFERENCE_LEN};
+    use crate::spec::PrioritizedSpec;
+
+    /// A pixel run's replay, measured: 64 × 64 RGB pictures in episodes of 100 under prioritized
+    /// replay of 1,000 transitions, filled past its capacity so pictures are released.
+    #[test]
+    fn a_pixel_replay_holds_little_more_than_its_unique_pictures() {
+        let settings = PixelSettings { size: 64, frames: 3, grayscale: false, action_repeat: 2 };
+        let buffer = Box::new(PrioritizedReplay::new(1_000, REFERENCE_LEN, 1, &PrioritizedSpec::default()));
+        let mut replay = PixelReplay::new(buffer, settings);
+        let picture = vec![7u8; settings.frame_len()];
+        for _ in 0..25 {
+            let store = replay.frames_mut().unwrap();
+            let mut previous = FrameStore::reference(store.begin_episode(&picture));
+            for _ in 0..100 {
+                let next = FrameStore::reference(replay.frames_mut().unwrap().push(&picture));
+                let t = Transition {
+                    obs: &previous,
+                    action: &[0.0],
+                    reward: 0.0,
+                    next_obs: &next,
+                    done: false,
+                    discount: 1.0,
+                };
+                replay.push(t);
+                previous = next;
+            }
+        }
+        // Every picture a held transition's stacks need: its 1,000 next pictures, the first's
+        // observation and the reset picture of each of the 10 episodes it reaches into.
+        let unique = replay.frames_mut().unwrap().len() * settings.frame_len();
+        assert!(replay.frames_mut().unwrap().len() <= 1_000 + 1 + 10, "only what the transitions need is kept");
+        let ratio = replay.bytes() as f64 / unique as f64;
+        assert!(ratio <= 1.1, "{} bytes for {unique} of unique pictures: {ratio:.4}×", replay.bytes());
+        assert!(ratio > 1.0, "the references and priorities count too");
     }
 }

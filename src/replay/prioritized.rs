@@ -81,6 +81,10 @@ impl ReplayBuffer for PrioritizedReplay {
         self.ring.oldest_obs()
     }
 
+    fn bytes(&self) -> usize {
+        self.ring.bytes() + self.tree.bytes()
+    }
+
     fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch) {
         assert!(self.ring.len() > 0, "sampling from an empty replay buffer");
         let total = self.tree.total();

@@ -91,6 +91,12 @@ impl Ring {
         (self.len > 0).then(|| &self.obs[slot * self.obs_dim..][..self.obs_dim])
     }
 
+    /// Bytes the stored transitions take.
+    pub fn bytes(&self) -> usize {
+        let fields = [&self.obs, &self.actions, &self.rewards, &self.next_obs, &self.dones];
+        4 * (fields.iter().map(|f| f.len()).sum::<usize>() + self.discounts.as_ref().map_or(0, Vec::len))
+    }
+
     /// Length of an observation.
     pub fn obs_dim(&self) -> usize {
         self.obs_dim

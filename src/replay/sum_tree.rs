@@ -20,6 +20,11 @@ impl SumTree {
         SumTree { leaves, sum: vec![0.0; 2 * leaves], min: vec![f64::INFINITY; 2 * leaves] }
     }
 
+    /// Bytes the tree takes.
+    pub fn bytes(&self) -> usize {
+        8 * (self.sum.len() + self.min.len())
+    }
+
     /// Sets leaf `i` to `value` (≥ 0) and updates its ancestors.
     pub fn set(&mut self, i: usize, value: f64) {
         debug_assert!(value >= 0.0 && value.is_finite());

@@ -40,6 +40,10 @@ impl ReplayBuffer for UniformReplay {
         self.ring.oldest_obs()
     }
 
+    fn bytes(&self) -> usize {
+        self.ring.bytes()
+    }
+
     fn sample(&mut self, batch_size: usize, rng: &mut Rng, batch: &mut Batch) {
         assert!(self.ring.len() > 0, "sampling from an empty replay buffer");
         batch.indices.clear();

@@ -342,7 +342,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             .zip(&mut state.actors)
             .map(|(env, rngs)| {
                 let obs = env.reset(&mut rngs.env);
-                let stored = stored(state.buffer.as_mut(), env.as_ref(), &obs, true);
+                let stored = reference(state.buffer.as_mut(), env.as_ref(), true);
                 Lane::new(obs, stored, state.result.metric_names.len())
             })
             .collect();
@@ -357,17 +357,18 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                 };
                 let step = envs[j].step(&action);
                 let buffer = state.buffer.as_mut();
-                let next = stored(buffer, envs[j].as_ref(), &step.observation, false);
-                windows[j].step(&lane.stored, &action, step.reward, &next, step.terminated, buffer);
+                let reference = reference(buffer, envs[j].as_ref(), false);
+                let next = reference.as_ref().map_or(&step.observation[..], |r| &r[..]);
+                windows[j].step(lane.stored(), &action, step.reward, next, step.terminated, buffer);
                 if step.terminated || step.truncated {
-                    windows[j].end_episode(&next, buffer);
+                    windows[j].end_episode(next, buffer);
                     lane.running = false;
                 }
                 lane.ret += step.reward;
                 lane.steps += step.env_steps;
                 lane.stepped = true;
                 lane.obs = step.observation;
-                lane.stored = next;
+                lane.reference = reference;
             }
             if state.buffer.len() >= spec.replay_min_size {
                 let timer = std::time::Instant::now();
@@ -444,24 +445,20 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     Ok(Ended::Finished(state.result))
 }
 
-/// The observation as the replay stores it: the observation itself, or on a
-/// pixel run a reference to its newest picture, which goes into the replay's
-/// store (the first of an episode when `first`).
-fn stored(buffer: &mut dyn ReplayBuffer, env: &dyn Env, obs: &[f32], first: bool) -> Vec<f32> {
-    match (buffer.frames_mut(), env.picture()) {
-        (Some(store), Some(picture)) => {
-            let id = if first { store.begin_episode(picture) } else { store.push(picture) };
-            FrameStore::reference(id).to_vec()
-        }
-        _ => obs.to_vec(),
-    }
+/// On a pixel run, the reference the replay stores for the environment's
+/// observation now: its newest picture goes into the replay's store (the first
+/// of an episode when `first`). `None` where the observation is stored whole.
+fn reference(buffer: &mut dyn ReplayBuffer, env: &dyn Env, first: bool) -> Option<[f32; replay::REFERENCE_LEN]> {
+    let (store, picture) = (buffer.frames_mut()?, env.picture()?);
+    let id = if first { store.begin_episode(picture) } else { store.push(picture) };
+    Some(FrameStore::reference(id))
 }
 
 /// One actor's episode in progress.
 struct Lane {
     obs: Vec<f32>,
-    /// `obs` as the replay stores it ([`stored`]).
-    stored: Vec<f32>,
+    /// A pixel run's reference to `obs`'s newest picture ([`reference`]).
+    reference: Option<[f32; replay::REFERENCE_LEN]>,
     ret: f64,
     steps: usize,
     /// Sum and count of each update metric over the updates of this episode.
@@ -472,9 +469,14 @@ struct Lane {
 }
 
 impl Lane {
-    fn new(obs: Vec<f32>, stored: Vec<f32>, metrics: usize) -> Self {
+    fn new(obs: Vec<f32>, reference: Option<[f32; replay::REFERENCE_LEN]>, metrics: usize) -> Self {
         let metric_sums = vec![(0.0, 0); metrics];
-        Lane { obs, stored, ret: 0.0, steps: 0, metric_sums, running: true, stepped: false }
+        Lane { obs, reference, ret: 0.0, steps: 0, metric_sums, running: true, stepped: false }
+    }
+
+    /// `obs` as the replay stores it: its reference on a pixel run, else itself.
+    fn stored(&self) -> &[f32] {
+        self.reference.as_ref().map_or(&self.obs[..], |r| &r[..])
     }
 
     /// Counts one update's metrics in this episode.

@@ -236,7 +236,7 @@ fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usiz
 }
 
 fn failed_result(reason: String) -> RunResult {
-    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason), log: None }
+    RunResult { failure: Some(reason), ..RunResult::default() }
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {

@@ -113,10 +113,20 @@ pub fn run_events(result: &RunResult, started: SystemTime, episode_ends: &[Episo
     let ended = |episode: usize| unix_seconds(ends.get(&episode).copied().unwrap_or(started));
     let mut out = Vec::new();
     record(&mut out, &event(unix_seconds(started), 0, Some("brain.Event:2"), &[]));
+    // Diagnostics go beside the scalars of their episode or test phase, named without their prefix.
+    let diagnostics = |episode: usize, test: bool| {
+        let rows = result.diagnostics.rows.iter().filter(move |r| r.episode == episode);
+        rows.filter_map(move |r| match r.name.strip_prefix("test_") {
+            Some(name) if test => Some((name, r.value)),
+            None if !test => Some((r.name, r.value)),
+            _ => None,
+        })
+    };
     let mut tests = result.tests.iter().peekable();
     let mut test_phases = |out: &mut Vec<u8>, episode: usize, at_steps: i64| {
         while let Some(t) = tests.next_if(|t| t.episode <= episode) {
-            let scalars = [("mean", t.mean), ("std", t.std), ("min", t.min), ("max", t.max)];
+            let mut scalars = vec![("mean", t.mean), ("std", t.std), ("min", t.min), ("max", t.max)];
+            scalars.extend(diagnostics(t.episode, true));
             for (prefix, step) in [("test/", t.episode as i64), ("by_env_step/test/", at_steps)] {
                 tagged(out, ended(t.episode), step, prefix, &scalars);
             }
@@ -132,6 +142,7 @@ pub fn run_events(result: &RunResult, started: SystemTime, episode_ends: &[Episo
                 scalars.push((name, *v));
             }
         }
+        scalars.extend(diagnostics(e.episode, false));
         for (prefix, step) in [("train/", e.episode as i64), ("by_env_step/train/", total)] {
             tagged(&mut out, ended(e.episode), step, prefix, &scalars);
         }

@@ -26,6 +26,7 @@
 
 use crate::agents::{self, ActionBounds, Agent, Update};
 use crate::checkpoint::{self, Corrupt, Header, StateReader, StateWriter};
+use crate::diagnostics::{self, Diagnostics};
 use crate::envs::{self, Env};
 use crate::replay::{self, Batch, FrameStore, NStep, ReplayBuffer};
 use crate::rng::{self, Rng, Stream};
@@ -69,7 +70,7 @@ pub struct TestRecord {
 }
 
 /// Everything a run produced, complete or not.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunResult {
     /// Names of the metric columns of [`EpisodeRecord::metrics`].
     pub metric_names: Vec<&'static str>,
@@ -81,6 +82,8 @@ pub struct RunResult {
     pub failure: Option<String>,
     /// A program run's stdout and stderr (written as `program.log`, not hashed).
     pub log: Option<String>,
+    /// What the run recorded beside its trajectory (D4PG's support and values).
+    pub diagnostics: Diagnostics,
 }
 
 /// Where a run is, for progress displays.
@@ -174,6 +177,8 @@ struct State {
     agent: Box<dyn Agent>,
     buffer: Box<dyn ReplayBuffer>,
     result: RunResult,
+    /// Whether the agent records diagnostics ([`diagnostics::recorded`]).
+    diagnosed: bool,
 }
 
 /// The generators of one actor: its environment's initial states and its exploration.
@@ -200,7 +205,8 @@ impl State {
             update_rng: rng::stream(spec.seed, Stream::Update),
             agent,
             buffer: replay::make(spec, obs_dim, act_dim),
-            result: RunResult { metric_names, episodes: Vec::new(), tests: Vec::new(), failure: None, log: None },
+            diagnosed: diagnostics::recorded(spec),
+            result: RunResult { metric_names, ..RunResult::default() },
         })
     }
 
@@ -239,6 +245,9 @@ impl State {
         for t in &self.result.tests {
             w.u64(t.episode as u64);
             w.f64s(&[t.mean, t.std, t.min, t.max, t.mean_steps]);
+        }
+        if self.diagnosed {
+            self.result.diagnostics.save(&mut w);
         }
         w
     }
@@ -285,6 +294,9 @@ impl State {
                 return Err(Corrupt(format!("a test phase of {} values, expected 5", v.len())));
             };
             self.result.tests.push(TestRecord { episode, mean, std, min, max, mean_steps });
+        }
+        if self.diagnosed {
+            self.result.diagnostics = Diagnostics::restore(r)?;
         }
         Ok(())
     }
@@ -378,7 +390,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
                     state.buffer.update_priorities(&batch.indices, &update.td_errors);
                     // Each update counts in the episodes of the actors that stepped before it.
                     for lane in lanes.iter_mut().filter(|l| l.stepped) {
-                        lane.add(&update.metrics);
+                        lane.add(&update);
                     }
                 }
                 clock.updates += spec.n_updates_per_step as u64;
@@ -394,6 +406,9 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             }
             last_100.push_back(ret);
             let metrics = lane.metrics();
+            if let Some(clipped) = lane.clipped_mass() {
+                state.result.diagnostics.push(episode, diagnostics::CLIPPED_MASS, clipped);
+            }
             let non_finite = metrics.iter().flatten().any(|m| !m.is_finite()) || !ret.is_finite();
             state.result.episodes.push(EpisodeRecord {
                 episode,
@@ -410,7 +425,12 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
 
             let mut test_mean = None;
             if episode % spec.test.every_n_episode == 0 {
-                let record = test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode);
+                let (record, values) =
+                    test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode, spec.discount);
+                if let Some((q_start, discounted)) = values.filter(|_| state.diagnosed) {
+                    state.result.diagnostics.push(episode, diagnostics::TEST_Q_START, q_start);
+                    state.result.diagnostics.push(episode, diagnostics::TEST_DISCOUNTED_RETURN, discounted);
+                }
                 test_mean = Some(record.mean);
                 let finite = record.mean.is_finite();
                 state.result.tests.push(record);
@@ -463,6 +483,8 @@ struct Lane {
     steps: usize,
     /// Sum and count of each update metric over the updates of this episode.
     metric_sums: Vec<(f64, usize)>,
+    /// Sum and count of the updates' clipped mass (D4PG).
+    clipped: (f64, usize),
     running: bool,
     /// Whether it stepped since the last updates.
     stepped: bool,
@@ -471,7 +493,7 @@ struct Lane {
 impl Lane {
     fn new(obs: Vec<f32>, reference: Option<[f32; replay::REFERENCE_LEN]>, metrics: usize) -> Self {
         let metric_sums = vec![(0.0, 0); metrics];
-        Lane { obs, reference, ret: 0.0, steps: 0, metric_sums, running: true, stepped: false }
+        Lane { obs, reference, ret: 0.0, steps: 0, metric_sums, clipped: (0.0, 0), running: true, stepped: false }
     }
 
     /// `obs` as the replay stores it: its reference on a pixel run, else itself.
@@ -479,14 +501,21 @@ impl Lane {
         self.reference.as_ref().map_or(&self.obs[..], |r| &r[..])
     }
 
-    /// Counts one update's metrics in this episode.
-    fn add(&mut self, metrics: &[Option<f64>]) {
-        for ((sum, count), m) in self.metric_sums.iter_mut().zip(metrics) {
+    /// Counts one update's metrics (and clipped mass) in this episode.
+    fn add(&mut self, update: &Update) {
+        let clipped = std::iter::once((&mut self.clipped, &update.clipped_mass));
+        for ((sum, count), m) in self.metric_sums.iter_mut().zip(&update.metrics).chain(clipped) {
             if let Some(m) = m {
                 *sum += m;
                 *count += 1;
             }
         }
+    }
+
+    /// The episode's mean clipped mass (None: no update reported one).
+    fn clipped_mass(&self) -> Option<f64> {
+        let (sum, count) = self.clipped;
+        (count > 0).then(|| sum / count as f64)
     }
 
     /// The episode's mean of each metric (None: no update computed it).
@@ -500,11 +529,21 @@ fn uniform_action(bounds: &ActionBounds, rng: &mut Rng) -> Vec<f32> {
     bounds.low.iter().zip(&bounds.high).map(|(&lo, &hi)| rng.random_range(lo..=hi)).collect()
 }
 
-/// Runs one episode on each of `envs` with the deterministic policy, in lockstep.
-fn test_phase(agent: &dyn Agent, envs: &mut [Box<dyn Env>], rng: &mut Rng, episode: usize) -> TestRecord {
+/// Runs one episode on each of `envs` with the deterministic policy, in
+/// lockstep. Where the agent gives its critic's values, also the mean Q at the
+/// start states and the mean discounted return (γ = `discount` per agent step).
+fn test_phase(
+    agent: &dyn Agent,
+    envs: &mut [Box<dyn Env>],
+    rng: &mut Rng,
+    episode: usize,
+    discount: f64,
+) -> (TestRecord, Option<(f64, f64)>) {
     let obs_dim = envs[0].observation_dim();
     let act_dim = envs[0].action_dim();
     let mut obs: Vec<Vec<f32>> = envs.iter_mut().map(|e| e.reset(rng)).collect();
+    let q_start = agent.value(&obs.concat()).map(|q| q.iter().map(|&q| f64::from(q)).sum::<f64>() / q.len() as f64);
+    let (mut discounted, mut weight) = (vec![0.0f64; envs.len()], 1.0);
     let mut returns = vec![0.0f64; envs.len()];
     let mut steps = vec![0usize; envs.len()];
     let mut active: Vec<usize> = (0..envs.len()).collect();
@@ -520,19 +559,23 @@ fn test_phase(agent: &dyn Agent, envs: &mut [Box<dyn Env>], rng: &mut Rng, episo
             let step = envs[i].step(&actions[row * act_dim..(row + 1) * act_dim]);
             row += 1;
             returns[i] += step.reward;
+            discounted[i] += weight * step.reward;
             steps[i] += step.env_steps;
             obs[i] = step.observation;
             !(step.terminated || step.truncated)
         });
+        weight *= discount;
     }
     let n = returns.len() as f64;
     let mean = returns.iter().sum::<f64>() / n;
-    TestRecord {
+    let values = q_start.map(|q| (q, discounted.iter().sum::<f64>() / n));
+    let record = TestRecord {
         episode,
         mean,
         std: (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt(),
         min: returns.iter().copied().fold(f64::INFINITY, f64::min),
         max: returns.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         mean_steps: steps.iter().sum::<usize>() as f64 / n,
-    }
+    };
+    (record, values)
 }

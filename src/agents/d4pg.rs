@@ -14,7 +14,10 @@
 //!   p_t ← d(Y_t, Z_w(x_t, a_t))                                           (priorities: each transition's loss)
 //!
 //! The paper copies the targets every t_target steps; here they move by
-//! Polyak averaging at τ, as DDPG's (t_target = 1/τ on average). N-step
+//! Polyak averaging at τ by default, as DDPG's (t_target = 1/τ on average),
+//! or are copied every `d4pg.target_update_period` updates. acme's options
+//! beside the paper's: dQ/da clipped to [−1, 1] (`d4pg.dqda_clipping`) and the
+//! priority as KL(Y ‖ p) = H(Y, p) − H(Y) (`d4pg.priority: kl`). N-step
 //! transitions are assembled by the replay side ([`crate::replay::NStep`]:
 //! windows cut by a terminal state end there, those cut by a time limit
 //! bootstrap with γ^m of their own length m); the K actors are K
@@ -34,15 +37,22 @@ use super::nn::Pass;
 use super::noise::{Exploration, Gaussian};
 use super::{ActionBounds, Agent, Update};
 use crate::checkpoint::{Corrupt, Persist, StateReader, StateWriter};
+use crate::math;
 use crate::replay::Batch;
 use crate::rng::Rng;
-use crate::spec::{D4pgNoise, RunSpec};
+use crate::spec::{D4pgNoise, D4pgPriority, RunSpec};
 
 /// A D4PG learner (its actors are the training loop's environments).
 pub struct D4pg {
     pub(super) nets: ActorCritic,
     bounds: ActionBounds,
     tau: f64,
+    /// Copy the targets every this many updates instead of averaging at τ.
+    target_update_period: Option<usize>,
+    /// Updates done (counted for the periodic copies only).
+    updates: u64,
+    /// Whether the priorities are KL(Y ‖ p) rather than H(Y, p).
+    kl_priority: bool,
     exploration: Exploration,
     clip_exploration: bool,
     /// The actor's objective, holding the support.
@@ -77,9 +87,12 @@ impl D4pg {
             nets: ActorCritic::new(spec, obs_dim, &bounds, Shape::distributional(spec), init_rng),
             bounds,
             tau: spec.soft_target_tau,
+            target_update_period: d.target_update_period,
+            updates: 0,
+            kl_priority: d.priority == D4pgPriority::Kl,
             exploration,
             clip_exploration: spec.clip_exploration,
-            objective: MeanValue::new(Support::new(v_min as f32, v_max as f32, d.atoms)),
+            objective: MeanValue::new(Support::new(v_min as f32, v_max as f32, d.atoms), d.dqda_clipping),
             work: Work::default(),
         }
     }
@@ -88,8 +101,9 @@ impl D4pg {
         &self.objective.support
     }
 
-    /// Y = Φ(r + γ^N (1 − d) Z'(x', π'(x'))) into the work's `y`.
-    fn target(&mut self, batch: &Batch) {
+    /// Y = Φ(r + γ^N (1 − d) Z'(x', π'(x'))) into the work's `y`; returns
+    /// the share of its mass the support clipped.
+    fn target(&mut self, batch: &Batch) -> f64 {
         let (s2, n, atoms) = (&batch.next_obs, batch.len(), self.support().atoms);
         let w = &mut self.work;
         self.nets.target_actions(s2, n, &mut w.target, &mut w.next_actions);
@@ -97,20 +111,28 @@ impl D4pg {
         softmax(w.target.output(), atoms, &mut w.next_probs);
         w.discounts.clear();
         w.discounts.extend(batch.discounts.iter().zip(&batch.dones).map(|(g, d)| g * (1.0 - d)));
-        self.objective.support.project(&batch.rewards, &w.discounts, &w.next_probs, &mut w.y);
+        self.objective.support.project(&batch.rewards, &w.discounts, &w.next_probs, &mut w.y)
     }
 }
 
-/// Networks and targets, both optimisers, the OU processes (Gaussian noise has no state).
+/// Networks and targets, both optimisers, the OU processes (Gaussian noise
+/// has no state), and with periodic target copies the updates done.
 impl Persist for D4pg {
     fn save(&self, w: &mut StateWriter) {
         self.nets.save(w);
         self.exploration.save(w);
+        if self.target_update_period.is_some() {
+            w.u64(self.updates);
+        }
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), Corrupt> {
         self.nets.restore(r)?;
-        self.exploration.restore(r)
+        self.exploration.restore(r)?;
+        if self.target_update_period.is_some() {
+            self.updates = r.u64()?;
+        }
+        Ok(())
     }
 }
 
@@ -141,7 +163,7 @@ impl Agent for D4pg {
 
     fn update(&mut self, batch: &Batch, _rng: &mut Rng, out: &mut Update) {
         let (s, n, atoms) = (&batch.obs, batch.len(), self.support().atoms);
-        self.target(batch);
+        let clipped_mass = self.target(batch);
 
         // Critic: minimise 1/M Σ w_t H(Y_t, Z(x_t, a_t)), its gradient written out (CrossEntropy).
         let (critic, w) = (&mut self.nets.critic, &mut self.work);
@@ -153,13 +175,38 @@ impl Agent for D4pg {
         // Actor: minimise −1/M Σ Q(x_t, π(x_t)), Q the critic's mean (MeanValue).
         let actor_loss = self.nets.policy_step(s, n, &mut self.objective, &mut w.policy);
 
-        // soft_update: θ' ← τθ + (1 − τ)θ', w' ← τw + (1 − τ)w'
-        self.nets.soft_update(self.tau);
+        // soft_update: θ' ← τθ + (1 − τ)θ', w' ← τw + (1 − τ)w'; or θ' ← θ, w' ← w every t_target updates.
+        match self.target_update_period {
+            None => self.nets.soft_update(self.tau),
+            Some(period) => {
+                self.updates += 1;
+                if self.updates % period as u64 == 0 {
+                    self.nets.soft_update(1.0);
+                }
+            }
+        }
 
         out.metrics.clear();
         out.metrics.extend([Some(w.loss.loss), Some(actor_loss)]);
         out.td_errors.clear();
         out.td_errors.extend_from_slice(&w.loss.per_row);
+        if self.kl_priority {
+            // KL(Y ‖ p) = H(Y, p) − H(Y), H(Y) = −Σ_k Y_k log Y_k over the atoms Y holds.
+            for (priority, y) in out.td_errors.iter_mut().zip(w.y.chunks_exact(atoms)) {
+                let entropy: f32 = y.iter().filter(|&&m| m > 0.0).map(|&m| -m * math::ln_f32(m)).sum();
+                *priority = (*priority - entropy).max(0.0);
+            }
+        }
+        out.clipped_mass = Some(clipped_mass);
+    }
+
+    fn value(&self, obs: &[f32]) -> Option<Vec<f32>> {
+        let n = obs.len() / self.nets.obs_dim;
+        let (mut pass, mut probs, mut q) = (Pass::default(), Vec::new(), Vec::new());
+        self.nets.critic.online.q(obs, &self.act(obs), n, &mut pass);
+        softmax(pass.output(), self.support().atoms, &mut probs);
+        self.support().mean(&probs, &mut q);
+        Some(q)
     }
 }
 

@@ -55,6 +55,10 @@ pub struct Update {
     /// Values of the agent's [`Agent::metric_names`], in that order; `None`
     /// for a metric this update did not compute (TD3's delayed actor loss).
     pub metrics: Vec<Option<f64>>,
+    /// D4PG: the share of the target distributions' mass its support clipped
+    /// ([`nn::categorical::Support::project`]), a diagnostic outside the
+    /// trajectory's files; `None` for the others.
+    pub clipped_mass: Option<f64>,
 }
 
 /// A learning agent, as the training loop drives it; its whole learning
@@ -80,6 +84,12 @@ pub trait Agent: Send + Persist {
     fn keep_state_grad(&mut self);
     /// ∂J_Q/∂s of the last update (batch × obs_dim), once kept.
     fn state_grad(&self) -> &[f32];
+    /// The critic's Q(s, π(s)) for each observation of a batch, where the
+    /// agent records it as a diagnostic (D4PG, the mean of its distribution);
+    /// `None` for the others.
+    fn value(&self, _obs: &[f32]) -> Option<Vec<f32>> {
+        None
+    }
 }
 
 /// The agent a RunSpec asks for, its networks drawn from `init_rng`; on a

@@ -104,6 +104,10 @@ impl Agent for PixelAgent {
         self.inner.state_grad()
     }
 
+    fn value(&self, obs: &[f32]) -> Option<Vec<f32>> {
+        self.inner.value(&self.encode(obs))
+    }
+
     fn start_episode(&mut self) {
         self.inner.start_episode();
     }

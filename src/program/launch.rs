@@ -154,7 +154,7 @@ enum Stop {
 }
 
 fn failed(reason: String) -> RunResult {
-    RunResult { metric_names: Vec::new(), episodes: Vec::new(), tests: Vec::new(), failure: Some(reason), log: None }
+    RunResult { failure: Some(reason), ..RunResult::default() }
 }
 
 /// SIGTERM to the program's group, SIGKILL after [`GRACE`]; its exit status.

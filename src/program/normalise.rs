@@ -94,7 +94,7 @@ pub fn records(points: &Points, metrics: &MetricsSpec) -> Result<RunResult, Stri
         });
     }
     let failure = returns.iter().any(|(_, r)| !r.is_finite()).then(|| "the program logged a non-finite return".into());
-    Ok(RunResult { metric_names: Vec::new(), episodes, tests, failure, log: None })
+    Ok(RunResult { episodes, tests, failure, ..RunResult::default() })
 }
 
 /// Points in increasing x; a repeated x keeps its last value (a program

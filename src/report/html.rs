@@ -127,7 +127,7 @@ pub fn page(s: &Summary, figures: &[Figure], provenance: &Provenance, chart_data
 /// The table of contents.
 fn toc(h: &mut String, s: &Summary) {
     let mut entries: Vec<(&str, &str)> = Vec::new();
-    if !s.sweep.report.notes.is_empty() {
+    if !s.sweep.report.notes.is_empty() || run_warnings(s).next().is_some() {
         entries.push(("notes", "Notes"));
     }
     if s.sweep.search.is_some() {
@@ -159,15 +159,31 @@ fn toc(h: &mut String, s: &Summary) {
     let _ = writeln!(h, "</ol></nav>\n<p class=\"muted\">Grid axes: {}.</p>", esc(&s.sweep.axes.join(", ")));
 }
 
-/// The sweep file's `report.notes`, one paragraph each.
+/// The sweep file's `report.notes`, one paragraph each, then the warnings of
+/// its runs' diagnostics (run.json's `warnings`), one per run.
 fn notes(h: &mut String, s: &Summary) {
-    if s.sweep.report.notes.is_empty() {
+    if s.sweep.report.notes.is_empty() && run_warnings(s).next().is_none() {
         return;
     }
     h.push_str("<h2 id=\"notes\">Notes</h2>\n");
     for note in &s.sweep.report.notes {
         let _ = writeln!(h, "<p class=\"note\">{}</p>", esc(note.trim()));
     }
+    for (run, warning) in run_warnings(s) {
+        let _ = writeln!(
+            h,
+            "<p class=\"warn\"><b>Run <code>{}</code> ({}, seed {}):</b> {}</p>",
+            short_id(&run.planned.id),
+            esc(&config_label(&run.planned.config)),
+            run.planned.seed,
+            esc(warning)
+        );
+    }
+}
+
+/// Every finished run's warnings, in plan order.
+fn run_warnings(s: &Summary) -> impl Iterator<Item = (&crate::stats::StoredRun, &String)> {
+    s.runs.iter().flat_map(|r| r.info().into_iter().flat_map(move |i| i.warnings.iter().map(move |w| (r, w))))
 }
 
 /// Median, IQM, mean and optimality gap of final returns, as rliable aggregates them.

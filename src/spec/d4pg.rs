@@ -37,6 +37,38 @@ pub struct D4pgSpec {
     /// the run id.
     #[serde(skip_serializing_if = "Noise::is_gaussian")]
     pub exploration: Noise,
+    /// Clip dQ/da to [−1, 1] per action component (in the environment's
+    /// action units) before it reaches the actor (acme's `clipping`). Off by
+    /// default; only `true` enters the run id.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub dqda_clipping: bool,
+    /// Copy both targets every this many updates (the paper's t_target,
+    /// acme's `target_update_period`) instead of Polyak averaging at
+    /// `soft_target_tau`. Absent (the default): τ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_update_period: Option<usize>,
+    /// What prioritized replay gets of each transition: `cross_entropy` H(Y, p)
+    /// (the default, the critic's loss) or `kl`, KL(Y ‖ p) = H(Y, p) − H(Y)
+    /// (Rainbow's). Only `kl` enters the run id.
+    #[serde(skip_serializing_if = "Priority::is_cross_entropy")]
+    pub priority: Priority,
+}
+
+/// What D4PG's prioritized replay gets of a transition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Priority {
+    /// H(Y, p), the critic's loss of the transition.
+    #[default]
+    CrossEntropy,
+    /// KL(Y ‖ p): zero where the critic already gives the target.
+    Kl,
+}
+
+impl Priority {
+    fn is_cross_entropy(&self) -> bool {
+        *self == Priority::CrossEntropy
+    }
 }
 
 /// D4PG's exploration noise.
@@ -58,7 +90,17 @@ impl Noise {
 
 impl Default for D4pgSpec {
     fn default() -> Self {
-        D4pgSpec { atoms: 51, v_min: None, v_max: None, n_step: 5, actors: 1, exploration: Noise::Gaussian }
+        D4pgSpec {
+            atoms: 51,
+            v_min: None,
+            v_max: None,
+            n_step: 5,
+            actors: 1,
+            exploration: Noise::Gaussian,
+            dqda_clipping: false,
+            target_update_period: None,
+            priority: Priority::CrossEntropy,
+        }
     }
 }
 
@@ -79,6 +121,9 @@ impl D4pgSpec {
             ("d4pg.n_step", self.n_step != d.n_step),
             ("d4pg.actors", self.actors != d.actors),
             ("d4pg.exploration", self.exploration != d.exploration),
+            ("d4pg.dqda_clipping", self.dqda_clipping != d.dqda_clipping),
+            ("d4pg.target_update_period", self.target_update_period != d.target_update_period),
+            ("d4pg.priority", self.priority != d.priority),
         ]
         .into_iter()
         .filter_map(|(field, differs)| differs.then_some(field))
@@ -124,6 +169,12 @@ impl D4pgSpec {
         );
         need(self.n_step >= 1, &["d4pg.n_step"], format!("d4pg.n_step must be at least 1 (got {})", self.n_step));
         need(self.actors >= 1, &["d4pg.actors"], format!("d4pg.actors must be at least 1 (got {})", self.actors));
+        need(
+            self.target_update_period.is_none_or(|t| t >= 1),
+            &["d4pg.target_update_period"],
+            "d4pg.target_update_period must be at least 1 update (or left out for Polyak averaging at soft_target_tau)"
+                .to_owned(),
+        );
         let k = self.actors.max(1);
         for (field, value) in [
             ("episodes", spec.episodes),

@@ -8,7 +8,7 @@ mod run_spec;
 pub mod sweep;
 pub mod yaml;
 
-pub use d4pg::{D4pgSpec, Noise as D4pgNoise};
+pub use d4pg::{D4pgSpec, Noise as D4pgNoise, Priority as D4pgPriority};
 pub use pixels::{Observation, PixelSpec};
 pub use run_spec::{
     Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,

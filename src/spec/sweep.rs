@@ -544,7 +544,11 @@ fn leaf_fields() -> Vec<String> {
     // Fields absent from the default's JSON.
     let absent = ["target_entropy", "critics", "clip_exploration", "pre_activation_weight", "inverted_gradients"];
     out.extend(
-        absent.into_iter().chain(["d4pg.exploration", "d4pg.v_min", "d4pg.v_max", "observation"]).map(String::from),
+        absent
+            .into_iter()
+            .chain(["d4pg.exploration", "d4pg.v_min", "d4pg.v_max", "observation"])
+            .chain(["d4pg.dqda_clipping", "d4pg.target_update_period", "d4pg.priority"])
+            .map(String::from),
     );
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");
     out.extend(d4pg.as_object().expect("an object").keys().map(|k| format!("d4pg.{k}")));

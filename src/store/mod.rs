@@ -1,5 +1,6 @@
 //! The store: a sweep folder and its run folders,
-//! `runs/<id>/{spec.json, episodes.csv, tests.csv, times.csv, run.json, tb/}`.
+//! `runs/<id>/{spec.json, episodes.csv, tests.csv, times.csv, run.json, tb/}`
+//! (and `diagnostics.csv` where the agent records some).
 //!
 //! While a run trains, `runs/<id>.partial/` holds its lock (the trainer's
 //! pid and host; see [`crate::lock`]) and its checkpoints, or a program run's
@@ -46,6 +47,8 @@ pub const EPISODES_CSV: &str = "episodes.csv";
 pub const TESTS_CSV: &str = "tests.csv";
 /// When each episode ended, in seconds since the run started (wall-clock: not hashed, not reproducible).
 pub const TIMES_CSV: &str = "times.csv";
+/// What a run recorded beside its trajectory ([`crate::diagnostics`]; D4PG runs only, not hashed).
+pub const DIAGNOSTICS_CSV: &str = "diagnostics.csv";
 /// TensorBoard event files of a run, under `runs/<id>/`.
 pub const TENSORBOARD_DIR: &str = "tb";
 /// Status, times, hashes, provenance.

@@ -4,7 +4,7 @@
 use super::files::{io_err, sha256_hex, write_synced};
 use super::in_flight::partial_dir;
 use super::run_clock::TimeRow;
-use super::{EPISODES_CSV, RUN_JSON, SPEC_JSON, TENSORBOARD_DIR, TESTS_CSV, TIMES_CSV};
+use super::{DIAGNOSTICS_CSV, EPISODES_CSV, RUN_JSON, SPEC_JSON, TENSORBOARD_DIR, TESTS_CSV, TIMES_CSV};
 use crate::lock;
 use crate::provenance::{self, Cpu};
 use crate::spec::{self, RunSpec};
@@ -78,6 +78,9 @@ pub struct RunInfo {
     pub processes: usize,
     /// SHA-256 (hex) of episodes.csv and tests.csv.
     pub sha256: BTreeMap<String, String>,
+    /// What the run's diagnostics warn of ([`crate::diagnostics::warnings`]), absent when nothing.
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub warnings: Vec<String>,
     /// What produced the run.
     pub versions: Versions,
     /// The machine's CPU.
@@ -257,6 +260,13 @@ pub fn write_run(
     if let Some(log) = &result.log {
         write_synced(&partial.join(crate::program::LOG_FILE), log.as_bytes())?;
     }
+    if !result.diagnostics.is_empty() {
+        write_synced(&partial.join(DIAGNOSTICS_CSV), result.diagnostics.csv().as_bytes())?;
+    }
+    let warnings = crate::diagnostics::warnings(&result.diagnostics, spec);
+    for w in &warnings {
+        eprintln!("rlsweep: warning: run {}: {w}", &id[..12]);
+    }
     // A program's working folder, with what it wrote, goes with its run.
     let work = partial_dir(out, &id).join(crate::program::WORK_DIR);
     if work.is_dir() {
@@ -280,6 +290,7 @@ pub fn write_run(
             (EPISODES_CSV.to_owned(), sha256_hex(episodes.as_bytes())),
             (TESTS_CSV.to_owned(), sha256_hex(tests.as_bytes())),
         ]),
+        warnings,
         versions: Versions {
             rlsweep: provenance::RLSWEEP_VERSION.to_owned(),
             libtorch: None,

@@ -58,7 +58,7 @@ pub fn synthetic_folder(out: &Path, yaml: &str, runs: &[Synthetic]) {
             episodes,
             tests,
             failure: run.failed.then(|| "non-finite return or loss in episode 3: the run diverged".to_owned()),
-            log: None,
+            ..RunResult::default()
         };
         let started = t0 + Duration::from_secs(i as u64);
         // Episode e ends e × 0.5 s after the start.

@@ -290,3 +290,61 @@ fn every_path_of_the_products_trains_the_same_bytes() {
     }
     assert_eq!(compared, (2 * 5 * 2 + 2) * (paths.len() - 1), "every vector path of this CPU against the scalar one");
 }
+
+/// D4PG's diagnostics: on a support far narrower than Pendulum's returns most
+/// of the target mass is clipped, episode after episode, and the run warns (in
+/// run.json, and on stderr); on the support derived from the environment next
+/// to nothing is, and it does not. diagnostics.csv has a clipped share per
+/// training episode and the critic's Q beside the discounted returns per test phase.
+#[test]
+fn a_d4pg_run_on_a_narrow_support_warns_and_one_on_its_derived_support_does_not() {
+    rlsweep::runtime::init();
+    let d4pg = |v_min: Option<f64>, v_max: Option<f64>| RunSpec {
+        algorithm: Algorithm::D4pg,
+        episodes: 12,
+        random_episodes: 1,
+        replay_min_size: 50,
+        d4pg: rlsweep::spec::D4pgSpec { v_min, v_max, ..Default::default() },
+        test: TestSpec { every_n_episode: 6, n_tests: 2 },
+        ..tiny(5, ReplayKind::Uniform)
+    };
+    let out = tempfile::tempdir().unwrap();
+    let run = |spec: &RunSpec| {
+        let dir = commands::train_and_store(spec, out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap();
+        let csv = std::fs::read_to_string(dir.join(store::DIAGNOSTICS_CSV)).unwrap();
+        let rows: Vec<(usize, String, f64)> = csv
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                (c[0].parse().unwrap(), c[1].to_owned(), c[2].parse().unwrap())
+            })
+            .collect();
+        assert_eq!(csv.lines().next(), Some("episode,name,value"));
+        (info(&dir), rows)
+    };
+    let shares = |rows: &[(usize, String, f64)]| -> Vec<f64> {
+        rows.iter().filter(|r| r.1 == "clipped_mass").map(|r| r.2).collect()
+    };
+
+    let (narrow, rows) = run(&d4pg(Some(-2.0), Some(2.0)));
+    let clipped = shares(&rows);
+    assert_eq!(clipped.len(), 12, "a share for every episode with updates");
+    assert!(clipped.iter().all(|&c| c > 0.5), "rewards down to −16 a step leave [−2, 2]: {clipped:?}");
+    assert_eq!(narrow.warnings.len(), 1, "{:?}", narrow.warnings);
+    assert!(narrow.warnings[0].contains("D4PG's support [-2, 2] clipped"), "{}", narrow.warnings[0]);
+
+    let (fitting, rows) = run(&d4pg(None, None));
+    let clipped = shares(&rows);
+    assert!(clipped.iter().all(|&c| c < 0.01), "the derived support holds the returns: {clipped:?}");
+    assert!(fitting.warnings.is_empty(), "{:?}", fitting.warnings);
+    for name in ["test_q_start", "test_discounted_return"] {
+        let phases: Vec<(usize, f64)> = rows.iter().filter(|r| r.1 == name).map(|r| (r.0, r.2)).collect();
+        assert_eq!(phases.iter().map(|p| p.0).collect::<Vec<_>>(), [6, 12], "{name}");
+        assert!(phases.iter().all(|p| (-1627.4..=0.0).contains(&p.1)), "{name} within the support: {phases:?}");
+    }
+    // Other algorithms record none.
+    let sac = RunSpec { algorithm: Algorithm::Sac, ..tiny(5, ReplayKind::Uniform) };
+    let dir = commands::train_and_store(&sac, out.path(), rlsweep::store::Existing::Replace, |_| {}).unwrap();
+    assert!(!dir.join(store::DIAGNOSTICS_CSV).exists());
+}

@@ -47,13 +47,22 @@ impl Support {
     /// `out` (rows × atoms): the mass of atom k goes to b = (clip(r_i + γ_i z_k)
     /// − v_min) / Δz, split as (u − b, b − l) between the atoms l = ⌊b⌋ and
     /// u = ⌈b⌉ (all of it to l where b is an atom). Mass is conserved.
-    pub fn project(&self, rewards: &[f32], discounts: &[f32], probs: &[f32], out: &mut Vec<f32>) {
+    ///
+    /// Returns the share of the rows' mass the clip moved — that of atoms
+    /// whose r_i + γ_i z_k fell outside [v_min, v_max] — averaged over rows:
+    /// the measure of a support too narrow for the returns.
+    pub fn project(&self, rewards: &[f32], discounts: &[f32], probs: &[f32], out: &mut Vec<f32>) -> f64 {
         let (atoms, delta) = (self.atoms, self.delta());
         out.clear();
         out.resize(probs.len(), 0.0);
+        let mut clipped = 0.0f64;
         for (i, (row, m)) in probs.chunks_exact(atoms).zip(out.chunks_exact_mut(atoms)).enumerate() {
             for (k, &p) in row.iter().enumerate() {
-                let tz = (rewards[i] + discounts[i] * self.atom(k)).clamp(self.v_min, self.v_max);
+                let moved = rewards[i] + discounts[i] * self.atom(k);
+                if !(self.v_min..=self.v_max).contains(&moved) {
+                    clipped += f64::from(p);
+                }
+                let tz = moved.clamp(self.v_min, self.v_max);
                 let b = ((tz - self.v_min) / delta).clamp(0.0, (atoms - 1) as f32);
                 let (l, u) = (b.floor(), b.ceil());
                 if l == u {
@@ -64,6 +73,7 @@ impl Support {
                 }
             }
         }
+        clipped / (probs.len() / atoms).max(1) as f64
     }
 
     /// Q = Σ_k p_k z_k of each row of `probs` (rows × atoms), into `out`.
@@ -153,20 +163,26 @@ pub fn mean_value_objective(
 pub struct MeanValue {
     /// The critic's support.
     pub support: Support,
+    /// Clip dQ/da to [−1, 1] per component (acme's `clipping`).
+    pub dqda_clipping: bool,
     probs: Vec<f32>,
     q: Vec<f32>,
 }
 
 impl MeanValue {
-    /// The objective for a critic on `support`.
-    pub fn new(support: Support) -> Self {
-        MeanValue { support, probs: Vec::new(), q: Vec::new() }
+    /// The objective for a critic on `support`, dQ/da clipped to [−1, 1] if `dqda_clipping`.
+    pub fn new(support: Support, dqda_clipping: bool) -> Self {
+        MeanValue { support, dqda_clipping, probs: Vec::new(), q: Vec::new() }
     }
 }
 
 impl PolicyObjective for MeanValue {
     fn objective(&mut self, logits: &[f32], _rows: usize, grad: &mut Vec<f32>) -> f64 {
         mean_value_objective(&self.support, logits, &mut self.probs, &mut self.q, grad)
+    }
+
+    fn dqda_bound(&self) -> Option<f32> {
+        self.dqda_clipping.then_some(1.0)
     }
 }
 
@@ -222,11 +238,13 @@ mod tests {
 
     #[test]
     fn hand_made_projections() {
-        let s = Support::new(0.0, 4.0, 5); // atoms 0, 1, 2, 3, 4
-        let projected = |r: &[f32], gamma: &[f32], p: &[f32], expected: &[f64], what: &str| {
+        // Atoms 0, 1, 2, 3, 4; each case checks the projected rows and the share of mass the clip moved.
+        let s = Support::new(0.0, 4.0, 5);
+        let projected = |r: &[f32], gamma: &[f32], p: &[f32], expected: &[f64], clipped: f64, what: &str| {
             let mut m = Vec::new();
-            s.project(r, gamma, p, &mut m);
+            let moved = s.project(r, gamma, p, &mut m);
             assert_close(&m, expected, 1e-6, what);
+            assert!((moved - clipped).abs() < 1e-6, "{what}: clipped share {moved}, expected {clipped}");
         };
         let uniform = [0.2; 5];
         projected(
@@ -234,6 +252,7 @@ mod tests {
             &[0.0],
             &uniform,
             &[0.0, 0.0, 0.75, 0.25, 0.0],
+            0.0,
             "terminal: all at r, ¼ of the way from 2 to 3",
         );
         projected(
@@ -241,6 +260,7 @@ mod tests {
             &[1.0],
             &[0.1, 0.2, 0.3, 0.4, 0.0],
             &[0.0, 0.1, 0.2, 0.3, 0.4],
+            0.0,
             "up one atom, the top kept at the end",
         );
         projected(
@@ -248,6 +268,7 @@ mod tests {
             &[0.5],
             &[0.5, 0.0, 0.0, 0.0, 0.5],
             &[1.0, 0.0, 0.0, 0.0, 0.0],
+            1.0,
             "below the support: at v_min",
         );
         projected(
@@ -255,14 +276,24 @@ mod tests {
             &[0.5],
             &uniform,
             &[0.0, 0.0, 0.0, 0.3, 0.7],
-            "halved and moved up: 3, 3.5, 4, 4.5 → 4, 5 → 4",
+            0.4,
+            "halved and moved up: 3, 3.5, 4, 4.5 → 4, 5 → 4 (the last two clipped)",
         );
         projected(
             &[4.0, 0.5],
             &[0.0, 0.0],
             &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
             &[0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 0.5, 0.0, 0.0, 0.0],
+            0.0,
             "two rows, each its own reward and discount",
+        );
+        projected(
+            &[-1.0, 0.0],
+            &[0.0, 1.0],
+            &[0.0, 0.0, 0.0, 0.0, 1.0, 0.25, 0.25, 0.25, 0.25, 0.0],
+            &[1.0, 0.0, 0.0, 0.0, 0.0, 0.25, 0.25, 0.25, 0.25, 0.0],
+            0.5,
+            "a row all below the support beside one inside it",
         );
     }
 

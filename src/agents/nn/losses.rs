@@ -124,6 +124,11 @@ pub trait PolicyObjective {
     /// J of the critic's outputs (rows × outputs) on `rows` rows, with
     /// ∂J/∂(outputs) written into `grad` (laid out as the outputs).
     fn objective(&mut self, outputs: &[f32], rows: usize, grad: &mut Vec<f32>) -> f64;
+    /// A bound c on |dQ/da| per action component: the actor's gradient
+    /// follows clip(dQ/da, −c, c) (acme's `dqda_clipping`); `None`: unclipped.
+    fn dqda_bound(&self) -> Option<f32> {
+        None
+    }
 }
 
 /// DDPG's and TD3's J = −1/N Σ Q_1(s, μ(s)): ∂J/∂Q = −1/N per row.
@@ -187,6 +192,11 @@ pub fn policy_step(
     critic.first_q(s, &work.mu, rows, &mut work.critic);
     let mut loss = objective.objective(work.critic.output(), rows, &mut work.grad_q);
     critic.first_action_grad(&mut work.critic, &work.grad_q, &mut work.grad_mu);
+    if let Some(c) = objective.dqda_bound() {
+        // ∂J/∂μ = −dQ/dμ / N: clipping dQ/dμ to [−c, c] bounds it by c / N.
+        let bound = c / rows as f32;
+        work.grad_mu.iter_mut().for_each(|g| *g = g.clamp(-bound, bound));
+    }
     work.grad_x.clear();
     if action.linear {
         let inverted =

@@ -264,3 +264,61 @@ fn written_out_inverted_gradients_are_the_papers() {
     action.squash(&forward(&actor, &s, 9), &mut acted);
     assert!(acted.iter().all(|a| (-1.5..=2.5).contains(a)), "acting clips to the bounds: {acted:?}");
 }
+
+/// D4PG's actor step, end to end: J = −1/N Σ Σ_k softmax(Z(s, μ(s)))_k z_k
+/// through a distributional critic of 7 atoms and a 2-dimensional action,
+/// against autograd; then with dQ/da clipped to [−1, 1] (acme's `clipping`:
+/// the actor follows −1/N Σ μ · clip(dQ/dμ) with dQ/dμ held fixed, as rlax's
+/// `dpg_loss` builds it).
+#[test]
+fn written_out_distributional_policy_gradients_are_autograds() {
+    use super::categorical::{MeanValue, Support};
+    let (rows, atoms) = (9, 7);
+    let mut rng = crate::rng::seeded(12);
+    let s = standard_normal_values(rows * 3, &mut rng);
+    let ts = matrix(&s, rows);
+    let action = ActionScale { action_scale: vec![2.0, 0.5], action_bias: vec![0.0, 0.25], linear: false };
+    let actor = mlp(3, &[16, 8], 2, 1, 13);
+    // A wide support makes |dQ/da| exceed 1 at some rows and not at others.
+    let support = Support::new(-40.0, 25.0, atoms);
+    let critic = Critic::with_outputs(3, 2, &[16, 8], 1, atoms, 3.0, &mut rng);
+    let z = row(&(0..atoms).map(|k| support.atom(k)).collect::<Vec<_>>());
+    for clipping in [false, true] {
+        let torch_actor = TorchMlp::of(&actor, true);
+        let mu = torch_actor.forward(&ts, 0).tanh() * row(&action.action_scale) + row(&action.action_bias);
+        let q = (TorchCritic::of(&critic, false).q(&ts, &mu, 0).softmax(1, Kind::Float) * &z).sum_dim_intlist(
+            1,
+            false,
+            Kind::Float,
+        );
+        let loss = -q.mean(None);
+        let dqda = Tensor::run_backward(&[q.sum(None)], &[&mu], true, false).remove(0);
+        let dqda_values = to_vec(&dqda);
+        let surrogate = if clipping {
+            let clipped = dqda.clamp(-1.0, 1.0).detach();
+            let n_clipped = dqda_values.iter().filter(|g| g.abs() > 1.0).count();
+            assert!(n_clipped > 0 && n_clipped < dqda_values.len(), "{n_clipped} of {} clipped", dqda_values.len());
+            -(&mu * clipped).sum(None) / rows as f64
+        } else {
+            loss.shallow_clone()
+        };
+        surrogate.backward();
+        let mut grads = vec![0.0; actor.params().len()];
+        let mut objective = MeanValue::new(support.clone(), clipping);
+        let got = losses::policy_step(
+            &actor,
+            &critic,
+            &s,
+            rows,
+            &action,
+            &mut objective,
+            0.0,
+            &mut PolicyWork::default(),
+            &mut grads,
+        );
+        let what = format!("−mean Σ p_k z_k, dQ/da clipped: {clipping}");
+        assert!((got - loss.double_value(&[])).abs() < 1e-5 * loss.double_value(&[]).abs().max(1.0), "J: {what}");
+        assert_close(&grads, &torch_actor.grads(), 1e-5, &what);
+        assert!(torch_actor.grads().iter().any(|&g| g != 0.0), "{what}: a gradient to compare");
+    }
+}

@@ -314,6 +314,30 @@ fn the_sweep_files_notes_are_a_section_of_the_page() {
     assert!(!plain.contains("id=\"notes\""));
 }
 
+/// A run whose diagnostics warned (run.json's `warnings`) is named in the
+/// Notes, with its configuration and seed, even where the sweep file has none.
+#[test]
+fn a_runs_warnings_are_in_the_notes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    fixture(&out);
+    let runs = out.join("runs");
+    let first = std::fs::read_dir(&runs).unwrap().map(|e| e.unwrap().path()).min().unwrap();
+    let path = first.join(rlsweep::store::RUN_JSON);
+    let mut info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    info["warnings"] = serde_json::json!(["D4PG's support [-2, 2] clipped 90.0% of the target mass <here>"]);
+    std::fs::write(&path, serde_json::to_string_pretty(&info).unwrap()).unwrap();
+    rlsweep::report::report(&out).unwrap();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("<a href=\"#notes\">Notes</a>"), "in the table of contents");
+    let id = first.file_name().unwrap().to_str().unwrap();
+    let warning = html.find("<p class=\"warn\"><b>Run <code>").expect("the warning's paragraph");
+    assert!(warning > html.find("<h2 id=\"notes\">Notes</h2>").unwrap(), "in the Notes");
+    let paragraph = &html[warning..warning + html[warning..].find("</p>").unwrap()];
+    assert!(paragraph.contains(&id[..12]) && paragraph.contains("seed "), "{paragraph}");
+    assert!(paragraph.contains("clipped 90.0% of the target mass &lt;here&gt;"), "escaped: {paragraph}");
+}
+
 #[test]
 fn reading_a_few_configurations_at_a_time_gives_the_statistics_of_one_pass() {
     // 8 configurations × 3 seeds; one run failed, the last left unrun.

@@ -13,6 +13,7 @@ mod gate;
 mod gate_audit;
 mod libtorch;
 mod peers;
+mod pixel_peers;
 mod slurm;
 mod sweep;
 
@@ -34,10 +35,11 @@ commands:
   bench                 provision, then run the throughput benchmarks against MKL, the pixel ones (rendering,
                         the encoder against libtorch's convolutions) and the scale benchmark
                         (synthetic sweeps of 2,000 and twice 10,000 runs: plan, status, report; see BENCHMARKS.md)
-  peers [--steps N] [--reps N] [--core N] [--no-write]
-                        rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), one
-                        pinned core (default: the last), N steps a run (6000), N repetitions (2); installs the
-                        Python peers under target/peers/ once and writes the table into BENCHMARKS.md
+  peers [--steps N] [--reps N] [--core N] [--no-write] [--only state|pixels]
+                        rlsweep vs SBX and Stable-Baselines3 (SAC-autotune, TD3, DDPG at batch 256 and 30), then
+                        pixel SAC vs a PyTorch DrQ-style SAC (64² and 84², batch 32 and 128), one pinned core
+                        (default: the last), N steps a state run (6000), N repetitions (2); installs the Python
+                        peers under target/peers/ once and writes the table into BENCHMARKS.md (not with --only)
   learn NAME            a long learning check (tests/it/learn.rs), e.g. `learn ddpg-pendulum`
   fuzz [SECONDS]        fuzz the sweep parser and planner for SECONDS (default 600)
   provision             only provision libtorch (for the tests and benchmarks) and print where it is

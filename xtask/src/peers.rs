@@ -1,5 +1,6 @@
 //! `cargo xtask peers`: rlsweep against Stable-Baselines3 (PyTorch) and SBX
-//! (JAX) on the same training, side by side on one pinned core.
+//! (JAX) on the same training, side by side on one pinned core; then from
+//! pictures, against a PyTorch DrQ-style SAC ([`super::pixel_peers`]).
 //!
 //! Each measurement trains one algorithm on Pendulum-v1 with hidden 256×256,
 //! one update per environment step from the 256th transition on, for the same
@@ -15,6 +16,8 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+
+use super::pixel_peers;
 
 /// The (algorithm, batch) pairs compared, the headline first.
 const CASES: [(&str, usize); 6] =
@@ -51,11 +54,14 @@ struct Options {
     reps: usize,
     core: usize,
     write: bool,
+    /// Which comparisons run: the state-based ones, the pixel ones, or both.
+    state: bool,
+    pixels: bool,
 }
 
 fn options(args: &[String]) -> Result<Options> {
     let last_core = std::thread::available_parallelism().map_or(1, |n| n.get()) - 1;
-    let mut o = Options { steps: 6000, reps: 2, core: last_core, write: true };
+    let mut o = Options { steps: 6000, reps: 2, core: last_core, write: true, state: true, pixels: true };
     let mut it = args.iter();
     while let Some(arg) = it.next() {
         let mut number = |name: &str| -> Result<usize> {
@@ -67,8 +73,19 @@ fn options(args: &[String]) -> Result<Options> {
             "--reps" => o.reps = number("--reps")?,
             "--core" => o.core = number("--core")?,
             "--no-write" => o.write = false,
+            // Half the comparison: printed, not written into BENCHMARKS.md (whose table is whole).
+            "--only" => {
+                match it.next().map(String::as_str) {
+                    Some("state") => o.pixels = false,
+                    Some("pixels") => o.state = false,
+                    other => bail!("`--only` takes `state` or `pixels`, not `{}`", other.unwrap_or("")),
+                }
+                o.write = false;
+            }
             other => {
-                bail!("unknown option `{other}` of `cargo xtask peers`; valid: --steps, --reps, --core, --no-write")
+                bail!(
+                    "unknown option `{other}` of `cargo xtask peers`; valid: --steps, --reps, --core, --no-write, --only"
+                )
             }
         }
     }
@@ -90,8 +107,9 @@ pub fn run(root: &Path, rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
     let python = provision(root)?;
     let dir = root.join("target/peers");
     let mut results: Vec<(usize, &str, usize, Side, Rate)> = Vec::new();
+    let mut pixels = Vec::new();
     for rep in 1..=o.reps {
-        for (algorithm, batch) in CASES {
+        for (algorithm, batch) in CASES.into_iter().filter(|_| o.state) {
             for side in SIDES {
                 let rate = match side {
                     Side::Rlsweep => rlsweep_rate(rlsweep, &dir, algorithm, batch, &o)?,
@@ -104,8 +122,21 @@ pub fn run(root: &Path, rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
                 results.push((rep, algorithm, batch, side, rate));
             }
         }
+        for case in pixel_peers::CASES.into_iter().filter(|_| o.pixels) {
+            let ours = pixel_peers::rlsweep_rate(rlsweep, &dir, o.core, case)?;
+            let theirs = pixel_peers::python_rate(root, &python, o.core, case)?;
+            eprintln!(
+                "xtask peers: repetition {rep}: pixels {case:?}: rlsweep {:.1} env steps/s, {:.3} s/update; \
+                 PyTorch {:.1}, {:.3}",
+                ours.env_steps_per_s, ours.update_s, theirs.env_steps_per_s, theirs.update_s
+            );
+            pixels.push((case, ours, theirs));
+        }
     }
-    let table = table(&results, &o);
+    let mut table = if o.state { table(&results, &o) } else { String::new() };
+    if o.pixels {
+        table.push_str(&pixel_peers::table(&pixels));
+    }
     print!("{table}");
     fs::write(dir.join("table.md"), &table)?;
     if o.write {
@@ -204,7 +235,7 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
 }
 
 /// `program` to be run on `core` only (`taskset -c core program …`).
-fn pinned(core: usize, program: &Path) -> Command {
+pub fn pinned(core: usize, program: &Path) -> Command {
     let mut command = Command::new("taskset");
     command.arg("-c").arg(core.to_string()).arg(program);
     command
@@ -315,14 +346,25 @@ mod tests {
     fn options_are_checked() {
         let o = options(&args(&["--steps", "400", "--reps", "3", "--core", "0", "--no-write"])).unwrap();
         assert_eq!((o.steps, o.reps, o.core, o.write), (400, 3, 0, false));
-        for bad in [&["--steps", "250"][..], &["--steps", "200"], &["--reps", "0"], &["--steps", "x"], &["--fast"]] {
+        let pixels = options(&args(&["--only", "pixels"])).unwrap();
+        assert_eq!((pixels.state, pixels.pixels, pixels.write), (false, true, false), "half a table is not written");
+        let bad_cases: [&[&str]; 7] = [
+            &["--steps", "250"],
+            &["--steps", "200"],
+            &["--reps", "0"],
+            &["--steps", "x"],
+            &["--fast"],
+            &["--only"],
+            &["--only", "both"],
+        ];
+        for bad in bad_cases {
             assert!(options(&args(bad)).is_err(), "{bad:?}");
         }
     }
 
     #[test]
     fn table_gives_ranges_and_per_repetition_ratios() {
-        let o = Options { steps: 6000, reps: 2, core: 1, write: false };
+        let o = Options { steps: 6000, reps: 2, core: 1, write: false, state: true, pixels: true };
         let mut results = Vec::new();
         for (rep, rl, sbx) in [(1, 200.0, 100.0), (2, 220.0, 100.0)] {
             for (algorithm, batch) in CASES {

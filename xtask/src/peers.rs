@@ -135,7 +135,7 @@ pub fn run(root: &Path, rlsweep: &Path, args: &[String]) -> Result<ExitCode> {
     }
     let mut table = if o.state { table(&results, &o) } else { String::new() };
     if o.pixels {
-        table.push_str(&pixel_peers::table(&pixels));
+        table.push_str(&pixel_peers::table(&pixels, o.core, o.reps));
     }
     print!("{table}");
     fs::write(dir.join("table.md"), &table)?;
@@ -264,14 +264,19 @@ fn python_rate(root: &Path, python: &Path, side: Side, algorithm: &str, batch: u
     Ok(Rate { whole: field("steps_per_s")?, steady: field("steady_steps_per_s")? })
 }
 
-/// BENCHMARKS.md's table: per (algorithm, batch) the range over repetitions.
-fn table(results: &[(usize, &str, usize, Side, Rate)], o: &Options) -> String {
-    let cpu = fs::read_to_string("/proc/cpuinfo")
+/// This machine's CPU model, as /proc/cpuinfo names it.
+pub fn cpu_name() -> String {
+    fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|c| {
             c.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_owned())
         })
-        .unwrap_or_else(|| "unknown CPU".into());
+        .unwrap_or_else(|| "unknown CPU".into())
+}
+
+/// BENCHMARKS.md's table: per (algorithm, batch) the range over repetitions.
+fn table(results: &[(usize, &str, usize, Side, Rate)], o: &Options) -> String {
+    let cpu = cpu_name();
     let mut out = String::new();
     let _ = writeln!(
         out,

@@ -95,13 +95,17 @@ pub fn python_rate(root: &Path, python: &Path, core: usize, (size, batch): (usiz
 }
 
 /// The pixel table: per case, ranges over repetitions of (rlsweep, PyTorch) rates.
-pub fn table(results: &[((usize, usize), PixelRate, PixelRate)]) -> String {
-    let mut out = String::from(
-        "\nFrom pictures (SAC-autotune, 3 stacked RGB frames, action repeat 2, the default encoder, hidden 256×256; \
-         whole runs of 4 episodes, updates from the 200th transition), against a PyTorch DrQ-style SAC of the same \
-         architecture on gymnasium's own frames (`xtask/peers/pixel_peer.py`):\n\n\
-         | size | batch | rlsweep env steps/s | PyTorch env steps/s | ÷ PyTorch | rlsweep s/update | PyTorch s/update | update ÷ PyTorch |\n\
+pub fn table(results: &[((usize, usize), PixelRate, PixelRate)], core: usize, reps: usize) -> String {
+    let mut out = format!(
+        "\nFrom pictures, on core {core} of a {}-core {}, {reps} repetition(s): SAC-autotune, 3 stacked RGB frames, \
+         action repeat 2, the default encoder, hidden 256×256, whole runs of {EPISODES} episodes with updates from \
+         the {REPLAY_MIN}th transition, against a PyTorch DrQ-style SAC of the same architecture on gymnasium's own \
+         frames (`xtask/peers/pixel_peer.py`, libtorch's CPU convolutions). \"Update rate ÷ PyTorch\" is PyTorch's \
+         seconds per update over rlsweep's.\n\n\
+         | size | batch | rlsweep env steps/s | PyTorch env steps/s | ÷ PyTorch | rlsweep s/update | PyTorch s/update | update rate ÷ PyTorch |\n\
          |---|---|---|---|---|---|---|---|\n",
+        core + 1,
+        super::peers::cpu_name()
     );
     let range = |v: Vec<f64>, digits: usize| {
         let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
@@ -140,7 +144,8 @@ mod tests {
     fn the_pixel_table_gives_ranges_and_ratios_per_case() {
         let r = |steps, update_s| PixelRate { env_steps_per_s: steps, update_s };
         let results = [((64, 32), r(30.0, 0.05), r(20.0, 0.1)), ((64, 32), r(33.0, 0.05), r(20.0, 0.1))];
-        let t = table(&results);
+        let t = table(&results, 1, 2);
+        assert!(t.contains("on core 1 of a 2-core") && t.contains("2 repetition(s)"), "{t}");
         assert!(t.contains("| 64 | 32 | 30.0–33.0 | 20.0 | 1.50–1.65× | 0.050 | 0.100 | 2.00× |"), "{t}");
         assert!(!t.contains("| 84 |"), "cases not measured are left out");
     }

@@ -425,9 +425,10 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
 
             let mut test_mean = None;
             if episode % spec.test.every_n_episode == 0 {
+                let values_at = state.diagnosed.then_some(spec.discount);
                 let (record, values) =
-                    test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode, spec.discount);
-                if let Some((q_start, discounted)) = values.filter(|_| state.diagnosed) {
+                    test_phase(state.agent.as_ref(), &mut test_envs, &mut state.test_rng, episode, values_at);
+                if let Some((q_start, discounted)) = values {
                     state.result.diagnostics.push(episode, diagnostics::TEST_Q_START, q_start);
                     state.result.diagnostics.push(episode, diagnostics::TEST_DISCOUNTED_RETURN, discounted);
                 }
@@ -530,19 +531,23 @@ fn uniform_action(bounds: &ActionBounds, rng: &mut Rng) -> Vec<f32> {
 }
 
 /// Runs one episode on each of `envs` with the deterministic policy, in
-/// lockstep. Where the agent gives its critic's values, also the mean Q at the
-/// start states and the mean discounted return (γ = `discount` per agent step).
+/// lockstep. With `values_at` = Some(γ), where the agent gives its critic's
+/// values, also the mean Q at the start states and the mean discounted return
+/// (γ per agent step).
 fn test_phase(
     agent: &dyn Agent,
     envs: &mut [Box<dyn Env>],
     rng: &mut Rng,
     episode: usize,
-    discount: f64,
+    values_at: Option<f64>,
 ) -> (TestRecord, Option<(f64, f64)>) {
     let obs_dim = envs[0].observation_dim();
     let act_dim = envs[0].action_dim();
     let mut obs: Vec<Vec<f32>> = envs.iter_mut().map(|e| e.reset(rng)).collect();
-    let q_start = agent.value(&obs.concat()).map(|q| q.iter().map(|&q| f64::from(q)).sum::<f64>() / q.len() as f64);
+    let q_start = values_at
+        .and_then(|_| agent.value(&obs.concat()))
+        .map(|q| q.iter().map(|&q| f64::from(q)).sum::<f64>() / q.len() as f64);
+    let discount = values_at.unwrap_or(0.0);
     let (mut discounted, mut weight) = (vec![0.0f64; envs.len()], 1.0);
     let mut returns = vec![0.0f64; envs.len()];
     let mut steps = vec![0usize; envs.len()];

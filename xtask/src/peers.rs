@@ -202,36 +202,35 @@ fn rlsweep_rate(rlsweep: &Path, dir: &Path, algorithm: &str, batch: usize, o: &O
              hidden: [256, 256]\nn_updates_per_step: 1\ntest: {{every_n_episode: {episodes}, n_tests: 1}}\n"
         ),
     )?;
-    let out = dir.join("runs").join(&name);
-    // Only this measurement's run in the folder (an earlier --steps made another).
-    if out.exists() {
-        fs::remove_dir_all(&out).with_context(|| format!("cannot clear {}", out.display()))?;
-    }
-    let ran = pinned(o.core, rlsweep)
-        .arg("run")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out)
-        .arg("--force")
-        .output()
-        .context("cannot run rlsweep")?;
-    if !ran.status.success() {
-        bail!("`rlsweep run {}` failed ({}):\n{}", spec.display(), ran.status, String::from_utf8_lossy(&ran.stderr));
-    }
-    let run = fs::read_dir(out.join("runs"))?.next().context("rlsweep run wrote no run folder")??.path();
-    let times = fs::read_to_string(run.join("times.csv"))?;
+    let (times, path) = run_pinned(rlsweep, &spec, &dir.join("runs").join(&name), o.core)?;
     let elapsed: Vec<f64> = times
         .lines()
         .skip(1)
         .map(|l| l.split(',').nth(1).and_then(|t| t.parse().ok()).context("a times.csv row without elapsed_s"))
         .collect::<Result<_>>()?;
     if elapsed.len() != episodes {
-        bail!("{} has {} episodes, not {episodes}", run.join("times.csv").display(), elapsed.len());
+        bail!("{} has {} episodes, not {episodes}", path.display(), elapsed.len());
     }
     // The second half: the episodes after the first ⌊episodes / 2⌋.
     let (half, end) = (elapsed[episodes / 2 - 1], elapsed[episodes - 1]);
     let second_half_steps = (episodes - episodes / 2) * EPISODE;
     Ok(Rate { whole: o.steps as f64 / end, steady: second_half_steps as f64 / (end - half) })
+}
+
+/// `rlsweep run SPEC` into the folder `out` (emptied first, so it holds only
+/// this measurement's run) on `core`; returns the run's times.csv and its path.
+pub fn run_pinned(rlsweep: &Path, spec: &Path, out: &Path, core: usize) -> Result<(String, PathBuf)> {
+    if out.exists() {
+        fs::remove_dir_all(out).with_context(|| format!("cannot clear {}", out.display()))?;
+    }
+    let ran = pinned(core, rlsweep).arg("run").arg(spec).arg("--out").arg(out).arg("--force").output();
+    let ran = ran.context("cannot run rlsweep")?;
+    if !ran.status.success() {
+        bail!("`rlsweep run {}` failed ({}):\n{}", spec.display(), ran.status, String::from_utf8_lossy(&ran.stderr));
+    }
+    let run = fs::read_dir(out.join("runs"))?.next().context("rlsweep run wrote no run folder")??.path();
+    let path = run.join("times.csv");
+    Ok((fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?, path))
 }
 
 /// `program` to be run on `core` only (`taskset -c core program …`).

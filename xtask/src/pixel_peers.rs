@@ -47,23 +47,7 @@ pub fn rlsweep_rate(rlsweep: &Path, dir: &Path, core: usize, (size, batch): (usi
              test: {{every_n_episode: {EPISODES}, n_tests: 1}}\n"
         ),
     )?;
-    let out = dir.join("runs").join(&name);
-    if out.exists() {
-        fs::remove_dir_all(&out).with_context(|| format!("cannot clear {}", out.display()))?;
-    }
-    let ran = super::peers::pinned(core, rlsweep)
-        .arg("run")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out)
-        .arg("--force")
-        .output()
-        .context("cannot run rlsweep")?;
-    if !ran.status.success() {
-        bail!("`rlsweep run {}` failed ({}):\n{}", spec.display(), ran.status, String::from_utf8_lossy(&ran.stderr));
-    }
-    let run = fs::read_dir(out.join("runs"))?.next().context("rlsweep run wrote no run folder")??.path();
-    let times = fs::read_to_string(run.join("times.csv"))?;
+    let (times, _) = super::peers::run_pinned(rlsweep, &spec, &dir.join("runs").join(&name), core)?;
     let last = times.lines().last().context("an empty times.csv")?;
     let cells: Vec<f64> = last.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect();
     let [_, elapsed, updates, update_s] = cells[..] else { bail!("times.csv's row `{last}`") };

@@ -251,8 +251,9 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
 
 /// The expected work of a run, in thousands of multiply-accumulates per
 /// episode: each step's updates (the matrix products of
-/// [`crate::agents::flops::update_macs`] times the batch) plus a fixed cost per
-/// environment step; warm-up episodes do no updates. The progress bar counts
+/// [`crate::agents::flops::update_macs`] times the batch; a pixel run's once an
+/// agent step, its encoder's [`crate::agents::flops::encoder_macs`] added) plus
+/// a fixed cost per environment step; warm-up episodes do no updates. The progress bar counts
 /// this, not episodes or runs, so its ETA holds when a sweep moves from cheap
 /// runs (DDPG, small networks) to costly ones (SAC, big batches).
 #[derive(Debug, Clone, Copy, Default)]
@@ -273,15 +274,19 @@ impl RunWork {
             return RunWork { per_episode: 1000.0 / spec.episodes as f64, ..RunWork::default() };
         }
         let env = crate::envs::make(spec.env, spec.episode_max_len);
-        let (obs, act) = (env.observation_dim(), env.action_dim());
+        let act = env.action_dim();
+        // A pixel run's algorithm sees the encoder's features, and updates once an agent step.
+        let (obs, repeat) = match spec.pixel_settings() {
+            Some(p) => (spec.pixels.features, p.action_repeat.max(1)),
+            None => (env.observation_dim(), 1),
+        };
+        let macs = crate::agents::flops::update_macs(spec, obs, act) + crate::agents::flops::encoder_macs(spec);
         // With K actors, one set of updates per K environment steps.
-        let update =
-            crate::agents::flops::update_macs(spec, obs, act) * spec.batch_size as f64 * spec.n_updates_per_step as f64
-                / spec.actors().max(1) as f64;
+        let update = macs * spec.batch_size as f64 * spec.n_updates_per_step as f64 / spec.actors().max(1) as f64;
         let steps = spec.episode_max_len as f64;
         RunWork {
             per_episode: steps * STEP_MACS / 1000.0,
-            per_learning_episode: steps * update / 1000.0,
+            per_learning_episode: steps / repeat as f64 * update / 1000.0,
             random_episodes: spec.random_episodes,
         }
     }

@@ -94,9 +94,37 @@ pub fn update_macs(spec: &RunSpec, obs_dim: usize, act_dim: usize) -> f64 {
     }
 }
 
+/// Matrix-multiply MACs, per sample, of a pixel run's encoder in one update
+/// ([`super::PixelAgent`]): f_φ on s and on s′ and f_φ′ on s′ forward, then
+/// the backward pass on s to every weight and to the input of every layer but
+/// the first convolution (each convolution counted as the product over its
+/// patches it is). 0 for a state run.
+pub fn encoder_macs(spec: &RunSpec) -> f64 {
+    let Some(convs) = spec.pixel_settings().and_then(|_| spec.pixels.encoder().conv_shapes().ok()) else {
+        return 0.0;
+    };
+    let conv: Vec<u64> =
+        convs.iter().map(|c| (c.out_height() * c.out_width() * c.filters * c.patch_len()) as u64).collect();
+    let head = convs.last().map_or(0, |c| c.output_len() * spec.pixels.features) as u64;
+    let forward = conv.iter().sum::<u64>() + head;
+    let backward = 2 * forward - conv.first().copied().unwrap_or(0);
+    (3 * forward + backward) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_encoders_count_matches_a_hand_count() {
+        // 64 × 64 × 9 → 31² × 32 (patches of 81) → 15² × 32 (288) → 13² × 32 (288) → 50.
+        let conv = [31 * 31 * 32 * 81, 15 * 15 * 32 * 288, 13 * 13 * 32 * 288];
+        let head = 13 * 13 * 32 * 50;
+        let forward: u64 = conv.iter().sum::<u64>() + head;
+        let spec = RunSpec { observation: crate::spec::Observation::Pixels, ..RunSpec::default() };
+        assert_eq!(encoder_macs(&spec), (3 * forward + 2 * forward - conv[0]) as f64);
+        assert_eq!(encoder_macs(&RunSpec::default()), 0.0, "a state run has no encoder");
+    }
 
     #[test]
     fn sac_count_matches_a_hand_count() {

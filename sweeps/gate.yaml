@@ -11,7 +11,10 @@
 # the cost of the paper's 51 here) and 1-step returns: in 40 episodes, 2-, 3-
 # and 5-step returns leave a quarter to a half of the seeds still at ≈ −1200
 # (final returns' σ 270–470 over 8 seeds, against 15 for 1-step), which would
-# cost the check its power. The n-step path has its own tests.
+# cost the check its power: with 5-step returns, 20 seeds and actor lr 1e-3 or
+# 2e-3, σ 392–471 and minimum detectable drops of 463–556 against 15% of the
+# spans (121–154); at 60 and 80 episodes (12 seeds) σ 363–439, drops 567–686.
+# The n-step path has its own tests.
 # ≈ 4 minutes on 2 cores (3 min 42 s on an Ice Lake Xeon at 2.6 GHz).
 name: gate
 description: Regression gate — DDPG, TD3, SAC, SAC-autotune, D4PG × uniform, prioritized replay, 40 seeds of 40 Pendulum-v0 episodes

@@ -243,24 +243,25 @@ pub fn pinned(core: usize, program: &Path) -> Command {
 /// A Python side: `xtask/peers/peer.py` on the pinned core, its JSON line read back.
 fn python_rate(root: &Path, python: &Path, side: Side, algorithm: &str, batch: usize, o: &Options) -> Result<Rate> {
     let library = if side == Side::Sbx { "sbx" } else { "sb3" };
-    let output = pinned(o.core, python)
-        .arg(root.join("xtask/peers/peer.py"))
-        .args(["--library", library, "--algorithm", algorithm])
-        .args(["--batch", &batch.to_string(), "--steps", &o.steps.to_string()])
-        .output()
-        .context("cannot run the peers' python")?;
+    let mut command = pinned(o.core, python);
+    command.arg(root.join("xtask/peers/peer.py")).args(["--library", library, "--algorithm", algorithm]);
+    command.args(["--batch", &batch.to_string(), "--steps", &o.steps.to_string()]);
+    let field = python_json(command, "peer.py")?;
+    Ok(Rate { whole: field("steps_per_s")?, steady: field("steady_steps_per_s")? })
+}
+
+/// Runs a Python peer (`script` names it in messages) and reads back the
+/// JSON object of its last line: a lookup of its numbers by key.
+pub fn python_json(mut command: Command, script: &str) -> Result<impl Fn(&str) -> Result<f64>> {
+    let output = command.output().context("cannot run the peers' python")?;
     if !output.status.success() {
-        bail!(
-            "peer.py --library {library} --algorithm {algorithm} --batch {batch} failed ({}):\n{}",
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
+        bail!("{script} {:?} failed ({}):\n{}", command, output.status, String::from_utf8_lossy(&output.stderr));
     }
     let stdout = String::from_utf8_lossy(&output.stdout);
-    let line = stdout.lines().last().context("peer.py printed nothing")?;
-    let json: serde_json::Value = serde_json::from_str(line).with_context(|| format!("peer.py printed `{line}`"))?;
-    let field = |k: &str| json[k].as_f64().with_context(|| format!("peer.py's `{line}` has no number `{k}`"));
-    Ok(Rate { whole: field("steps_per_s")?, steady: field("steady_steps_per_s")? })
+    let line = stdout.lines().last().with_context(|| format!("{script} printed nothing"))?.to_owned();
+    let json: serde_json::Value = serde_json::from_str(&line).with_context(|| format!("{script} printed `{line}`"))?;
+    let script = script.to_owned();
+    Ok(move |k: &str| json[k].as_f64().with_context(|| format!("{script}'s `{line}` has no number `{k}`")))
 }
 
 /// This machine's CPU model, as /proc/cpuinfo names it.

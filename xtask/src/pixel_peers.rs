@@ -56,25 +56,12 @@ pub fn rlsweep_rate(rlsweep: &Path, dir: &Path, core: usize, (size, batch): (usi
 
 /// The PyTorch side of case (`size`, `batch`), pinned to `core`.
 pub fn python_rate(root: &Path, python: &Path, core: usize, (size, batch): (usize, usize)) -> Result<PixelRate> {
-    let output = super::peers::pinned(core, python)
-        .arg(root.join("xtask/peers/pixel_peer.py"))
-        .args(["--size", &size.to_string(), "--batch", &batch.to_string()])
-        .args(["--episodes", &EPISODES.to_string(), "--replay-min", &REPLAY_MIN.to_string()])
-        .args(["--test-every", &EPISODES.to_string(), "--tests", "1"])
-        .output()
-        .context("cannot run the peers' python")?;
-    if !output.status.success() {
-        bail!(
-            "pixel_peer.py --size {size} --batch {batch} failed ({}):\n{}",
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
-    }
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let line = stdout.lines().last().context("pixel_peer.py printed nothing")?;
-    let json: serde_json::Value =
-        serde_json::from_str(line).with_context(|| format!("pixel_peer.py printed `{line}`"))?;
-    let field = |k: &str| json[k].as_f64().with_context(|| format!("pixel_peer.py's `{line}` has no number `{k}`"));
+    let mut command = super::peers::pinned(core, python);
+    command.arg(root.join("xtask/peers/pixel_peer.py"));
+    command.args(["--size", &size.to_string(), "--batch", &batch.to_string()]);
+    command.args(["--episodes", &EPISODES.to_string(), "--replay-min", &REPLAY_MIN.to_string()]);
+    command.args(["--test-every", &EPISODES.to_string(), "--tests", "1"]);
+    let field = super::peers::python_json(command, "pixel_peer.py")?;
     Ok(PixelRate { env_steps_per_s: field("env_steps_per_s")?, update_s: field("update_s")? })
 }
 

@@ -65,6 +65,12 @@ pub fn cos(x: f64) -> f64 {
     libm::cos(x)
 }
 
+/// erfc x = 1 − erf x, accurate where erf x is near 1.
+#[inline]
+pub fn erfc(x: f64) -> f64 {
+    libm::erfc(x)
+}
+
 /// xʸ.
 #[inline]
 pub fn pow(x: f64, y: f64) -> f64 {

@@ -1,5 +1,5 @@
 //! Hyperparameter search: the space a search samples and its samplers
-//! (independent draws, scrambled Sobol), the objective, successive halving's
+//! (independent draws, scrambled Sobol, TPE), the objective, successive halving's
 //! rungs and decisions, and the exact continuation of a promoted run from its
 //! shorter self.
 
@@ -10,6 +10,7 @@ pub mod objective;
 pub mod plan;
 pub mod sobol;
 pub mod space;
+pub mod tpe;
 
 pub use continuation::continuation;
 pub use space::{Distribution, Sampler, Space};

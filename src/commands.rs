@@ -239,7 +239,7 @@ pub fn sweep(
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
     let options = exec::Options { jobs: jobs.unwrap_or_else(exec::default_jobs), force, rerun_stale };
     if sweep.search.is_some() {
-        return search(&sweep, &source, &out, &options);
+        return search(&sweep, &source, sweep_path, &out, &options);
     }
     eprintln!(
         "rlsweep: sweep {}: {} runs into {} ({} jobs)",
@@ -284,7 +284,7 @@ pub fn sweep(
 
 /// A sweep file with a `search:` section: the search, rung by rung, then the
 /// report; failed runs are the search's to judge (their configurations stop).
-fn search(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<(), Error> {
+fn search(sweep: &Sweep, source: &str, path: &Path, out: &Path, options: &exec::Options) -> Result<(), Error> {
     let plan = sweep.search.as_ref().expect("a search");
     eprintln!(
         "rlsweep: search {}: {} configurations × {} tuning seeds, rungs of {:?} {}, then the best {} on {} \
@@ -299,7 +299,7 @@ fn search(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> R
         out.display(),
         options.jobs
     );
-    let outcome = crate::search::driver::run(sweep, source, out, options)?;
+    let outcome = crate::search::driver::run(sweep, source, path, out, options)?;
     let s = &outcome.summary;
     eprintln!(
         "rlsweep: {} run(s) completed now, {} failed; {:.1} s wall, {:.1} s of training",
@@ -322,7 +322,8 @@ fn print_search(record: &crate::search::driver::Record, unit: &str) {
     for rung in &record.rungs {
         let noisy = rung.decisions.iter().filter(|d| d.decision.within_noise).count();
         println!(
-            "rung {} ({} {unit}): {} scored, {} unscored; keeps {}{}",
+            "{}rung {} ({} {unit}): {} scored, {} unscored; keeps {}{}",
+            if record.rungs.iter().any(|r| r.round > 0) { format!("round {}, ", rung.round) } else { String::new() },
             rung.rung,
             rung.episodes,
             rung.decisions.len(),
@@ -361,7 +362,7 @@ pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm
     let sweep = parse_sweep(&source, sweep_path)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_sweep_out(&sweep));
     if sweep.search.is_some() {
-        return search_slurm(&sweep, &source, &out, options);
+        return search_slurm(&sweep, &source, sweep_path, &out, options);
     }
     match crate::slurm::sweep(&sweep, &source, &out, options)? {
         crate::slurm::Submitted::DryRun(paths) => {
@@ -390,7 +391,13 @@ pub fn sweep_slurm(sweep_path: &Path, out: Option<&Path>, options: &crate::slurm
 /// A search through Slurm: each rung's missing runs as one job array, which
 /// this process follows before it decides the next rung (so it must wait:
 /// run it where it may live as long as the search, such as a job of its own).
-fn search_slurm(sweep: &Sweep, source: &str, out: &Path, options: &crate::slurm::Options) -> Result<(), Error> {
+fn search_slurm(
+    sweep: &Sweep,
+    source: &str,
+    path: &Path,
+    out: &Path,
+    options: &crate::slurm::Options,
+) -> Result<(), Error> {
     if options.no_wait {
         return Err(Error::Slurm {
             message: "a search decides each rung from the one before, so it follows its job arrays: drop --no-wait \
@@ -406,7 +413,8 @@ fn search_slurm(sweep: &Sweep, source: &str, out: &Path, options: &crate::slurm:
         };
     }
     let mut failed = Vec::new();
-    let record = crate::search::driver::run_with(sweep, out, &mut |now| {
+    let mut extend = |points: &[Vec<f64>]| crate::spec::sweep::parse_with_proposals(source, path, points);
+    let record = crate::search::driver::run_with(sweep, out, &mut extend, &mut |now| {
         crate::slurm::sweep(now, source, out, options)?;
         failed = crate::slurm::incomplete(now, out);
         Ok(())

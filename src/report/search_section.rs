@@ -76,27 +76,32 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
     let _ = writeln!(
         h,
-        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}) judged on tuning seeds {:?} by {}; successive halving over {:?} {} (η {}); the best {} re-run on the held-out seeds {:?}.</p>",
+        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}{}) judged on tuning seeds {:?} by {}; successive halving over {:?} {} (η {}){}; the best {} re-run on the held-out seeds {:?}.</p>",
         plan.configs.len(),
         plan.configs.iter().filter(|c| c.grid == plan.configs[0].grid).count(),
         if plan.configs[0].grid.is_empty() { String::new() } else { " × the grid".to_owned() },
+        plan.tpe.map_or(String::new(), |t| format!(
+            ": {} of the Sobol sequence, then rounds of {} proposed by TPE from every score before them",
+            t.settings.startup, t.settings.batch
+        )),
         plan.tuning_seeds,
         objective_text(plan),
         plan.rungs(),
         plan.unit(),
         plan.schedule.eta,
+        if plan.tpe.is_some() { " within each round" } else { "" },
         plan.top,
         plan.final_seeds
     );
-    let last = record.rungs.last().filter(|r| r.rung + 1 == plan.rungs().len());
+    let top = plan.rungs().len() - 1;
     if record.chosen.is_empty() {
         let _ =
             writeln!(h, "<p><b>In progress</b>: {} of {} rungs decided.</p>", record.rungs.len(), plan.rungs().len());
     } else {
         h.push_str("<table id=\"search-answer\"><tr><th class=\"l\">chosen configuration</th><th>tuning score [95% CI]</th><th>held-out score [95% CI]</th><th>held-out runs</th></tr>\n");
         for held in held_out(dir, plan, &record) {
-            let tuning = last
-                .and_then(|r| r.decisions.iter().find(|d| d.decision.config == held.config))
+            let tuning = (record.rungs.iter().filter(|r| r.rung == top))
+                .find_map(|r| r.decisions.iter().find(|d| d.decision.config == held.config))
                 .map_or("—".to_owned(), |d| estimate(&d.decision.estimate));
             let _ = writeln!(
                 h,
@@ -145,7 +150,8 @@ pub fn details(h: &mut String, dir: &Path, s: &Summary) {
     for rung in &record.rungs {
         let _ = writeln!(
             h,
-            "<h3>Rung {} — {} {}: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate [95% CI]</th><th class=\"l\">decision</th></tr>",
+            "<h3>{}Rung {} — {} {}: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate [95% CI]</th><th class=\"l\">decision</th></tr>",
+            if plan.tpe.is_some() { format!("Round {}, ", rung.round) } else { String::new() },
             rung.rung,
             rung.episodes,
             plan.unit(),

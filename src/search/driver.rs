@@ -9,6 +9,7 @@
 use super::continuation;
 use super::halving::{self, Decision};
 use super::plan::{Role, SearchPlan};
+use super::{tpe, Space};
 use crate::exec::{self, Summary};
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store::{self, RunState};
@@ -21,6 +22,13 @@ pub const SEARCH_JSON: &str = "search.json";
 
 /// Bootstrap resamples behind each promotion's interval.
 const REPS: usize = 2000;
+
+/// The generator stream of TPE's proposals (one per round), apart from the Sobol scramble's.
+const TPE_STREAM: u64 = 1 << 32;
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
 
 /// What `search.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +46,9 @@ pub struct Record {
 /// One rung's decisions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Rung {
+    /// A TPE search's round (0, the Sobol points, is the whole of any other search).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub round: usize,
     /// 0 for the smallest budget.
     pub rung: usize,
     /// Its budget, in episodes (or the program's budget unit).
@@ -96,10 +107,16 @@ pub struct Outcome {
     pub summary: Summary,
 }
 
-/// Runs (or continues) the search of `sweep` in `out` on this machine.
-pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> Result<Outcome, Error> {
+/// Plans a TPE search's later rounds: the sweep with its proposed points (of
+/// the unit cube, in the order proposed) after its Sobol points.
+pub type Extend<'a> = dyn FnMut(&[Vec<f64>]) -> Result<Sweep, Error> + 'a;
+
+/// Runs (or continues) the search of `sweep` (read from `path`, whose text
+/// is `source`) in `out` on this machine.
+pub fn run(sweep: &Sweep, source: &str, path: &Path, out: &Path, options: &exec::Options) -> Result<Outcome, Error> {
     let mut total = Summary::default();
-    let record = run_with(sweep, out, &mut |now| step(now, source, out, options, &mut total))?;
+    let mut extend = |points: &[Vec<f64>]| crate::spec::sweep::parse_with_proposals(source, path, points);
+    let record = run_with(sweep, out, &mut extend, &mut |now| step(now, source, out, options, &mut total))?;
     Ok(Outcome { record, summary: total })
 }
 
@@ -107,22 +124,65 @@ pub fn run(sweep: &Sweep, source: &str, out: &Path, options: &exec::Options) -> 
 /// trained by `train` — given the plan so far (the sweep with every run
 /// planned until now), it trains what of it is missing and returns once the
 /// rung is over (this machine's workers, or a Slurm job array it follows).
+/// A TPE search's later rounds are planned by `extend`.
 pub fn run_with(
     sweep: &Sweep,
     out: &Path,
+    extend: &mut Extend<'_>,
     train: &mut dyn FnMut(&Sweep) -> Result<(), Error>,
 ) -> Result<Record, Error> {
-    let plan = sweep.search.as_ref().expect("a search sweep");
-    let rungs = plan.rungs();
-    let survivors = plan.schedule.survivors(plan.configs.len());
+    let mut sweep = sweep.clone();
     let mut planned: Vec<PlannedRun> = Vec::new();
     let mut record = Record {
         rungs: Vec::new(),
         chosen: Vec::new(),
-        final_seeds: plan.final_seeds.clone(),
+        final_seeds: sweep.search.as_ref().expect("a search sweep").final_seeds.clone(),
         budget: Budget::default(),
     };
-    let mut alive: Vec<usize> = (0..plan.configs.len()).collect();
+    // Each round is one ladder over the configurations it adds: the whole search, or a TPE round.
+    let (mut first, mut proposals) = (0, Vec::new());
+    for round in 0.. {
+        let plan = sweep.search.as_ref().expect("a search sweep");
+        let bracket: Vec<usize> = (first..plan.configs.len()).collect();
+        let chosen = ladder(&sweep, out, round, bracket, &mut planned, &mut record, train)?;
+        first = plan.configs.len();
+        let points = plan.configs.iter().filter(|c| c.grid == plan.configs[0].grid).count();
+        let Some(tpe) = plan.tpe.filter(|t| points < t.points) else {
+            record.chosen = if round == 0 { chosen } else { best_at_the_top(plan, &record) };
+            break;
+        };
+        let batch = tpe.settings.batch.min(tpe.points - points);
+        let fresh = proposals_for(plan, &record, round + 1, batch);
+        if fresh.is_empty() {
+            eprintln!("rlsweep: TPE proposes only points the search has tried; it ends at {points} points");
+            record.chosen = best_at_the_top(plan, &record);
+            break;
+        }
+        proposals.extend(fresh);
+        sweep = extend(&proposals)?;
+    }
+    let plan = sweep.search.as_ref().expect("a search sweep");
+    planned.extend(plan.final_runs(&record.chosen));
+    train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
+    record.budget = budget(plan, out, &planned);
+    write(out, &record)?;
+    Ok(record)
+}
+
+/// Successive halving of the configurations `alive` of round `round`: each
+/// rung's runs trained, decided and recorded; returns those the last rung chooses.
+fn ladder(
+    sweep: &Sweep,
+    out: &Path,
+    round: usize,
+    mut alive: Vec<usize>,
+    planned: &mut Vec<PlannedRun>,
+    record: &mut Record,
+    train: &mut dyn FnMut(&Sweep) -> Result<(), Error>,
+) -> Result<Vec<usize>, Error> {
+    let plan = sweep.search.as_ref().expect("a search sweep");
+    let rungs = plan.rungs();
+    let survivors = plan.schedule.survivors(alive.len());
     for (r, &episodes) in rungs.iter().enumerate() {
         let runs = plan.rung_runs(r, &alive);
         if r > 0 {
@@ -131,19 +191,67 @@ pub fn run_with(
         planned.extend(runs.iter().cloned());
         train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
         let keep = if r + 1 == rungs.len() { plan.top } else { survivors[r + 1] };
-        let rung = decide(plan, out, r, episodes, &alive, keep)?;
+        let rung = decide(plan, out, round, r, episodes, &alive, keep)?;
         alive = rung.decisions.iter().filter(|d| d.decision.promoted).map(|d| d.decision.config).collect();
-        prune(plan, out, r, &alive, &planned);
+        prune(plan, out, r, &alive, planned);
         record.rungs.push(rung);
-        record.budget = budget(plan, out, &planned);
-        write(out, &record)?;
+        record.budget = budget(plan, out, planned);
+        write(out, record)?;
     }
-    record.chosen = alive.clone();
-    planned.extend(plan.final_runs(&alive));
-    train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
-    record.budget = budget(plan, out, &planned);
-    write(out, &record)?;
-    Ok(record)
+    Ok(alive)
+}
+
+/// The configurations of every round scored at the last rung, best first
+/// (the aggregate, then its interval's lower end, then the number), the first `plan.top`.
+fn best_at_the_top(plan: &SearchPlan, record: &Record) -> Vec<usize> {
+    let mut top: Vec<&Decision> = record
+        .rungs
+        .iter()
+        .filter(|r| r.rung + 1 == plan.rungs().len())
+        .flat_map(|r| r.decisions.iter().map(|d| &d.decision))
+        .collect();
+    top.sort_by(|a, b| {
+        (b.estimate.value.total_cmp(&a.estimate.value))
+            .then(b.estimate.low.total_cmp(&a.estimate.low))
+            .then(a.config.cmp(&b.config))
+    });
+    top.iter().take(plan.top).map(|d| d.config).collect()
+}
+
+/// Round `round`'s `n` TPE proposals (points of the unit cube), from every
+/// configuration scored so far — ranked by the highest rung it reached, then
+/// its aggregate there (as Optuna ranks pruned trials below complete ones) —
+/// and the search's seed; points already planned are left out.
+fn proposals_for(plan: &SearchPlan, record: &Record, round: usize, n: usize) -> Vec<Vec<f64>> {
+    let space = Space { params: plan.params.iter().map(|p| (p.name.clone(), p.distribution.clone())).collect() };
+    let point = |c: usize| -> Vec<f64> {
+        let values = &plan.configs[c].values;
+        space.params.iter().zip(values).map(|((_, d), (_, v))| tpe::quantile(d, v).unwrap_or(0.5)).collect()
+    };
+    let mut reached: std::collections::BTreeMap<usize, (usize, f64, f64)> = Default::default();
+    for r in &record.rungs {
+        for d in &r.decisions {
+            let e = &d.decision.estimate;
+            reached.insert(d.decision.config, (r.rung, e.value, e.low));
+        }
+    }
+    let mut ranked: Vec<(usize, (usize, f64, f64))> = reached.into_iter().collect();
+    ranked.sort_by(|(a, x), (b, y)| y.0.cmp(&x.0).then(y.1.total_cmp(&x.1)).then(y.2.total_cmp(&x.2)).then(a.cmp(b)));
+    let ranked: Vec<(usize, Vec<f64>)> = ranked.into_iter().map(|(c, _)| (c, point(c))).collect();
+    let settings = plan.tpe.expect("a TPE search").settings;
+    let mut rng = rng::seeded(plan.seed);
+    rng.set_stream(TPE_STREAM | round as u64);
+    let tried: Vec<Vec<serde_json::Value>> =
+        plan.configs.iter().map(|c| c.values.iter().map(|(_, v)| v.clone()).collect()).collect();
+    let mut fresh: Vec<Vec<f64>> = Vec::new();
+    for u in tpe::propose(&space, &ranked, n, &settings, &mut rng) {
+        let values: Vec<serde_json::Value> = space.params.iter().zip(&u).map(|((_, d), &u)| d.at(u)).collect();
+        let seen = |p: &Vec<f64>| space.params.iter().zip(p).map(|((_, d), &u)| d.at(u)).collect::<Vec<_>>() == values;
+        if !tried.contains(&values) && !fresh.iter().any(seen) {
+            fresh.push(u);
+        }
+    }
+    fresh
 }
 
 /// Trains what is missing of `now` (the plan so far, written as the folder's plan.json) here.
@@ -206,6 +314,7 @@ fn prune(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize], planned: &[Pl
 fn decide(
     plan: &SearchPlan,
     out: &Path,
+    round: usize,
     r: usize,
     episodes: usize,
     alive: &[usize],
@@ -238,6 +347,7 @@ fn decide(
         });
     }
     let mut rng = rng::seeded(plan.seed.wrapping_add(1 + r as u64));
+    rng.set_stream(round as u64);
     let decisions = halving::decide(&scores, keep, plan.aggregate, REPS, &mut rng);
     let first = decisions[0].estimate.value;
     if decisions.len() > keep.min(decisions.len()) && decisions.iter().all(|d| d.estimate.value == first) {
@@ -252,7 +362,7 @@ fn decide(
     }
     let decisions =
         decisions.into_iter().map(|d| Scored { label: plan.configs[d.config].label.clone(), decision: d }).collect();
-    Ok(Rung { rung: r, episodes, keep, decisions, unscored })
+    Ok(Rung { round, rung: r, episodes, keep, decisions, unscored })
 }
 
 /// A run's objective at its budget: on its test phases, or — for a program

@@ -6,6 +6,7 @@
 use super::halving::{Aggregate, Schedule};
 use super::objective::Objective;
 use super::space::{Distribution, Sampler};
+use super::tpe::TpeSettings;
 use crate::spec::sweep::{config_key, PlannedRun};
 use crate::spec::{run_id, RunSpec};
 use serde::{Deserialize, Serialize};
@@ -44,6 +45,9 @@ pub struct SearchPlan {
     pub params: Vec<Param>,
     /// Where the configurations lie.
     pub sampler: Sampler,
+    /// With TPE: how it proposes, and where it ends.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tpe: Option<TpePlan>,
     /// Seed of the sampler and of the promotions' bootstrap.
     pub seed: u64,
     /// Seeds every configuration is judged on.
@@ -64,6 +68,15 @@ pub struct SearchPlan {
     pub budget_param: Option<String>,
     /// Every configuration.
     pub configs: Vec<Config>,
+}
+
+/// How a TPE search proposes, and the sampled points it ends at (its Sobol
+/// points and proposals together; the plan's `configs` are those planned so far).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TpePlan {
+    #[serde(flatten)]
+    pub settings: TpeSettings,
+    pub points: usize,
 }
 
 /// Which part of a search a run belongs to.

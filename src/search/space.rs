@@ -75,11 +75,13 @@ pub enum Sampler {
     Random,
     /// A scrambled Sobol sequence.
     Sobol,
+    /// Sobol points, then rounds proposed by the Tree-structured Parzen Estimator ([`super::tpe`]).
+    Tpe,
 }
 
 impl Sampler {
     /// The names a sweep file uses.
-    pub const NAMES: [&'static str; 2] = ["random", "sobol"];
+    pub const NAMES: [&'static str; 3] = ["random", "sobol", "tpe"];
 }
 
 /// Parameters (dotted RunSpec paths) and their distributions, in file order.
@@ -94,7 +96,8 @@ impl Space {
     /// same configurations, and the first k of n are the k a shorter search draws.
     pub fn sample(&self, sampler: Sampler, n: usize, rng: &mut Rng) -> Vec<Vec<(String, Value)>> {
         let dims = self.params.len();
-        let mut sobol = (sampler == Sampler::Sobol && dims > 0).then(|| Sobol::scrambled(dims, rng));
+        let mut sobol =
+            (matches!(sampler, Sampler::Sobol | Sampler::Tpe) && dims > 0).then(|| Sobol::scrambled(dims, rng));
         (0..n)
             .map(|_| {
                 let u: Vec<f64> = match &mut sobol {

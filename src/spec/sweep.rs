@@ -20,6 +20,7 @@ mod overrides;
 mod program;
 mod report;
 mod search;
+pub use search::parse_with_proposals;
 
 use crate::search::plan::{Role, SearchPlan};
 use overrides::{Changes, Override};
@@ -92,12 +93,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, Error> {
 
 /// [`load_sweep`] on text already read; `path` is only used in messages.
 pub fn parse_sweep(text: &str, path: &Path) -> Result<Sweep, Error> {
-    let mut v = Validator { base: path.parent().map(Path::to_path_buf).unwrap_or_default(), ..Validator::default() };
-    let sweep = v.sweep(text);
-    match sweep {
-        Some(sweep) if v.problems.is_empty() => Ok(sweep),
-        _ => Err(Error::BadSweep { path: path.to_owned(), problems: v.problems.into_iter().collect() }),
-    }
+    search::parse_with_proposals(text, path, &[])
 }
 
 /// The configuration key of a spec: 16 hex digits of the SHA-256 of its
@@ -127,6 +123,8 @@ struct Validator {
     /// Whether the sweep has a `program:` section: its parameters are the
     /// program's own, not RunSpec fields.
     program_mode: bool,
+    /// A TPE search's proposed points (of the unit cube), after its Sobol ones.
+    proposals: Vec<Vec<f64>>,
 }
 
 impl Validator {

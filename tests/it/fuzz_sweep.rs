@@ -251,7 +251,17 @@ fn runs_said(tree: &serde_json::Value, text: &str) -> Option<usize> {
     let seeds = match (search, doc.get("seeds")) {
         (Some(s), _) => {
             let tuning = s.get("tuning_seeds").map_or(Some(3), Y::as_u64)? as usize;
-            s.get("configurations")?.as_u64()? as usize * tuning
+            let points = s.get("configurations")?.as_u64()? as usize;
+            // TPE's first round: its `startup` Sobol points (10 by default).
+            let first = match s.get("sampler") {
+                Some(Y::String(t)) if t == "tpe" => points.min(10),
+                Some(Y::Mapping(m)) => match m.get("tpe") {
+                    Some(t) => points.min(t.get("startup").map_or(Some(10), Y::as_u64)? as usize),
+                    None => points,
+                },
+                _ => points,
+            };
+            first * tuning
         }
         (None, None) => 1,
         (None, Some(Y::Number(n))) => n.as_u64()? as usize,

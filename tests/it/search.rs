@@ -300,3 +300,86 @@ search:
     let nearest = (0..8).min_by(|&a, &b| (x(a) - 0.3).abs().total_cmp(&(x(b) - 0.3).abs())).unwrap();
     assert_eq!(record.chosen, [nearest]);
 }
+
+/// `program_search`'s objective −100·(x − 0.3)² searched by TPE: 4 Sobol
+/// points, then rounds of 2 proposals, 10 points in all.
+fn tpe_search() -> String {
+    program_search(false)
+        .replace("seeds: [0]\n", "")
+        .replace("  configurations: 8\n", "  sampler: {tpe: {startup: 4, batch: 2}}\n  configurations: 10\n")
+}
+
+#[test]
+fn a_tpe_search_proposes_each_round_from_the_scores_before_it_and_restarts_to_the_same_bytes() {
+    use rlsweep::search::{tpe, Space};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("t.yaml"), tpe_search()).unwrap();
+    let o = rlsweep(&["sweep", "t.yaml", "--jobs", "2", "--out", "out"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("out");
+    let (sweep, record) = (plan(&out), record(&out));
+    let search = sweep.search.as_ref().unwrap();
+    assert_eq!(search.configs.len(), 10);
+    // Round 0 is the Sobol search of its 4 points; rounds 1–3 halve their 2 each (2 → 1 → 1).
+    let sobol = rlsweep::spec::sweep::parse_sweep(
+        &tpe_search()
+            .replace("  sampler: {tpe: {startup: 4, batch: 2}}\n  configurations: 10\n", "  configurations: 4\n"),
+        Path::new("s.yaml"),
+    )
+    .unwrap();
+    let values = |c: &rlsweep::search::plan::Config| c.values.clone();
+    assert_eq!(
+        sobol.search.unwrap().configs.iter().map(values).collect::<Vec<_>>(),
+        search.configs[..4].iter().map(values).collect::<Vec<_>>()
+    );
+    let shape: Vec<(usize, usize, usize)> =
+        record.rungs.iter().map(|r| (r.round, r.episodes, r.decisions.len())).collect();
+    assert_eq!(shape[..3], [(0, 2, 4), (0, 4, 2), (0, 8, 1)]);
+    assert_eq!(
+        shape[3..],
+        [(1, 2, 2), (1, 4, 1), (1, 8, 1), (2, 2, 2), (2, 4, 1), (2, 8, 1), (3, 2, 2), (3, 4, 1), (3, 8, 1)]
+    );
+    // Each round's points are TPE's proposals from the scores of the rounds before it: ranked by
+    // the highest rung reached, then the score there; the generator is the seed's round stream.
+    let space = Space { params: search.params.iter().map(|p| (p.name.clone(), p.distribution.clone())).collect() };
+    let x = |c: usize| search.configs[c].values[0].1.as_f64().unwrap();
+    for round in 1..=3 {
+        let mut reached: BTreeMap<usize, (usize, f64)> = BTreeMap::new();
+        for r in record.rungs.iter().filter(|r| r.round < round) {
+            for d in &r.decisions {
+                reached.insert(d.decision.config, (r.rung, d.decision.estimate.value));
+            }
+        }
+        let mut ranked: Vec<(usize, (usize, f64))> = reached.into_iter().collect();
+        ranked.sort_by(|(a, p), (b, q)| q.0.cmp(&p.0).then(q.1.total_cmp(&p.1)).then(a.cmp(b)));
+        let ranked: Vec<(usize, Vec<f64>)> = ranked.iter().map(|&(c, _)| (c, vec![x(c)])).collect();
+        let mut rng = rlsweep::rng::seeded(search.seed);
+        rng.set_stream((1 << 32) | round as u64);
+        let settings = search.tpe.unwrap().settings;
+        let proposed = tpe::propose(&space, &ranked, 2, &settings, &mut rng);
+        let first = 4 + 2 * (round - 1);
+        assert_eq!([x(first), x(first + 1)], [proposed[0][0], proposed[1][0]], "round {round}");
+    }
+    // The chosen configuration is the best at the last rung over every round: the x nearest 0.3.
+    let nearest = (0..10).min_by(|&a, &b| (x(a) - 0.3).abs().total_cmp(&(x(b) - 0.3).abs())).unwrap();
+    assert_eq!(record.chosen, [nearest]);
+    let finals = sweep.runs.iter().filter(|r| r.role == Some(Role::Final)).count();
+    assert_eq!(finals, 1);
+
+    // Killed once round 1 has begun, and started again: the same plan and decisions, byte for byte.
+    let copy = dir.path().join("again");
+    std::fs::create_dir_all(copy.join("runs")).unwrap();
+    for run in sweep.runs.iter().filter(|r| search.configs.iter().position(|c| c.label == r.config) < Some(5)) {
+        let from = out.join("runs").join(&run.id);
+        if from.exists() && run.role != Some(Role::Final) {
+            assert!(Command::new("cp").arg("-r").arg(&from).arg(copy.join("runs")).status().unwrap().success());
+        }
+    }
+    let o = rlsweep(&["sweep", "t.yaml", "--jobs", "2", "--out", "again"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(std::fs::read(out.join("plan.json")).unwrap() == std::fs::read(copy.join("plan.json")).unwrap());
+    let (a, b) = (record, self::record(&copy));
+    assert_eq!((a.rungs, a.chosen, a.final_seeds), (b.rungs, b.chosen, b.final_seeds), "the same decisions");
+    assert_eq!(a.budget.tuning_episodes, b.budget.tuning_episodes);
+    assert_eq!(csvs(&out), csvs(&copy));
+}

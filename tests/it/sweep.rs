@@ -191,6 +191,12 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     assert_eq!((seen(Observation::State), seen(Observation::Pixels)), (10, 20));
     assert!(pixels.runs.iter().all(|r| r.spec.observation == Observation::State || r.spec.pixels.size == 64));
     assert_eq!(count("pixels-mountaincar.yaml"), 10);
+    // The TPE search's first round is the Sobol search's first 4 points: the same runs.
+    let (tpe, sobol) =
+        (load_sweep(&sweeps.join("sac-tune-tpe.yaml")).unwrap(), load_sweep(&sweeps.join("sac-tune.yaml")).unwrap());
+    let sobol_ids: std::collections::BTreeSet<&str> = sobol.runs.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(tpe.runs.len(), 4 * 2 * 3);
+    assert!(tpe.runs.iter().all(|r| sobol_ids.contains(r.id.as_str())));
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.

@@ -9,7 +9,7 @@
 //!     soft_target_tau: {log_uniform: [0.001, 0.02]}
 //!     batch_size: {int: [32, 256]}
 //!     hidden: {choice: [[64, 64], [256, 256]]}
-//!   sampler: sobol            # or random
+//!   sampler: sobol            # or random, or tpe ({tpe: {startup: 10, batch: 4, candidates: 24}})
 //!   seed: 0                   # the sampler's and the promotions' bootstrap
 //!   configurations: 8         # sampled points, each crossed with the grid
 //!   tuning_seeds: 3           # seeds 0, 1, 2
@@ -22,14 +22,18 @@
 use super::{display, normalised, Setting, Validator};
 use crate::search::halving::{Aggregate, Schedule};
 use crate::search::objective::{rung_problems, Objective};
-use crate::search::plan::{Config, Param, SearchPlan};
+use crate::search::plan::{Config, Param, SearchPlan, TpePlan};
+use crate::search::tpe::TpeSettings;
 use crate::search::{Distribution, Sampler, Space};
 use crate::spec::yaml::{Kind, Mark, Node};
+use crate::Error;
 use serde_json::Value;
+use std::path::Path;
 
 const KEYS: [&str; 9] =
     ["space", "sampler", "seed", "configurations", "tuning_seeds", "objective", "aggregate", "scheduler", "final"];
 const DISTRIBUTIONS: [&str; 4] = ["uniform", "log_uniform", "int", "choice"];
+const TPE_KEYS: [&str; 3] = ["startup", "batch", "candidates"];
 const SCHEDULER_KEYS: [&str; 5] = ["min_episodes", "max_episodes", "min_timesteps", "max_timesteps", "eta"];
 /// Most configurations (sampled points × grid points) a search may have.
 const MAX_CONFIGS: usize = 10_000;
@@ -39,6 +43,8 @@ const MAX_CONFIGS: usize = 10_000;
 pub(super) struct Section {
     pub params: Vec<(Param, Mark)>,
     pub sampler: Sampler,
+    /// With `sampler: tpe`, how it proposes.
+    pub tpe: Option<TpeSettings>,
     pub seed: u64,
     pub configurations: usize,
     pub tuning_seeds: usize,
@@ -64,6 +70,7 @@ impl Validator {
         let mut s = Section {
             params: Vec::new(),
             sampler: Sampler::Sobol,
+            tpe: None,
             seed: 0,
             configurations: 0,
             tuning_seeds: 3,
@@ -83,10 +90,16 @@ impl Validator {
                     has_space = true;
                     s.params = self.space(value);
                 }
-                "sampler" => match value.to_json() {
-                    Value::String(n) if n == "sobol" => s.sampler = Sampler::Sobol,
-                    Value::String(n) if n == "random" => s.sampler = Sampler::Random,
-                    other => self.unknown(value.mark, &display(&other), "sampler", &Sampler::NAMES),
+                "sampler" => match (value.to_json(), &value.kind) {
+                    (Value::String(n), _) if n == "sobol" => s.sampler = Sampler::Sobol,
+                    (Value::String(n), _) if n == "random" => s.sampler = Sampler::Random,
+                    (Value::String(n), _) if n == "tpe" => {
+                        (s.sampler, s.tpe) = (Sampler::Tpe, Some(TpeSettings::default()))
+                    }
+                    (_, Kind::Map(entries)) if entries.len() == 1 && entries[0].0 == "tpe" => {
+                        (s.sampler, s.tpe) = (Sampler::Tpe, Some(self.tpe(&entries[0].2)));
+                    }
+                    (other, _) => self.unknown(value.mark, &display(&other), "sampler", &Sampler::NAMES),
                 },
                 "seed" => s.seed = self.count(value, "search.seed", 0, u64::MAX).unwrap_or_default(),
                 "configurations" => {
@@ -121,7 +134,29 @@ impl Validator {
                 self.err(node.mark, format!("the search has no {what}"));
             }
         }
+        if let Some(tpe) = &mut s.tpe {
+            tpe.startup = tpe.startup.min(s.configurations);
+        }
         (self.problems.len() == before).then_some(s)
+    }
+
+    /// `{startup: 10, batch: 4, candidates: 24}`, each optional.
+    fn tpe(&mut self, node: &Node) -> TpeSettings {
+        let mut t = TpeSettings::default();
+        let Kind::Map(entries) = &node.kind else {
+            self.err(node.mark, "`tpe` is a mapping {startup: 10, batch: 4, candidates: 24}");
+            return t;
+        };
+        for (key, mark, value) in entries {
+            let what = format!("search.sampler.tpe.{key}");
+            match key.as_str() {
+                "startup" => t.startup = self.count(value, &what, 1, MAX_CONFIGS as u64).unwrap_or(1) as usize,
+                "batch" => t.batch = self.count(value, &what, 1, MAX_CONFIGS as u64).unwrap_or(1) as usize,
+                "candidates" => t.candidates = self.count(value, &what, 1, 10_000).unwrap_or(1) as usize,
+                other => self.unknown(*mark, other, "key of `tpe`", &TPE_KEYS),
+            }
+        }
+        t
     }
 
     /// A whole number in `lo ..= hi`.
@@ -365,7 +400,13 @@ impl Validator {
         default_objective: Objective,
     ) -> Option<(SearchPlan, Vec<String>)> {
         let space = Space { params: s.params.iter().map(|(p, _)| (p.name.clone(), p.distribution.clone())).collect() };
-        let points = space.sample(s.sampler, s.configurations, &mut crate::rng::seeded(s.seed));
+        // TPE's first points are Sobol's, the rest proposed from the scores (given by the search).
+        let mut points = match s.tpe {
+            Some(t) => space.sample(Sampler::Sobol, t.startup, &mut crate::rng::seeded(s.seed)),
+            None => space.sample(s.sampler, s.configurations, &mut crate::rng::seeded(s.seed)),
+        };
+        let at = |u: &Vec<f64>| space.params.iter().zip(u).map(|((n, d), &u)| (n.clone(), d.at(u))).collect();
+        points.extend(self.proposals.iter().map(at));
         let mut configs: Vec<Config> = Vec::new();
         let mut axes = Vec::new();
         for values in points {
@@ -438,6 +479,7 @@ impl Validator {
         let plan = SearchPlan {
             params: s.params.iter().map(|(p, _)| p.clone()).collect(),
             sampler: s.sampler,
+            tpe: s.tpe.map(|settings| TpePlan { settings, points: s.configurations }),
             seed: s.seed,
             tuning_seeds,
             final_seeds,
@@ -449,5 +491,18 @@ impl Validator {
             configs,
         };
         Some((plan, axes))
+    }
+}
+
+/// [`super::parse_sweep`] of a TPE search with its proposed points (of the
+/// unit cube, in the order proposed) after its Sobol points: the plan of the
+/// search so far. Without proposals, the sweep file as written.
+pub fn parse_with_proposals(text: &str, path: &Path, proposals: &[Vec<f64>]) -> Result<super::Sweep, Error> {
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut v = Validator { base, proposals: proposals.to_vec(), ..Validator::default() };
+    let sweep = v.sweep(text);
+    match sweep {
+        Some(sweep) if v.problems.is_empty() => Ok(sweep),
+        _ => Err(Error::BadSweep { path: path.to_owned(), problems: v.problems.into_iter().collect() }),
     }
 }

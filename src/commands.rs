@@ -334,7 +334,9 @@ fn print_search(record: &crate::search::driver::Record, unit: &str) {
         for d in rung.decisions.iter().take(rung.keep.max(3)) {
             let e = &d.decision.estimate;
             let mark = if d.decision.promoted { "+" } else { " " };
-            println!("  {mark} {:>3}. {:>9.1} [{:.1}, {:.1}]  {}", d.decision.rank, e.value, e.low, e.high, d.label);
+            let (lo, hi, range) = crate::search::halving::shown_bounds(e, &d.decision.scores);
+            let what = if range { "range " } else { "" };
+            println!("  {mark} {:>3}. {:>9.1} {what}[{lo:.1}, {hi:.1}]  {}", d.decision.rank, e.value, d.label);
         }
     }
     let b = &record.budget;

@@ -5,7 +5,7 @@
 
 use super::html::{esc, n1};
 use crate::search::driver::{self, Record};
-use crate::search::halving::Aggregate;
+use crate::search::halving::{self, Aggregate};
 use crate::search::plan::{short, SearchPlan};
 use crate::stats::robust::{self, Estimate};
 use crate::stats::Summary;
@@ -71,6 +71,22 @@ fn estimate(e: &Estimate) -> String {
     format!("{} [{}, {}]", n1(e.value), n1(e.low), n1(e.high))
 }
 
+/// A score pooled over `scores`: with its 95% interval, or with few seeds their range.
+fn pooled(e: &Estimate, scores: &[f64]) -> String {
+    match halving::shown_bounds(e, scores) {
+        (lo, hi, true) => format!("{} (range {} … {})", n1(e.value), n1(lo), n1(hi)),
+        _ => estimate(e),
+    }
+}
+
+/// What a pooled score's bracket is, for a column's heading.
+fn pooled_heading(seeds: usize) -> String {
+    match seeds <= halving::RANGE_SEEDS {
+        true => format!("(range over the {seeds} seeds)"),
+        false => "[95% CI]".to_owned(),
+    }
+}
+
 /// The answer: written first on the page.
 pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
@@ -98,16 +114,21 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
         let _ =
             writeln!(h, "<p><b>In progress</b>: {} of {} rungs decided.</p>", record.rungs.len(), plan.rungs().len());
     } else {
-        h.push_str("<table id=\"search-answer\"><tr><th class=\"l\">chosen configuration</th><th>tuning score [95% CI]</th><th>held-out score [95% CI]</th><th>held-out runs</th></tr>\n");
+        let _ = writeln!(
+            h,
+            "<table id=\"search-answer\"><tr><th class=\"l\">chosen configuration</th><th>tuning score {}</th><th>held-out score {}</th><th>held-out runs</th></tr>",
+            pooled_heading(plan.tuning_seeds.len()),
+            pooled_heading(plan.final_seeds.len())
+        );
         for held in held_out(dir, plan, &record) {
             let tuning = (record.rungs.iter().filter(|r| r.rung == top))
                 .find_map(|r| r.decisions.iter().find(|d| d.decision.config == held.config))
-                .map_or("—".to_owned(), |d| estimate(&d.decision.estimate));
+                .map_or("—".to_owned(), |d| pooled(&d.decision.estimate, &d.decision.scores));
             let _ = writeln!(
                 h,
                 "<tr><td class=\"l\">{}</td><td>{tuning}</td><td>{}</td><td>{}</td></tr>",
                 esc(&plan.configs[held.config].label),
-                estimate(&held.estimate),
+                pooled(&held.estimate, &held.scores),
                 held.scores.len()
             );
         }
@@ -146,17 +167,18 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
 /// Every rung's decisions and the per-parameter scatter plots.
 pub fn details(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
-    h.push_str("<h2 id=\"search-rungs\">Search: every rung's decisions</h2>\n<p>Best first. A configuration goes on when its aggregate is among the best; <i>within noise</i> marks a decision whose 95% bootstrap interval reaches across the cut (the tuning seeds do not settle it).</p>\n");
+    h.push_str("<h2 id=\"search-rungs\">Search: every rung's decisions</h2>\n<p>Best first. A configuration goes on when its aggregate is among the best; <i>within noise</i> marks a decision whose 95% bootstrap interval over the tuning seeds reaches across the cut (the seeds do not settle it). With 5 seeds or fewer a score shows the seeds' range: a bootstrap of so few only reshuffles them (with 3, its interval is their range).</p>\n");
     for rung in &record.rungs {
         let _ = writeln!(
             h,
-            "<h3>{}Rung {} — {} {}: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate [95% CI]</th><th class=\"l\">decision</th></tr>",
+            "<h3>{}Rung {} — {} {}: {} configurations, {} go on</h3>\n<table class=\"search-rung\"><tr><th>rank</th><th class=\"l\">configuration</th><th>score per tuning seed</th><th>aggregate {}</th><th class=\"l\">decision</th></tr>",
             if plan.tpe.is_some() { format!("Round {}, ", rung.round) } else { String::new() },
             rung.rung,
             rung.episodes,
             plan.unit(),
             rung.decisions.len() + rung.unscored.len(),
-            rung.keep
+            rung.keep,
+            pooled_heading(plan.tuning_seeds.len())
         );
         for d in &rung.decisions {
             let seeds: Vec<String> = d.decision.scores.iter().map(|&x| n1(x)).collect();
@@ -172,7 +194,7 @@ pub fn details(h: &mut String, dir: &Path, s: &Summary) {
                 d.decision.rank,
                 esc(&d.label),
                 seeds.join(", "),
-                estimate(&d.decision.estimate)
+                pooled(&d.decision.estimate, &d.decision.scores)
             );
         }
         for u in &rung.unscored {

@@ -69,6 +69,23 @@ impl Schedule {
     }
 }
 
+/// Seeds up to which a score is shown with its seeds' range, not a 95%
+/// interval: a bootstrap of so few seeds only reshuffles them (with 3, the
+/// interval of their mean is exactly their range).
+pub const RANGE_SEEDS: usize = 5;
+
+/// The bounds a score pooled over `scores` is shown with: (low, high, true)
+/// for the seeds' range up to [`RANGE_SEEDS`] seeds, else `e`'s 95% interval.
+pub fn shown_bounds(e: &Estimate, scores: &[f64]) -> (f64, f64, bool) {
+    match scores.len() <= RANGE_SEEDS {
+        true => {
+            let (lo, hi) = scores.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            (lo, hi, true)
+        }
+        false => (e.low, e.high, false),
+    }
+}
+
 /// How a configuration's tuning seeds are pooled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -149,6 +166,20 @@ pub fn decide(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_score_of_five_seeds_or_fewer_is_shown_with_their_range_the_bootstrap_interval_of_three() {
+        let three = [(0, vec![-300.0, -150.0, -200.0])];
+        let d = decide(&three, 1, Aggregate::Mean, 2000, &mut crate::rng::seeded(1));
+        assert_eq!(shown_bounds(&d[0].estimate, &d[0].scores), (-300.0, -150.0, true));
+        // At 3 seeds a resample of one seed thrice has probability 1/27 > 2.5%: the interval is the range.
+        assert_eq!((d[0].estimate.low, d[0].estimate.high), (-300.0, -150.0));
+        let six = [(0, vec![-300.0, -150.0, -200.0, -180.0, -170.0, -160.0])];
+        let d = decide(&six, 1, Aggregate::Mean, 2000, &mut crate::rng::seeded(1));
+        let e = &d[0].estimate;
+        assert_eq!(shown_bounds(e, &d[0].scores), (e.low, e.high, false));
+        assert!(e.low > -300.0 && e.high < -150.0, "six seeds: a 95% interval inside their range");
+    }
     use crate::rng;
 
     #[test]

@@ -16,7 +16,7 @@
 //!   objective: area           # or {last_tests: 3}
 //!   aggregate: iqm            # or mean
 //!   scheduler: {min_episodes: 20, max_episodes: 200, eta: 4}
-//!   final: {top: 1, seeds: 10}   # held-out seeds 3 … 12
+//!   final: {top: 1, seeds: 20}   # held-out seeds 3 … 22 (the default, as the study's runs)
 //! ```
 
 use super::{display, normalised, Setting, Validator};
@@ -79,7 +79,7 @@ impl Validator {
             schedule: Schedule { min_episodes: 0, max_episodes: 0, eta: 3 },
             unit: "episodes",
             top: 1,
-            final_seeds: 10,
+            final_seeds: 20,
             mark: node.mark,
             scheduler_mark: node.mark,
         };
@@ -377,7 +377,7 @@ impl Validator {
 
     fn final_runs(&mut self, node: &Node, s: &mut Section) {
         let Kind::Map(entries) = &node.kind else {
-            self.err(node.mark, "`final` is a mapping {top: 1, seeds: 10}");
+            self.err(node.mark, "`final` is a mapping {top: 1, seeds: 20}");
             return;
         };
         for (key, mark, value) in entries {

@@ -19,6 +19,10 @@
   // Most series a tooltip lists.
   var TIP_ROWS = 12;
   var PALETTE = ["#0072b2", "#e69f00", "#000000", "#56b4e9", "#d55e00", "#009e73", "#cc79a7", "#f0e442"];
+  // Series past the palette's length take the next dash pattern: colour × dash tells 24 apart.
+  // Reference curves are grey, each with a dash of its own.
+  var DASHES = ["none", "9 4", "2 3"];
+  var REF_DASHES = ["7 4", "7 3 2 3", "3 5"];
 
   function el(name, attrs, parent) {
     var e = document.createElementNS(NS, name);
@@ -101,7 +105,8 @@
         var sd = a.n > 1 ? Math.sqrt(Math.max(0, (a.sq - a.n * mean * mean) / (a.n - 1))) : 0;
         return { episode: e, x: a.x / a.n, n: a.n, mean: mean, sd: sd, min: a.min, max: a.max };
       });
-      return { label: g.label, color: PALETTE[gi % PALETTE.length], stats: stats, runIds: g.runIds, hidden: false };
+      return { label: g.label, color: PALETTE[gi % PALETTE.length], dash: DASHES[Math.floor(gi / PALETTE.length) % DASHES.length],
+        stats: stats, runIds: g.runIds, hidden: false };
     });
   }
 
@@ -122,11 +127,12 @@
 
   // The reference curves of a metric, as series (the episode axis only: they have no steps or times).
   function references(metric) {
-    return (data.refs || []).filter(function (r) { return r.metric === metric; }).map(function (r) {
+    return (data.refs || []).filter(function (r) { return r.metric === metric; }).map(function (r, ri) {
       var stats = r.rows.map(function (q) {
         return { episode: q[0], x: q[0], n: "reference", mean: q[1], sd: q[2], min: q[1] - q[2], max: q[1] + q[2] };
       });
-      return { label: r.label, color: "#6e6e6e", stats: stats, runIds: [], hidden: false, reference: true };
+      return { label: r.label, color: "#6e6e6e", dash: REF_DASHES[ri % REF_DASHES.length], stats: stats, runIds: [],
+        hidden: false, reference: true };
     });
   }
 
@@ -175,7 +181,8 @@
       current.forEach(function (s) {
         s.hidden = !!state.hidden[s.label];
         var item = html("span", { class: "legend-item" + (s.hidden ? " off" : ""), "data-label": s.label }, legend);
-        html("span", { class: "swatch", style: "background:" + s.color }, item);
+        var swatch = el("svg", { class: "swatch", viewBox: "0 0 24 10", width: 24, height: 10 }, item);
+        el("line", { x1: 0, y1: 5, x2: 24, y2: 5, stroke: s.color, "stroke-width": 3, "stroke-dasharray": s.dash }, swatch);
         item.appendChild(document.createTextNode(s.label + (s.reference ? "" : " (n=" + s.runIds.length + ")")));
         item.addEventListener("click", function () { state.hidden[s.label] = !state.hidden[s.label]; draw(); });
       });
@@ -230,7 +237,7 @@
           });
         }
         el("polyline", { points: s.stats.map(function (p) { return sx(p.x) + "," + sy(p.mean); }).join(" "), fill: "none",
-          stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.reference ? "7 4" : "none",
+          stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.dash,
           class: s.reference ? "mean reference" : "mean", "data-label": s.label }, g);
       });
       if (state.showRuns) {

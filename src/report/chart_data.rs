@@ -76,11 +76,20 @@ pub fn chart_data(s: &Summary, runs: &RunsOut) -> String {
         .references
         .iter()
         .map(|c| {
+            // The reference's own label and configuration (as the sweep file gives them), never
+            // that of the configuration it is drawn beside.
             let r = &s.sweep.report.references[c.reference];
-            let config = s.configs.iter().find(|x| x.config_key == c.config_key).map_or("", |x| x.config.as_str());
-            let rows: Vec<Value> =
-                c.rows.iter().map(|q| json!([q.reference.episode, round(q.reference.mean), round(q.reference.std)])).collect();
-            json!({ "metric": c.metric.name(), "label": format!("{}: {}", r.label, config_label(config)), "rows": rows })
+            let own: Vec<String> = r.config.iter().map(|(axis, value)| format!("{axis}={value}")).collect();
+            let label = match own.is_empty() {
+                true => r.label.clone(),
+                false => format!("{}: {}", r.label, config_label(&own.join(" "))),
+            };
+            let rows: Vec<Value> = c
+                .rows
+                .iter()
+                .map(|q| json!([q.reference.episode, round(q.reference.mean), round(q.reference.std)]))
+                .collect();
+            json!({ "metric": c.metric.name(), "label": label, "rows": rows })
         })
         .collect();
     let axes: Vec<&String> = s.sweep.axes.iter().collect();

@@ -33,6 +33,18 @@ fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
+/// Whether series `i` is dashed: every other round of the palette, so colour
+/// and dash tell series apart past its eight.
+fn dashed(i: usize) -> bool {
+    (i / PALETTE.len()) % 2 == 1
+}
+
+/// Series `i`'s marker shape (of four), turned by one each round of the palette,
+/// so no two of the first 24 series share colour, dash and marker.
+fn marker(i: usize) -> usize {
+    (i + i / PALETTE.len()) % 4
+}
+
 /// A rendered figure.
 #[derive(Debug, Clone)]
 pub struct Figure {
@@ -161,8 +173,8 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
                 (!agg.is_empty()).then(|| Series {
                     label: format!("{} (n={})", config_label(&c.config), agg.iter().map(|a| a.n).max().unwrap_or(0)),
                     color: color(i),
-                    dashed: false,
-                    marker: i,
+                    dashed: dashed(i),
+                    marker: marker(i),
                     line: agg.iter().map(|a| (a.episode as f64, a.mean)).collect(),
                     sigma: Some(
                         agg.iter()
@@ -200,8 +212,8 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             (!points.is_empty()).then(|| Series {
                 label: format!("{} (n={})", config_label(&c.config), c.n),
                 color: color(i),
-                dashed: false,
-                marker: i,
+                dashed: dashed(i),
+                marker: marker(i),
                 line: points.iter().map(|p| (p.episode as f64, p.iqm.value)).collect(),
                 sigma: Some(points.iter().map(|p| (p.episode as f64, p.iqm.low, p.iqm.high)).collect()),
                 range: None,
@@ -265,8 +277,8 @@ pub fn render(summary: &Summary, png_dir: &Path) -> Result<Vec<Figure>, Error> {
             .map(|(i, c)| Series {
                 label: format!("{} (n={})", config_label(&c.config), c.n),
                 color: color(*i),
-                dashed: false,
-                marker: *i,
+                dashed: dashed(*i),
+                marker: marker(*i),
                 line: taus
                     .iter()
                     .map(|&t| (t, c.finals.iter().filter(|&&f| f > t).count() as f64 / c.n as f64))

@@ -20,7 +20,8 @@ td.diff{background:#fff3c4;font-weight:bold}figure{margin:1.5em 0}figcaption{fon
 .grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:.8em}.grid figure{margin:0}\
 nav.toc{columns:2;font-size:.95em}.ichart{position:relative;margin:1em 0}.controls{font-size:.9em;margin:.3em 0}\
 .controls label{margin-right:.6em}.legend{font-size:.9em;margin:.3em 0}.legend-item{cursor:pointer;margin-right:1em;white-space:nowrap}\
-.legend-item.off{opacity:.35;text-decoration:line-through}.swatch{display:inline-block;width:.9em;height:.9em;margin-right:.3em;vertical-align:-.1em}\
+.legend-item.off{opacity:.35;text-decoration:line-through}.swatch{display:inline-block;width:24px;height:10px;margin-right:.3em;vertical-align:0}\
+.scroll{overflow-x:auto}.scroll td:first-child,.scroll th:first-child{position:sticky;left:0;background:#fff}\
 h2#overview{margin-top:1em}figure.interactive{margin-top:.5em}caption{text-align:left;font-weight:bold;padding:.2em 0}.tooltip{position:absolute;top:4.5em;right:1em;background:#fffe;border:1px solid #aaa;padding:.3em .5em;font-size:.85em;pointer-events:none}";
 
 const SCRIPT: &str = include_str!("../../assets/report.js");
@@ -410,7 +411,7 @@ fn hyperparameters(h: &mut String, s: &Summary) {
         flat.remove("seed");
         columns.push((config_label(&c.config), flat));
     }
-    h.push_str("<h2 id=\"hyperparameters\">Hyperparameters</h2>\n<p>Resolved parameters of each configuration (seeds aside); highlighted rows differ between configurations.</p>\n<table id=\"hyperparameters-table\"><tr><th class=\"l\">parameter</th>");
+    h.push_str("<h2 id=\"hyperparameters\">Hyperparameters</h2>\n<p>Resolved parameters of each configuration (seeds aside); highlighted rows differ between configurations.</p>\n<div class=\"scroll\"><table id=\"hyperparameters-table\"><tr><th class=\"l\">parameter</th>");
     for (label, _) in &columns {
         let _ = write!(h, "<th>{}</th>", esc(label));
     }
@@ -426,7 +427,7 @@ fn hyperparameters(h: &mut String, s: &Summary) {
         }
         h.push_str("</tr>\n");
     }
-    h.push_str("</table>\n");
+    h.push_str("</table></div>\n");
 }
 
 fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {

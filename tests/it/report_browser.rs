@@ -129,7 +129,10 @@ fn the_report_renders_in_headless_chromium() {
     assert_eq!(figures.len(), 4 * 3 + 3 + 3, "figures in the DOM");
     assert_eq!(dom.matches("class=\"figure interactive\"").count(), 3, "interactive overlays");
     for f in &figures {
-        let svg = &f[f.find("<svg").expect("an inline SVG")..f.find("</svg>").expect("a closed SVG")];
+        // The figure's plot, not a legend swatch.
+        let start = f.match_indices("<svg").map(|(i, _)| i).find(|&i| !f[i..].starts_with("<svg class=\"swatch\""));
+        let f = &f[start.expect("an inline SVG")..];
+        let svg = &f[..f.find("</svg>").expect("a closed SVG")];
         assert!(svg.matches("<polyline").count() + svg.matches("<rect").count() >= 2, "an empty figure");
         assert!(svg.contains("<text"), "a figure without labels");
     }
@@ -382,4 +385,51 @@ fn a_page_of_ten_thousand_runs_opens_and_answers() {
     assert_eq!(r["afterGroupBy"], 4, "without actor_lr, one curve per algorithm × replay: {r}");
     assert_eq!(r["runCurves"], 300, "at most 300 runs drawn once the sidecar has loaded: {r}");
     assert!(r["note"].as_str().unwrap().contains("300 of 10000 runs drawn"), "{r}");
+}
+
+/// What a page with many series shows: each drawn mean's colour and dash, the
+/// legend's entries and swatches, and whether the page scrolls sideways.
+const MANY_SERIES: &str = r##"<script>
+(function () {
+  var r = {}, fig = document.querySelector("figure.interactive"), plot = fig.querySelector("svg.plot");
+  var style = function (e) { return e.getAttribute("stroke") + " " + e.getAttribute("stroke-dasharray"); };
+  r.means = Array.prototype.map.call(plot.querySelectorAll("polyline.mean"), style);
+  r.swatches = Array.prototype.map.call(fig.querySelectorAll(".legend-item svg.swatch line"), style);
+  r.legend = Array.prototype.map.call(fig.querySelectorAll(".legend-item"), function (e) { return e.textContent; });
+  r.scrollWidth = document.documentElement.scrollWidth;
+  r.clientWidth = document.documentElement.clientWidth;
+  report(r);
+})();
+</script></body>"##;
+
+/// A committed report re-made by this rlsweep from a copy, opened at 1200 px.
+fn committed_at_1200(browser: &Path, name: &str) -> serde_json::Value {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join(name);
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("reports").join(name);
+    assert!(Command::new("cp").arg("-r").arg(&committed).arg(&copy).status().unwrap().success());
+    let written = rlsweep::report::report(&copy).unwrap();
+    let profile = tempfile::tempdir().unwrap();
+    driven(browser, profile.path(), &written.index, MANY_SERIES, &["--window-size=1200,1000"])
+}
+
+/// The committed reports with the most series and with a reference: every
+/// series its own colour and dash (in the plot and its legend swatch), the
+/// reference named by its own label, and no sideways scroll at 1200 px.
+#[test]
+fn committed_reports_tell_their_series_apart_name_references_by_their_own_label_and_fit_1200_px() {
+    let Some(browser) = browser_or_skip() else { return };
+    let r = committed_at_1200(&browser, "beyond-pendulum");
+    let means: Vec<&str> = r["means"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(means.len(), 10 + 2, "every configuration drawn, and the study's two DDPG curves: {r}");
+    let distinct: std::collections::BTreeSet<&&str> = means.iter().collect();
+    assert_eq!(distinct.len(), means.len(), "no two series share colour and dash: {means:?}");
+    assert_eq!(r["swatches"], r["means"], "each legend swatch is its line's colour and dash: {r}");
+    assert!(r["scrollWidth"].as_u64() <= r["clientWidth"].as_u64(), "no sideways scroll at 1200 px: {r}");
+
+    let r = committed_at_1200(&browser, "sac-tune");
+    let legend: Vec<&str> = r["legend"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert!(legend.contains(&"grid's best"), "the reference by its own label: {legend:?}");
+    assert!(legend.iter().all(|l| !l.starts_with("grid's best:")), "not the chosen configuration's: {legend:?}");
+    assert!(r["scrollWidth"].as_u64() <= r["clientWidth"].as_u64(), "no sideways scroll at 1200 px: {r}");
 }

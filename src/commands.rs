@@ -6,7 +6,8 @@ use crate::spec::short_id;
 use crate::spec::sweep::{load_sweep, parse_sweep, PlannedRun, Sweep};
 use crate::spec::{self, RunSpec};
 use crate::store::{self, RunState};
-use crate::train::{self, Progress};
+use crate::stored_run::Trained;
+use crate::train::Progress;
 use crate::Error;
 use std::path::{Path, PathBuf};
 
@@ -78,48 +79,25 @@ fn train_and_keep(
     progress: impl FnMut(Progress),
 ) -> Result<PathBuf, Error> {
     let id = spec::run_id(spec);
-    let in_flight = match store::begin_run(out, &id)? {
-        store::Begun::Mine(in_flight) => in_flight,
-        store::Begun::Busy(owner) => return Err(Error::RunBusy { id, owner }),
-    };
-    let resume = in_flight.resume(&id);
-    if let Some(Ok((header, _))) = resume.as_ref().map(|r| crate::checkpoint::decode(&r.bytes)) {
-        eprintln!("rlsweep: resuming run {id} after episode {}", header.episode);
-    }
     crate::signals::install();
-    let mut clock = store::RunClock::start(in_flight.dir());
-    let control = train::Control {
-        stop: crate::signals::stop_flag(),
-        checkpoints: Some(in_flight.dir()),
-        resume,
-        checkpoint_last: keep_checkpoint,
+    let started = |resumed: Option<usize>| {
+        if let Some(episode) = resumed {
+            eprintln!("rlsweep: resuming run {id} after episode {episode}");
+        }
     };
-    let mut progress = progress;
-    let timed = |p: train::Progress| {
-        clock.episode(&p);
-        progress(p)
-    };
-    let result = match train::train_with(spec, timed, control)? {
-        train::Ended::Finished(result) => result,
-        train::Ended::Stopped { episode, checkpoint } => {
+    match crate::stored_run::train(spec, out, existing, keep_checkpoint, started, progress)? {
+        Trained::Written { dir, failure: None, .. } => Ok(dir),
+        Trained::Written { dir, failure: Some(reason), .. } => Err(Error::RunFailed { id, reason, dir }),
+        Trained::Busy(owner) => Err(Error::RunBusy { id, owner }),
+        Trained::Stopped { episode, checkpoint } => {
             if let Some(path) = &checkpoint {
                 eprintln!("rlsweep: stopped after episode {episode}; checkpoint {}", path.display());
                 if crate::signals::warned_of_time_limit() {
                     crate::slurm::requeue_this_task();
                 }
             }
-            return Err(Error::Stopped { done: 0, checkpointed: usize::from(checkpoint.is_some()) });
+            Err(Error::Stopped { done: 0, checkpointed: usize::from(checkpoint.is_some()) })
         }
-    };
-    if keep_checkpoint && result.failure.is_none() {
-        if let Err(e) = store::in_flight::keep_last_checkpoint(out, &id, &in_flight) {
-            eprintln!("rlsweep: run {id}: its last checkpoint is not kept: {e}");
-        }
-    }
-    let dir = store::write_run(out, spec, &result, clock.finish(), existing)?;
-    match result.failure {
-        None => Ok(dir),
-        Some(reason) => Err(Error::RunFailed { id: spec::run_id(spec), reason, dir }),
     }
 }
 

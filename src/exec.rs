@@ -14,11 +14,11 @@ use crate::signals;
 use crate::spec::short_id;
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store;
-use crate::train::{self, Control, Ended, Progress, RunResult};
+use crate::stored_run::{self, Trained};
+use crate::train::Progress;
 use crate::Error;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::panic::AssertUnwindSafe;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -186,66 +186,14 @@ enum Outcome {
 
 /// Trains one run in isolation: a panic becomes a failed run, not a dead sweep.
 fn run_one(run: &PlannedRun, out: &Path, existing: store::Existing, worker: usize, display: &Display) -> Outcome {
-    let in_flight = match store::begin_run(out, &run.id) {
-        Ok(store::Begun::Mine(in_flight)) => in_flight,
-        Ok(store::Begun::Busy(owner)) => return Outcome::Busy(owner),
-        Err(e) => return Outcome::Error(e.to_string()),
-    };
-    let resume = in_flight.resume(&run.id);
-    display.started(
-        worker,
-        run,
-        resume.as_ref().and_then(|r| crate::checkpoint::decode(&r.bytes).ok()).map(|(h, _)| h.episode),
-    );
-    let mut clock = store::RunClock::start(in_flight.dir());
-    let trained = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        let control = Control {
-            stop: signals::stop_flag(),
-            checkpoints: Some(in_flight.dir()),
-            resume,
-            checkpoint_last: run.keep_checkpoint,
-        };
-        let progress = |p: Progress| {
-            clock.episode(&p);
-            display.progress(worker, run, p)
-        };
-        train::train_with(&run.spec, progress, control)
-    }));
-    let result = match trained {
-        Ok(Ok(Ended::Finished(result))) => result,
-        Ok(Ok(Ended::Stopped { checkpoint, .. })) => return Outcome::Stopped { checkpointed: checkpoint.is_some() },
-        Ok(Err(e)) => failed_result(e.to_string()),
-        Err(panic) => failed_result(format!("panicked: {}", panic_message(&panic))),
-    };
-    if run.keep_checkpoint && result.failure.is_none() {
-        if let Err(e) = store::in_flight::keep_last_checkpoint(out, &run.id, &in_flight) {
-            // The longer run that would continue it trains from the start instead.
-            eprintln!("rlsweep: run {}: its last checkpoint is not kept: {e}", short_id(&run.id));
-        }
-    }
-    let times = clock.finish();
-    let seconds = times.duration_s();
-    let failure = result.failure.clone();
-    match store::write_run(out, &run.spec, &result, times, existing) {
+    let started = |resumed: Option<usize>| display.started(worker, run, resumed);
+    let progress = |p: Progress| display.progress(worker, run, p);
+    match stored_run::train(&run.spec, out, existing, run.keep_checkpoint, started, progress) {
         Err(e) => Outcome::Error(e.to_string()),
-        Ok(_) => match failure {
-            None => Outcome::Completed { seconds },
-            Some(reason) => Outcome::Failed { seconds, reason },
-        },
-    }
-}
-
-fn failed_result(reason: String) -> RunResult {
-    RunResult { failure: Some(reason), ..RunResult::default() }
-}
-
-fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
-    if let Some(s) = panic.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = panic.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
+        Ok(Trained::Busy(owner)) => Outcome::Busy(owner),
+        Ok(Trained::Stopped { checkpoint, .. }) => Outcome::Stopped { checkpointed: checkpoint.is_some() },
+        Ok(Trained::Written { seconds, failure: None, .. }) => Outcome::Completed { seconds },
+        Ok(Trained::Written { seconds, failure: Some(reason), .. }) => Outcome::Failed { seconds, reason },
     }
 }
 

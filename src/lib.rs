@@ -30,6 +30,7 @@ pub mod slurm;
 pub mod spec;
 pub mod stats;
 pub mod store;
+pub mod stored_run;
 pub mod tensorboard;
 pub mod train;
 pub mod verify;

@@ -9,6 +9,7 @@
 //! box) is in the page when the runs are few, else in a sidecar script beside
 //! it ([`super::run_curves`]).
 
+use super::format::round;
 use super::labels::{config_label, shown_values};
 use super::run_curves::{RunsOut, RUNS_JS};
 use crate::stats::{aggregate::Aggregate, Metric, Summary, XMeans, METRICS};
@@ -17,11 +18,6 @@ use std::collections::BTreeMap;
 
 /// Most points of the configurations' curves in the page, all metrics together.
 const CONFIG_POINTS: usize = 100_000;
-
-/// A value rounded to 0.1, as the page shows returns.
-pub(super) fn round(x: f64) -> f64 {
-    (x * 10.0).round() / 10.0
-}
 
 /// The JSON of the charts embedded in index.html, of a summary and where its runs' curves are.
 pub fn chart_data(s: &Summary, runs: &RunsOut) -> String {

@@ -4,6 +4,7 @@
 //! embedded once as JSON.
 
 use super::figures::{metric_sections, Figure};
+use super::format::{esc, n1, p_value};
 use super::labels::config_label;
 use super::Provenance;
 use crate::spec::short_id;
@@ -25,20 +26,6 @@ nav.toc{columns:2;font-size:.95em}.ichart{position:relative;margin:1em 0}.contro
 h2#overview{margin-top:1em}figure.interactive{margin-top:.5em}caption{text-align:left;font-weight:bold;padding:.2em 0}.tooltip{position:absolute;top:4.5em;right:1em;background:#fffe;border:1px solid #aaa;padding:.3em .5em;font-size:.85em;pointer-events:none}";
 
 const SCRIPT: &str = include_str!("../../assets/report.js");
-
-/// Escapes text for HTML.
-pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-/// A number for a table: 1 decimal, "—" when undefined.
-pub(super) fn n1(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.1}")
-    } else {
-        "—".into()
-    }
-}
 
 /// The page.
 /// The page; `chart_data` is the interactive charts' JSON ([`super::chart_data`]).
@@ -369,15 +356,6 @@ fn durations(h: &mut String, s: &Summary) {
         hms(s.total_s),
         if speedup.is_finite() { format!("{speedup:.2}") } else { "—".into() }
     );
-}
-
-/// A p-value with three significant digits, in exponent form when tiny.
-pub(super) fn p_value(p: f64) -> String {
-    if p < 1e-3 {
-        format!("{p:.2e}")
-    } else {
-        format!("{p:.3}")
-    }
 }
 
 /// Seconds as `1 h 02 min`, `3 min 05 s` or `12.3 s`.

@@ -3,6 +3,7 @@
 
 mod chart_data;
 mod figures;
+mod format;
 mod html;
 mod labels;
 mod reference_tables;

@@ -1,7 +1,7 @@
 //! index.html's section beside the reference curves: a compact table per
 //! metric at the test phases, then every episode both sides have.
 
-use super::html::{esc, n1, p_value};
+use super::format::{esc, n1, p_value};
 use super::labels::config_label;
 use crate::stats::Summary;
 use std::fmt::Write as _;

@@ -3,7 +3,7 @@
 //! enough to go in the page, then spilled to a sidecar script beside it
 //! ([`RUNS_JS`]) that the page loads from disk when the box is ticked.
 
-use super::chart_data::round;
+use super::format::round;
 use crate::error::Error;
 use crate::stats::{efficiency::RunCurves, Batch};
 use crate::store::AtomicFile;

@@ -3,7 +3,7 @@
 //! against the same space as a grid), then every rung's decisions and, per
 //! parameter, every configuration's score against its value.
 
-use super::html::{esc, n1};
+use super::format::{esc, n1};
 use crate::search::driver::{self, Record};
 use crate::search::halving::{self, Aggregate};
 use crate::search::plan::{short, SearchPlan};
@@ -32,8 +32,11 @@ pub fn held_out(dir: &Path, plan: &SearchPlan, record: &Record) -> Vec<HeldOut> 
         .chosen
         .iter()
         .map(|&c| {
-            let scores: Vec<f64> =
-                plan.final_runs(&[c]).iter().filter_map(|run| driver::score(plan, dir, run).ok()).collect();
+            let scores: Vec<f64> = plan
+                .final_runs(&[c])
+                .iter()
+                .filter_map(|run| crate::search::objective::score(plan, dir, run).ok())
+                .collect();
             let estimate = match plan.aggregate {
                 _ if scores.is_empty() => Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN },
                 Aggregate::Iqm => robust::bootstrap(&scores, robust::iqm, 2000, &mut rng),

@@ -8,11 +8,12 @@
 
 use super::continuation;
 use super::halving::{self, Decision};
+use super::objective;
 use super::plan::{Role, SearchPlan};
 use super::{tpe, Space};
 use crate::exec::{self, Summary};
 use crate::spec::sweep::{PlannedRun, Sweep};
-use crate::store::{self, RunState};
+use crate::store;
 use crate::{checkpoint, rng, Error};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -329,7 +330,7 @@ fn decide(
             .iter()
             .map(|&seed| {
                 let run = plan.run(c, seed, episodes, Role::Rung { rung: r });
-                score(plan, out, &run).map_err(|why| format!("seed {seed}: {why}"))
+                objective::score(plan, out, &run).map_err(|why| format!("seed {seed}: {why}"))
             })
             .collect();
         match seeds {
@@ -363,60 +364,6 @@ fn decide(
     let decisions =
         decisions.into_iter().map(|d| Scored { label: plan.configs[d.config].label.clone(), decision: d }).collect();
     Ok(Rung { round, rung: r, episodes, keep, decisions, unscored })
-}
-
-/// A run's objective at its budget: on its test phases, or — for a program
-/// that logs none — on its training episodes' returns in their place.
-pub fn score(plan: &SearchPlan, out: &Path, run: &PlannedRun) -> Result<f64, String> {
-    let tests = read_tests(out, &run.id)?;
-    // A budget in environment steps ends the program; its curve is read whole.
-    let budget = match (&run.spec.program, plan.budget_param.as_deref()) {
-        (None, _) => run.spec.episodes,
-        (Some(p), Some("episodes")) => {
-            p.params.get("episodes").and_then(|e| e.as_u64()).map_or(usize::MAX, |e| e as usize)
-        }
-        (Some(_), _) => usize::MAX,
-    };
-    let (points, what) = match tests.is_empty() {
-        false => (tests, "test phases"),
-        true => (read_returns(out, &run.id)?, "training episodes (the run logs no test phase)"),
-    };
-    plan.objective.of(&points, budget).ok_or_else(|| format!("no objective: too few or non-finite {what}"))
-}
-
-/// A stored run's training episodes (episode, return).
-fn read_returns(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
-    let path = store::run_dir(out, id).join(store::EPISODES_CSV);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    text.lines()
-        .skip(1)
-        .map(|line| {
-            let cells: Vec<&str> = line.split(',').collect();
-            let episode = cells.first().and_then(|c| c.parse().ok());
-            let ret = cells.get(2).and_then(|c| c.parse().ok());
-            episode.zip(ret).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
-        })
-        .collect()
-}
-
-/// A stored run's test phases (training episode, mean test return), or why not.
-pub fn read_tests(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
-    match store::stored(out, id) {
-        RunState::Done(_) => {}
-        RunState::Failed(info) => return Err(format!("failed: {}", info.reason.unwrap_or_default())),
-        other => return Err(format!("not trained ({})", other.name())),
-    }
-    let path = store::run_dir(out, id).join(store::TESTS_CSV);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    text.lines()
-        .skip(1)
-        .map(|line| {
-            let mut cells = line.split(',');
-            let episode = cells.next().and_then(|c| c.parse().ok());
-            let mean = cells.next().and_then(|c| c.parse().ok());
-            episode.zip(mean).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
-        })
-        .collect()
 }
 
 /// Episodes and environment steps of a stored run's episodes.csv, and its training seconds.

@@ -1,7 +1,12 @@
 //! What a search maximises for one run at a budget: the test return of its
 //! last K test phases (the report's final return), or the area under its test
 //! curve (the mean over every test phase so far, which rewards learning early
-//! as well as ending high).
+//! as well as ending high), and its reading from a stored run's CSVs.
+
+use super::plan::SearchPlan;
+use crate::spec::sweep::PlannedRun;
+use crate::store::{self, RunState};
+use std::path::Path;
 
 /// A search's objective, read from a run's test phases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -58,6 +63,62 @@ pub fn rung_problems(rungs: &[usize], objective: Objective, every: usize, actors
         }
     }
     problems
+}
+
+// Reading the objective of stored runs: the driver decides on it, the report shows it.
+
+/// A run's objective at its budget: on its test phases, or — for a program
+/// that logs none — on its training episodes' returns in their place.
+pub fn score(plan: &SearchPlan, out: &Path, run: &PlannedRun) -> Result<f64, String> {
+    let tests = read_tests(out, &run.id)?;
+    // A budget in environment steps ends the program; its curve is read whole.
+    let budget = match (&run.spec.program, plan.budget_param.as_deref()) {
+        (None, _) => run.spec.episodes,
+        (Some(p), Some("episodes")) => {
+            p.params.get("episodes").and_then(|e| e.as_u64()).map_or(usize::MAX, |e| e as usize)
+        }
+        (Some(_), _) => usize::MAX,
+    };
+    let (points, what) = match tests.is_empty() {
+        false => (tests, "test phases"),
+        true => (read_returns(out, &run.id)?, "training episodes (the run logs no test phase)"),
+    };
+    plan.objective.of(&points, budget).ok_or_else(|| format!("no objective: too few or non-finite {what}"))
+}
+
+/// A stored run's training episodes (episode, return).
+fn read_returns(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
+    let path = store::run_dir(out, id).join(store::EPISODES_CSV);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let episode = cells.first().and_then(|c| c.parse().ok());
+            let ret = cells.get(2).and_then(|c| c.parse().ok());
+            episode.zip(ret).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
+        })
+        .collect()
+}
+
+/// A stored run's test phases (training episode, mean test return), or why not.
+pub fn read_tests(out: &Path, id: &str) -> Result<Vec<(usize, f64)>, String> {
+    match store::stored(out, id) {
+        RunState::Done(_) => {}
+        RunState::Failed(info) => return Err(format!("failed: {}", info.reason.unwrap_or_default())),
+        other => return Err(format!("not trained ({})", other.name())),
+    }
+    let path = store::run_dir(out, id).join(store::TESTS_CSV);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let mut cells = line.split(',');
+            let episode = cells.next().and_then(|c| c.parse().ok());
+            let mean = cells.next().and_then(|c| c.parse().ok());
+            episode.zip(mean).ok_or_else(|| format!("{}: bad row `{line}`", path.display()))
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -370,4 +370,20 @@ search:
         assert!(times.lines().nth(1).unwrap().starts_with("5,"), "{}: {times}", run.config);
     }
     assert!(slurm.join("index.html").exists());
+
+    // A TPE search: its second round, proposed from the first's scores, through Slurm as here.
+    let text_tpe = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("  configurations: 2\n", "  sampler: {tpe: {startup: 1, batch: 1}}\n  configurations: 2\n");
+    std::fs::write(&file, text_tpe).unwrap();
+    let (local, slurm) = (tmp.path().join("tpe-local"), tmp.path().join("tpe-slurm"));
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (record(&local), record(&slurm));
+    assert_eq!(a.rungs.iter().map(|r| r.round).max(), Some(1), "two rounds");
+    assert_eq!((a.rungs, a.chosen), (b.rungs, b.chosen), "TPE: the same proposals and decisions");
+    assert_eq!(csvs(&local), csvs(&slurm), "TPE: the same runs, byte for byte");
+    assert!(std::fs::read(local.join("plan.json")).unwrap() == std::fs::read(slurm.join("plan.json")).unwrap());
 }

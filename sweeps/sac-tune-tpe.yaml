@@ -3,7 +3,7 @@
 # Sobol points (× SAC and SAC-autotune: the same runs as sac-tune's), each later
 # round 2 points proposed by TPE from every score before it, 8 points in all,
 # each round halved over 20, 80 and 200 episodes (η 4). The chosen
-# configuration is re-run on the held-out seeds 3–12, as sac-tune's.
+# configuration is re-run on the held-out seeds 3–22, as sac-tune's.
 name: sac-tune-tpe
 description: SAC and SAC-autotune on Pendulum-v0 — sac-tune's search over lr, τ, batch size and α with TPE proposals after 4 Sobol points
 env: Pendulum-v0
@@ -32,6 +32,6 @@ search:
   objective: area
   aggregate: mean
   scheduler: {min_episodes: 20, max_episodes: 200, eta: 4}
-  final: {top: 1, seeds: 10}
+  final: {top: 1, seeds: 20}
 report:
   final_return: {last_tests: 3}

@@ -7,7 +7,7 @@
 name: sac-search-grid-best
 description: SAC Pendulum-v0 — the SAC grid's best configuration on the search's held-out seeds
 env: Pendulum-v0
-seeds: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
+seeds: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22]
 params:                       # sweeps/sac-search.yaml's, at its best grid point
   algorithm: sac
   actor_lr: 3e-4

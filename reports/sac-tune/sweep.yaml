@@ -6,7 +6,7 @@
 # the seeds of the area under the test curve (the mean test return over every
 # test phase so far: learning early counts, as in the grid's question), by
 # successive halving over 20, 80 and 200 episodes (η 4: 16 → 4 → 1). The
-# chosen configuration is then re-run on the held-out seeds 3–12; the grid's
+# chosen configuration is then re-run on the held-out seeds 3–22; the grid's
 # best on the same seeds is sweeps/sac-search-grid-best.yaml.
 name: sac-tune
 description: SAC and SAC-autotune on Pendulum-v0 — a successive-halving search over lr, τ, batch size and α, judged on held-out seeds
@@ -36,8 +36,8 @@ search:
   objective: area
   aggregate: mean
   scheduler: {min_episodes: 20, max_episodes: 200, eta: 4}
-  final: {top: 1, seeds: 10}
+  final: {top: 1, seeds: 20}
 report:
   final_return: {last_tests: 3}
   references:                 # the grid's best on the same held-out seeds, beside the chosen configuration
-    - {label: "grid's best", file: ../reports/sac-search-grid-best/summary/tests.csv, metric: test_return, config: {}, runs: 10}
+    - {label: "grid's best", file: ../reports/sac-search-grid-best/summary/tests.csv, metric: test_return, config: {}, runs: 20}

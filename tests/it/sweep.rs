@@ -197,6 +197,14 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
     let sobol_ids: std::collections::BTreeSet<&str> = sobol.runs.iter().map(|r| r.id.as_str()).collect();
     assert_eq!(tpe.runs.len(), 4 * 2 * 3);
     assert!(tpe.runs.iter().all(|r| sobol_ids.contains(r.id.as_str())));
+    // The no-pruning search runs sac-tune's 16 configurations at its top rung's budget: the same runs.
+    let full = load_sweep(&sweeps.join("sac-tune-full.yaml")).unwrap();
+    let plan = sobol.search.as_ref().unwrap();
+    let top = rlsweep::search::plan::Role::Rung { rung: plan.rungs().len() - 1 };
+    let at_200: std::collections::BTreeSet<String> = (0..plan.configs.len())
+        .flat_map(|c| plan.tuning_seeds.iter().map(move |&s| plan.run(c, s, 200, top).id))
+        .collect();
+    assert_eq!(full.runs.iter().map(|r| r.id.clone()).collect::<std::collections::BTreeSet<_>>(), at_200);
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.

@@ -35,9 +35,9 @@ impl Network for Encoder {
     }
 }
 
-/// An algorithm on the features of a pixel encoder.
-pub struct PixelAgent {
-    inner: Box<dyn Agent>,
+/// An algorithm `A` on the features of a pixel encoder.
+pub struct PixelAgent<A: Agent + ?Sized = dyn Agent> {
+    inner: Box<A>,
     encoder: Trained<Encoder>,
     encoder_tau: f64,
     shift: usize,
@@ -55,10 +55,10 @@ struct Work {
     features: Batch,
 }
 
-impl PixelAgent {
+impl<A: Agent + ?Sized> PixelAgent<A> {
     /// The encoder of `spec.pixels` (drawn from `init_rng`), then the
     /// algorithm `make` builds on its features (drawn after it).
-    pub fn new(spec: &RunSpec, init_rng: &mut Rng, make: impl FnOnce(usize, &mut Rng) -> Box<dyn Agent>) -> Self {
+    pub fn new(spec: &RunSpec, init_rng: &mut Rng, make: impl FnOnce(usize, &mut Rng) -> Box<A>) -> Self {
         let shape = spec.pixels.encoder();
         let encoder = Encoder::new(&shape, init_rng);
         let mut inner = make(shape.features, init_rng);
@@ -87,7 +87,7 @@ impl PixelAgent {
     }
 }
 
-impl Agent for PixelAgent {
+impl<A: Agent + ?Sized> Agent for PixelAgent<A> {
     fn metric_names(&self) -> &'static [&'static str] {
         self.inner.metric_names()
     }
@@ -159,7 +159,7 @@ impl Agent for PixelAgent {
 }
 
 /// The algorithm's state, then φ, φ' and the encoder's Adam.
-impl Persist for PixelAgent {
+impl<A: Agent + ?Sized> Persist for PixelAgent<A> {
     fn save(&self, w: &mut StateWriter) {
         self.inner.save(w);
         w.section("encoder");
@@ -241,5 +241,173 @@ mod tests {
         agent.update(&batch, &mut crate::rng::seeded(6), &mut Update::default());
         assert_eq!(agent.work.target.input(), agent.work.next.input());
         assert_ne!(agent.work.features.target_next_obs, agent.work.features.next_obs);
+    }
+}
+
+/// The whole pixel update against the same update written in libtorch ops.
+#[cfg(test)]
+mod drq_tests {
+    use super::*;
+    use crate::agents::nn::reference::{
+        squashed_sample, standard_normal_values, to_vec, TorchCritic, TorchEncoder, TorchMlp,
+    };
+    use crate::agents::{ActionBounds, Sac};
+    use crate::spec::{Algorithm, Observation, PixelSpec};
+    use rand::Rng as _;
+    use tch::nn::{Optimizer, OptimizerConfig, VarStore};
+    use tch::{Kind, Tensor};
+
+    /// DrQ's random shift in libtorch ops: `images` (NHWC bytes) / 255 as NCHW,
+    /// replicate-padded by `pad`, each cropped back at its (row, column) offset.
+    fn shifted(images: &[u8], offsets: &[(usize, usize)], (h, w, c): (usize, usize, usize), pad: usize) -> Tensor {
+        let n = offsets.len() as i64;
+        let x = Tensor::from_slice(images).view([n, h as i64, w as i64, c as i64]).to_kind(Kind::Float) / 255.0;
+        let padded = x.permute([0, 3, 1, 2]).pad([pad as i64; 4], "replicate", None);
+        let crops: Vec<Tensor> = (offsets.iter().enumerate())
+            .map(|(i, &(oy, ox))| padded.get(i as i64).narrow(1, oy as i64, h as i64).narrow(2, ox as i64, w as i64))
+            .collect();
+        Tensor::stack(&crops, 0)
+    }
+
+    /// |x − y| ≤ tol · scale element-wise, scale = max(1, max |y|) when `relative_to_largest`, else max(1, |y|).
+    fn assert_close(x: &[f32], y: &[f32], tol: f32, relative_to_largest: bool, what: &str) {
+        assert_eq!(x.len(), y.len(), "{what}: lengths");
+        let largest = y.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        assert!(largest > 0.0, "{what}: all zeros");
+        for (k, (a, b)) in x.iter().zip(y).enumerate() {
+            let scale = if relative_to_largest { largest.max(1e-3) } else { b.abs().max(1.0) };
+            assert!((a - b).abs() <= tol * scale, "{what}[{k}]: {a} vs libtorch's {b}");
+        }
+    }
+
+    /// libtorch's Adam (its defaults: β 0.9, 0.999, ε 1e-8) over the variables of `vs`.
+    fn adam(vs: &VarStore, lr: f64) -> Optimizer {
+        tch::nn::Adam::default().build(vs, lr).expect("an Adam over a var store")
+    }
+
+    #[test]
+    fn three_pixel_updates_are_drqs_sac_in_libtorch_step_for_step() {
+        // DrQ's shift of 4 on 16 × 16 pictures, 3 stacked RGB frames; a small encoder and SAC-autotune.
+        let spec = RunSpec {
+            algorithm: Algorithm::SacAutotune,
+            observation: Observation::Pixels,
+            pixels: PixelSpec { size: 16, filters: 4, features: 6, ..PixelSpec::default() },
+            hidden: vec![8, 8],
+            actor_lr: 3e-3,
+            critic_lr: 2e-3,
+            alpha_lr: 5e-2,
+            alpha: 0.3,
+            discount: 0.9,
+            soft_target_tau: 0.1,
+            ..RunSpec::default()
+        };
+        let bounds = ActionBounds { low: vec![-2.0], high: vec![2.0] };
+        let make = |features: usize, rng: &mut Rng| Box::new(Sac::new(&spec, features, bounds, rng));
+        let mut agent: PixelAgent<Sac> = PixelAgent::new(&spec, &mut crate::rng::seeded(3), make);
+        let (image, len, pad) = (agent.image(), agent.encoder.online.input_len(), spec.pixels.shift);
+        assert_eq!((image, pad), ((16, 16, 9), 4));
+        let n = 6;
+        let mut rng = crate::rng::seeded(4);
+        let mut bytes = |count: usize| -> Vec<u8> { (0..count).map(|_| rng.random::<u8>()).collect() };
+        let batch = Batch {
+            pixels: bytes(n * len),
+            next_pixels: bytes(n * len),
+            actions: vec![0.5, -1.0, 1.5, 0.0, -1.9, 0.8],
+            rewards: vec![-1.0, -2.0, -0.5, -3.0, -0.1, -6.0],
+            dones: vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            weights: vec![1.0, 0.5, 2.0, 1.0, 0.7, 1.3],
+            indices: (0..n).collect(),
+            ..Batch::default()
+        };
+
+        // The same networks as libtorch variables (online) and constants (targets).
+        let stores: Vec<VarStore> = (0..4).map(|_| VarStore::new(tch::Device::Cpu)).collect();
+        let phi = TorchEncoder::in_store(&agent.encoder.online, &stores[0].root());
+        let phi_target = TorchEncoder::of(agent.encoder.target(), false);
+        let nets = &agent.inner.nets;
+        let q = TorchCritic::in_store(&nets.critic.online, &stores[1].root());
+        let q_target = TorchCritic::of(nets.critic.target(), false);
+        let pi = TorchMlp::in_store(&nets.actor.online, &stores[2].root());
+        let log_alpha = stores[3].root().var_copy("log_alpha", &Tensor::from_slice(&[spec.alpha.ln() as f32]));
+        let (mut opt_phi, mut opt_q) = (adam(&stores[0], spec.critic_lr), adam(&stores[1], spec.critic_lr));
+        let (mut opt_pi, mut opt_alpha) = (adam(&stores[2], spec.actor_lr), adam(&stores[3], spec.alpha_lr));
+        let column = |v: &[f32]| Tensor::from_slice(v).view([n as i64, 1]);
+        let (a, r, d, w) =
+            (column(&batch.actions), column(&batch.rewards), column(&batch.dones), column(&batch.weights));
+        let target_entropy = -1.0;
+
+        for update in 0..3 {
+            let seed = 20 + update;
+            let mut out = Update::default();
+            agent.update(&batch, &mut crate::rng::seeded(seed), &mut out);
+
+            // The update's draws, in its order: the offsets of s, then of s′, then SAC's ξ′ and ξ.
+            let mut draws = crate::rng::seeded(seed);
+            let offsets: Vec<(usize, usize)> =
+                (0..2 * n).map(|_| (draws.random_range(0..=2 * pad), draws.random_range(0..=2 * pad))).collect();
+            let xi_next = column(&standard_normal_values(n, &mut draws));
+            let xi = column(&standard_normal_values(n, &mut draws));
+            let s = shifted(&batch.pixels, &offsets[..n], image, pad);
+            let s2 = shifted(&batch.next_pixels, &offsets[n..], image, pad);
+            let alpha = log_alpha.exp().detach();
+
+            // Critics and encoder: y = r + γ(1 − d)(min Q̄(f_φ'(s′), a′) − α log π(a′|f_φ(s′))),
+            // J_Q = Σ_i ½ mean(w (Q_i(f_φ(s), a) − y)²).
+            let x = phi.forward(&s);
+            let y = tch::no_grad(|| {
+                let next = squashed_sample(&pi.forward(&phi.forward(&s2), 0), &xi_next, &agent.inner.nets.action);
+                let soft_q = q_target.min_q(&phi_target.forward(&s2), &next.action) - &alpha * &next.log_prob;
+                &r + (1.0 - &d) * soft_q * spec.discount
+            });
+            let j_q = (0..2)
+                .map(|i| (&w * (q.q(&x, &a, i) - &y).square()).mean(None) * 0.5)
+                .fold(Tensor::from(0.0f32), |s, t| s + t);
+            opt_q.zero_grad();
+            opt_phi.zero_grad();
+            j_q.backward();
+            let what = |name: &str| format!("update {update}: {name}");
+            assert_close(&agent.inner.nets.critic.grad, &q.0.grads(), 1e-4, true, &what("∂J_Q/∂θ_Q"));
+            assert_close(&agent.encoder.grad, &phi.grads(), 1e-4, true, &what("∂J_Q/∂φ"));
+            opt_q.step();
+            opt_phi.step();
+
+            // Actor on f_φ(s) detached (the encoder before its step), the critics after theirs.
+            let xd = x.detach();
+            let policy = squashed_sample(&pi.forward(&xd, 0), &xi, &agent.inner.nets.action);
+            let j_pi = (&alpha * &policy.log_prob - q.min_q(&xd, &policy.action)).mean(None);
+            opt_pi.zero_grad();
+            j_pi.backward();
+            assert_close(&agent.inner.nets.actor.grad, &pi.grads(), 1e-4, true, &what("∂J_π/∂θ_π"));
+            opt_pi.step();
+
+            // Temperature, then the targets: θ̄ ← τθ + (1 − τ)θ̄, φ' ← τ_enc φ + (1 − τ_enc) φ'.
+            let j_alpha = -(&log_alpha * (policy.log_prob.detach() + target_entropy)).mean(None);
+            opt_alpha.zero_grad();
+            j_alpha.backward();
+            opt_alpha.step();
+            q_target.0.follow(&q.0, spec.soft_target_tau);
+            phi_target.follow(&phi, spec.pixels.encoder_tau);
+
+            let metrics: Vec<f32> = out.metrics.iter().map(|m| m.unwrap() as f32).collect();
+            let entropy = -policy.log_prob.mean(None);
+            let expected: Vec<f32> =
+                [&j_q, &j_pi, &alpha.view([1]).get(0), &entropy].iter().map(|t| t.double_value(&[]) as f32).collect();
+            assert_close(&metrics, &expected, 1e-4, false, &what("J_Q, J_π, α, entropy"));
+            let nets = &agent.inner.nets;
+            for (ours, theirs, name) in [
+                (agent.encoder.online.params(), phi.values(), "φ"),
+                (agent.encoder.target().params(), phi_target.values(), "φ'"),
+                (nets.critic.online.params(), q.0.values(), "θ_Q"),
+                (nets.critic.target().params(), q_target.0.values(), "θ̄_Q"),
+                (nets.actor.online.params(), pi.values(), "θ_π"),
+            ] {
+                assert_close(ours, &theirs, 1e-5, false, &what(name));
+            }
+        }
+        // α after three steps: the next update reports it.
+        let mut out = Update::default();
+        agent.update(&batch, &mut crate::rng::seeded(99), &mut out);
+        let alpha = to_vec(&log_alpha.exp())[0];
+        assert!((out.metrics[2].unwrap() as f32 - alpha).abs() <= 1e-5 * alpha, "α {:?} vs {alpha}", out.metrics[2]);
     }
 }

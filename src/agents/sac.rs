@@ -266,7 +266,8 @@ impl Agent for Sac {
 mod tests {
     use super::*;
     use crate::agents::nn::reference::{
-        matrix, row as tensor_row, standard_normal_values, to_vec, TorchCritic, TorchMlp,
+        matrix, row as tensor_row, squashed_log_prob, squashed_sample, standard_normal_values, to_vec, Sample,
+        TorchCritic, TorchMlp,
     };
     use crate::agents::nn::squashed_gaussian::{LOG_STD_MAX, LOG_STD_MIN};
     use crate::agents::testing::{critic_layers, fixed_batch, forward, layers, row, Layers};
@@ -277,36 +278,10 @@ mod tests {
         Sac::new(spec, 3, ActionBounds { low: vec![-2.0], high: vec![2.0] }, &mut rng::seeded(1))
     }
 
-    /// A sampled action and its log-probability.
-    struct Sample {
-        /// ã scaled to the action bounds, batch × act_dim.
-        action: Tensor,
-        /// log π(ã|s), batch × 1.
-        log_prob: Tensor,
-    }
-
     /// ã ~ π(·|s) with the given ξ in libtorch ops (autograd can go through
     /// it): the independent form [`Draws::draw`] and the policy step are checked against.
     fn sample(sac: &Sac, actor: &TorchMlp, s: &Tensor, xi: &Tensor) -> Sample {
-        let out = actor.forward(s, 0);
-        let k = sac.act_dim as i64;
-        let (mean, log_std) = (out.narrow(1, 0, k), out.narrow(1, k, k).clamp(LOG_STD_MIN, LOG_STD_MAX));
-        let u = &mean + log_std.exp() * xi;
-        let action = &sac.nets.action;
-        Sample {
-            action: u.tanh() * tensor_row(&action.action_scale) + tensor_row(&action.action_bias),
-            log_prob: squashed_log_prob(xi, &log_std, &u, &tensor_row(&action.action_scale).log()),
-        }
-    }
-
-    /// log π(a|s) of a = scale·tanh(u) + bias, u = μ + σ ⊙ ξ, summed over the
-    /// action dimensions (batch × 1): the Gaussian log-density of u,
-    /// −½ξ² − log σ − ½ log 2π, minus log|da/du| = log scale + log(1 − tanh² u),
-    /// with log(1 − tanh² u) = 2(log 2 − u − softplus(−2u)) for numerical stability.
-    fn squashed_log_prob(xi: &Tensor, log_std: &Tensor, u: &Tensor, log_scale: &Tensor) -> Tensor {
-        let gaussian = xi.square() * -0.5 - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
-        let log_det = log_scale + (-(u * -2.0).softplus() - u + std::f64::consts::LN_2) * 2.0;
-        (gaussian - log_det).sum_dim_intlist(&[-1i64][..], true, Kind::Float)
+        squashed_sample(&actor.forward(s, 0), xi, &sac.nets.action)
     }
 
     /// log π of a = 2·tanh(u) + 0 with u ~ N(μ, σ), by hand in f64.

@@ -3,7 +3,7 @@
 //! every product path against the scalar definition, bit for bit.
 
 use super::gemm::{set_thread_kernel, Kernel};
-use super::reference::{standard_normal_values, to_vec};
+use super::reference::{standard_normal_values, to_vec, TorchEncoder};
 use super::*;
 use tch::Tensor;
 
@@ -181,40 +181,11 @@ fn the_encoder_and_its_gradients_are_libtorchs() {
     let mut grads = vec![0.0; enc.params().len()];
     enc.backward(&mut pass, &r, &mut grads);
 
-    let theta = enc.params();
-    let leaf = |v: Vec<f32>, dims: &[i64]| Tensor::from_slice(&v).view(dims).set_requires_grad(true);
-    let convs: Vec<(Tensor, Tensor)> = enc
-        .convs()
-        .iter()
-        .map(|c| {
-            let s = c.shape;
-            let dims = [s.filters as i64, s.channels as i64, s.kernel as i64, s.kernel as i64];
-            (leaf(c.oihw(theta), &dims), leaf(c.bias(theta).to_vec(), &[s.filters as i64]))
-        })
-        .collect();
-    let head = enc.head();
-    let hw = leaf(head.weight_out_in(theta, 0), &[head.outputs as i64, head.inputs as i64]);
-    let hb = leaf(head.bias(theta, 0).to_vec(), &[head.outputs as i64]);
-    let norm = enc.norm();
-    let n = norm.features;
-    let gamma = leaf(theta[norm.gamma_at..][..n].to_vec(), &[n as i64]);
-    let beta = leaf(theta[norm.beta_at..][..n].to_vec(), &[n as i64]);
-    let first = enc.convs()[0].shape;
-    let mut h = nchw(&x, batch, &first);
-    for ((w, b), c) in convs.iter().zip(enc.convs()) {
-        h = h.conv2d(w, Some(b), [c.shape.stride as i64; 2], [0, 0], [1, 1], 1).relu();
-    }
-    let flat = h.permute([0, 2, 3, 1]).contiguous().view([batch as i64, -1]);
-    let y = flat.linear(&hw, Some(&hb)).layer_norm([n as i64], Some(&gamma), Some(&beta), 1e-5, false).tanh();
+    let torch = TorchEncoder::of(&enc, true);
+    let y = torch.forward(&nchw(&x, batch, &enc.convs()[0].shape));
     assert_close(pass.features(), &to_vec(&y), 1e-5, "encoder features");
-    (y * Tensor::from_slice(&r).view([batch as i64, n as i64])).sum(tch::Kind::Float).backward();
-
-    for ((w, b), c) in convs.iter().zip(enc.convs()) {
-        assert_close(&c.oihw(&grads), &to_vec(&w.grad()), 1e-4, "encoder conv ∂W");
-        assert_close(c.bias(&grads), &to_vec(&b.grad()), 1e-4, "encoder conv ∂b");
-    }
-    assert_close(&head.weight_out_in(&grads, 0), &to_vec(&hw.grad()), 1e-4, "encoder head ∂W");
-    assert_close(head.bias(&grads, 0), &to_vec(&hb.grad()), 1e-4, "encoder head ∂b");
-    assert_close(&grads[norm.gamma_at..][..n], &to_vec(&gamma.grad()), 1e-4, "encoder ∂γ");
-    assert_close(&grads[norm.beta_at..][..n], &to_vec(&beta.grad()), 1e-4, "encoder ∂β");
+    let n = shape.features as i64;
+    (y * Tensor::from_slice(&r).view([batch as i64, n])).sum(tch::Kind::Float).backward();
+    // Every parameter: the convolutions', the head's, γ and β.
+    assert_close(&grads, &torch.grads(), 1e-4, "encoder ∂θ");
 }

@@ -347,8 +347,17 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
     let mut windows: Vec<NStep> =
         (0..k).map(|_| NStep::new(spec.n_step(), spec.discount, stored_dim, act_dim)).collect();
 
+    // The settings in force: the schedule's stages up to the episodes done ([`RunSpec::at`]).
+    let mut in_force = spec.at(done);
+    if !spec.schedule.is_empty() {
+        state.agent.retune(&in_force);
+    }
     // A round: one episode per actor, all stepped together; k = 1 is one episode at a time.
     for first in (done + 1..=spec.episodes).step_by(k) {
+        if spec.schedule.iter().any(|stage| stage.after == first - 1) {
+            in_force = spec.at(first - 1);
+            state.agent.retune(&in_force);
+        }
         let mut lanes: Vec<Lane> = envs
             .iter_mut()
             .zip(&mut state.actors)
@@ -385,7 +394,7 @@ pub fn train_with(spec: &RunSpec, mut progress: impl FnMut(Progress), control: C
             if state.buffer.len() >= spec.replay_min_size {
                 let timer = std::time::Instant::now();
                 for _ in 0..spec.n_updates_per_step {
-                    state.buffer.sample(spec.batch_size, &mut state.replay_rng, &mut batch);
+                    state.buffer.sample(in_force.batch_size, &mut state.replay_rng, &mut batch);
                     state.agent.update(&batch, &mut state.update_rng, &mut update);
                     state.buffer.update_priorities(&batch.indices, &update.td_errors);
                     // Each update counts in the episodes of the actors that stepped before it.

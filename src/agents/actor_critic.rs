@@ -65,6 +65,11 @@ impl<N: Network> Trained<N> {
         self.target.as_ref().expect("a network with a target")
     }
 
+    /// Adam's learning rate from now on.
+    pub fn set_lr(&mut self, lr: f64) {
+        self.adam.set_lr(lr);
+    }
+
     /// One Adam step of θ with [`grad`](Self::grad).
     pub fn step(&mut self) {
         self.adam.step(self.online.params_mut(), &self.grad);
@@ -259,6 +264,12 @@ impl ActorCritic {
     /// ∂J_Q/∂s of the last critic step (empty unless kept).
     pub fn state_grad(&self) -> &[f32] {
         self.state_grad.as_deref().unwrap_or(&[])
+    }
+
+    /// The actor's and the critics' learning rates of `spec`.
+    pub fn retune(&mut self, spec: &RunSpec) {
+        self.actor.set_lr(spec.actor_lr);
+        self.critic.set_lr(spec.critic_lr);
     }
 
     /// soft_update of both targets: θ' ← τθ + (1 − τ)θ'.

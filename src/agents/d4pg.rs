@@ -153,6 +153,11 @@ impl Agent for D4pg {
         self.nets.state_grad()
     }
 
+    fn retune(&mut self, spec: &RunSpec) {
+        self.nets.retune(spec);
+        self.tau = spec.soft_target_tau;
+    }
+
     fn start_episode(&mut self) {
         self.exploration.reset();
     }

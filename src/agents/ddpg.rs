@@ -97,6 +97,11 @@ impl Agent for Ddpg {
         self.nets.state_grad()
     }
 
+    fn retune(&mut self, spec: &RunSpec) {
+        self.nets.retune(spec);
+        self.tau = spec.soft_target_tau;
+    }
+
     fn start_episode(&mut self) {
         self.noise.reset();
     }

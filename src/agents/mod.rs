@@ -84,6 +84,9 @@ pub trait Agent: Send + Persist {
     fn keep_state_grad(&mut self);
     /// ∂J_Q/∂s of the last update (batch × obs_dim), once kept.
     fn state_grad(&self) -> &[f32];
+    /// Takes the settings of `spec` a schedule changes ([`crate::spec::Stage`]):
+    /// the learning rates, τ, SAC's fixed α; what the agent has learnt stays.
+    fn retune(&mut self, spec: &RunSpec);
     /// The critic's Q(s, π(s)) for each observation of a batch, where the
     /// agent records it as a diagnostic (D4PG, the mean of its distribution);
     /// `None` for the others.

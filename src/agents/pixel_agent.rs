@@ -104,6 +104,11 @@ impl<A: Agent + ?Sized> Agent for PixelAgent<A> {
         self.inner.state_grad()
     }
 
+    fn retune(&mut self, spec: &RunSpec) {
+        self.encoder.set_lr(spec.critic_lr);
+        self.inner.retune(spec);
+    }
+
     fn value(&self, obs: &[f32]) -> Option<Vec<f32>> {
         self.inner.value(&self.encode(obs))
     }

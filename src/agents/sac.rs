@@ -209,6 +209,18 @@ impl Agent for Sac {
         self.nets.state_grad()
     }
 
+    fn retune(&mut self, spec: &RunSpec) {
+        self.nets.retune(spec);
+        self.tau = spec.soft_target_tau;
+        if let Some(opt) = &mut self.alpha_opt {
+            opt.set_lr(spec.alpha_lr);
+        }
+        // SAC's fixed α is a setting; SAC-autotune's is learnt state.
+        if spec.algorithm == Algorithm::Sac {
+            self.log_alpha = math::ln(spec.alpha) as f32;
+        }
+    }
+
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {

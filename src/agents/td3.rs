@@ -142,6 +142,11 @@ impl Agent for Td3 {
         self.nets.state_grad()
     }
 
+    fn retune(&mut self, spec: &RunSpec) {
+        self.nets.retune(spec);
+        self.tau = spec.soft_target_tau;
+    }
+
     fn start_episode(&mut self) {}
 
     fn explore(&mut self, obs: &[f32], _actor: usize, _episode: usize, rng: &mut Rng) -> Vec<f32> {

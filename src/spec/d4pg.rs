@@ -1,7 +1,7 @@
 //! D4PG's part of a RunSpec: the support of the value distribution, the
 //! length of the multi-step returns, the number of actors and their noise.
 
-use super::run_spec::count;
+use super::count;
 use super::{Problem, RunSpec};
 use serde::{Deserialize, Serialize};
 

@@ -5,6 +5,7 @@ mod d4pg;
 mod pixels;
 pub mod reference;
 mod run_spec;
+mod schedule;
 pub mod sweep;
 pub mod yaml;
 
@@ -13,6 +14,7 @@ pub use pixels::{Observation, PixelSpec};
 pub use run_spec::{
     Algorithm, CheckpointSpec, EpsilonSpec, OuSpec, PrioritizedSpec, Problem, ReplayKind, RunSpec, TestSpec,
 };
+pub use schedule::{Stage, SCHEDULABLE};
 
 use crate::Error;
 use serde_json::Value;
@@ -36,6 +38,32 @@ pub const FORMAT_VERSION: u32 = 1;
 /// (numerics version 1, [`crate::provenance::NUMERICS_VERSION`]), the same
 /// bytes on every CPU; standard normal draws by Box–Muller.
 pub const TRAJECTORY_VERSION: u32 = 2;
+
+/// A count (usize) that may be written as an integral float, as in the
+/// study's tables (`replay_max_size: 1e6`).
+fn count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    struct Count;
+    impl serde::de::Visitor<'_> for Count {
+        type Value = usize;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a non-negative whole number")
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<usize, E> {
+            usize::try_from(v).map_err(|_| E::custom(format!("{v} is too large")))
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<usize, E> {
+            usize::try_from(v).map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<usize, E> {
+            if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
+                Ok(v as usize)
+            } else {
+                Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
+            }
+        }
+    }
+    d.deserialize_any(Count)
+}
 
 /// The canonical JSON of a spec: keys sorted at every level, no whitespace,
 /// numbers as serde_json prints them (shortest round-trip form), so two files

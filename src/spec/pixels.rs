@@ -2,7 +2,7 @@
 //! pictures (`observation: pixels`) with the settings of the frame stack,
 //! the encoder and DrQ's augmentation.
 
-use super::run_spec::count;
+use super::count;
 use super::{Problem, RunSpec};
 use crate::agents::nn::{ConvLayer, EncoderShape};
 use crate::envs::pixels::PixelSettings;

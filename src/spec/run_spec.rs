@@ -3,8 +3,10 @@
 //! Every field has the study's Pendulum-v0 value as its default, so a RunSpec
 //! file only states what differs. Unknown fields are rejected.
 
+use super::count;
 use super::d4pg::D4pgSpec;
 use super::pixels::{Observation, PixelSpec};
+use super::schedule::Stage;
 use crate::envs::EnvId;
 use crate::program::ProgramSpec;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -65,32 +67,6 @@ impl fmt::Display for ReplayKind {
             ReplayKind::Prioritized => "prioritized",
         })
     }
-}
-
-/// A count (usize) that may be written as an integral float, as in the
-/// study's tables (`replay_max_size: 1e6`).
-pub(super) fn count<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
-    struct Count;
-    impl serde::de::Visitor<'_> for Count {
-        type Value = usize;
-        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-            f.write_str("a non-negative whole number")
-        }
-        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<usize, E> {
-            usize::try_from(v).map_err(|_| E::custom(format!("{v} is too large")))
-        }
-        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<usize, E> {
-            usize::try_from(v).map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
-        }
-        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<usize, E> {
-            if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
-                Ok(v as usize)
-            } else {
-                Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
-            }
-        }
-    }
-    d.deserialize_any(Count)
 }
 
 impl Serialize for EnvId {
@@ -297,6 +273,10 @@ pub struct RunSpec {
     /// run id at its defaults.
     #[serde(skip_serializing_if = "PixelSpec::is_default")]
     pub pixels: PixelSpec,
+    /// Settings that change at episode boundaries ([`super::schedule`]).
+    /// Left out of the run id when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub schedule: Vec<Stage>,
     /// When the run saves its state (not part of the run id).
     pub checkpoint: CheckpointSpec,
     /// A program run: the user's command trains in place of a built-in agent,
@@ -419,6 +399,7 @@ impl Default for RunSpec {
             d4pg: D4pgSpec::default(),
             observation: Observation::State,
             pixels: PixelSpec::default(),
+            schedule: Vec::new(),
             checkpoint: CheckpointSpec::default(),
             program: None,
         }
@@ -590,6 +571,7 @@ impl RunSpec {
             Observation::State if !self.pixels.is_default() => p.push(self.pixels.misplaced()),
             Observation::State => {}
         }
+        p.extend(super::schedule::problems(self));
         p
     }
 }

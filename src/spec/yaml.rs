@@ -70,6 +70,7 @@ impl Node {
             .split('.')
             .try_fold(self, |node, key| match &node.kind {
                 Kind::Map(entries) => entries.iter().find(|(k, _, _)| k == key).map(|(_, _, v)| v),
+                Kind::Seq(items) => key.parse::<usize>().ok().and_then(|i| items.get(i)),
                 _ => None,
             })
             .map(|node| node.mark)

@@ -4,7 +4,7 @@
 
 use rlsweep::checkpoint::{self, Corrupt};
 use rlsweep::search::continuation;
-use rlsweep::spec::{Algorithm, D4pgNoise, D4pgSpec, ReplayKind, RunSpec, TestSpec};
+use rlsweep::spec::{Algorithm, D4pgNoise, D4pgSpec, ReplayKind, RunSpec, Stage, TestSpec};
 use rlsweep::store::{episodes_csv, tests_csv};
 use rlsweep::train::{self, Control, Ended, Resume, RunResult};
 use std::path::Path;
@@ -74,6 +74,60 @@ fn a_promoted_run_continues_its_shorter_self_to_the_bytes_of_a_fresh_run() {
             episodes_csv(&fresh).starts_with(&episodes_csv(&six)),
             "{algorithm}: the rung is the fresh run's start"
         );
+    }
+}
+
+/// Population-Based Training's exploit and explore: a member that copies its
+/// parent after E episodes and goes on with new settings is the parent's run
+/// with a stage at E added to its schedule, continued from the parent's last
+/// checkpoint — to the bytes that run writes from scratch.
+#[test]
+fn a_run_with_new_settings_continues_its_parents_checkpoint_to_the_bytes_of_a_fresh_run() {
+    rlsweep::runtime::init();
+    let early = Stage { after: 2, critic_lr: Some(3e-4), ..Stage::default() };
+    let new = |algorithm: Algorithm, after: usize| Stage {
+        after,
+        actor_lr: Some(5e-4),
+        critic_lr: Some(2e-3),
+        soft_target_tau: Some(0.02),
+        batch_size: Some(24),
+        alpha: (algorithm == Algorithm::Sac).then_some(0.05),
+        alpha_lr: (algorithm == Algorithm::SacAutotune).then_some(3e-3),
+    };
+    for (algorithm, replay) in [
+        (Algorithm::Sac, ReplayKind::Uniform),
+        (Algorithm::SacAutotune, ReplayKind::Prioritized),
+        (Algorithm::Td3, ReplayKind::Uniform),
+        (Algorithm::D4pg, ReplayKind::Prioritized),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let parent = RunSpec { schedule: vec![early.clone()], ..run(algorithm, replay, 6) };
+        let dir = tmp.path().join("parent");
+        std::fs::create_dir_all(&dir).unwrap();
+        let (six, _) = train_from(&parent, None, &dir);
+        let last = std::fs::read(dir.join(checkpoint::FILE)).unwrap();
+        // The new settings from episode 7 on (the copy's first episode), or from 9 on: the
+        // child resumes inside the parent's stage and must keep it until its own.
+        for after in [6, 8] {
+            let child =
+                RunSpec { episodes: 12, schedule: vec![early.clone(), new(algorithm, after)], ..parent.clone() };
+            assert!(child.problems().is_empty(), "{algorithm}: {:?}", child.problems());
+            let on = tmp.path().join(format!("child-{after}"));
+            std::fs::create_dir_all(&on).unwrap();
+            let (continued, first) = train_from(&child, Some(continuation(&last, &parent, &child).unwrap()), &on);
+            assert_eq!(first, 7, "{algorithm}: the child trains episodes 7 to 12 only");
+            let fresh = train::train(&child, |_| {}).unwrap();
+            assert_eq!(episodes_csv(&continued), episodes_csv(&fresh), "{algorithm}, after {after}: episodes.csv");
+            assert_eq!(tests_csv(&continued), tests_csv(&fresh), "{algorithm}, after {after}: tests.csv");
+            assert!(episodes_csv(&fresh).starts_with(&episodes_csv(&six)), "{algorithm}: the parent is the start");
+            // The new stage takes effect: without it the same 12 episodes end otherwise.
+            let unchanged = train::train(&RunSpec { episodes: 12, ..parent.clone() }, |_| {}).unwrap();
+            let head = |r: &RunResult| episodes_csv(r).lines().take(after + 1).collect::<Vec<_>>().join("\n");
+            assert_eq!(head(&unchanged), head(&fresh), "{algorithm}: the same until the stage");
+            assert_ne!(episodes_csv(&unchanged), episodes_csv(&fresh), "{algorithm}: the stage after {after} acts");
+        }
+        let plain = train::train(&run(algorithm, replay, 6), |_| {}).unwrap();
+        assert_ne!(episodes_csv(&plain), episodes_csv(&six), "{algorithm}: the stage after 2 changes episodes 3–6");
     }
 }
 

@@ -40,6 +40,11 @@ impl Adam {
         Adam { m: vec![0.0; len], v: vec![0.0; len], lr, weight_decay, step: 0 }
     }
 
+    /// Steps at learning rate `lr` from now on (the moments are kept).
+    pub fn set_lr(&mut self, lr: f64) {
+        self.lr = lr;
+    }
+
     /// One step of the parameters `theta` with their gradient `grad` (the same
     /// layout), one pass over the buffers.
     pub fn step(&mut self, theta: &mut [f32], grad: &[f32]) {

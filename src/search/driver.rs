@@ -10,7 +10,7 @@ use super::continuation;
 use super::halving::{self, Decision};
 use super::objective;
 use super::plan::{Role, SearchPlan};
-use super::{tpe, Space};
+use super::{pbt, tpe, Space};
 use crate::exec::{self, Summary};
 use crate::spec::sweep::{PlannedRun, Sweep};
 use crate::store;
@@ -42,6 +42,9 @@ pub struct Record {
     pub final_seeds: Vec<u64>,
     /// What the search cost, and what the same space as a grid would have.
     pub budget: Budget,
+    /// Population-Based Training's generations, each member's standing at its end.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub generations: Vec<pbt::Generation>,
 }
 
 /// One rung's decisions.
@@ -139,7 +142,11 @@ pub fn run_with(
         chosen: Vec::new(),
         final_seeds: sweep.search.as_ref().expect("a search sweep").final_seeds.clone(),
         budget: Budget::default(),
+        generations: Vec::new(),
     };
+    if sweep.search.as_ref().is_some_and(|p| p.pbt.is_some()) {
+        return population(&sweep, out, record, train);
+    }
     // Each round is one ladder over the configurations it adds: the whole search, or a TPE round.
     let (mut first, mut proposals) = (0, Vec::new());
     for round in 0.. {
@@ -168,6 +175,94 @@ pub fn run_with(
     record.budget = budget(plan, out, &planned);
     write(out, &record)?;
     Ok(record)
+}
+
+/// Population-Based Training ([`pbt`]): each generation's runs trained (an
+/// exploiting member's continuing its parent's), scored and recorded, the next
+/// generation's members decided; then the best member's schedule replayed on
+/// the held-out seeds. `record.chosen` holds the best member's root configuration.
+fn population(
+    sweep: &Sweep,
+    out: &Path,
+    mut record: Record,
+    train: &mut dyn FnMut(&Sweep) -> Result<(), Error>,
+) -> Result<Record, Error> {
+    let plan = sweep.search.as_ref().expect("a search sweep");
+    let interval = plan.pbt.as_ref().expect("a PBT search").interval;
+    let generations = plan.schedule.max_episodes / interval;
+    let mut planned: Vec<PlannedRun> = Vec::new();
+    let mut members: Vec<(Option<usize>, pbt::Member)> = pbt::founders(plan).into_iter().map(|m| (None, m)).collect();
+    let mut before: Vec<pbt::Member> = Vec::new();
+    for g in 0..generations {
+        for (m, (parent, state)) in members.iter().enumerate() {
+            for &seed in &plan.tuning_seeds {
+                let to = pbt::run(plan, m, state, seed, g);
+                if g > 0 {
+                    let p = parent.unwrap_or(m);
+                    hand_over_one(out, &pbt::run(plan, p, &before[p], seed, g - 1), &to)?;
+                }
+                if !planned.iter().any(|r| r.id == to.id) {
+                    planned.push(to);
+                }
+            }
+        }
+        train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
+        let standings = pbt::standings(plan, out, g, &members);
+        if standings.members.iter().all(|s| s.score.is_none()) {
+            let message = "no member could be scored (check the runs' failures)".to_owned();
+            return Err(Error::SearchEnded { dir: out.to_path_buf(), rung: g, message });
+        }
+        // The previous generation's checkpoints have been handed over.
+        for run in planned.iter().filter(|r| r.role == Some(Role::Rung { rung: g.wrapping_sub(1) })) {
+            let _ = std::fs::remove_dir_all(store::kept_dir(out, &run.id));
+        }
+        before = members.iter().map(|(_, s)| s.clone()).collect();
+        if g + 1 < generations {
+            members = pbt::next(plan, &standings, g);
+        }
+        record.generations.push(standings);
+        record.budget = pbt_budget(plan, out, &planned, interval);
+        write(out, &record)?;
+    }
+    let last = record.generations.last().expect("at least one generation");
+    let best = pbt::best(last).expect("a scored member").state.clone();
+    record.chosen = vec![best.root];
+    planned.extend(pbt::replay(plan, &best));
+    train(&Sweep { runs: planned.clone(), ..sweep.clone() })?;
+    record.budget = pbt_budget(plan, out, &planned, interval);
+    write(out, &record)?;
+    Ok(record)
+}
+
+/// PBT's budget: every distinct tuning run trained `interval` episodes of its own (the rest
+/// it continued); the held-out runs whole.
+fn pbt_budget(plan: &SearchPlan, out: &Path, planned: &[PlannedRun], interval: usize) -> Budget {
+    let mut b = Budget { grid_episodes: plan.grid_budget(), ..Budget::default() };
+    for run in planned {
+        let (episodes, steps, seconds) = cost(out, &run.id);
+        match run.role {
+            Some(Role::Rung { rung }) => {
+                let text = std::fs::read_to_string(store::run_dir(out, &run.id).join(store::EPISODES_CSV));
+                let own = |l: &&str| {
+                    l.split(',').next().and_then(|e| e.parse::<usize>().ok()).is_some_and(|e| e > rung * interval)
+                };
+                let text = text.unwrap_or_default();
+                let rows: Vec<&str> = text.lines().skip(1).filter(own).collect();
+                b.tuning_episodes += rows.len();
+                b.tuning_env_steps += rows.iter().filter_map(|l| l.split(',').nth(1)?.parse::<u64>().ok()).sum::<u64>();
+                b.tuning_cpu_s += seconds;
+            }
+            Some(Role::Final) => {
+                b.final_episodes += episodes;
+                b.final_env_steps += steps;
+                b.final_cpu_s += seconds;
+            }
+            None => {}
+        }
+    }
+    let per_episode = b.tuning_env_steps as f64 / b.tuning_episodes.max(1) as f64;
+    b.grid_env_steps = (b.grid_episodes as f64 * per_episode) as u64;
+    b
 }
 
 /// Successive halving of the configurations `alive` of round `round`: each
@@ -280,22 +375,30 @@ fn hand_over(plan: &SearchPlan, out: &Path, r: usize, alive: &[usize]) -> Result
     for &c in alive {
         for &seed in &plan.tuning_seeds {
             let to = plan.run(c, seed, budget, Role::Rung { rung: r });
-            let partial = store::partial_dir(out, &to.id);
-            if store::is_complete(out, &to.id) || checkpoint::episode_in(&partial).is_some() {
-                continue;
-            }
-            let from = plan.run(c, seed, before, Role::Rung { rung: r - 1 });
-            let Some(bytes) = store::kept_checkpoint(out, &from.id) else { continue };
-            match continuation(&bytes, &from.spec, &to.spec) {
-                Ok(bytes) => {
-                    std::fs::create_dir_all(&partial).map_err(|source| Error::Io { path: partial.clone(), source })?;
-                    checkpoint::write(&partial, &bytes)?;
-                }
-                Err(e) => eprintln!("rlsweep: {} seed {seed} trains from its start: {e}", to.config),
-            }
+            hand_over_one(out, &plan.run(c, seed, before, Role::Rung { rung: r - 1 }), &to)?;
         }
     }
     Ok(())
+}
+
+/// Gives run `to`, if it has not started, the kept last checkpoint of `from`
+/// addressed to it; without one (not kept, or refused) `to` trains from its first episode.
+fn hand_over_one(out: &Path, from: &PlannedRun, to: &PlannedRun) -> Result<(), Error> {
+    let partial = store::partial_dir(out, &to.id);
+    if store::is_complete(out, &to.id) || checkpoint::episode_in(&partial).is_some() {
+        return Ok(());
+    }
+    let Some(bytes) = store::kept_checkpoint(out, &from.id) else { return Ok(()) };
+    match continuation(&bytes, &from.spec, &to.spec) {
+        Ok(bytes) => {
+            std::fs::create_dir_all(&partial).map_err(|source| Error::Io { path: partial.clone(), source })?;
+            checkpoint::write(&partial, &bytes).map(drop)
+        }
+        Err(e) => {
+            eprintln!("rlsweep: {} seed {} trains from its start: {e}", to.config, to.seed);
+            Ok(())
+        }
+    }
 }
 
 /// Removes the kept checkpoints no later rung continues from, once rung `r`

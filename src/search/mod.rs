@@ -7,6 +7,7 @@ pub mod continuation;
 pub mod driver;
 pub mod halving;
 pub mod objective;
+pub mod pbt;
 pub mod plan;
 pub mod sobol;
 pub mod space;

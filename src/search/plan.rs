@@ -48,6 +48,10 @@ pub struct SearchPlan {
     /// With TPE: how it proposes, and where it ends.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tpe: Option<TpePlan>,
+    /// With Population-Based Training: how it exploits and explores ([`super::pbt`]);
+    /// `schedule.max_episodes` is then its members' budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pbt: Option<super::pbt::PbtSettings>,
     /// Seed of the sampler and of the promotions' bootstrap.
     pub seed: u64,
     /// Seeds every configuration is judged on.

@@ -72,7 +72,8 @@ impl Stage {
         true
     }
 
-    fn is_empty(&self) -> bool {
+    /// Whether it sets nothing.
+    pub fn is_empty(&self) -> bool {
         *self == Stage { after: self.after, ..Stage::default() }
     }
 }

@@ -11,6 +11,7 @@ mod continuation;
 mod envs;
 mod fuzz_sweep;
 mod learn;
+mod pbt;
 mod program;
 mod render;
 mod replay;

@@ -18,10 +18,17 @@
 //!   scheduler: {min_episodes: 20, max_episodes: 200, eta: 4}
 //!   final: {top: 1, seeds: 20}   # held-out seeds 3 … 22 (the default, as the study's runs)
 //! ```
+//!
+//! or Population-Based Training of the configurations, `interval` episodes a generation:
+//!
+//! ```yaml
+//!   scheduler: {pbt: {episodes: 200, interval: 20, quantile: 0.25, resample: 0.25, perturb: [0.8, 1.2]}}
+//! ```
 
 use super::{display, normalised, Setting, Validator};
 use crate::search::halving::{Aggregate, Schedule};
 use crate::search::objective::{rung_problems, Objective};
+use crate::search::pbt::{schedulable, PbtSettings};
 use crate::search::plan::{Config, Param, SearchPlan, TpePlan};
 use crate::search::tpe::TpeSettings;
 use crate::search::{Distribution, Sampler, Space};
@@ -34,7 +41,8 @@ const KEYS: [&str; 9] =
     ["space", "sampler", "seed", "configurations", "tuning_seeds", "objective", "aggregate", "scheduler", "final"];
 const DISTRIBUTIONS: [&str; 4] = ["uniform", "log_uniform", "int", "choice"];
 const TPE_KEYS: [&str; 3] = ["startup", "batch", "candidates"];
-const SCHEDULER_KEYS: [&str; 5] = ["min_episodes", "max_episodes", "min_timesteps", "max_timesteps", "eta"];
+const SCHEDULER_KEYS: [&str; 6] = ["min_episodes", "max_episodes", "min_timesteps", "max_timesteps", "eta", "pbt"];
+const PBT_KEYS: [&str; 5] = ["episodes", "interval", "quantile", "resample", "perturb"];
 /// Most configurations (sampled points × grid points) a search may have.
 const MAX_CONFIGS: usize = 10_000;
 
@@ -45,6 +53,8 @@ pub(super) struct Section {
     pub sampler: Sampler,
     /// With `sampler: tpe`, how it proposes.
     pub tpe: Option<TpeSettings>,
+    /// With `scheduler: {pbt: …}`, how Population-Based Training exploits and explores.
+    pub pbt: Option<PbtSettings>,
     pub seed: u64,
     pub configurations: usize,
     pub tuning_seeds: usize,
@@ -71,6 +81,7 @@ impl Validator {
             params: Vec::new(),
             sampler: Sampler::Sobol,
             tpe: None,
+            pbt: None,
             seed: 0,
             configurations: 0,
             tuning_seeds: 3,
@@ -136,6 +147,9 @@ impl Validator {
         }
         if let Some(tpe) = &mut s.tpe {
             tpe.startup = tpe.startup.min(s.configurations);
+        }
+        if s.pbt.is_some() && s.tpe.is_some() {
+            self.err(s.scheduler_mark, "PBT explores its own population: use `sampler: sobol` or `random` with it");
         }
         (self.problems.len() == before).then_some(s)
     }
@@ -344,6 +358,12 @@ impl Validator {
             self.err(node.mark, "`scheduler` is a mapping {min_episodes, max_episodes, eta}");
             return;
         };
+        if let Some((_, mark, pbt)) = entries.iter().find(|(k, _, _)| k == "pbt") {
+            if entries.len() > 1 {
+                self.err(*mark, "`pbt` is the whole scheduler: {pbt: {episodes, interval, …}}");
+            }
+            return self.pbt(pbt, s);
+        }
         let (mut min, mut max) = (None, None);
         for (key, mark, value) in entries {
             let limit = if key.ends_with("timesteps") { u32::MAX as u64 } else { 1_000_000 };
@@ -373,6 +393,58 @@ impl Validator {
             s.schedule.min_episodes = min.min(max) as usize;
             s.schedule.max_episodes = max as usize;
         }
+    }
+
+    fn pbt(&mut self, node: &Node, s: &mut Section) {
+        let Kind::Map(entries) = &node.kind else {
+            self.err(
+                node.mark,
+                "`pbt` is a mapping {episodes: 200, interval: 20, quantile: 0.25, resample: 0.25, perturb: [0.8, 1.2]}",
+            );
+            return;
+        };
+        if self.program_mode {
+            self.err(node.mark, "PBT continues its members from their checkpoints; a program run restarts");
+        }
+        let mut settings = PbtSettings::default();
+        let mut episodes = None;
+        for (key, mark, value) in entries {
+            let what = format!("search.scheduler.pbt.{key}");
+            let fraction = |v: &mut Self, lo_open: bool| match value.to_json().as_f64() {
+                Some(x) if (x > 0.0 || (!lo_open && x == 0.0)) && x <= if lo_open { 0.5 } else { 1.0 } => Some(x),
+                _ => {
+                    let range = if lo_open { "in (0, 0.5]" } else { "in [0, 1]" };
+                    v.err(value.mark, format!("`{what}` must be a number {range}"));
+                    None
+                }
+            };
+            match key.as_str() {
+                "episodes" => episodes = self.count(value, &what, 1, 1_000_000).map(|e| e as usize),
+                "interval" => settings.interval = self.count(value, &what, 1, 1_000_000).unwrap_or(1) as usize,
+                "quantile" => settings.quantile = fraction(self, true).unwrap_or(settings.quantile),
+                "resample" => settings.resample = fraction(self, false).unwrap_or(settings.resample),
+                "perturb" => match value.to_json() {
+                    Value::Array(f) if !f.is_empty() && f.iter().all(|x| x.as_f64().is_some_and(|x| x > 0.0)) => {
+                        settings.perturb = f.iter().filter_map(Value::as_f64).collect();
+                    }
+                    _ => self.err(value.mark, format!("`{what}` must be a list of factors > 0, as [0.8, 1.2]")),
+                },
+                other => self.unknown(*mark, other, "key of `pbt`", &PBT_KEYS),
+            }
+        }
+        let Some(episodes) = episodes else {
+            self.err(node.mark, "`pbt` has no `episodes` (a member's whole budget)");
+            return;
+        };
+        let interval = settings.interval;
+        if episodes % interval != 0 || episodes < 2 * interval {
+            self.err(
+                node.mark,
+                format!("`pbt.episodes` ({episodes}) must be a multiple of `interval` ({interval}), two generations at least"),
+            );
+        }
+        s.schedule = Schedule { min_episodes: interval, max_episodes: episodes, eta: 2 };
+        s.pbt = Some(settings);
     }
 
     fn final_runs(&mut self, node: &Node, s: &mut Section) {
@@ -460,7 +532,22 @@ impl Validator {
             }
         }
         let objective = s.objective.unwrap_or(default_objective);
-        let rungs = s.schedule.rungs();
+        let rungs = match &s.pbt {
+            Some(p) => (1..=s.schedule.max_episodes / p.interval).map(|g| g * p.interval).collect(),
+            None => s.schedule.rungs(),
+        };
+        if let (Some(_), Some(c)) = (&s.pbt, configs.first()) {
+            let explored = s.params.iter().filter(|(p, _)| p.sets.iter().all(|f| schedulable(f, c.spec.algorithm)));
+            if explored.count() == 0 {
+                self.err(
+                    s.scheduler_mark,
+                    format!(
+                        "PBT explores what a schedule can set ({}); the space has none of it",
+                        crate::spec::SCHEDULABLE.join(", ")
+                    ),
+                );
+            }
+        }
         if !self.program_mode {
             let mut problems = std::collections::BTreeSet::new();
             for c in &configs {
@@ -480,6 +567,7 @@ impl Validator {
             params: s.params.iter().map(|(p, _)| p.clone()).collect(),
             sampler: s.sampler,
             tpe: s.tpe.map(|settings| TpePlan { settings, points: s.configurations }),
+            pbt: s.pbt.clone(),
             seed: s.seed,
             tuning_seeds,
             final_seeds,

@@ -386,4 +386,22 @@ search:
     assert_eq!((a.rungs, a.chosen), (b.rungs, b.chosen), "TPE: the same proposals and decisions");
     assert_eq!(csvs(&local), csvs(&slurm), "TPE: the same runs, byte for byte");
     assert!(std::fs::read(local.join("plan.json")).unwrap() == std::fs::read(slurm.join("plan.json")).unwrap());
+
+    // Population-Based Training (a population per algorithm): each generation one array, then
+    // the replay; the same exploits, explorations and bytes as here.
+    let text_pbt = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("  sampler: {tpe: {startup: 1, batch: 1}}\n", "")
+        .replace("{min_episodes: 4, max_episodes: 8, eta: 2}", "{pbt: {episodes: 8, interval: 4}}");
+    std::fs::write(&file, text_pbt).unwrap();
+    let (local, slurm) = (tmp.path().join("pbt-local"), tmp.path().join("pbt-slurm"));
+    let o = rlsweep(&["sweep", s(&file), "--out", s(&local), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["sweep", s(&file), "--backend", "slurm", "--out", s(&slurm)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (a, b) = (record(&local), record(&slurm));
+    assert_eq!(a.generations.len(), 2);
+    assert!(a.generations[1].members.iter().filter(|m| m.parent.is_some()).count() == 2, "one exploit per population");
+    assert_eq!((a.generations, a.chosen), (b.generations, b.chosen), "PBT: the same decisions");
+    assert_eq!(csvs(&local), csvs(&slurm), "PBT: the same runs, byte for byte");
 }

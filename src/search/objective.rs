@@ -45,21 +45,22 @@ impl Objective {
 /// Why a ladder of budgets cannot be judged by `objective` on runs tested
 /// every `every` episodes, with `actors` episodes per round: each rung must
 /// end on a test phase and a round, and hold the phases the objective reads.
-pub fn rung_problems(rungs: &[usize], objective: Objective, every: usize, actors: usize) -> Vec<String> {
+/// `what` names a budget in the messages: `rung of` (halving), `generation ending after` (PBT).
+pub fn rung_problems(rungs: &[usize], what: &str, objective: Objective, every: usize, actors: usize) -> Vec<String> {
     let mut problems = Vec::new();
     for &e in rungs {
         if every == 0 || e % every != 0 {
             problems
-                .push(format!("a rung of {e} episodes does not end on a test phase (test.every_n_episode is {every})"));
+                .push(format!("a {what} {e} episodes does not end on a test phase (test.every_n_episode is {every})"));
         } else if e / every < objective.phases_needed() {
             problems.push(format!(
-                "a rung of {e} episodes holds {} test phase(s); the objective reads {}",
+                "a {what} {e} episodes holds {} test phase(s); the objective reads {}",
                 e / every,
                 objective.phases_needed()
             ));
         }
         if actors > 1 && e % actors != 0 {
-            problems.push(format!("a rung of {e} episodes is not a whole number of rounds of {actors} actors"));
+            problems.push(format!("a {what} {e} episodes is not a whole number of rounds of {actors} actors"));
         }
     }
     problems
@@ -140,11 +141,11 @@ mod tests {
 
     #[test]
     fn rungs_must_end_on_test_phases_and_rounds() {
-        assert!(rung_problems(&[20, 60, 180], Objective::LastTests(2), 10, 1).is_empty());
-        let p = rung_problems(&[25, 20, 60], Objective::LastTests(3), 10, 1);
+        assert!(rung_problems(&[20, 60, 180], "rung of", Objective::LastTests(2), 10, 1).is_empty());
+        let p = rung_problems(&[25, 20, 60], "rung of", Objective::LastTests(3), 10, 1);
         assert_eq!(p.len(), 2, "{p:?}");
         assert!(p[0].contains("25 episodes does not end on a test phase"), "{p:?}");
         assert!(p[1].contains("20 episodes holds 2 test phase(s); the objective reads 3"), "{p:?}");
-        assert!(rung_problems(&[12], Objective::Area, 4, 8)[0].contains("rounds of 8 actors"));
+        assert!(rung_problems(&[12], "rung of", Objective::Area, 4, 8)[0].contains("rounds of 8 actors"));
     }
 }

@@ -551,7 +551,8 @@ impl Validator {
         if !self.program_mode {
             let mut problems = std::collections::BTreeSet::new();
             for c in &configs {
-                problems.extend(rung_problems(&rungs, objective, c.spec.test.every_n_episode, c.spec.actors()));
+                let what = if s.pbt.is_some() { "generation ending after" } else { "rung of" };
+                problems.extend(rung_problems(&rungs, what, objective, c.spec.test.every_n_episode, c.spec.actors()));
             }
             for p in problems {
                 self.err(s.scheduler_mark, p);

@@ -264,13 +264,16 @@ pub fn sweep(
 /// report; failed runs are the search's to judge (their configurations stop).
 fn search(sweep: &Sweep, source: &str, path: &Path, out: &Path, options: &exec::Options) -> Result<(), Error> {
     let plan = sweep.search.as_ref().expect("a search");
+    let ladder = match &plan.pbt {
+        Some(p) => format!("PBT generations of {} to {}", p.interval, plan.schedule.max_episodes),
+        None => format!("rungs of {:?}", plan.rungs()),
+    };
     eprintln!(
-        "rlsweep: search {}: {} configurations × {} tuning seeds, rungs of {:?} {}, then the best {} on {} \
+        "rlsweep: search {}: {} configurations × {} tuning seeds, {ladder} {}, then the best {} on {} \
          held-out seeds, into {} ({} jobs)",
         sweep.name,
         plan.configs.len(),
         plan.tuning_seeds.len(),
-        plan.rungs(),
         plan.unit(),
         plan.top,
         plan.final_seeds.len(),
@@ -295,8 +298,20 @@ fn search(sweep: &Sweep, source: &str, path: &Path, out: &Path, options: &exec::
     Ok(())
 }
 
-/// The rungs of a search record, its choice and its budget.
+/// The rungs (or PBT's generations) of a search record, its choice and its budget.
 fn print_search(record: &crate::search::driver::Record, unit: &str) {
+    for g in &record.generations {
+        let best = crate::search::pbt::best(g);
+        let copies: Vec<String> =
+            g.members.iter().filter_map(|m| Some(format!("m{} ← m{}", m.member, m.parent?))).collect();
+        println!(
+            "generation to episode {}: best m{} ({}){}",
+            g.episodes,
+            best.map_or(0, |b| b.member),
+            best.and_then(|b| b.score.as_ref()).map_or("—".to_owned(), |e| format!("{:.1}", e.value)),
+            if copies.is_empty() { String::new() } else { format!("; copied: {}", copies.join(", ")) }
+        );
+    }
     for rung in &record.rungs {
         let noisy = rung.decisions.iter().filter(|d| d.decision.within_noise).count();
         println!(

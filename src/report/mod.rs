@@ -6,6 +6,7 @@ mod figures;
 mod format;
 mod html;
 mod labels;
+mod pbt_section;
 mod reference_tables;
 mod run_curves;
 mod search_section;

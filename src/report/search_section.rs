@@ -7,6 +7,7 @@ use super::format::{esc, n1};
 use crate::search::driver::{self, Record};
 use crate::search::halving::{self, Aggregate};
 use crate::search::plan::{short, SearchPlan};
+use crate::spec::sweep::PlannedRun;
 use crate::stats::robust::{self, Estimate};
 use crate::stats::Summary;
 use std::fmt::Write;
@@ -27,24 +28,19 @@ pub struct HeldOut {
 
 /// Reads the held-out runs of `plan`'s chosen configurations in `dir`.
 pub fn held_out(dir: &Path, plan: &SearchPlan, record: &Record) -> Vec<HeldOut> {
+    record.chosen.iter().map(|&c| held_out_of(dir, plan, c, &plan.final_runs(&[c]))).collect()
+}
+
+/// The objective of the stored held-out `runs` of configuration `config`, pooled with a 95% bootstrap interval.
+pub fn held_out_of(dir: &Path, plan: &SearchPlan, config: usize, runs: &[PlannedRun]) -> HeldOut {
     let mut rng = crate::rng::seeded(BOOTSTRAP_SEED);
-    record
-        .chosen
-        .iter()
-        .map(|&c| {
-            let scores: Vec<f64> = plan
-                .final_runs(&[c])
-                .iter()
-                .filter_map(|run| crate::search::objective::score(plan, dir, run).ok())
-                .collect();
-            let estimate = match plan.aggregate {
-                _ if scores.is_empty() => Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN },
-                Aggregate::Iqm => robust::bootstrap(&scores, robust::iqm, 2000, &mut rng),
-                Aggregate::Mean => robust::bootstrap(&scores, robust::mean, 2000, &mut rng),
-            };
-            HeldOut { config: c, scores, estimate }
-        })
-        .collect()
+    let scores: Vec<f64> = runs.iter().filter_map(|run| crate::search::objective::score(plan, dir, run).ok()).collect();
+    let estimate = match plan.aggregate {
+        _ if scores.is_empty() => Estimate { value: f64::NAN, low: f64::NAN, high: f64::NAN },
+        Aggregate::Iqm => robust::bootstrap(&scores, robust::iqm, 2000, &mut rng),
+        Aggregate::Mean => robust::bootstrap(&scores, robust::mean, 2000, &mut rng),
+    };
+    HeldOut { config, scores, estimate }
 }
 
 fn objective_text(plan: &SearchPlan) -> String {
@@ -75,7 +71,7 @@ fn estimate(e: &Estimate) -> String {
 }
 
 /// A score pooled over `scores`: with its 95% interval, or with few seeds their range.
-fn pooled(e: &Estimate, scores: &[f64]) -> String {
+pub(super) fn pooled(e: &Estimate, scores: &[f64]) -> String {
     match halving::shown_bounds(e, scores) {
         (lo, hi, true) => format!("{} (range {} … {})", n1(e.value), n1(lo), n1(hi)),
         _ => estimate(e),
@@ -83,7 +79,7 @@ fn pooled(e: &Estimate, scores: &[f64]) -> String {
 }
 
 /// What a pooled score's bracket is, for a column's heading.
-fn pooled_heading(seeds: usize) -> String {
+pub(super) fn pooled_heading(seeds: usize) -> String {
     match seeds <= halving::RANGE_SEEDS {
         true => format!("(range over the {seeds} seeds)"),
         false => "[95% CI]".to_owned(),
@@ -93,6 +89,9 @@ fn pooled_heading(seeds: usize) -> String {
 /// The answer: written first on the page.
 pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
+    if plan.pbt.is_some() {
+        return super::pbt_section::headline(h, dir, plan, &record);
+    }
     let _ = writeln!(
         h,
         "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}{}) judged on tuning seeds {:?} by {}; successive halving over {:?} {} (η {}){}; the best {} re-run on the held-out seeds {:?}.</p>",
@@ -170,6 +169,9 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
 /// Every rung's decisions and the per-parameter scatter plots.
 pub fn details(h: &mut String, dir: &Path, s: &Summary) {
     let (Some(plan), Some(record)) = (s.sweep.search.as_ref(), driver::read(dir)) else { return };
+    if plan.pbt.is_some() {
+        return super::pbt_section::details(h, plan, &record);
+    }
     h.push_str("<h2 id=\"search-rungs\">Search: every rung's decisions</h2>\n<p>Best first. A configuration goes on when its aggregate is among the best; <i>within noise</i> marks a decision whose 95% bootstrap interval over the tuning seeds reaches across the cut (the seeds do not settle it). With 5 seeds or fewer a score shows the seeds' range: a bootstrap of so few only reshuffles them (with 3, its interval is their range).</p>\n");
     for rung in &record.rungs {
         let _ = writeln!(
@@ -324,6 +326,9 @@ fn scatter(plan: &SearchPlan, record: &Record, p: usize) -> String {
 /// summary/search.csv: every decision, a row per (rung, configuration), and the held-out score.
 pub fn csv(dir: &Path, s: &Summary) -> Option<String> {
     let (plan, record) = (s.sweep.search.as_ref()?, driver::read(dir)?);
+    if plan.pbt.is_some() {
+        return Some(super::pbt_section::csv(plan, &record));
+    }
     let mut out = String::from("part,rung,episodes,config,label");
     for p in &plan.params {
         let _ = write!(out, ",{}", p.name);

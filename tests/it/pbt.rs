@@ -138,6 +138,15 @@ fn pbt_copies_the_top_into_the_bottom_continues_its_runs_exactly_and_replays_the
     }
     let explored = record.generations.iter().flat_map(|g| &g.members).any(|m| !m.state.schedule.is_empty());
     assert!(explored, "some member explored");
+    // The report: the best member and its replay, the lineage, every member of every generation.
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("Population-Based Training") && page.contains("id=\"pbt-lineage\""));
+    let copies = record.generations.iter().flat_map(|g| &g.members).filter(|m| m.parent.is_some()).count();
+    let marks =
+        page.match_indices("<b>← m").filter(|(i, m)| page[i + m.len()..].starts_with(|c: char| c.is_ascii_digit()));
+    assert_eq!(marks.count(), copies, "each copy marked in the lineage");
+    let csv = std::fs::read_to_string(out.join("summary/search.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 4, "a row per member and generation");
 
     // Killed (SIGKILL) once the first generation is decided, started again: the same decisions and bytes.
     let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))

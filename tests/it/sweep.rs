@@ -205,6 +205,13 @@ fn the_shipped_sweeps_are_valid_and_the_study_sized() {
         .flat_map(|c| plan.tuning_seeds.iter().map(move |&s| plan.run(c, s, 200, top).id))
         .collect();
     assert_eq!(full.runs.iter().map(|r| r.id.clone()).collect::<std::collections::BTreeSet<_>>(), at_200);
+    // PBT over the same space: its 16 members' first generation is sac-tune's first rung, its
+    // budget the no-pruning search's.
+    let pbt = load_sweep(&sweeps.join("sac-tune-pbt.yaml")).unwrap();
+    let pbt_ids: std::collections::BTreeSet<&str> = pbt.runs.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(pbt_ids, sobol.runs.iter().map(|r| r.id.as_str()).collect());
+    let members = pbt.search.as_ref().unwrap();
+    assert_eq!(members.grid_budget(), full.runs.iter().map(|r| r.spec.episodes).sum::<usize>());
     let smoke = load_sweep(&sweeps.join("smoke.yaml")).unwrap();
     assert!(smoke.runs.iter().all(|r| r.spec.episodes * r.spec.episode_max_len <= 4000), "smoke stays small");
     // The gate covers every algorithm with both replays, with the gate's seed count.

@@ -29,3 +29,11 @@ pub fn p_value(p: f64) -> String {
 pub fn round(x: f64) -> f64 {
     (x * 10.0).round() / 10.0
 }
+
+/// A JSON value as one CSV cell after a comma: quoted, its quotes doubled, where it holds a comma or a quote (a list).
+pub fn csv_cell(v: &serde_json::Value) -> String {
+    match v.to_string() {
+        t if t.contains([',', '"']) => format!(",\"{}\"", t.replace('"', "\"\"")),
+        t => format!(",{t}"),
+    }
+}

@@ -4,7 +4,7 @@
 //! explored parameter, marked where it copied another) and the best member's
 //! schedule; `summary/search.csv` with every member of every generation.
 
-use super::format::{esc, n1};
+use super::format::{csv_cell, esc, n1};
 use super::search_section::{held_out_of, pooled, pooled_heading};
 use crate::search::driver::Record;
 use crate::search::pbt::{self, Standing};
@@ -127,13 +127,9 @@ pub fn csv(plan: &SearchPlan, record: &Record) -> String {
         let _ = write!(out, ",{}", p.name);
     }
     out.push_str(",scores,value,range_low,range_high\n");
-    let cell = |v: &serde_json::Value| match v.to_string() {
-        t if t.contains([',', '"']) => format!(",\"{}\"", t.replace('"', "\"\"")),
-        t => format!(",{t}"),
-    };
     for (g, generation) in record.generations.iter().enumerate() {
         for s in &generation.members {
-            let values: String = s.state.values.iter().map(|(_, v)| cell(v)).collect();
+            let values: String = s.state.values.iter().map(|(_, v)| csv_cell(v)).collect();
             let scores: Vec<String> = s.seeds.iter().map(f64::to_string).collect();
             let (value, low, high) =
                 s.score.as_ref().map_or((f64::NAN, f64::NAN, f64::NAN), |e| (e.value, e.low, e.high));

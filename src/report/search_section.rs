@@ -3,7 +3,7 @@
 //! against the same space as a grid), then every rung's decisions and, per
 //! parameter, every configuration's score against its value.
 
-use super::format::{esc, n1};
+use super::format::{csv_cell, esc, n1};
 use crate::search::driver::{self, Record};
 use crate::search::halving::{self, Aggregate};
 use crate::search::plan::{short, SearchPlan};
@@ -334,12 +334,7 @@ pub fn csv(dir: &Path, s: &Summary) -> Option<String> {
         let _ = write!(out, ",{}", p.name);
     }
     out.push_str(",scores,value,ci95_low,ci95_high,rank,promoted,within_noise\n");
-    // A value with a comma (a list) is quoted, its quotes doubled.
-    let cell = |v: &serde_json::Value| match v.to_string() {
-        t if t.contains([',', '"']) => format!(",\"{}\"", t.replace('"', "\"\"")),
-        t => format!(",{t}"),
-    };
-    let values = |c: usize| -> String { plan.configs[c].values.iter().map(|(_, v)| cell(v)).collect() };
+    let values = |c: usize| -> String { plan.configs[c].values.iter().map(|(_, v)| csv_cell(v)).collect() };
     for r in &record.rungs {
         for d in &r.decisions {
             let scores: Vec<String> = d.decision.scores.iter().map(f64::to_string).collect();

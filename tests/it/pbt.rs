@@ -4,21 +4,11 @@
 //! is replayed on the held-out seeds, and a killed PBT started again ends with
 //! the same decisions and bytes.
 
-use rlsweep::search::driver::Record;
+use super::search::{csvs, read, record, rlsweep, text};
 use rlsweep::search::plan::Role;
 use rlsweep::spec::sweep::Sweep;
 use rlsweep::spec::RunSpec;
-use std::collections::BTreeMap;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn rlsweep(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).current_dir(dir).output().unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
-}
+use std::process::Command;
 
 /// SAC × 4 sampled learning rates, temperatures and network shapes (not a
 /// setting a stage changes), 2 tuning seeds, 3 generations of 4 episodes.
@@ -44,26 +34,6 @@ search:
   scheduler: {pbt: {episodes: 12, interval: 4}}
   final: {seeds: 2}
 ";
-
-fn record(out: &Path) -> Record {
-    serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap()
-}
-
-fn read(out: &Path, id: &str, file: &str) -> String {
-    std::fs::read_to_string(out.join("runs").join(id).join(file)).unwrap()
-}
-
-/// (run id → (episodes.csv, tests.csv)) of every complete run of a folder.
-fn csvs(out: &Path) -> BTreeMap<String, (String, String)> {
-    (std::fs::read_dir(out.join("runs")).unwrap().flatten())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|id| !id.contains('.'))
-        .map(|id| {
-            let pair = (read(out, &id, "episodes.csv"), read(out, &id, "tests.csv"));
-            (id, pair)
-        })
-        .collect()
-}
 
 #[test]
 fn pbt_copies_the_top_into_the_bottom_continues_its_runs_exactly_and_replays_the_best_schedule() {

@@ -9,11 +9,11 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn rlsweep(args: &[&str], dir: &Path) -> Output {
+pub(super) fn rlsweep(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_rlsweep")).args(args).current_dir(dir).output().unwrap()
 }
 
-fn text(o: &Output) -> String {
+pub(super) fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
@@ -46,16 +46,16 @@ fn plan(out: &Path) -> Sweep {
     serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap()
 }
 
-fn record(out: &Path) -> Record {
+pub(super) fn record(out: &Path) -> Record {
     serde_json::from_str(&std::fs::read_to_string(out.join("search.json")).unwrap()).unwrap()
 }
 
-fn read(out: &Path, id: &str, file: &str) -> String {
+pub(super) fn read(out: &Path, id: &str, file: &str) -> String {
     std::fs::read_to_string(out.join("runs").join(id).join(file)).unwrap()
 }
 
 /// (run id → (episodes.csv, tests.csv)) of every complete run of a folder.
-fn csvs(out: &Path) -> BTreeMap<String, (String, String)> {
+pub(super) fn csvs(out: &Path) -> BTreeMap<String, (String, String)> {
     std::fs::read_dir(out.join("runs"))
         .unwrap()
         .flatten()

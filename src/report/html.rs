@@ -126,9 +126,13 @@ fn toc(h: &mut String, s: &Summary) {
     if !s.references.is_empty() {
         entries.push(("references", "Beside the reference curves"));
     }
-    if s.sweep.search.is_some() {
-        entries.push(("search-rungs", "Search: every rung's decisions"));
-        entries.push(("search-parameters", "Search: score against each parameter"));
+    match s.sweep.search.as_ref() {
+        Some(plan) if plan.pbt.is_some() => entries.push(("search-rungs", "PBT: the lineage")),
+        Some(_) => {
+            entries.push(("search-rungs", "Search: every rung's decisions"));
+            entries.push(("search-parameters", "Search: score against each parameter"));
+        }
+        None => {}
     }
     entries.extend(metric_sections().iter().map(|(m, heading)| (m.name(), *heading)));
     entries.extend([

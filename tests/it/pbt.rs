@@ -4,11 +4,10 @@
 //! is replayed on the held-out seeds, and a killed PBT started again ends with
 //! the same decisions and bytes.
 
-use super::search::{csvs, read, record, rlsweep, text};
+use super::search::{csvs, killed_after_its_first_decision, read, record, rlsweep, text};
 use rlsweep::search::plan::Role;
 use rlsweep::spec::sweep::Sweep;
 use rlsweep::spec::RunSpec;
-use std::process::Command;
 
 /// SAC × 4 sampled learning rates, temperatures and network shapes (not a
 /// setting a stage changes), 2 tuning seeds, 3 generations of 4 episodes.
@@ -118,21 +117,8 @@ fn pbt_copies_the_top_into_the_bottom_continues_its_runs_exactly_and_replays_the
     let csv = std::fs::read_to_string(out.join("summary/search.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 4, "a row per member and generation");
 
-    // Killed (SIGKILL) once the first generation is decided, started again: the same decisions and bytes.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
-        .args(["sweep", "pbt.yaml", "--jobs", "1", "--out", "again"])
-        .current_dir(dir.path())
-        .stderr(std::process::Stdio::null())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let decided = dir.path().join("again/search.json");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while !decided.exists() && std::time::Instant::now() < deadline {
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    child.kill().unwrap();
-    assert!(!child.wait().unwrap().success(), "killed before the end");
+    // Killed once the first generation is decided, started again: the same decisions and bytes.
+    killed_after_its_first_decision("pbt.yaml", "again", dir.path());
     let again = dir.path().join("again");
     assert!(self::record(&again).chosen.is_empty(), "killed mid-search");
     let o = rlsweep(&["sweep", "pbt.yaml", "--jobs", "1", "--out", "again"], dir.path());

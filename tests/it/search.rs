@@ -151,29 +151,33 @@ fn a_search_promotes_on_its_tuning_seeds_continues_promoted_runs_and_holds_out_s
     assert!(text(&status).contains("rung 1 (8 episodes): 4 scored, 0 unscored; keeps 2"), "{}", text(&status));
 }
 
-#[test]
-fn a_killed_search_started_again_ends_with_the_same_decisions_and_bytes() {
+/// `rlsweep sweep FILE --jobs 1 --out OUT` in `dir`, killed (SIGKILL: no checkpoint, no
+/// clean-up) once its first decision is in OUT/search.json; it must not have ended.
+pub(super) fn killed_after_its_first_decision(file: &str, out: &str, dir: &Path) {
     use std::time::{Duration, Instant};
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("search.yaml"), SEARCH).unwrap();
-    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "1", "--out", "ref"], dir.path());
-    assert!(o.status.success(), "{}", text(&o));
-    // Killed (SIGKILL: no checkpoint, no clean-up) once the first rung is decided.
     let mut child = Command::new(env!("CARGO_BIN_EXE_rlsweep"))
-        .args(["sweep", "search.yaml", "--jobs", "1", "--out", "out"])
-        .current_dir(dir.path())
+        .args(["sweep", file, "--jobs", "1", "--out", out])
+        .current_dir(dir)
         .stderr(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let decided = dir.path().join("out/search.json");
+    let decided = dir.join(out).join("search.json");
     let deadline = Instant::now() + Duration::from_secs(120);
     while !decided.exists() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(2));
+        std::thread::sleep(Duration::from_millis(1));
     }
     child.kill().unwrap();
-    let status = child.wait().unwrap();
-    assert!(!status.success(), "killed before the end");
+    assert!(!child.wait().unwrap().success(), "killed before the end");
+}
+
+#[test]
+fn a_killed_search_started_again_ends_with_the_same_decisions_and_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("search.yaml"), SEARCH).unwrap();
+    let o = rlsweep(&["sweep", "search.yaml", "--jobs", "1", "--out", "ref"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    killed_after_its_first_decision("search.yaml", "out", dir.path());
     let out = dir.path().join("out");
     assert!(record(&out).chosen.is_empty(), "killed mid-search: {:?}", record(&out).rungs.len());
     let o = rlsweep(&["sweep", "search.yaml", "--jobs", "1", "--out", "out"], dir.path());

@@ -265,3 +265,29 @@ pub fn best(last: &Generation) -> Option<&Standing> {
         _ => Some(s),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_perturbed_value_is_multiplied_and_clamped_to_its_range() {
+        let lr = Distribution::LogUniform { low: 1e-4, high: 1e-3 };
+        assert_eq!(perturbed(&lr, &Value::from(5e-4), 1.2), Value::from(5e-4 * 1.2));
+        assert_eq!(perturbed(&lr, &Value::from(9e-4), 1.2), Value::from(1e-3), "clamped at the top");
+        assert_eq!(perturbed(&lr, &Value::from(1.1e-4), 0.8), Value::from(1e-4), "and at the bottom");
+        let batch = Distribution::Int { low: 32, high: 256 };
+        assert_eq!(perturbed(&batch, &Value::from(100), 1.2), Value::from(120));
+        assert_eq!(perturbed(&batch, &Value::from(250), 1.2), Value::from(256));
+        let shape = Distribution::Choice(vec![Value::from(1), Value::from(2)]);
+        assert_eq!(perturbed(&shape, &Value::from(2), 0.8), Value::from(2), "a choice is only resampled");
+    }
+
+    #[test]
+    fn only_settings_a_stage_can_change_for_the_algorithm_are_explored() {
+        assert!(schedulable("actor_lr", Algorithm::Ddpg) && schedulable("batch_size", Algorithm::D4pg));
+        assert!(schedulable("alpha", Algorithm::Sac) && !schedulable("alpha", Algorithm::SacAutotune));
+        assert!(schedulable("alpha_lr", Algorithm::SacAutotune) && !schedulable("alpha_lr", Algorithm::Sac));
+        assert!(!schedulable("discount", Algorithm::Sac) && !schedulable("hidden", Algorithm::Sac));
+    }
+}

@@ -5,7 +5,8 @@
 //! re-made from the stored runs gives the committed summary CSVs byte for byte,
 //! and `rlsweep verify --sample 2 --episodes 30` re-runs the first 30 episodes
 //! of two runs to the same bytes as their first rows (a run's first episodes
-//! do not depend on its length; a whole MountainCar run takes minutes) — when the
+//! do not depend on its length; a whole MountainCar run takes minutes; a
+//! folder of pixel runs, their first 7, see [`rerun_episodes`]) — when the
 //! runs were trained by a binary that computes the same trajectories; when not,
 //! it says so and how to refresh them. Runs of this binary's numerics version
 //! re-run to the same bytes on any CPU.
@@ -93,6 +94,21 @@ fn manifest_problems(root: &Path, dir: &Path) -> Result<(Vec<String>, usize)> {
     Ok((problems, left_out.len()))
 }
 
+/// How many first episodes of a folder's two sampled runs `verify` re-runs: 30,
+/// but 7 in a folder holding pixel runs (a tenth of a second an update, minutes
+/// a run's 30 episodes) — in pixels-pendulum, updates begin after 500
+/// transitions of 100 agent steps an episode, so 7 episodes hold a test phase
+/// and 200 updates through the encoder.
+fn rerun_episodes(dir: &Path) -> Result<usize> {
+    let plan = dir.join("plan.json");
+    let text = std::fs::read_to_string(&plan).with_context(|| format!("cannot read {}", plan.display()))?;
+    let plan: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", plan.display()))?;
+    let runs = plan["runs"].as_array().map(Vec::as_slice).unwrap_or_default();
+    let pixels = runs.iter().any(|r| r["spec"]["observation"] == "pixels");
+    Ok(if pixels { 7 } else { 30 })
+}
+
 /// Runs the check on every committed sweep folder; fails on the first that does not hold.
 pub fn check(root: &Path) -> Result<()> {
     let rlsweep = root.join("target/release/rlsweep");
@@ -139,21 +155,28 @@ pub fn check(root: &Path) -> Result<()> {
             );
             continue;
         }
+        let episodes = rerun_episodes(&dir)?;
         let out = Command::new(&rlsweep)
-            .args(["verify", &copy.to_string_lossy(), "--sample", "2", "--episodes", "30"])
+            .args(["verify", &copy.to_string_lossy(), "--sample", "2", "--episodes", &episodes.to_string()])
             .stderr(Stdio::inherit())
             .output()
             .context("cannot run rlsweep verify")?;
         let said = String::from_utf8_lossy(&out.stdout);
         print!("{said}");
         if !out.status.success() {
-            bail!("reports/{name}: `rlsweep verify --sample 2 --episodes 30` did not reproduce the committed runs");
+            bail!(
+                "reports/{name}: `rlsweep verify --sample 2 --episodes {episodes}` did not reproduce the \
+                 committed runs"
+            );
         }
         // A run of another numerics version cannot be compared byte for byte (verify says so).
         let rerun = if said.lines().any(|l| l.starts_with("not comparable")) {
-            "two runs' first 30 episodes re-run, not comparable byte for byte: trained with another numerics version"
+            format!(
+                "two runs' first {episodes} episodes re-run, not comparable byte for byte: trained with another \
+                 numerics version"
+            )
         } else {
-            "two runs' first 30 episodes reproduced, same bytes"
+            format!("two runs' first {episodes} episodes reproduced, same bytes")
         };
         eprintln!(
             "xtask: reports/{name}: manifest holds ({left_out} listed files left out of the commit, as .gitignore \

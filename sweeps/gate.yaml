@@ -8,13 +8,12 @@
 # 24 seeds it was 19%). Shorter runs leave more seeds mid-swing-up and cost power.
 #
 # D4PG's rows use a support that spans Pendulum's returns, 21 atoms (a third of
-# the cost of the paper's 51 here) and 1-step returns: in 40 episodes, 2-, 3-
-# and 5-step returns leave a quarter to a half of the seeds still at ≈ −1200
-# (final returns' σ 270–470 over 8 seeds, against 15 for 1-step), which would
-# cost the check its power: with 5-step returns, 20 seeds and actor lr 1e-3 or
-# 2e-3, σ 392–471 and minimum detectable drops of 463–556 against 15% of the
-# spans (121–154); at 60 and 80 episodes (12 seeds) σ 363–439, drops 567–686.
-# The n-step path has its own tests.
+# the cost of the paper's 51 here), the paper's 5-step returns and the
+# saturation guard (pre_activation_weight 1e-2). Without the guard a third to a
+# half of the 5-step seeds end below -400 in 40 episodes (20 seeds a replay:
+# σ 435-471, 8-10 seeds stuck; the drop the check could detect several times
+# 15% of the spans); with the guard, which keeps the actor's pre-tanh outputs
+# off tanh's flat ends, none of 40 (σ 32-39). 1-step returns learnt without it.
 # ≈ 4 minutes on 2 cores (3 min 42 s on an Ice Lake Xeon at 2.6 GHz).
 name: gate
 description: Regression gate — DDPG, TD3, SAC, SAC-autotune, D4PG × uniform, prioritized replay, 40 seeds of 40 Pendulum-v0 episodes
@@ -39,4 +38,4 @@ report:
   final_return: {last_tests: 3}
 overrides:
   - match: {algorithm: [d4pg]}
-    set: {actor_lr: 1e-3, d4pg: {v_min: -1500, v_max: 0, atoms: 21, n_step: 1}}
+    set: {actor_lr: 1e-3, pre_activation_weight: 1e-2, d4pg: {v_min: -1500, v_max: 0, atoms: 21, n_step: 5}}

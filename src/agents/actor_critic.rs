@@ -3,6 +3,7 @@
 //! Polyak-averaged target copies, and the squashing of the actor's output
 //! into the action bounds.
 
+use super::nn::categorical::Support;
 use super::nn::losses::{self, ActionScale, CriticError, PolicyObjective, PolicyWork};
 use super::nn::{soft_update, Activation, Adam, Buffer, Critic, Mlp, MlpShape, Pass};
 use super::ActionBounds;
@@ -140,6 +141,9 @@ pub struct Shape {
     pub final_bound: f64,
     /// Whether the actor has a target copy (DDPG, TD3; SAC's has none).
     pub actor_target: bool,
+    /// The critics' last-layer biases at the start (one per output; `None`:
+    /// drawn as the weights are).
+    pub critic_bias: Option<Vec<f32>>,
 }
 
 impl Shape {
@@ -152,12 +156,17 @@ impl Shape {
             critic_outputs: 1,
             final_bound: FINAL_LAYER_INIT,
             actor_target: true,
+            critic_bias: None,
         }
     }
 
-    /// D4PG's: DDPG's networks, with one critic of `spec.d4pg.atoms` outputs.
+    /// D4PG's: DDPG's networks, with one critic of `spec.d4pg.atoms` outputs,
+    /// their biases starting it at `d4pg.initial_value` if one is given.
     pub fn distributional(spec: &RunSpec) -> Self {
-        Shape { critics: 1, critic_outputs: spec.d4pg.atoms, ..Shape::deterministic(spec) }
+        let (v_min, v_max) = spec.d4pg_support();
+        let support = Support::new(v_min as f32, v_max as f32, spec.d4pg.atoms);
+        let critic_bias = spec.d4pg.initial_value.map(|q| support.starting_logits(q as f32));
+        Shape { critics: 1, critic_outputs: spec.d4pg.atoms, critic_bias, ..Shape::deterministic(spec) }
     }
 }
 
@@ -193,8 +202,15 @@ impl ActorCritic {
         };
         let actor = Mlp::new(&actor_shape, init_rng);
         let (members, outputs) = (shape.critics, shape.critic_outputs);
-        let critic =
+        let mut critic =
             Critic::with_outputs(obs_dim, act_dim, &spec.hidden, members, outputs, shape.final_bound, init_rng);
+        if let Some(bias) = &shape.critic_bias {
+            let net = critic.net_mut();
+            let last = net.layers().last().expect("a critic has layers").clone();
+            for c in 0..members {
+                net.params_mut()[last.bias_at + c * outputs..][..outputs].copy_from_slice(bias);
+            }
+        }
         ActorCritic {
             actor: Trained::new(actor, shape.actor_target, spec.actor_lr, spec.weight_decay),
             critic: Trained::new(critic, true, spec.critic_lr, spec.weight_decay),

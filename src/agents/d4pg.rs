@@ -332,4 +332,34 @@ mod tests {
         assert!(critic.last().unwrap().0.iter().flatten().all(|w| w.abs() <= 3e-3), "DDPG's last-layer init");
         assert_eq!(critic, critic_layers(agent.nets.critic.target(), 0), "w' = w at the start");
     }
+
+    #[test]
+    fn a_critic_starts_at_its_initial_value_or_near_its_supports_midpoint() {
+        // Q(s, π(s)) at two states, in f64 from the networks' parameters, on spec()'s support [−3, 0.5].
+        let q_at = |agent: &D4pg| -> Vec<f64> {
+            let (actor, critic) = (layers(&agent.nets.actor.online), critic_layers(&agent.nets.critic.online, 0));
+            let z = |k: usize| -3.0 + k as f64 * 3.5 / 6.0;
+            [[0.3, -0.2, 1.5], [-1.0, 0.9, -6.0]]
+                .iter()
+                .map(|s| {
+                    let a = 2.0 * forward(&actor, s)[0].tanh();
+                    let p = softmax64(&forward(&critic, &[s[0], s[1], s[2], a]));
+                    p.iter().enumerate().map(|(k, pk)| pk * z(k)).sum()
+                })
+                .collect()
+        };
+        let u = f64::from(crate::agents::nn::categorical::STARTING_UNIFORM);
+        // Stated: (1 − u)·value + u·midpoint, between two atoms, on one, at an end.
+        for value in [-1.1, -0.0833333, -3.0] {
+            let stated = RunSpec { d4pg: D4pgSpec { initial_value: Some(value), ..spec(1e-3).d4pg }, ..spec(1e-3) };
+            let expected = (1.0 - u) * value + u * -1.25;
+            for q in q_at(&agent(&stated, 3)) {
+                assert!((q - expected).abs() < 0.02, "initial value {value}: Q {q}, expected {expected}");
+            }
+        }
+        // Without one, near the midpoint, as before.
+        for q in q_at(&agent(&spec(1e-3), 3)) {
+            assert!((q + 1.25).abs() < 0.02, "Q {q}, the midpoint −1.25");
+        }
+    }
 }

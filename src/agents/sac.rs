@@ -87,6 +87,7 @@ impl Sac {
             critic_outputs: 1,
             final_bound: default_bound(last),
             actor_target: false,
+            critic_bias: None,
         };
         Sac {
             nets: ActorCritic::new(spec, obs_dim, &bounds, shape, init_rng),

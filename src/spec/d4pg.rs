@@ -52,6 +52,15 @@ pub struct D4pgSpec {
     /// (Rainbow's). Only `kl` enters the run id.
     #[serde(skip_serializing_if = "Priority::is_cross_entropy")]
     pub priority: Priority,
+    /// The critic's Q at the start, in units of return: its last layer's
+    /// biases are the log-probabilities of this value's projection onto the
+    /// support mixed with a uniform share ([`Support::starting_logits`]).
+    /// Absent (the default, out of run ids): near-uniform logits, Q at the
+    /// support's midpoint.
+    ///
+    /// [`Support::starting_logits`]: crate::agents::nn::categorical::Support::starting_logits
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_value: Option<f64>,
 }
 
 /// What D4PG's prioritized replay gets of a transition.
@@ -100,6 +109,7 @@ impl Default for D4pgSpec {
             dqda_clipping: false,
             target_update_period: None,
             priority: Priority::CrossEntropy,
+            initial_value: None,
         }
     }
 }
@@ -124,6 +134,7 @@ impl D4pgSpec {
             ("d4pg.dqda_clipping", self.dqda_clipping != d.dqda_clipping),
             ("d4pg.target_update_period", self.target_update_period != d.target_update_period),
             ("d4pg.priority", self.priority != d.priority),
+            ("d4pg.initial_value", self.initial_value != d.initial_value),
         ]
         .into_iter()
         .filter_map(|(field, differs)| differs.then_some(field))
@@ -167,6 +178,13 @@ impl D4pgSpec {
                 v_min, v_max, self.atoms
             ),
         );
+        if let Some(q) = self.initial_value {
+            need(
+                !ordered || (v_min..=v_max).contains(&q),
+                &["d4pg.initial_value"],
+                format!("d4pg.initial_value ({q}) must lie on the support, [{v_min}, {v_max}]"),
+            );
+        }
         need(self.n_step >= 1, &["d4pg.n_step"], format!("d4pg.n_step must be at least 1 (got {})", self.n_step));
         need(self.actors >= 1, &["d4pg.actors"], format!("d4pg.actors must be at least 1 (got {})", self.actors));
         need(

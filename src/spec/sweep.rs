@@ -545,7 +545,7 @@ fn leaf_fields() -> Vec<String> {
         absent
             .into_iter()
             .chain(["d4pg.exploration", "d4pg.v_min", "d4pg.v_max", "observation"])
-            .chain(["d4pg.dqda_clipping", "d4pg.target_update_period", "d4pg.priority"])
+            .chain(["d4pg.dqda_clipping", "d4pg.target_update_period", "d4pg.priority", "d4pg.initial_value"])
             .map(String::from),
     );
     let d4pg = serde_json::to_value(super::D4pgSpec::default()).expect("D4PG's settings serialise");

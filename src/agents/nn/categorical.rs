@@ -15,6 +15,9 @@
 use super::losses::PolicyObjective;
 use crate::math;
 
+/// The uniform share of a critic's starting distribution ([`Support::starting_logits`]).
+pub const STARTING_UNIFORM: f32 = 0.1;
+
 /// The fixed support z_0 … z_{atoms−1} of the value distribution.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Support {
@@ -74,6 +77,25 @@ impl Support {
             }
         }
         clipped / (probs.len() / atoms).max(1) as f64
+    }
+
+    /// Logits whose softmax starts a critic at Q = `value` on the support:
+    /// ln((1 − u) Φδ_value + u/atoms), Φδ_value the point mass's projection
+    /// (split between the two atoms around it) and u = [`STARTING_UNIFORM`]
+    /// its uniform share, so that every atom has mass to move; their
+    /// distribution's mean is (1 − u) · value + u · (v_min + v_max)/2.
+    pub fn starting_logits(&self, value: f32) -> Vec<f32> {
+        let b = ((value.clamp(self.v_min, self.v_max) - self.v_min) / self.delta()).clamp(0.0, (self.atoms - 1) as f32);
+        let (l, u) = (b.floor(), b.ceil());
+        let mut p = vec![STARTING_UNIFORM / self.atoms as f32; self.atoms];
+        let kept = 1.0 - STARTING_UNIFORM;
+        if l == u {
+            p[l as usize] += kept;
+        } else {
+            p[l as usize] += kept * (u - b);
+            p[u as usize] += kept * (b - l);
+        }
+        p.into_iter().map(math::ln_f32).collect()
     }
 
     /// Q = Σ_k p_k z_k of each row of `probs` (rows × atoms), into `out`.

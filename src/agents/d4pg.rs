@@ -348,11 +348,11 @@ mod tests {
                 })
                 .collect()
         };
-        let u = f64::from(crate::agents::nn::categorical::STARTING_UNIFORM);
-        // Stated: (1 − u)·value + u·midpoint, between two atoms, on one, at an end.
+        let eps = f64::from(crate::agents::nn::categorical::STARTING_UNIFORM);
+        // Stated: (1 − ε)·value + ε·midpoint, between two atoms, on one, at an end.
         for value in [-1.1, -0.0833333, -3.0] {
             let stated = RunSpec { d4pg: D4pgSpec { initial_value: Some(value), ..spec(1e-3).d4pg }, ..spec(1e-3) };
-            let expected = (1.0 - u) * value + u * -1.25;
+            let expected = (1.0 - eps) * value + eps * -1.25;
             for q in q_at(&agent(&stated, 3)) {
                 assert!((q - expected).abs() < 0.02, "initial value {value}: Q {q}, expected {expected}");
             }

@@ -80,10 +80,10 @@ impl Support {
     }
 
     /// Logits whose softmax starts a critic at Q = `value` on the support:
-    /// ln((1 − u) Φδ_value + u/atoms), Φδ_value the point mass's projection
-    /// (split between the two atoms around it) and u = [`STARTING_UNIFORM`]
+    /// ln((1 − ε) Φδ_value + ε/atoms), Φδ_value the point mass's projection
+    /// (split between the two atoms around it) and ε = [`STARTING_UNIFORM`]
     /// its uniform share, so that every atom has mass to move; their
-    /// distribution's mean is (1 − u) · value + u · (v_min + v_max)/2.
+    /// distribution's mean is (1 − ε) · value + ε · (v_min + v_max)/2.
     pub fn starting_logits(&self, value: f32) -> Vec<f32> {
         let b = ((value.clamp(self.v_min, self.v_max) - self.v_min) / self.delta()).clamp(0.0, (self.atoms - 1) as f32);
         let (l, u) = (b.floor(), b.ceil());

@@ -185,3 +185,15 @@ pub fn check(root: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_folder_of_pixel_runs_re_runs_fewer_episodes() {
+        let reports = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the workspace root").join("reports");
+        assert_eq!(rerun_episodes(&reports.join("pixels-pendulum")).unwrap(), 7);
+        assert_eq!(rerun_episodes(&reports.join("pendulum")).unwrap(), 30);
+    }
+}

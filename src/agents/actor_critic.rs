@@ -163,9 +163,7 @@ impl Shape {
     /// D4PG's: DDPG's networks, with one critic of `spec.d4pg.atoms` outputs,
     /// their biases starting it at `d4pg.initial_value` if one is given.
     pub fn distributional(spec: &RunSpec) -> Self {
-        let (v_min, v_max) = spec.d4pg_support();
-        let support = Support::new(v_min as f32, v_max as f32, spec.d4pg.atoms);
-        let critic_bias = spec.d4pg.initial_value.map(|q| support.starting_logits(q as f32));
+        let critic_bias = spec.d4pg.initial_value.map(|q| Support::of(spec).starting_logits(q as f32));
         Shape { critics: 1, critic_outputs: spec.d4pg.atoms, critic_bias, ..Shape::deterministic(spec) }
     }
 }
@@ -206,9 +204,9 @@ impl ActorCritic {
             Critic::with_outputs(obs_dim, act_dim, &spec.hidden, members, outputs, shape.final_bound, init_rng);
         if let Some(bias) = &shape.critic_bias {
             let net = critic.net_mut();
-            let last = net.layers().last().expect("a critic has layers").clone();
-            for c in 0..members {
-                net.params_mut()[last.bias_at + c * outputs..][..outputs].copy_from_slice(bias);
+            let at = net.layers().last().expect("a critic has layers").bias_at;
+            for member in net.params_mut()[at..][..members * outputs].chunks_exact_mut(outputs) {
+                member.copy_from_slice(bias);
             }
         }
         ActorCritic {

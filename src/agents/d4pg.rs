@@ -78,7 +78,7 @@ struct Work {
 impl D4pg {
     /// Builds the networks (drawn from `init_rng`) and optimisers of `spec`.
     pub fn new(spec: &RunSpec, obs_dim: usize, bounds: ActionBounds, init_rng: &mut Rng) -> Self {
-        let (d, (v_min, v_max)) = (&spec.d4pg, spec.d4pg_support());
+        let d = &spec.d4pg;
         let exploration = match d.exploration {
             D4pgNoise::Gaussian => Exploration::Gaussian(Gaussian::new(spec.exploration_noise)),
             D4pgNoise::Ou => Exploration::study(&spec.ou, &spec.epsilon, bounds.low.len(), d.actors),
@@ -92,7 +92,7 @@ impl D4pg {
             kl_priority: d.priority == D4pgPriority::Kl,
             exploration,
             clip_exploration: spec.clip_exploration,
-            objective: MeanValue::new(Support::new(v_min as f32, v_max as f32, d.atoms), d.dqda_clipping),
+            objective: MeanValue::new(Support::of(spec), d.dqda_clipping),
             work: Work::default(),
         }
     }

@@ -14,6 +14,7 @@
 
 use super::losses::PolicyObjective;
 use crate::math;
+use crate::spec::RunSpec;
 
 /// The uniform share of a critic's starting distribution ([`Support::starting_logits`]).
 pub const STARTING_UNIFORM: f32 = 0.1;
@@ -34,6 +35,13 @@ impl Support {
     pub fn new(v_min: f32, v_max: f32, atoms: usize) -> Self {
         assert!(atoms >= 2 && v_min < v_max, "a support of at least 2 atoms on an interval");
         Support { v_min, v_max, atoms }
+    }
+
+    /// The support of a D4PG run: `spec.d4pg.atoms` atoms on
+    /// [`RunSpec::d4pg_support`], in float32.
+    pub fn of(spec: &RunSpec) -> Self {
+        let (v_min, v_max) = spec.d4pg_support();
+        Support::new(v_min as f32, v_max as f32, spec.d4pg.atoms)
     }
 
     /// Δz, the spacing of the atoms.

@@ -227,8 +227,9 @@ const TEST_IT: [&str; 5] = ["test", "--workspace", "--release", "--test", "it"];
 
 /// How every command builds the release rlsweep. `--workspace` resolves
 /// dependency features as `cargo test --workspace` does (xtask's dependencies
-/// unify features with rlsweep's), so after `cargo xtask test` this build
-/// finds every dependency fresh; without it some of them are rebuilt.
+/// unify features with rlsweep's) and rlsweep's Cargo.toml names the features
+/// its dev-dependencies switch on, so after `cargo xtask test` this build finds
+/// every crate fresh; without either, some crates and rlsweep are rebuilt.
 pub(crate) const BUILD_RLSWEEP: [&str; 5] = ["build", "--release", "--workspace", "--bin", "rlsweep"];
 
 /// README's build line (`cargo build` + [`BUILD_RLSWEEP`]'s arguments) builds the

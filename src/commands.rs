@@ -508,6 +508,13 @@ pub fn write_baseline(dir: &Path, path: &Path, options: &crate::check::Options, 
     Ok(())
 }
 
+/// `rlsweep compare DIR... --against DIR [--out DIR]`: prints the held-out
+/// comparison's table (Markdown); with `out`, writes it and its CSV there.
+pub fn compare(dirs: &[PathBuf], against: &Path, out: Option<&Path>) -> Result<(), Error> {
+    print!("{}", crate::compare::compare(dirs, against, out)?);
+    Ok(())
+}
+
 /// `rlsweep verify DIR [--sample K|all] [--seed S]`: re-runs a sample of the
 /// folder's complete runs; differing (or corrupt) runs are errors (exit 1).
 pub fn verify(dir: &Path, sample: crate::verify::Sample, seed: u64, episodes: Option<usize>) -> Result<(), Error> {

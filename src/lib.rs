@@ -10,6 +10,7 @@ pub mod agents;
 pub mod check;
 pub mod checkpoint;
 pub mod commands;
+pub mod compare;
 pub mod diagnostics;
 pub mod envs;
 pub mod error;

@@ -154,6 +154,18 @@ enum Command {
         #[arg(long, default_value_t = 0.25, value_parser = non_negative)]
         margin_sigma: f64,
     },
+    /// Compare searches (or sweeps of one configuration) on their held-out seeds, paired by seed
+    Compare {
+        /// Search folders, or sweep folders of one configuration
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The folder every other is paired against, seed by seed
+        #[arg(long)]
+        against: PathBuf,
+        /// Also write comparison.md and comparison.csv in this folder
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Re-run a sample of the stored runs and compare their CSVs' hashes (exit 1 if any differs)
     Verify {
         /// A sweep output folder
@@ -224,6 +236,7 @@ fn dispatch(command: Command) -> Result<(), Error> {
             println!("{}", dir.display());
         }
         Command::Plan { sweep, out } => commands::plan(&sweep, out.as_deref())?,
+        Command::Compare { dirs, against, out } => commands::compare(&dirs, &against, out.as_deref())?,
         Command::Frames { spec, out, size, steps } => commands::frames(&spec, out.as_deref(), size, steps)?,
         Command::Sweep { sweep, jobs, force, rerun_stale, out, backend: Backend::Local, .. } => {
             commands::sweep(&sweep, out.as_deref(), jobs, force, rerun_stale)?;

@@ -3,7 +3,7 @@
 
 mod chart_data;
 mod figures;
-mod format;
+pub(crate) mod format;
 mod html;
 mod labels;
 mod pbt_section;

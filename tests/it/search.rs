@@ -149,6 +149,67 @@ fn a_search_promotes_on_its_tuning_seeds_continues_promoted_runs_and_holds_out_s
     );
     let status = rlsweep(&["status", "out"], dir.path());
     assert!(text(&status).contains("rung 1 (8 episodes): 4 scored, 0 unscored; keeps 2"), "{}", text(&status));
+    compared_with_one_configuration(dir.path(), &sweep, &record);
+}
+
+/// `rlsweep compare`: each chosen configuration's held-out runs against a sweep
+/// of one configuration on seeds 2–5, paired on the seeds both hold (2–4), the
+/// final return by the reference's rule (its last 2 test phases) — the numbers
+/// recomputed here from the runs' tests.csv.
+fn compared_with_one_configuration(dir: &Path, sweep: &Sweep, record: &Record) {
+    let fixed = "name: fixed\nenv: Pendulum-v0\nseeds: [2, 3, 4, 5]\nparams:\n  episodes: 16\n  episode_max_len: 40\n  \
+                 random_episodes: 2\n  replay_min_size: 80\n  hidden: [16, 16]\n  test: {every_n_episode: 2, n_tests: 2}\n\
+                 report: {final_return: {last_tests: 2}}\n";
+    std::fs::write(dir.join("fixed.yaml"), fixed).unwrap();
+    let o = rlsweep(&["sweep", "fixed.yaml", "--jobs", "2", "--out", "fixed"], dir);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = rlsweep(&["compare", "out", "fixed", "--against", "fixed", "--out", "compared"], dir);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("| out | 8 configurations of Sobol points, successive halving over [4, 8, 16] episodes |")
+    );
+    assert!(dir.join("compared/comparison.csv").exists() && dir.join("compared/comparison.md").exists());
+    let means = |out: &str, id: &str| -> Vec<f64> {
+        read(&dir.join(out), id, "tests.csv")
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let scores = |out: &str, id: &str| {
+        let m = means(out, id);
+        (m.iter().sum::<f64>() / m.len() as f64, m[m.len() - 2..].iter().sum::<f64>() / 2.0)
+    };
+    let reference: BTreeMap<u64, (f64, f64)> =
+        plan(&dir.join("fixed")).runs.iter().map(|r| (r.seed, scores("fixed", &r.id))).collect();
+    let against = rlsweep::compare::entries(&dir.join("fixed"), 2).unwrap().remove(0);
+    let found = rlsweep::compare::entries(&dir.join("out"), 2).unwrap();
+    assert_eq!(found.len(), 2, "one entry per chosen configuration");
+    let search = sweep.search.as_ref().unwrap();
+    for (row, &c) in rlsweep::compare::rows(found, &against).iter().zip(&record.chosen) {
+        let runs = search.final_runs(&[c]);
+        assert_eq!(row.entry.chosen, search.configs[c].label);
+        assert_eq!((row.area.seeds, row.entry.planned), (3, 3));
+        let own: Vec<(f64, f64)> = runs.iter().map(|r| scores("out", &r.id)).collect();
+        let diffs: Vec<(f64, f64)> =
+            runs.iter().zip(&own).map(|(r, s)| (s.0 - reference[&r.seed].0, s.1 - reference[&r.seed].1)).collect();
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(row.area.estimate.value, mean(&own.iter().map(|s| s.0).collect::<Vec<_>>())));
+        assert!(close(row.final_return.estimate.value, mean(&own.iter().map(|s| s.1).collect::<Vec<_>>())));
+        let paired_area: Vec<f64> = diffs.iter().map(|d| d.0).collect();
+        assert!(close(row.paired_area.estimate.value, mean(&paired_area)) && row.paired_area.seeds == 3);
+        assert_eq!(row.paired_area.wins, paired_area.iter().filter(|&&d| d > 0.0).count());
+        assert!(close(row.paired_final.estimate.value, mean(&diffs.iter().map(|d| d.1).collect::<Vec<_>>())));
+        for p in [&row.area, &row.final_return, &row.paired_area, &row.paired_final] {
+            assert!(p.estimate.low <= p.estimate.value && p.estimate.value <= p.estimate.high, "{p:?}");
+        }
+    }
+    assert_eq!(against.scores.len(), 4);
+    // A folder of several configurations, or a search folder paired against that chose two, is refused.
+    let o = rlsweep(&["compare", "fixed", "--against", "out"], dir);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("chose 2 configurations; the folder paired against holds one"), "{}", text(&o));
 }
 
 /// `rlsweep sweep FILE --jobs 1 --out OUT` in `dir`, killed (SIGKILL: no checkpoint, no

@@ -1,15 +1,35 @@
 //! The Slurm backend against a real slurmctld + slurmd (`cargo xtask test`
 //! starts a one-node cluster on 127.0.0.1 and sets SLURM_CONF; without one
-//! these tests say so and pass, unless RLSWEEP_REQUIRE_SLURM is set).
+//! the scenarios say so and pass, unless RLSWEEP_REQUIRE_SLURM is set).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-/// One node: the tests take turns.
-static CLUSTER: Mutex<()> = Mutex::new(());
+/// Every scenario, one after another on the one node, in a single test, so
+/// that the other test thread runs the rest of the suite meanwhile — with one
+/// test a scenario, both threads held scenarios and one of them waited for the
+/// node. (The tests run in name order: `cluster::` starts among the first.)
+#[test]
+fn every_scenario_in_turn_on_one_node() {
+    macro_rules! in_turn {
+        ($($scenario:ident),* $(,)?) => {$({
+            let start = Instant::now();
+            $scenario();
+            eprintln!("cluster: {} ok in {:.1} s", stringify!($scenario), start.elapsed().as_secs_f64());
+        })*};
+    }
+    in_turn!(
+        slurm_errors_are_one_paragraph_and_exit_2,
+        a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_bytes,
+        the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend,
+        a_program_sweep_through_slurm_gives_the_local_report,
+        a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical,
+        a_failing_task_is_reported_failed_and_the_rest_complete,
+        a_search_through_slurm_runs_each_rung_as_an_array_and_decides_as_the_local_backend,
+    );
+}
 
 fn slurm_here() -> bool {
     let up = std::env::var_os("SLURM_CONF").is_some()
@@ -80,9 +100,7 @@ fn queue(job: &str, states: &str) -> Vec<String> {
     String::from_utf8_lossy(&o.stdout).lines().map(|l| l.trim().to_owned()).filter(|l| !l.is_empty()).collect()
 }
 
-#[test]
 fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }
@@ -122,9 +140,7 @@ fn the_smoke_sweep_through_slurm_is_byte_identical_to_the_local_backend() {
     assert!(o.status.success() && text(&o).contains("every run of smoke is complete"), "{}", text(&o));
 }
 
-#[test]
 fn a_program_sweep_through_slurm_gives_the_local_report() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }
@@ -156,9 +172,7 @@ fn a_program_sweep_through_slurm_gives_the_local_report() {
 
 const TINY: &str = "name: tiny\nseeds: 4\nparams:\n  episodes: 12\n  episode_max_len: 200\n  random_episodes: 1\n  batch_size: 32\n  replay_min_size: 200\n  hidden: [32, 32]\n  test: {every_n_episode: 6, n_tests: 2}\n";
 
-#[test]
 fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }
@@ -206,9 +220,7 @@ fn a_cancelled_task_is_resubmitted_alone_and_the_sweep_ends_byte_identical() {
     assert!(csvs(&local) == csvs(&slurm), "resubmitted sweep differs from the local one");
 }
 
-#[test]
 fn a_failing_task_is_reported_failed_and_the_rest_complete() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }
@@ -225,9 +237,7 @@ fn a_failing_task_is_reported_failed_and_the_rest_complete() {
     assert!(out.join("index.html").exists(), "reported anyway");
 }
 
-#[test]
 fn slurm_errors_are_one_paragraph_and_exit_2() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("tiny.yaml");
     std::fs::write(&file, TINY).unwrap();
@@ -266,9 +276,7 @@ const LONG: &str = "name: long\nseeds: 1\nparams:\n  replay: prioritized\n  epis
 batch_size: 100\n  replay_min_size: 1000\n  test: {every_n_episode: 50, n_tests: 10}\n  \
 checkpoint: {every_n_episodes: 10}\n";
 
-#[test]
 fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_bytes() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }
@@ -307,9 +315,7 @@ fn a_run_longer_than_its_time_limit_completes_through_requeues_with_the_same_byt
     assert!(csvs(&local) == csvs(&slurm), "the requeued run's CSVs differ from the uninterrupted run's");
 }
 
-#[test]
 fn a_search_through_slurm_runs_each_rung_as_an_array_and_decides_as_the_local_backend() {
-    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
     if !slurm_here() {
         return;
     }

@@ -189,7 +189,7 @@ pub fn markdown(rows: &[Row], reference: &Row, last_tests: usize) -> String {
         name(&reference.entry.dir)
     );
     t.push_str(
-        "| folder | method | chosen | tuning episodes | env steps | CPU s | seeds | area | final return | paired area | paired final | within (area / final) |\n\
+        "| folder | method | chosen | tuning episodes | env steps | training s | seeds | area | final return | paired area | paired final | within (area / final) |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {

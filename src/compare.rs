@@ -86,10 +86,7 @@ fn method(plan: &SearchPlan) -> String {
         (None, crate::search::Sampler::Sobol) => format!("{} configurations of Sobol points", plan.configs.len()),
         (None, _) => format!("{} configurations of random points", plan.configs.len()),
     };
-    match plan.rungs().as_slice() {
-        [only] => format!("{sampler}, every one to {only} episodes (no pruning)"),
-        rungs => format!("{sampler}, successive halving over {rungs:?} episodes"),
-    }
+    format!("{sampler}, {}", plan.schedule_text())
 }
 
 /// A folder's chosen configurations: how each was chosen, its label, the tuning budget and its held-out runs.

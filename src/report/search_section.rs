@@ -94,7 +94,7 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
     }
     let _ = writeln!(
         h,
-        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}{}) judged on tuning seeds {:?} by {}; successive halving over {:?} {} (η {}){}; the best {} re-run on the held-out seeds {:?}.</p>",
+        "<h2 id=\"search\">Search</h2>\n<p>{} configurations ({} sampled points{}{}) judged on tuning seeds {:?} by {}; {}{}; the best {} re-run on the held-out seeds {:?}.</p>",
         plan.configs.len(),
         plan.configs.iter().filter(|c| c.grid == plan.configs[0].grid).count(),
         if plan.configs[0].grid.is_empty() { String::new() } else { " × the grid".to_owned() },
@@ -104,9 +104,7 @@ pub fn headline(h: &mut String, dir: &Path, s: &Summary) {
         )),
         plan.tuning_seeds,
         objective_text(plan),
-        plan.rungs(),
-        plan.unit(),
-        plan.schedule.eta,
+        plan.schedule_text(),
         if plan.tpe.is_some() { " within each round" } else { "" },
         plan.top,
         plan.final_seeds

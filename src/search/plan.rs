@@ -107,6 +107,15 @@ impl SearchPlan {
         self.schedule.rungs()
     }
 
+    /// The schedule in words: successive halving over its rungs, or, with one
+    /// rung, every configuration to the full budget.
+    pub fn schedule_text(&self) -> String {
+        match self.rungs().as_slice() {
+            [only] => format!("every configuration to {only} {}, no pruning", self.unit()),
+            rungs => format!("successive halving over {rungs:?} {} (η {})", self.unit(), self.schedule.eta),
+        }
+    }
+
     /// Configuration `c`'s run with `seed` at `budget` episodes (or the
     /// program's budget unit), for `role`. A rung run that may be promoted
     /// keeps its last checkpoint, to be continued from.

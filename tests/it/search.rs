@@ -165,9 +165,8 @@ fn compared_with_one_configuration(dir: &Path, sweep: &Sweep, record: &Record) {
     assert!(o.status.success(), "{}", text(&o));
     let o = rlsweep(&["compare", "out", "fixed", "--against", "fixed", "--out", "compared"], dir);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(
-        text(&o).contains("| out | 8 configurations of Sobol points, successive halving over [4, 8, 16] episodes |")
-    );
+    assert!(text(&o)
+        .contains("| out | 8 configurations of Sobol points, successive halving over [4, 8, 16] episodes (η 2) |"));
     assert!(dir.join("compared/comparison.csv").exists() && dir.join("compared/comparison.md").exists());
     let means = |out: &str, id: &str| -> Vec<f64> {
         read(&dir.join(out), id, "tests.csv")

@@ -248,11 +248,13 @@ fn every_path_of_the_products_trains_the_same_bytes() {
             }
         }
     }
-    // Pixel runs: the encoder's convolutions (im2col products of 7 × 7 and 3 × 3 positions per
-    // image, ∂W per image, ∂x) and LayerNorm, with a 4-step action repeat so few steps cost little.
+    // Pixel runs (SAC-autotune, TD3, and D4PG, whose categorical critic trains the encoder): the
+    // encoder's convolutions (im2col products of 7 × 7 and 3 × 3 positions per image, ∂W per
+    // image, ∂x) and LayerNorm, with a 4-step action repeat so few steps cost little.
     for (env, algorithm, replay, batch_size) in [
         (rlsweep::envs::EnvId::PendulumV0, Algorithm::SacAutotune, ReplayKind::Prioritized, 30),
         (rlsweep::envs::EnvId::MountainCarContinuousV0, Algorithm::Td3, ReplayKind::Uniform, 64),
+        (rlsweep::envs::EnvId::MountainCarContinuousV0, Algorithm::D4pg, ReplayKind::Prioritized, 30),
     ] {
         let pixels = rlsweep::spec::PixelSpec { size: 16, action_repeat: 4, ..Default::default() };
         specs.push(RunSpec {
@@ -288,7 +290,7 @@ fn every_path_of_the_products_trains_the_same_bytes() {
             compared += 1;
         }
     }
-    assert_eq!(compared, (2 * 5 * 2 + 2) * (paths.len() - 1), "every vector path of this CPU against the scalar one");
+    assert_eq!(compared, (2 * 5 * 2 + 3) * (paths.len() - 1), "every vector path of this CPU against the scalar one");
 }
 
 /// D4PG's diagnostics: on a support far narrower than Pendulum's returns most
